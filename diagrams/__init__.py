@@ -1,0 +1,1 @@
+"""Scenario files of srnn_drake (installed as ``srnn_drake.diagrams``)."""
