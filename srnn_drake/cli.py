@@ -7,8 +7,10 @@ import json
 import sys
 from collections.abc import Sequence
 
+from srnn_drake.core.errors import ConfigError
 
-class UsageError(Exception):
+
+class UsageError(ConfigError):
     """Bad input from the user: reported on one line, exit code 2."""
 
 
@@ -89,7 +91,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     handlers = {"run": _cmd_run, "bench": _cmd_bench}
     try:
         return handlers[args.command](args)
-    except (UsageError, ValueError, FileNotFoundError) as exc:
+    except (ConfigError, FileNotFoundError) as exc:
         if args.debug:
             raise
         print(f"srnn-drake: error: {exc}", file=sys.stderr)

@@ -1,0 +1,9 @@
+"""Errors that mean "bad input": the CLI reports them on one line and exits 2."""
+
+
+class ConfigError(ValueError):
+    """A scenario, parameter or command-line value is outside its allowed range."""
+
+
+class ModelFileError(ConfigError):
+    """A saved model file is missing, damaged, or does not match what was expected."""
