@@ -1,7 +1,5 @@
 """Workspace geometry in normalized units: the square [-1, 1]^2 and circular obstacles."""
 
-from __future__ import annotations
-
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -44,13 +42,14 @@ def first_entry(a: np.ndarray, b: np.ndarray, center: np.ndarray,
                 radius: float) -> float | None:
     """Fraction s in [0, 1] where the segment a -> b first enters the disc, or None.
 
-    Returns 0 when ``a`` is already inside or on the boundary.
+    Returns 0 when ``a`` is already inside or on the boundary and the motion
+    points inward; motion from the boundary outward or along it is free.
     """
     d = b - a
     f = a - center
     c = f @ f - radius * radius
     if c <= 0.0:
-        return 0.0
+        return 0.0 if f @ d < 0.0 else None
     qa = d @ d
     if qa == 0.0:
         return None

@@ -1,0 +1,27 @@
+# Named scenarios of the online-adaptation experiments (DESIGN §5).
+# Select one with `srnn-drake run --scenario NAME`; every field not given
+# here takes the default documented in srnn_drake/scenario.py.
+# Positions are normalized workspace units: the square [-1, 1]^2.
+
+# E1: four via points at the corners of a square, visited in a loop; one
+# unknown obstacle blocks the right edge. 400 s = 500 segments of 0.8 s.
+e1: &e1
+  random_seed: 0
+  simulation_duration: 400.0
+  via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]
+  via_tolerance: 0.1
+  obstacles:
+    - {center: [0.6, 0.0], radius: 0.2}
+  learner:
+    enabled: true
+
+# E1 without learning: the arm keeps getting stuck at the obstacle.
+e1_no_learning:
+  <<: *e1
+  learner:
+    enabled: false
+
+# A few seconds of E1, for smoke tests.
+smoke:
+  <<: *e1
+  simulation_duration: 8.0

@@ -1,0 +1,177 @@
+"""Cognitive dissonance and the spiking contrastive-divergence update.
+
+After a segment, the mental plan kappa_m and the executed trajectory kappa_e
+are compared step by step; the dissonance alpha_t becomes the learning rate of
+
+    w_ki += eta * alpha_t * (vtilde_{t-1,k} vtilde_{t,i} - vhat_{t-1,k} vhat_{t,i})
+
+summed over t, where vtilde encodes kappa_e (data) and vhat encodes kappa_m
+(model). Mental replay repeats this with R fresh encodings ("sampled"), or
+takes its R -> infinity limit with the responsibilities ("expected"). The
+update is built from sparse spike pairs, never a dense K x K product.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from srnn_drake.core.encoding import encode, transition_pairs
+from srnn_drake.core.grid import StateGrid
+from srnn_drake.core.params import LearnerParams, NetworkParams
+
+
+@dataclass
+class WeightChange:
+    """A sparse weight change: ``delta[j]`` is added to ``w[pre[j], post[j]]``.
+
+    Entries are unique (pre, post) pairs with non-zero delta.
+    """
+
+    pre: np.ndarray
+    post: np.ndarray
+    delta: np.ndarray
+    size: int
+
+    @classmethod
+    def empty(cls, size: int) -> WeightChange:
+        none = np.zeros(0, dtype=np.intp)
+        return cls(none, none.copy(), np.zeros(0), size)
+
+    @classmethod
+    def from_pairs(cls, pre: np.ndarray, post: np.ndarray, values: np.ndarray,
+                   size: int) -> WeightChange:
+        """Sum values of repeated (pre, post) pairs and drop zeros."""
+        if pre.size == 0:
+            return cls.empty(size)
+        flat = pre.astype(np.int64) * size + post
+        keys, inverse = np.unique(flat, return_inverse=True)
+        sums = np.bincount(inverse, weights=values)
+        nonzero = sums != 0.0
+        keys = keys[nonzero]
+        return cls((keys // size).astype(np.intp), (keys % size).astype(np.intp),
+                   sums[nonzero], size)
+
+    def apply(self, weights: np.ndarray) -> None:
+        """Add the change to ``weights`` in place (the pairs are unique)."""
+        weights[self.pre, self.post] += self.delta
+
+    def dense(self) -> np.ndarray:
+        """The change as a dense (K, K) array (for tests and small grids)."""
+        out = np.zeros((self.size, self.size))
+        out[self.pre, self.post] = self.delta
+        return out
+
+    def incoming_mean(self) -> np.ndarray:
+        """Mean change of each neuron's incoming weights, (K,)."""
+        return np.bincount(self.post, weights=self.delta, minlength=self.size) / self.size
+
+    @property
+    def nnz(self) -> int:
+        return int(self.delta.size)
+
+
+@dataclass
+class LearningResult:
+    """What one experience did: per-step dissonance (T,) and the weight change."""
+
+    alpha: np.ndarray
+    change: WeightChange
+
+    @property
+    def learned(self) -> bool:
+        """True when the dissonance passed the threshold at some step."""
+        return bool(np.any(self.alpha > 0.0))
+
+
+def dissonance(mental: np.ndarray, executed: np.ndarray, params: LearnerParams) -> np.ndarray:
+    """Gated dissonance alpha_t for steps t = 1..T, shape (T,).
+
+    The distance between the plan and the execution at each step (squared
+    L2 or L2, normalized units), clipped to [0, alpha_max], zero below the
+    threshold.
+    """
+    distance = np.linalg.norm(np.asarray(mental)[1:] - np.asarray(executed)[1:], axis=1)
+    raw = distance ** 2 if params.metric == "squared_l2" else distance
+    alpha = np.clip(raw, 0.0, params.alpha_max)
+    alpha[alpha < params.threshold] = 0.0
+    return alpha
+
+
+def data_step_mask(steps: int, stop_step: int | None, mode: str) -> np.ndarray:
+    """Which data (executed) transitions t = 1..T take part, shape (T,).
+
+    ``stop_step`` is the first row of the executed trajectory at the stop
+    position; transitions after it are static ("stay here") pairs.
+    """
+    t = np.arange(1, steps + 1)
+    if stop_step is None or mode == "keep":
+        return np.ones(steps, dtype=bool)
+    last = stop_step if mode == "drop" else stop_step + 1
+    return t <= last
+
+
+def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
+          network: NetworkParams, params: LearnerParams, rng: np.random.Generator,
+          stop_step: int | None = None) -> LearningResult:
+    """Compute the replayed CD update of one experience (not applied).
+
+    Args:
+        mental: (T + 1, 2) mental plan, row 0 the start.
+        executed: (T + 1, 2) executed tool positions at the plan's steps.
+        stop_step: first executed row at the safety-stop position, if any.
+        rng: draws the replay encodings ("sampled" mode).
+
+    Returns:
+        The per-step dissonance and the weight change; ``change.apply(w)``
+        applies it.
+    """
+    mental = np.asarray(mental, dtype=float)
+    executed = np.asarray(executed, dtype=float)
+    if mental.shape != executed.shape:
+        raise ValueError(f"mental {mental.shape} and executed {executed.shape} "
+                         "trajectories must have the same shape")
+    alpha = dissonance(mental, executed, params)
+    if not params.enabled or not np.any(alpha > 0.0):
+        return LearningResult(alpha, WeightChange.empty(grid.size))
+    steps = alpha.size
+    width = (params.responsibility_width or network.recurrent_width) * grid.spacing
+    rate = params.eta * alpha
+    data_rate = rate * data_step_mask(steps, stop_step, params.data_after_stop)
+    if params.replay_mode == "sampled":
+        pre, post, values = _sampled_pairs(mental, executed, data_rate, rate, grid,
+                                           width, params, rng)
+    else:
+        pre, post, values = _expected_pairs(mental, executed, data_rate, rate, grid,
+                                            width, params)
+    return LearningResult(alpha, WeightChange.from_pairs(pre, post, values, grid.size))
+
+
+def _sampled_pairs(mental, executed, data_rate, model_rate, grid, width, params, rng):
+    parts = []
+    for trajectory, rate, sign in ((executed, data_rate, 1.0), (mental, model_rate, -1.0)):
+        trains = encode(trajectory, grid, width, params.replays, rng, params.encoding,
+                        params.truncation)
+        pre, post, t = transition_pairs(trains)
+        values = sign * rate[t - 1]
+        used = values != 0.0
+        parts.append((pre[used], post[used], values[used]))
+    return tuple(np.concatenate(arrays) for arrays in zip(*parts))
+
+
+def _expected_pairs(mental, executed, data_rate, model_rate, grid, width, params):
+    pre_parts, post_parts, value_parts = [], [], []
+    for trajectory, rate, sign in ((executed, data_rate, 1.0), (mental, model_rate, -1.0)):
+        r = grid.responsibilities(trajectory, width, params.truncation)
+        for t in np.nonzero(rate)[0] + 1:
+            k = np.nonzero(r[t - 1])[0]
+            i = np.nonzero(r[t])[0]
+            pre_parts.append(np.repeat(k, i.size))
+            post_parts.append(np.tile(i, k.size))
+            value_parts.append(sign * params.replays * rate[t - 1]
+                               * np.outer(r[t - 1, k], r[t, i]).ravel())
+    if not pre_parts:
+        none = np.zeros(0, dtype=np.intp)
+        return none, none, np.zeros(0)
+    return np.concatenate(pre_parts), np.concatenate(post_parts), np.concatenate(value_parts)

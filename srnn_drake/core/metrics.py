@@ -1,0 +1,161 @@
+"""Metric definitions shared by every backend (DESIGN §5).
+
+- collision: a segment during which the safety stop triggered (per obstacle
+  when the backend can tell which one).
+- learning segment: a segment whose dissonance exceeded the threshold at any
+  step.
+- adaptation time: time from the first collision to the last one.
+- planned hit: a mental plan with a point inside an obstacle, tool radius
+  included.
+- throughput: via points reached per minute; laps completed.
+- detours: for each pass by an obstacle between two via points, the side
+  (left or right, seen travelling from one via point to the next) it was
+  passed on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srnn_drake.core.geometry import Obstacle, inside_any, obstacle_arrays
+
+
+@dataclass
+class SegmentRecord:
+    """Everything one executed segment contributes to the metrics and logs."""
+
+    index: int
+    start_time: float
+    plan: np.ndarray                 # (T + 1, 2) mental plan
+    executed: np.ndarray             # (T + 1, 2) tool positions at the plan's steps
+    alpha: np.ndarray                # (T,) gated dissonance
+    active_via: int                  # via point the plan aimed at
+    stop_step: int | None = None     # first executed row at the stop position
+    stop_time: float | None = None
+    collided_obstacle: int | None = None  # which obstacle, when known
+    reached_rows: list[int] = field(default_factory=list)  # rows where a via point was reached
+    plan_ms: float = 0.0
+    learn_ms: float = 0.0
+    weight_change_nnz: int = 0
+
+    @property
+    def collided(self) -> bool:
+        return self.stop_step is not None
+
+
+def planned_hits(plan: np.ndarray, obstacles: Sequence[Obstacle], tool_radius: float) -> bool:
+    """True when any point of the plan lies inside an obstacle grown by the tool radius."""
+    return bool(np.any(inside_any(plan, obstacles, tool_radius)))
+
+
+def pass_side(path: np.ndarray, a: np.ndarray, b: np.ndarray, center: np.ndarray,
+              radius: float) -> str | None:
+    """Side ("left"/"right") on which ``path`` passes the obstacle going a -> b.
+
+    Uses the path points whose projection on a -> b lies within the
+    obstacle's extent along it; None when the path has no such points.
+    """
+    axis = b - a
+    length = np.linalg.norm(axis)
+    if length < 1e-9:
+        return None
+    axis = axis / length
+    rel = path - center
+    along = rel @ axis
+    near = np.abs(along) <= radius
+    if not np.any(near):
+        return None
+    across = rel[near, 0] * -axis[1] + rel[near, 1] * axis[0]  # >0: left of the travel axis
+    return "left" if across.mean() > 0.0 else "right"
+
+
+def detours(records: Sequence[SegmentRecord], via_points: np.ndarray,
+            obstacles: Sequence[Obstacle], tool_radius: float,
+            start_position: np.ndarray, near_margin: float = 0.1) -> list[dict]:
+    """Per obstacle, the sides of every completed leg that passed it.
+
+    A leg runs from one reached via point (or the start) to the next; it
+    passes an obstacle when the straight line between them comes within the
+    obstacle radius + tool radius + ``near_margin``.
+    """
+    via_points = np.asarray(via_points, dtype=float)
+    centers, radii = obstacle_arrays(obstacles)
+    counts = [{"left": 0, "right": 0} for _ in obstacles]
+    leg_start = np.asarray(start_position, dtype=float)
+    leg_path: list[np.ndarray] = []
+    for record in records:
+        begin = 0
+        for row in record.reached_rows:
+            leg_path.append(record.executed[begin:row + 1])
+            target = via_points[record_via_at(record, row, via_points)]
+            _score_leg(np.concatenate(leg_path), leg_start, target, centers, radii,
+                       tool_radius + near_margin, counts)
+            leg_start, leg_path, begin = target, [], row + 1
+        leg_path.append(record.executed[begin:])
+    return counts
+
+
+def record_via_at(record: SegmentRecord, row: int, via_points: np.ndarray) -> int:
+    """Index of the via point reached at ``row`` of a segment."""
+    order = record.reached_rows.index(row)
+    return (record.active_via + order) % len(via_points)
+
+
+def _score_leg(path, a, b, centers, radii, margin, counts) -> None:
+    axis = b - a
+    length = np.linalg.norm(axis)
+    if length < 1e-9:
+        return
+    for j, (center, radius) in enumerate(zip(centers, radii)):
+        s = np.clip((center - a) @ axis / length ** 2, 0.0, 1.0)
+        if np.linalg.norm(a + s * axis - center) >= radius + margin or s in (0.0, 1.0):
+            continue
+        side = pass_side(path, a, b, center, radius)
+        if side is not None:
+            counts[j][side] += 1
+
+
+def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
+              obstacles: Sequence[Obstacle], tool_radius: float,
+              start_position: np.ndarray, sim_time: float, wall_time: float) -> dict:
+    """The run's ``summary.json`` metrics from its segment records."""
+    collisions = [r for r in records if r.collided]
+    hits = [r.index for r in records if planned_hits(r.plan, obstacles, tool_radius)]
+    first = collisions[0] if collisions else None
+    last = collisions[-1] if collisions else None
+    reached = sum(len(r.reached_rows) for r in records)
+    per_obstacle = []
+    for j, _ in enumerate(obstacles):
+        own = [r for r in collisions if r.collided_obstacle == j]
+        per_obstacle.append({
+            "collisions": len(own),
+            "first_collision_time_s": own[0].stop_time if own else None,
+            "adaptation_time_s": (own[-1].stop_time - own[0].stop_time) if own else None,
+        })
+    side_counts = detours(records, via_points, obstacles, tool_radius, start_position)
+    after_last = [i for i in hits if last is not None and i > last.index]
+    return {
+        "segments": len(records),
+        "sim_time_s": sim_time,
+        "wall_time_s": wall_time,
+        "collisions": len(collisions),
+        "learning_segments": sum(1 for r in records if np.any(r.alpha > 0.0)),
+        "first_collision_time_s": first.stop_time if first else None,
+        "last_collision_time_s": last.stop_time if last else None,
+        "adaptation_time_s": (last.stop_time - first.stop_time) if first else None,
+        "first_collision_segment": first.index if first else None,
+        "last_collision_segment": last.index if last else None,
+        "planned_hits": len(hits),
+        "last_planned_hit_segment": hits[-1] if hits else None,
+        "planned_hits_after_adaptation": len(after_last),
+        "via_points_reached": reached,
+        "laps": reached // len(via_points),
+        "throughput_per_min": reached / (sim_time / 60.0) if sim_time > 0 else 0.0,
+        "detours": {side: sum(c[side] for c in side_counts) for side in ("left", "right")},
+        "per_obstacle": [dict(p, detours=c) for p, c in zip(per_obstacle, side_counts)],
+        "plan_ms_median": float(np.median([r.plan_ms for r in records])) if records else None,
+        "learn_ms_median": float(np.median([r.learn_ms for r in records])) if records else None,
+    }

@@ -1,0 +1,165 @@
+"""Parameter dataclasses of the network, the planner and the learner.
+
+Plain mutable dataclasses with list fields, so that scenario files can hold
+them (Drake's ``yaml_load_typed`` rejects tuples and frozen dataclasses).
+Defaults follow DESIGN §2; ``validate()`` raises ``ConfigError`` naming the
+field and its allowed range.
+"""
+
+from dataclasses import dataclass
+
+from srnn_drake.core.errors import ConfigError
+
+SPIKING_MODES = ("wta", "bernoulli")
+ENCODING_MODES = ("categorical", "poisson")
+REPLAY_MODES = ("sampled", "expected")
+METRICS = ("squared_l2", "l2")
+DATA_AFTER_STOP = ("keep", "drop", "first")
+START_MODES = ("nearest", "responsibility")
+
+
+def _check(ok: bool, message: str) -> None:
+    if not ok:
+        raise ConfigError(message)
+
+
+def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    _check(value in choices, f"{name} must be one of {list(choices)}, got {value!r}")
+
+
+@dataclass
+class NetworkParams:
+    """The state-neuron grid, context neurons, weights and decoding."""
+
+    # State neurons per dimension: the grid has grid_size^2 neurons (>= 3).
+    grid_size: int = 15
+    # Recurrent init w_ik = A exp(-|p_i - p_k|^2 / (2 sigma^2)) + c: A.
+    recurrent_gain: float = 16.0
+    # sigma of the recurrent init, in grid spacings (> 0). Also the width of
+    # the Gaussian responsibilities used to encode trajectories.
+    recurrent_width: float = 2.0
+    # c of the recurrent init (negative: far neurons inhibit). Cancels under
+    # winner-take-all spiking; matters for Bernoulli spiking.
+    recurrent_offset: float = -2.0
+    # Context neurons per via point (>= 1), scattered around it.
+    context_neurons: int = 8
+    # Std of the Gaussian scatter of context neurons around their via point.
+    context_spread: float = 0.05
+    # Context weights theta_jk = B exp(-(|c_j - p_k| / a)^beta): B, a, beta.
+    context_gain: float = 1.0
+    context_scale: float = 0.7
+    context_shape: float = 1.0
+    # Per-step spike probability of an active context neuron, in (0, 1].
+    context_rate: float = 0.8
+    # "wta": one state spike per step drawn from softmax(u);
+    # "bernoulli": each neuron spikes independently with sigmoid(u).
+    spiking: str = "wta"
+    # Std of the causal Gaussian decoding window, in network steps (> 0).
+    decode_width: float = 2.0
+
+    def validate(self) -> None:
+        _check(int(self.grid_size) == self.grid_size and self.grid_size >= 3,
+               f"network.grid_size must be an integer >= 3, got {self.grid_size}")
+        _check(self.recurrent_width > 0,
+               f"network.recurrent_width must be > 0, got {self.recurrent_width}")
+        _check(int(self.context_neurons) == self.context_neurons and self.context_neurons >= 1,
+               f"network.context_neurons must be an integer >= 1, got {self.context_neurons}")
+        _check(self.context_spread >= 0,
+               f"network.context_spread must be >= 0, got {self.context_spread}")
+        _check(self.context_scale > 0,
+               f"network.context_scale must be > 0, got {self.context_scale}")
+        _check(self.context_shape > 0,
+               f"network.context_shape must be > 0, got {self.context_shape}")
+        _check(0 < self.context_rate <= 1,
+               f"network.context_rate must be in (0, 1], got {self.context_rate}")
+        _check_choice("network.spiking", self.spiking, SPIKING_MODES)
+        _check(self.decode_width > 0,
+               f"network.decode_width must be > 0, got {self.decode_width}")
+
+
+@dataclass
+class PlannerParams:
+    """Sampling a segment and turning the samples into a mental plan."""
+
+    # Samples drawn per segment (>= 1), vectorized.
+    samples: int = 40
+    # Network steps per segment (>= 2).
+    steps: int = 16
+    # Robot time per network step, s (> 0): segment = steps * step_duration.
+    step_duration: float = 0.05
+    # How the chain starts at the actual position: the "nearest" neuron, or a
+    # spike drawn from the position's "responsibility" per sample.
+    start: str = "nearest"
+    # Samples whose direction is within this angle of the reference are averaged.
+    rejection_angle_deg: float = 90.0
+    # The reference minimizes the mean angle to this fraction of the others.
+    rejection_fraction: float = 1.0 / 3.0
+
+    def validate(self) -> None:
+        _check(int(self.samples) == self.samples and self.samples >= 1,
+               f"planner.samples must be an integer >= 1, got {self.samples}")
+        _check(int(self.steps) == self.steps and self.steps >= 2,
+               f"planner.steps must be an integer >= 2, got {self.steps}")
+        _check(self.step_duration > 0,
+               f"planner.step_duration must be > 0, got {self.step_duration}")
+        _check_choice("planner.start", self.start, START_MODES)
+        _check(0 < self.rejection_angle_deg <= 180,
+               f"planner.rejection_angle_deg must be in (0, 180], got {self.rejection_angle_deg}")
+        _check(0 < self.rejection_fraction <= 1,
+               f"planner.rejection_fraction must be in (0, 1], got {self.rejection_fraction}")
+
+
+@dataclass
+class LearnerParams:
+    """Cognitive dissonance and the replayed contrastive-divergence update.
+
+    The defaults are the rule as the paper states it (the ``paper`` variant):
+    per-step squared-L2 dissonance, clipped and thresholded, R sampled
+    replays, data term from the executed and model term from the mental
+    trajectory, no extra learning-rate scale.
+    """
+
+    # False: no weight changes at all (the "without learning" condition).
+    enabled: bool = True
+    # Mental replays R per experience (>= 1).
+    replays: int = 20
+    # Dissonance below this is set to zero; in (0, alpha_max].
+    threshold: float = 0.03
+    # Dissonance is clipped to [0, alpha_max] (> 0).
+    alpha_max: float = 0.3
+    # Learning-rate scale: w += eta * alpha_t * dw (> 0; 1 = the paper).
+    eta: float = 1.0
+    # Dissonance metric: "squared_l2" (the paper) or "l2".
+    metric: str = "squared_l2"
+    # "sampled": R fresh spike encodings per experience (the paper);
+    # "expected": the R -> infinity limit, R * sum of responsibility products.
+    replay_mode: str = "sampled"
+    # Spike encoding of trajectories: one "categorical" draw per step (WTA) or
+    # independent "poisson" spikes with the responsibilities as rates.
+    encoding: str = "categorical"
+    # Data (executed) pairs after the safety stop: "keep" all (the paper),
+    # "drop" all, or keep only the "first" static pair.
+    data_after_stop: str = "keep"
+    # Width of the learning responsibilities in grid spacings; 0 means the
+    # weight-init width (network.recurrent_width).
+    responsibility_width: float = 0.0
+    # Responsibilities below exp(-truncation^2 / 2) of the peak are dropped
+    # (truncation in units of the width), which keeps the update sparse.
+    truncation: float = 3.0
+
+    def validate(self) -> None:
+        _check(int(self.replays) == self.replays and self.replays >= 1,
+               f"learner.replays must be an integer >= 1, got {self.replays}")
+        _check(self.alpha_max > 0, f"learner.alpha_max must be > 0, got {self.alpha_max}")
+        _check(0 < self.threshold <= self.alpha_max,
+               f"learner.threshold must be in (0, alpha_max={self.alpha_max}], "
+               f"got {self.threshold}")
+        _check(self.eta > 0, f"learner.eta must be > 0, got {self.eta}")
+        _check_choice("learner.metric", self.metric, METRICS)
+        _check_choice("learner.replay_mode", self.replay_mode, REPLAY_MODES)
+        _check_choice("learner.encoding", self.encoding, ENCODING_MODES)
+        _check_choice("learner.data_after_stop", self.data_after_stop, DATA_AFTER_STOP)
+        _check(self.responsibility_width >= 0,
+               f"learner.responsibility_width must be >= 0, got {self.responsibility_width}")
+        _check(self.truncation > 0,
+               f"learner.truncation must be > 0, got {self.truncation}")

@@ -1,0 +1,63 @@
+"""The network as both backends use it: plan a segment, learn from an experience.
+
+Holds what does not change during a run (grid, parameters, the context
+neurons of every via point); the recurrent weights are passed in and out, so
+callers keep them where their framework wants state (a Drake Context, a
+loop variable).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from srnn_drake.core.grid import StateGrid, context_positions, context_weights, recurrent_weights
+from srnn_drake.core.learning import LearningResult, learn
+from srnn_drake.core.network import SegmentSamples, plan_from_samples, sample_segment
+from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
+from srnn_drake.core.plan import MentalPlan
+
+
+class Srnn:
+    """A stochastic recurrent network of spiking neurons for one via-point task."""
+
+    def __init__(self, network: NetworkParams, planner: PlannerParams,
+                 learner: LearnerParams, via_points: Sequence[Sequence[float]],
+                 rng: np.random.Generator) -> None:
+        """Validates the parameters and places each via point's context neurons.
+
+        Args:
+            rng: draws the context-neuron positions (used only here).
+        """
+        network.validate()
+        planner.validate()
+        learner.validate()
+        self.network, self.planner, self.learner = network, planner, learner
+        self.grid = StateGrid(network.grid_size)
+        self.via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        self.context_positions = [context_positions(v, network, rng) for v in self.via_points]
+        self.context_weights = [context_weights(c, self.grid, network)
+                                for c in self.context_positions]
+
+    def initial_weights(self) -> np.ndarray:
+        """Recurrent weights of the untrained network (K, K)."""
+        return recurrent_weights(self.grid, self.network)
+
+    def plan(self, weights: np.ndarray, start: np.ndarray, via_index: int,
+             rng: np.random.Generator,
+             start_time: float = 0.0) -> tuple[MentalPlan, SegmentSamples, np.ndarray]:
+        """Sample a segment toward via point ``via_index`` and average the kept samples.
+
+        Returns:
+            The mental plan, the raw samples and the mask of kept samples.
+        """
+        samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
+                                 self.network, self.planner, rng)
+        plan, keep = plan_from_samples(samples, self.planner, start_time)
+        return plan, samples, keep
+
+    def learn(self, plan: np.ndarray, executed: np.ndarray, rng: np.random.Generator,
+              stop_step: int | None = None) -> LearningResult:
+        """The replayed CD update of one experience (``result.change.apply(w)``)."""
+        return learn(plan, executed, self.grid, self.network, self.learner, rng, stop_step)

@@ -1,0 +1,69 @@
+"""A point tool that follows the mental plan and stops at obstacles."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from srnn_drake.core.geometry import Obstacle, first_entry
+
+
+@dataclass
+class Execution:
+    """What the tool did during one segment.
+
+    Attributes:
+        executed: (T + 1, 2) tool positions at the plan's steps; row 0 is the
+            position the segment started from.
+        stop_step: first row at the stop position, or None.
+        stop_offset: time (s) from the segment start to the stop, or None.
+        obstacle: index of the obstacle that stopped the tool, or None.
+    """
+
+    executed: np.ndarray
+    stop_step: int | None = None
+    stop_offset: float | None = None
+    obstacle: int | None = None
+
+
+def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
+            obstacles: Sequence[Obstacle], tool_radius: float, lag: float = 0.0,
+            noise: float = 0.0, rng: np.random.Generator | None = None) -> Execution:
+    """Move the tool from ``position`` along ``plan`` rows 1..T.
+
+    With ``lag`` > 0 the tool follows each row through a first-order lag of
+    that time constant; ``noise`` adds i.i.d. Gaussian steps (needs ``rng``).
+    The tool stops for the rest of the segment at the first point where it
+    would enter an obstacle grown by ``tool_radius``.
+    """
+    plan = np.asarray(plan, dtype=float)
+    executed = np.empty_like(plan)
+    executed[0] = position
+    gain = 1.0 if lag <= 0.0 else 1.0 - np.exp(-step_duration / lag)
+    x = np.asarray(position, dtype=float).copy()
+    for k in range(1, plan.shape[0]):
+        target = x + gain * (plan[k] - x)
+        if noise > 0.0:
+            target = target + noise * rng.standard_normal(2)
+        target = np.clip(target, -1.0, 1.0)
+        hit = _first_hit(x, target, obstacles, tool_radius)
+        if hit is not None:
+            s, j = hit
+            contact = x + s * (target - x)
+            executed[k:] = contact
+            return Execution(executed, k, (k - 1 + s) * step_duration, j)
+        x = target
+        executed[k] = x
+    return Execution(executed)
+
+
+def _first_hit(a, b, obstacles, tool_radius):
+    best = None
+    for j, obstacle in enumerate(obstacles):
+        s = first_entry(a, b, np.asarray(obstacle.center, dtype=float),
+                        obstacle.radius + tool_radius)
+        if s is not None and (best is None or s < best[0]):
+            best = (s, j)
+    return best
