@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_load_file, yaml_load_typed
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
@@ -114,6 +114,17 @@ def default_scenario_file() -> Path:
     return Path(str(importlib.resources.files("srnn_drake.diagrams") / DEFAULT_SCENARIO_FILE))
 
 
+def scenario_names(path: Path) -> list[str]:
+    """The named scenarios (top-level keys) of a scenario file."""
+    try:
+        data = yaml_load_file(str(path))
+    except Exception as exc:  # the YAML parser raises several types
+        raise ConfigError(f"cannot read scenario file {path}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"scenario file {path} must be a mapping of named scenarios")
+    return list(data)
+
+
 def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str] = None,
                   scenario_text: Optional[str] = None) -> Scenario:
     """Load a named scenario from a file, then apply YAML overrides.
@@ -130,6 +141,11 @@ def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str
     path = Path(filename) if filename else default_scenario_file()
     if not path.is_file():
         raise ConfigError(f"scenario file {path} does not exist")
+    if scenario_name is not None:
+        names = scenario_names(path)
+        if scenario_name not in names:
+            raise ConfigError(f"no scenario named {scenario_name!r} in {path}; "
+                              f"available: {', '.join(names)}")
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path),
                                    child_name=scenario_name, defaults=Scenario())

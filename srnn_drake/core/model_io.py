@@ -47,6 +47,9 @@ def save_model(path: str | os.PathLike, weights: np.ndarray, network: NetworkPar
             np.savez(f, magic=np.array(_MAGIC), format_version=np.array(FORMAT_VERSION),
                      grid_size=np.array(network.grid_size), weights=weights,
                      network=np.array(json.dumps(dataclasses.asdict(network))))
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

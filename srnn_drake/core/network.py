@@ -100,6 +100,8 @@ def plan_from_samples(samples: SegmentSamples, planner: PlannerParams,
     """Reject the other modes and average the rest; returns the plan and the kept mask."""
     _, keep = select_samples(samples.decoded, planner.rejection_angle_deg,
                              planner.rejection_fraction)
-    plan = MentalPlan(positions=average_plan(samples.decoded, keep),
+    positions = average_plan(samples.decoded, keep)
+    positions[0] = samples.decoded[0, 0]  # every sample starts there; avoid rounding
+    plan = MentalPlan(positions=positions,
                       start_time=start_time, step_duration=planner.step_duration)
     return plan, keep

@@ -1,0 +1,96 @@
+"""``srnn-drake bench core``: planning and learning cost of the numpy core.
+
+Timings are medians over repetitions on this machine; they are reports,
+not tests.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+import tracemalloc
+from collections.abc import Callable
+
+import numpy as np
+
+from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
+from srnn_drake.core.srnn import Srnn
+
+GRID_SIZES = (15, 30, 60)
+
+
+def _median_ms(fn: Callable[[], object], repetitions: int) -> float:
+    times = np.empty(repetitions)
+    for i in range(repetitions):
+        tic = time.perf_counter()
+        fn()
+        times[i] = time.perf_counter() - tic
+    return float(1e3 * np.median(times))
+
+
+def collision_experience(steps: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """A mental plan moving 0.6 units straight up, executed until a stop at step 4."""
+    plan = np.column_stack([np.full(steps + 1, 0.3), np.linspace(-0.5, 0.1, steps + 1)])
+    stop = 4
+    executed = plan.copy()
+    executed[stop:] = plan[stop - 1] + 0.5 * (plan[stop] - plan[stop - 1])
+    return plan, executed, stop
+
+
+def bench_grid(n: int, repetitions: int, learner: LearnerParams, seed: int = 0) -> dict:
+    """Plan and learn timings and memory for one grid size."""
+    rng = np.random.default_rng(seed)
+    planner = PlannerParams()
+    network = NetworkParams(grid_size=n)
+    srnn = Srnn(network, planner, learner, [[0.6, 0.6]], rng)
+    weights = srnn.initial_weights()
+    start = np.array([-0.6, -0.6])
+    plan, executed, stop = collision_experience(planner.steps)
+
+    plan_ms = _median_ms(lambda: srnn.plan(weights, start, 0, rng), repetitions)
+    learn_ms = _median_ms(lambda: srnn.learn(plan, executed, rng, stop), repetitions)
+    result = srnn.learn(plan, executed, rng, stop)
+    tracemalloc.start()
+    srnn.plan(weights, start, 0, rng)
+    srnn.learn(plan, executed, rng, stop)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return {
+        "grid_size": n,
+        "neurons": n * n,
+        "plan_ms": plan_ms,
+        "learn_ms": learn_ms,
+        "learn_active_steps": int(np.count_nonzero(result.alpha)),
+        "weight_change_nnz": result.change.nnz,
+        "weights_mb": weights.nbytes / 2 ** 20,
+        "plan_learn_peak_mb": peak / 2 ** 20,
+    }
+
+
+def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES) -> dict:
+    """Benchmark every grid size with the paper learner (R = 20 sampled replays)."""
+    learner = LearnerParams()
+    planner = PlannerParams()
+    return {
+        "machine": {"python": platform.python_version(), "processor": platform.machine()},
+        "repetitions": repetitions,
+        "samples": planner.samples,
+        "steps": planner.steps,
+        "replays": learner.replays,
+        "replay_mode": learner.replay_mode,
+        "grids": [bench_grid(n, repetitions, learner) for n in grid_sizes],
+    }
+
+
+def format_core_table(result: dict) -> str:
+    """A plain-text table of :func:`bench_core`'s result."""
+    head = (f"core benchmark: S={result['samples']} samples, T={result['steps']} steps, "
+            f"R={result['replays']} {result['replay_mode']} replays, "
+            f"median of {result['repetitions']}")
+    rows = [f"{'n':>4} {'K':>6} {'plan_ms':>9} {'learn_ms':>9} {'weights_MB':>11} "
+            f"{'peak_MB':>8}"]
+    for g in result["grids"]:
+        rows.append(f"{g['grid_size']:>4} {g['neurons']:>6} {g['plan_ms']:>9.3f} "
+                    f"{g['learn_ms']:>9.3f} {g['weights_mb']:>11.2f} "
+                    f"{g['plan_learn_peak_mb']:>8.2f}")
+    return "\n".join([head, *rows])

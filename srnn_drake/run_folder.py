@@ -1,0 +1,109 @@
+"""Writing a run folder: summary, scenario, model, logs and figures.
+
+The folder is assembled under a temporary name and renamed at the end, so a
+crashed run never leaves a folder that looks complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.yaml import yaml_dump_typed
+
+from srnn_drake import figures
+from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.model_io import save_model
+from srnn_drake.kinematic.loop import RunResult
+from srnn_drake.scenario import Scenario
+
+
+def _json_default(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def check_output_folder(out: Path) -> None:
+    """Refuse to replace a non-empty folder that is not a previous run folder."""
+    if out.exists() and (not out.is_dir()
+                         or (any(out.iterdir()) and not (out / "summary.json").exists())):
+        raise ConfigError(f"--out {out} exists and is not a run folder; choose another path")
+
+
+def log_arrays(result: RunResult) -> dict[str, np.ndarray]:
+    """Per-segment logs as arrays (``log.npz``)."""
+    records = result.records
+    none = -1
+    return {
+        "start_time": np.array([r.start_time for r in records]),
+        "plan": np.array([r.plan for r in records]),
+        "executed": np.array([r.executed for r in records]),
+        "alpha": np.array([r.alpha for r in records]),
+        "active_via": np.array([r.active_via for r in records]),
+        "stop_step": np.array([none if r.stop_step is None else r.stop_step for r in records]),
+        "stop_time": np.array([np.nan if r.stop_time is None else r.stop_time for r in records]),
+        "collided_obstacle": np.array([none if r.collided_obstacle is None
+                                       else r.collided_obstacle for r in records]),
+        "plan_ms": np.array([r.plan_ms for r in records]),
+        "learn_ms": np.array([r.learn_ms for r in records]),
+        "weight_change_nnz": np.array([r.weight_change_nnz for r in records]),
+        "planning_lead_s": result.planning_leads,
+        "weight_change_incoming_mean": incoming_change(result),
+    }
+
+
+def incoming_change(result: RunResult) -> np.ndarray:
+    """Mean change of each neuron's incoming weights over the run, (K,)."""
+    return (result.weights - result.initial_weights).mean(axis=0)
+
+
+def write_run_folder(result: RunResult, out: Path) -> Path:
+    """Write every output of ``result`` into ``out`` (replacing a previous run)."""
+    out = Path(out)
+    check_output_folder(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    tmp.chmod(0o777 & ~_umask())
+    try:
+        scenario: Scenario = result.scenario
+        (tmp / "summary.json").write_text(
+            json.dumps(result.summary, indent=2, default=_json_default) + "\n")
+        (tmp / "scenario.yaml").write_text(yaml_dump_typed(scenario))
+        save_model(tmp / "model.npz", result.weights, scenario.network)
+        with open(tmp / "log.npz", "wb") as f:
+            np.savez_compressed(f, **log_arrays(result))
+        if scenario.visualization.figures:
+            _write_figures(result, tmp)
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return out
+
+
+def _write_figures(result: RunResult, folder: Path) -> None:
+    scenario = result.scenario
+    via = np.asarray(scenario.via_points, dtype=float)
+    label = ("learning on" if scenario.learner.enabled else "learning off")
+    figures.plot_paths(folder / "paths.png", result.records, via, scenario.obstacles,
+                       f"{result.summary['backend']} backend, seed {scenario.random_seed}, "
+                       f"{label}")
+    figures.plot_dissonance(folder / "dissonance.png", result.records,
+                            scenario.learner.threshold, scenario.planner.step_duration,
+                            "cognitive dissonance")
+    figures.plot_weight_change(folder / "weight_change.png", incoming_change(result),
+                               scenario.network.grid_size, scenario.obstacles,
+                               "mean change of incoming weights")

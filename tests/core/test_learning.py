@@ -1,0 +1,110 @@
+import numpy as np
+import pytest
+
+from srnn_drake.core.grid import StateGrid, recurrent_weights
+from srnn_drake.core.learning import WeightChange, data_step_mask, dissonance, learn
+from srnn_drake.core.params import LearnerParams, NetworkParams
+
+NETWORK = NetworkParams()
+GRID = StateGrid(NETWORK.grid_size)
+
+
+def wall_experience(steps=16):
+    """The plan crosses a wall at y = 0; the execution stops in front of it."""
+    y = np.linspace(-0.6, 0.4, steps + 1)
+    plan = np.column_stack([np.zeros(steps + 1), y])
+    executed = plan.copy()
+    stop = int(np.argmax(y > -0.05))
+    executed[stop:] = [0.0, -0.05]
+    return plan, executed, stop
+
+
+def test_identical_trajectories_change_no_weight():
+    plan, _, _ = wall_experience()
+    for mode in ("sampled", "expected"):
+        result = learn(plan, plan, GRID, NETWORK, LearnerParams(replay_mode=mode),
+                       np.random.default_rng(0))
+        assert not result.learned
+        assert result.change.nnz == 0
+        np.testing.assert_array_equal(result.alpha, 0.0)
+
+
+def test_dissonance_clip_threshold_and_metric():
+    mental = np.zeros((4, 2))
+    executed = np.array([[0, 0], [1.0, 0], [0.1, 0], [0.2, 0]])
+    np.testing.assert_allclose(dissonance(mental, executed, LearnerParams()), [0.3, 0.0, 0.04])
+    l2 = dissonance(mental, executed, LearnerParams(metric="l2"))
+    np.testing.assert_allclose(l2, [0.3, 0.1, 0.2])
+
+
+@pytest.mark.parametrize("mode", ["sampled", "expected"])
+def test_stop_before_wall_inhibits_blocked_neurons_only(mode):
+    plan, executed, stop = wall_experience()
+    weights = recurrent_weights(GRID, NETWORK)
+    before = weights.copy()
+    result = learn(plan, executed, GRID, NETWORK, LearnerParams(replay_mode=mode),
+                   np.random.default_rng(4), stop_step=stop)
+    assert result.learned
+    result.change.apply(weights)
+    change = weights - before
+    incoming = change.sum(axis=0)
+    blocked = np.linalg.norm(GRID.positions - [0.0, 0.3], axis=1) < 0.15
+    assert incoming[blocked].sum() < 0
+    assert incoming[blocked].mean() < incoming[~blocked].mean()
+    # Neurons farther than the 3-sigma truncation from both paths never change.
+    reach = 3 * NETWORK.recurrent_width * GRID.spacing
+    far = np.abs(GRID.positions[:, 0]) > reach
+    assert far.sum() >= 15
+    assert np.all(change[far, :] == 0.0) and np.all(change[:, far] == 0.0)
+
+
+def test_expected_update_is_the_mean_of_sampled_replays():
+    plan, executed, stop = wall_experience()
+    params = LearnerParams(replays=20)
+    expected = learn(plan, executed, GRID, NETWORK,
+                     LearnerParams(replay_mode="expected"), np.random.default_rng(0),
+                     stop).change.dense()
+    rng = np.random.default_rng(1)
+    runs = 300
+    mean = sum(learn(plan, executed, GRID, NETWORK, params, rng, stop).change.dense()
+               for _ in range(runs)) / runs
+    # Compare the per-neuron incoming sums (the sampled noise averages out there).
+    np.testing.assert_allclose(mean.sum(axis=0), expected.sum(axis=0),
+                               atol=0.15 * np.abs(expected.sum(axis=0)).max())
+    assert np.corrcoef(mean.ravel(), expected.ravel())[0, 1] > 0.9
+
+
+def test_eta_scales_the_change_and_disabled_learner_changes_nothing():
+    plan, executed, stop = wall_experience()
+    base = learn(plan, executed, GRID, NETWORK, LearnerParams(replay_mode="expected"),
+                 np.random.default_rng(0), stop).change
+    scaled = learn(plan, executed, GRID, NETWORK,
+                   LearnerParams(replay_mode="expected", eta=10.0),
+                   np.random.default_rng(0), stop).change
+    np.testing.assert_allclose(scaled.dense(), 10.0 * base.dense())
+    off = learn(plan, executed, GRID, NETWORK, LearnerParams(enabled=False),
+                np.random.default_rng(0), stop)
+    assert off.change.nnz == 0 and off.learned
+
+
+def test_data_pairs_after_stop():
+    np.testing.assert_array_equal(data_step_mask(5, 2, "keep"), [1, 1, 1, 1, 1])
+    np.testing.assert_array_equal(data_step_mask(5, 2, "drop"), [1, 1, 0, 0, 0])
+    np.testing.assert_array_equal(data_step_mask(5, 2, "first"), [1, 1, 1, 0, 0])
+    np.testing.assert_array_equal(data_step_mask(5, None, "drop"), [1, 1, 1, 1, 1])
+
+
+def test_weight_change_coalesces_pairs():
+    change = WeightChange.from_pairs(np.array([0, 0, 1, 2]), np.array([1, 1, 2, 0]),
+                                     np.array([0.5, 0.25, 1.0, -1.0]), 3)
+    np.testing.assert_allclose(change.dense(), [[0, 0.75, 0], [0, 0, 1.0], [-1.0, 0, 0]])
+    np.testing.assert_allclose(change.incoming_mean(), [-1 / 3, 0.25, 1 / 3])
+    cancelled = WeightChange.from_pairs(np.array([0, 0]), np.array([1, 1]),
+                                        np.array([1.0, -1.0]), 3)
+    assert cancelled.nnz == 0
+
+
+def test_mismatched_shapes_are_rejected():
+    with pytest.raises(ValueError, match="same shape"):
+        learn(np.zeros((5, 2)), np.zeros((4, 2)), GRID, NETWORK, LearnerParams(),
+              np.random.default_rng(0))

@@ -1,0 +1,69 @@
+import json
+
+import numpy as np
+
+from srnn_drake.core.model_io import load_model, save_model
+from srnn_drake.kinematic.loop import run_kinematic
+from srnn_drake.scenario import load_scenario
+
+WALL = "{obstacles: [{center: [0.6, 0.0], radius: 0.2}]}"
+
+
+def scenario(duration=40.0, text="{}", seed=0):
+    s = load_scenario(scenario_name="e1", scenario_text=text)
+    s.simulation_duration = duration
+    s.random_seed = seed
+    return s
+
+
+def metrics(result):
+    return {k: v for k, v in result.summary.items()
+            if k not in ("wall_time_s", "plan_ms_median", "learn_ms_median")}
+
+
+def test_same_seed_bit_identical_results():
+    a = run_kinematic(scenario())
+    b = run_kinematic(scenario())
+    assert json.dumps(metrics(a)) == json.dumps(metrics(b))
+    np.testing.assert_array_equal(a.weights, b.weights)
+    c = run_kinematic(scenario(seed=1))
+    assert not np.array_equal(a.records[3].plan, c.records[3].plan)
+
+
+def test_loop_runs_segments_and_hits_the_obstacle():
+    result = run_kinematic(scenario(duration=40.0))
+    s = result.summary
+    assert s["segments"] == 50 and s["sim_time_s"] == 40.0
+    assert s["collisions"] >= 1 and s["first_collision_time_s"] > 0
+    assert s["via_points_reached"] >= 1
+    # Planning starts mean + 3 std before the segment end: a few ms, below one step.
+    assert np.all(result.planning_leads < 0.05)
+    for record in result.records[1:]:
+        np.testing.assert_array_equal(record.executed[0], record.plan[0])
+
+
+def test_no_learning_leaves_weights_unchanged_paper_learner_changes_them():
+    off = run_kinematic(scenario(text="{learner: {enabled: false}}"))
+    np.testing.assert_array_equal(off.weights, off.initial_weights)
+    assert off.summary["learning_segments"] >= 1  # dissonance still measured
+    on = run_kinematic(scenario())
+    changed = on.weights - on.initial_weights
+    assert np.any(changed != 0)
+    # Learning only touches the obstacle's side of the workspace.
+    incoming = np.abs(changed).sum(axis=0).reshape(15, 15)
+    assert incoming[:, :4].sum() < 0.05 * incoming.sum()
+
+
+def test_saved_model_continues_the_run(tmp_path):
+    first = run_kinematic(scenario(duration=16.0))
+    path = save_model(tmp_path / "model.npz", first.weights, first.scenario.network)
+    np.testing.assert_array_equal(load_model(path, 15).weights, first.weights)
+    follow = scenario(duration=8.0, text=f"{{initial_model: {path}}}")
+    second = run_kinematic(follow)
+    np.testing.assert_array_equal(second.initial_weights, first.weights)
+
+
+def test_the_paper_learner_does_not_adapt_on_e1():
+    """The rule as written (DESIGN §2, "Known trouble"): collisions go on."""
+    result = run_kinematic(scenario(duration=120.0))
+    assert result.summary["collisions"] > 20

@@ -1,0 +1,59 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from srnn_drake.cli import main
+
+FILES = {"summary.json", "scenario.yaml", "model.npz", "log.npz", "paths.png",
+         "dissonance.png", "weight_change.png"}
+KEYS = {"collisions", "learning_segments", "first_collision_time_s", "adaptation_time_s",
+        "planned_hits_after_adaptation", "via_points_reached", "throughput_per_min",
+        "detours", "segments", "sim_time_s", "wall_time_s"}
+
+
+def test_run_kinematic_writes_a_run_folder(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", "--backend", "kinematic", "--seed", "2", "--duration", "16",
+                 "--quiet", "--out", str(out)])
+    assert code == 0
+    assert FILES <= {p.name for p in out.iterdir()}
+    summary = json.loads((out / "summary.json").read_text())
+    assert KEYS <= summary.keys()
+    assert summary["segments"] == 20 and summary["random_seed"] == 2
+    log = np.load(out / "log.npz")
+    assert log["plan"].shape == (20, 17, 2) and log["alpha"].shape == (20, 16)
+    assert str(out / "summary.json") in capsys.readouterr().out
+    # Running again replaces the previous run folder.
+    assert main(["run", "--duration", "8", "--quiet", "--no-learning", "--out", str(out)]) == 0
+    assert json.loads((out / "summary.json").read_text())["segments"] == 10
+
+
+def test_bad_input_exits_2_on_one_line_and_writes_nothing(tmp_path):
+    out = tmp_path / "bad"
+    result = subprocess.run(
+        [sys.executable, "-m", "srnn_drake", "run", "--scenario-text",
+         "{learner: {replays: 0}}", "--out", str(out)], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == [
+        "srnn-drake: error: learner.replays must be an integer >= 1, got 0"]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert main(["run", "--model", str(tmp_path / "missing.npz"), "--duration", "1",
+                 "--out", str(out)]) == 2
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_refuses_to_replace_a_folder_that_is_not_a_run(tmp_path):
+    (tmp_path / "keep.txt").write_text("precious")
+    assert main(["run", "--duration", "1", "--quiet", "--out", str(tmp_path)]) == 2
+    assert (tmp_path / "keep.txt").read_text() == "precious"
+
+
+def test_bench_core_json(capsys):
+    assert main(["bench", "core", "--json", "--repetitions", "2"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert [g["grid_size"] for g in result["grids"]] == [15, 30, 60]
+    for grid in result["grids"]:
+        assert grid["plan_ms"] > 0 and grid["learn_ms"] > 0 and grid["learn_active_steps"] > 0
+    assert result["grids"][0]["weights_mb"] < result["grids"][2]["weights_mb"]
