@@ -34,11 +34,12 @@ def test_bad_input_exits_2_on_one_line_and_writes_nothing(tmp_path):
     out = tmp_path / "bad"
     result = subprocess.run(
         [sys.executable, "-m", "srnn_drake", "run", "--scenario-text",
-         "{learner: {replays: 0}}", "--out", str(out)], capture_output=True, text=True)
+         "{learner: {replays: 0}}", "--out", str(out)],
+        capture_output=True, text=True, cwd=tmp_path)  # cwd: import the installed package
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
         "srnn-drake: error: learner.replays must be an integer >= 1, got 0"]
-    assert not out.exists() and list(tmp_path.iterdir()) == []
+    assert not out.exists()
     assert main(["run", "--model", str(tmp_path / "missing.npz"), "--duration", "1",
                  "--out", str(out)]) == 2
     assert not out.exists() and list(tmp_path.iterdir()) == []
