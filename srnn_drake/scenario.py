@@ -16,7 +16,7 @@ from pydrake.common.yaml import yaml_load_file, yaml_load_typed
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
-from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
+from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams, SafetyParams
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 
@@ -71,6 +71,7 @@ class Scenario:
     network: NetworkParams = dc.field(default_factory=NetworkParams)
     planner: PlannerParams = dc.field(default_factory=PlannerParams)
     learner: LearnerParams = dc.field(default_factory=LearnerParams)
+    safety: SafetyParams = dc.field(default_factory=SafetyParams)
     kinematic: KinematicConfig = dc.field(default_factory=KinematicConfig)
     # A saved model (.npz) to start from instead of the initial weights.
     initial_model: Optional[str] = None
@@ -107,6 +108,7 @@ class Scenario:
         self.network.validate()
         self.planner.validate()
         self.learner.validate()
+        self.safety.validate()
 
 
 def default_scenario_file() -> Path:

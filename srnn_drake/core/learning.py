@@ -89,13 +89,20 @@ def dissonance(mental: np.ndarray, executed: np.ndarray, params: LearnerParams) 
     """Gated dissonance alpha_t for steps t = 1..T, shape (T,).
 
     The distance between the plan and the execution at each step (squared
-    L2 or L2, normalized units), clipped to [0, alpha_max], zero below the
-    threshold.
+    L2 or L2, normalized units), clipped to [0, alpha_max]. Per-step gating
+    zeroes every step below the threshold; segment-peak gating learns on all
+    diverged steps once the segment's peak passes the threshold.
     """
+    params = params.resolved()
     distance = np.linalg.norm(np.asarray(mental)[1:] - np.asarray(executed)[1:], axis=1)
     raw = distance ** 2 if params.metric == "squared_l2" else distance
     alpha = np.clip(raw, 0.0, params.alpha_max)
-    alpha[alpha < params.threshold] = 0.0
+    if params.gating == "per_step":
+        alpha[alpha < params.threshold] = 0.0
+    elif alpha.max(initial=0.0) < params.threshold:
+        alpha[:] = 0.0
+    else:
+        alpha[distance <= params.divergence_floor] = 0.0
     return alpha
 
 
@@ -127,6 +134,7 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
         The per-step dissonance and the weight change; ``change.apply(w)``
         applies it.
     """
+    params = params.resolved()
     mental = np.asarray(mental, dtype=float)
     executed = np.asarray(executed, dtype=float)
     if mental.shape != executed.shape:

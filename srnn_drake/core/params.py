@@ -3,10 +3,12 @@
 Plain mutable dataclasses with list fields, so that scenario files can hold
 them (Drake's ``yaml_load_typed`` rejects tuples and frozen dataclasses).
 Defaults follow DESIGN §2; ``validate()`` raises ``ConfigError`` naming the
-field and its allowed range.
+field and its allowed range. No ``from __future__ import annotations`` here:
+the YAML loader reads the field types at run time.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Optional
 
 from srnn_drake.core.errors import ConfigError
 
@@ -109,16 +111,30 @@ class PlannerParams:
                f"planner.rejection_fraction must be in (0, 1], got {self.rejection_fraction}")
 
 
+# The learner switches of each preset. "paper" is the rule as the paper
+# states it; "default" is the variant that adapts (docs/learning.md).
+PRESETS: dict[str, dict] = {
+    "paper": dict(eta=1.0, metric="squared_l2", gating="per_step", replay_mode="sampled",
+                  data_after_stop="keep", responsibility_width=0.0, post_stop="hold"),
+    "default": dict(eta=100.0, metric="l2", gating="per_step", replay_mode="expected",
+                    data_after_stop="drop", responsibility_width=1.5, post_stop="hold"),
+}
+GATINGS = ("per_step", "segment_peak")
+POST_STOP = ("hold", "retract")
+
+
 @dataclass
 class LearnerParams:
     """Cognitive dissonance and the replayed contrastive-divergence update.
 
-    The defaults are the rule as the paper states it (the ``paper`` variant):
-    per-step squared-L2 dissonance, clipped and thresholded, R sampled
-    replays, data term from the executed and model term from the mental
-    trajectory, no extra learning-rate scale.
+    ``preset`` fills every switch left unset (null): "paper" is the rule as
+    the paper states it (per-step squared-L2 dissonance, thresholded, R
+    sampled replays, all data pairs, eta = 1), "default" the variant that
+    adapts. Any switch set explicitly overrides the preset.
     """
 
+    # "paper" or "default": where unset switches take their values from.
+    preset: str = "default"
     # False: no weight changes at all (the "without learning" condition).
     enabled: bool = True
     # Mental replays R per experience (>= 1).
@@ -128,38 +144,85 @@ class LearnerParams:
     # Dissonance is clipped to [0, alpha_max] (> 0).
     alpha_max: float = 0.3
     # Learning-rate scale: w += eta * alpha_t * dw (> 0; 1 = the paper).
-    eta: float = 1.0
+    eta: Optional[float] = None
     # Dissonance metric: "squared_l2" (the paper) or "l2".
-    metric: str = "squared_l2"
+    metric: Optional[str] = None
+    # "per_step": alpha_t is zero wherever it is below the threshold (the
+    # paper); "segment_peak": once the segment's peak passes the threshold,
+    # every step diverged by more than divergence_floor learns.
+    gating: Optional[str] = None
+    # Divergence (normalized units) a step needs under segment_peak gating.
+    divergence_floor: float = 0.01
     # "sampled": R fresh spike encodings per experience (the paper);
     # "expected": the R -> infinity limit, R * sum of responsibility products.
-    replay_mode: str = "sampled"
+    replay_mode: Optional[str] = None
     # Spike encoding of trajectories: one "categorical" draw per step (WTA) or
     # independent "poisson" spikes with the responsibilities as rates.
     encoding: str = "categorical"
     # Data (executed) pairs after the safety stop: "keep" all (the paper),
     # "drop" all, or keep only the "first" static pair.
-    data_after_stop: str = "keep"
+    data_after_stop: Optional[str] = None
     # Width of the learning responsibilities in grid spacings; 0 means the
-    # weight-init width (network.recurrent_width).
-    responsibility_width: float = 0.0
+    # weight-init width (network.recurrent_width, the paper).
+    responsibility_width: Optional[float] = None
     # Responsibilities below exp(-truncation^2 / 2) of the peak are dropped
     # (truncation in units of the width), which keeps the update sparse.
     truncation: float = 3.0
 
+    def resolved(self) -> "LearnerParams":
+        """A copy with every unset switch filled from the preset."""
+        if self.preset not in PRESETS:
+            raise ConfigError(f"learner.preset must be one of {list(PRESETS)}, "
+                              f"got {self.preset!r}")
+        preset = PRESETS[self.preset]
+        values = {name: preset[name] for name in preset
+                  if hasattr(self, name) and getattr(self, name) is None}
+        return replace(self, **values)
+
     def validate(self) -> None:
-        _check(int(self.replays) == self.replays and self.replays >= 1,
-               f"learner.replays must be an integer >= 1, got {self.replays}")
-        _check(self.alpha_max > 0, f"learner.alpha_max must be > 0, got {self.alpha_max}")
-        _check(0 < self.threshold <= self.alpha_max,
-               f"learner.threshold must be in (0, alpha_max={self.alpha_max}], "
-               f"got {self.threshold}")
-        _check(self.eta > 0, f"learner.eta must be > 0, got {self.eta}")
-        _check_choice("learner.metric", self.metric, METRICS)
-        _check_choice("learner.replay_mode", self.replay_mode, REPLAY_MODES)
-        _check_choice("learner.encoding", self.encoding, ENCODING_MODES)
-        _check_choice("learner.data_after_stop", self.data_after_stop, DATA_AFTER_STOP)
-        _check(self.responsibility_width >= 0,
-               f"learner.responsibility_width must be >= 0, got {self.responsibility_width}")
-        _check(self.truncation > 0,
-               f"learner.truncation must be > 0, got {self.truncation}")
+        params = self.resolved()
+        _check(int(params.replays) == params.replays and params.replays >= 1,
+               f"learner.replays must be an integer >= 1, got {params.replays}")
+        _check(params.alpha_max > 0, f"learner.alpha_max must be > 0, got {params.alpha_max}")
+        _check(0 < params.threshold <= params.alpha_max,
+               f"learner.threshold must be in (0, alpha_max={params.alpha_max}], "
+               f"got {params.threshold}")
+        _check(params.eta > 0, f"learner.eta must be > 0, got {params.eta}")
+        _check_choice("learner.metric", params.metric, METRICS)
+        _check_choice("learner.gating", params.gating, GATINGS)
+        _check(params.divergence_floor >= 0,
+               f"learner.divergence_floor must be >= 0, got {params.divergence_floor}")
+        _check_choice("learner.replay_mode", params.replay_mode, REPLAY_MODES)
+        _check_choice("learner.encoding", params.encoding, ENCODING_MODES)
+        _check_choice("learner.data_after_stop", params.data_after_stop, DATA_AFTER_STOP)
+        _check(params.responsibility_width >= 0,
+               f"learner.responsibility_width must be >= 0, got {params.responsibility_width}")
+        _check(params.truncation > 0,
+               f"learner.truncation must be > 0, got {params.truncation}")
+
+
+@dataclass
+class SafetyParams:
+    """What the safety controller does after it stops the tool at an obstacle."""
+
+    # "hold" still until the segment ends (the paper), or "retract" back
+    # along the approach path; unset takes the learner preset's choice.
+    post_stop: Optional[str] = None
+    # How far to retract along the approach path (normalized units; 0.167 = 5 cm).
+    retract_distance: float = 0.167
+    # Retract speed (normalized units per second).
+    retract_speed: float = 0.5
+
+    def resolved(self, learner: LearnerParams) -> "SafetyParams":
+        """A copy with ``post_stop`` filled from the learner's preset when unset."""
+        if self.post_stop is not None:
+            return replace(self)
+        return replace(self, post_stop=PRESETS[learner.resolved().preset]["post_stop"])
+
+    def validate(self) -> None:
+        if self.post_stop is not None:
+            _check_choice("safety.post_stop", self.post_stop, POST_STOP)
+        _check(self.retract_distance >= 0,
+               f"safety.retract_distance must be >= 0, got {self.retract_distance}")
+        _check(self.retract_speed > 0,
+               f"safety.retract_speed must be > 0, got {self.retract_speed}")

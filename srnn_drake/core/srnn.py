@@ -33,7 +33,7 @@ class Srnn:
         network.validate()
         planner.validate()
         learner.validate()
-        self.network, self.planner, self.learner = network, planner, learner
+        self.network, self.planner, self.learner = network, planner, learner.resolved()
         self.grid = StateGrid(network.grid_size)
         self.via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
         self.context_positions = [context_positions(v, network, rng) for v in self.via_points]

@@ -57,6 +57,8 @@ def run_kinematic(scenario: Scenario,
     else:
         weights = srnn.initial_weights()
     initial_weights = weights.copy()
+    safety = scenario.safety.resolved(scenario.learner)
+    retract = safety.retract_distance if safety.post_stop == "retract" else 0.0
     step = scenario.planner.step_duration
     segment_duration = scenario.planner.steps * step
     num_segments = int(np.floor(scenario.simulation_duration / segment_duration + 1e-9))
@@ -76,7 +78,8 @@ def run_kinematic(scenario: Scenario,
         active_via = task.active
         execution = execute(plan.positions, position, step, scenario.obstacles,
                             scenario.tool_radius, scenario.kinematic.lag,
-                            scenario.kinematic.noise, rngs["noise"])
+                            scenario.kinematic.noise, rngs["noise"], retract,
+                            safety.retract_speed)
         task, reached_rows = advance(task, execution.executed, srnn.via_points,
                                      scenario.via_tolerance)
         position = execution.executed[-1]

@@ -30,13 +30,16 @@ class Execution:
 
 def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
             obstacles: Sequence[Obstacle], tool_radius: float, lag: float = 0.0,
-            noise: float = 0.0, rng: np.random.Generator | None = None) -> Execution:
+            noise: float = 0.0, rng: np.random.Generator | None = None,
+            retract_distance: float = 0.0, retract_speed: float = 0.5) -> Execution:
     """Move the tool from ``position`` along ``plan`` rows 1..T.
 
     With ``lag`` > 0 the tool follows each row through a first-order lag of
     that time constant; ``noise`` adds i.i.d. Gaussian steps (needs ``rng``).
-    The tool stops for the rest of the segment at the first point where it
-    would enter an obstacle grown by ``tool_radius``.
+    The tool stops at the first point where it would enter an obstacle grown
+    by ``tool_radius``; then it holds there for the rest of the segment, or,
+    with ``retract_distance`` > 0, backs off along its approach path at
+    ``retract_speed`` (units/s) and holds.
     """
     plan = np.asarray(plan, dtype=float)
     executed = np.empty_like(plan)
@@ -53,6 +56,11 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
             s, j = hit
             contact = x + s * (target - x)
             executed[k:] = contact
+            if retract_distance > 0.0:
+                approach = np.vstack([executed[:k], contact])
+                for row in range(k + 1, plan.shape[0]):
+                    back = min(retract_distance, (row - k) * retract_speed * step_duration)
+                    executed[row] = point_back_along(approach, back)
             return Execution(executed, k, (k - 1 + s) * step_duration, j)
         x = target
         executed[k] = x
@@ -67,3 +75,13 @@ def _first_hit(a, b, obstacles, tool_radius):
         if s is not None and (best is None or s < best[0]):
             best = (s, j)
     return best
+
+
+def point_back_along(path: np.ndarray, distance: float) -> np.ndarray:
+    """The point ``distance`` back from the end of the polyline ``path`` (its start at most)."""
+    for a, b in zip(path[-1:0:-1], path[-2::-1]):
+        length = np.linalg.norm(b - a)
+        if distance <= length:
+            return a + (b - a) * (distance / length if length > 0 else 0.0)
+        distance -= length
+    return path[0].copy()

@@ -22,7 +22,7 @@ def wall_experience(steps=16):
 def test_identical_trajectories_change_no_weight():
     plan, _, _ = wall_experience()
     for mode in ("sampled", "expected"):
-        result = learn(plan, plan, GRID, NETWORK, LearnerParams(replay_mode=mode),
+        result = learn(plan, plan, GRID, NETWORK, LearnerParams(preset="paper", replay_mode=mode),
                        np.random.default_rng(0))
         assert not result.learned
         assert result.change.nnz == 0
@@ -32,8 +32,9 @@ def test_identical_trajectories_change_no_weight():
 def test_dissonance_clip_threshold_and_metric():
     mental = np.zeros((4, 2))
     executed = np.array([[0, 0], [1.0, 0], [0.1, 0], [0.2, 0]])
-    np.testing.assert_allclose(dissonance(mental, executed, LearnerParams()), [0.3, 0.0, 0.04])
-    l2 = dissonance(mental, executed, LearnerParams(metric="l2"))
+    np.testing.assert_allclose(dissonance(mental, executed, LearnerParams(preset="paper")),
+                               [0.3, 0.0, 0.04])
+    l2 = dissonance(mental, executed, LearnerParams(preset="paper", metric="l2"))
     np.testing.assert_allclose(l2, [0.3, 0.1, 0.2])
 
 
@@ -42,7 +43,7 @@ def test_stop_before_wall_inhibits_blocked_neurons_only(mode):
     plan, executed, stop = wall_experience()
     weights = recurrent_weights(GRID, NETWORK)
     before = weights.copy()
-    result = learn(plan, executed, GRID, NETWORK, LearnerParams(replay_mode=mode),
+    result = learn(plan, executed, GRID, NETWORK, LearnerParams(preset="paper", replay_mode=mode),
                    np.random.default_rng(4), stop_step=stop)
     assert result.learned
     result.change.apply(weights)
@@ -60,9 +61,9 @@ def test_stop_before_wall_inhibits_blocked_neurons_only(mode):
 
 def test_expected_update_is_the_mean_of_sampled_replays():
     plan, executed, stop = wall_experience()
-    params = LearnerParams(replays=20)
+    params = LearnerParams(preset="paper", replays=20)
     expected = learn(plan, executed, GRID, NETWORK,
-                     LearnerParams(replay_mode="expected"), np.random.default_rng(0),
+                     LearnerParams(preset="paper", replay_mode="expected"), np.random.default_rng(0),
                      stop).change.dense()
     rng = np.random.default_rng(1)
     runs = 300
@@ -76,10 +77,10 @@ def test_expected_update_is_the_mean_of_sampled_replays():
 
 def test_eta_scales_the_change_and_disabled_learner_changes_nothing():
     plan, executed, stop = wall_experience()
-    base = learn(plan, executed, GRID, NETWORK, LearnerParams(replay_mode="expected"),
+    paper = dict(preset="paper", replay_mode="expected")
+    base = learn(plan, executed, GRID, NETWORK, LearnerParams(**paper),
                  np.random.default_rng(0), stop).change
-    scaled = learn(plan, executed, GRID, NETWORK,
-                   LearnerParams(replay_mode="expected", eta=10.0),
+    scaled = learn(plan, executed, GRID, NETWORK, LearnerParams(**paper, eta=10.0),
                    np.random.default_rng(0), stop).change
     np.testing.assert_allclose(scaled.dense(), 10.0 * base.dense())
     off = learn(plan, executed, GRID, NETWORK, LearnerParams(enabled=False),
@@ -108,3 +109,28 @@ def test_mismatched_shapes_are_rejected():
     with pytest.raises(ValueError, match="same shape"):
         learn(np.zeros((5, 2)), np.zeros((4, 2)), GRID, NETWORK, LearnerParams(),
               np.random.default_rng(0))
+
+
+def test_segment_peak_gating_learns_on_every_diverged_step():
+    mental = np.zeros((5, 2))
+    executed = np.array([[0, 0], [0.005, 0], [0.05, 0], [0.1, 0], [0.3, 0]])
+    per_step = dissonance(mental, executed, LearnerParams(preset="paper"))
+    np.testing.assert_allclose(per_step, [0, 0, 0, 0.09])
+    peak = dissonance(mental, executed, LearnerParams(preset="paper", gating="segment_peak"))
+    np.testing.assert_allclose(peak, [0, 0.0025, 0.01, 0.09])
+    quiet = executed.copy()
+    quiet[4] = [0.1, 0]
+    assert not dissonance(mental, quiet, LearnerParams(preset="paper", gating="segment_peak")).any()
+
+
+def test_presets_fill_unset_switches_and_explicit_values_win():
+    paper = LearnerParams(preset="paper").resolved()
+    assert (paper.eta, paper.metric, paper.replay_mode, paper.data_after_stop,
+            paper.gating, paper.responsibility_width) == (
+        1.0, "squared_l2", "sampled", "keep", "per_step", 0.0)
+    default = LearnerParams().resolved()
+    assert default.preset == "default" and default.eta > 1 and default.replay_mode == "expected"
+    mixed = LearnerParams(preset="paper", eta=5.0).resolved()
+    assert mixed.eta == 5.0 and mixed.metric == "squared_l2"
+    with pytest.raises(ValueError, match="learner.preset"):
+        LearnerParams(preset="best").validate()

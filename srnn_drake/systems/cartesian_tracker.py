@@ -1,0 +1,246 @@
+"""CartesianTracker: a mental plan (normalized tool path) -> desired joint state.
+
+When a new plan arrives, an event solves damped least-squares IK for every
+plan row (tool position in the workspace plane, tool orientation held) and
+stores a C2 cubic joint trajectory in the Context.  The 1 kHz output ports
+only evaluate that stored polynomial: no IK runs per millisecond.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+from pydrake.trajectories import PiecewisePolynomial
+
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.workspace import Workspace
+from srnn_drake.systems.ik import ToolIk
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True)
+class JointSegment:
+    """A joint trajectory q(t) valid on [start, end]; held at q(end) after."""
+
+    trajectory: PiecewisePolynomial
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
+class TrackerMemory:
+    """The tracker's abstract state.  Immutable: events build a new one.
+
+    Because nothing ever mutates it, copying is sharing (``__deepcopy__``
+    returns self); this keeps the per-update State copy of the periodic event
+    cheap.  Exactly one of ``hold_q`` and ``segments`` is in use: holding
+    (after a stop, or before the first plan) or following segments.
+    """
+
+    hold_q: np.ndarray | None
+    segments: tuple[JointSegment, ...]
+    stopped: bool
+    plan_key: tuple | None
+    ik_max_error: float = 0.0  # largest IK position error of the last plan (m)
+
+    def __deepcopy__(self, memo: dict) -> TrackerMemory:
+        return self
+
+    def __copy__(self) -> TrackerMemory:
+        return self
+
+
+def plan_key(plan: MentalPlan) -> tuple:
+    """Content key of a plan, used to notice that a new one has arrived."""
+    return (float(plan.start_time), float(plan.step_duration),
+            plan.positions.tobytes())
+
+
+class CartesianTracker(LeafSystem):
+    """Follows mental plans in the workspace plane with the tool tip.
+
+    .. pydrake_system::
+
+        name: CartesianTracker
+        input_ports:
+        - mental_plan
+        - stop
+        - measured_state
+        output_ports:
+        - desired_state
+        - desired_acceleration
+
+    - ``mental_plan`` (abstract, MentalPlan): rows in normalized units, row k
+      due at ``start_time + k * step_duration``.  A plan is taken up by the
+      periodic update after it appears (within ``update_period``); execution
+      starts at ``max(now, start_time)`` from the current desired state, so a
+      plan should arrive at least one period before its start time.
+    - ``stop`` (1): > 0.5 means stop.  The outputs react in the same step
+      (desired = measured position, zero velocity); the next update latches
+      the measured position, which is then held until a *new* plan arrives
+      after the stop has cleared.
+    - ``measured_state`` (2n): the arm's [q; v].
+    - ``desired_state`` (2n): [q_d; v_d] for the InverseDynamicsController.
+    - ``desired_acceleration`` (n): the feed-forward acceleration.
+
+    The joint trajectory of a plan is a cubic spline with continuous second
+    derivatives through the IK solutions of the rows, starting from the
+    current desired position and velocity (C1 across plans), ending with the
+    velocity of its last interval; after its end it holds the last position.
+    """
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame,
+                 workspace: Workspace, q_nominal: np.ndarray, *,
+                 update_period: float = 0.002,
+                 ik_damping: float = 1e-3) -> None:
+        super().__init__()
+        n = plant.num_positions()
+        self._n = n
+        self._workspace = workspace
+        self._update_period = update_period
+        self._ik = ToolIk(plant, tool_frame, workspace.tool_rotation(), q_nominal,
+                          damping=ik_damping)
+        self._mental_plan = self.DeclareAbstractInputPort(
+            "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
+        self._stop = self.DeclareVectorInputPort("stop", 1)
+        self._measured = self.DeclareVectorInputPort("measured_state", 2 * n)
+        initial = TrackerMemory(hold_q=_frozen(q_nominal), segments=(),
+                                stopped=False, plan_key=None)
+        self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(update_period, 0.0, self._Update)
+        self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
+        prereqs = {self.time_ticket(), self.abstract_state_ticket(self._memory),
+                   self._stop.ticket(), self._measured.ticket()}
+        self._desired_state = self.DeclareVectorOutputPort(
+            "desired_state", 2 * n, self.CalcDesiredState, prerequisites_of_calc=prereqs)
+        self._desired_acceleration = self.DeclareVectorOutputPort(
+            "desired_acceleration", n, self.CalcDesiredAcceleration,
+            prerequisites_of_calc=prereqs)
+
+    # ------------------------------------------------------------ accessors
+    @property
+    def ik(self) -> ToolIk:
+        """The IK solver (shared with callers that need a start pose)."""
+        return self._ik
+
+    def get_memory(self, context: Context) -> TrackerMemory:
+        """The tracker's abstract state in ``context`` (read-only)."""
+        return context.get_abstract_state(self._memory).get_value()
+
+    # --------------------------------------------------------------- events
+    def _Initialize(self, context: Context, state: State) -> None:
+        q = self._measured.Eval(context)[:self._n]
+        state.get_mutable_abstract_state(self._memory).set_value(
+            TrackerMemory(hold_q=_frozen(q), segments=(), stopped=False, plan_key=None))
+
+    def _Update(self, context: Context, state: State) -> None:
+        memory = context.get_abstract_state(self._memory).get_value()
+        t = context.get_time()
+        stop = self._stop.Eval(context)[0] > 0.5
+        if stop:
+            if not memory.stopped:
+                q = self._measured.Eval(context)[:self._n]
+                self._Set(state, TrackerMemory(hold_q=_frozen(q), segments=(),
+                                               stopped=True, plan_key=memory.plan_key,
+                                               ik_max_error=memory.ik_max_error))
+            return
+        if memory.stopped:
+            memory = TrackerMemory(hold_q=memory.hold_q, segments=(), stopped=False,
+                                   plan_key=memory.plan_key,
+                                   ik_max_error=memory.ik_max_error)
+            self._Set(state, memory)
+        if not self._mental_plan.HasValue(context):
+            return
+        plan = self._mental_plan.Eval(context)
+        key = plan_key(plan)
+        if key == memory.plan_key:
+            return
+        self._Set(state, self._StartPlan(memory, plan, key, t))
+
+    def _Set(self, state: State, memory: TrackerMemory) -> None:
+        state.get_mutable_abstract_state(self._memory).set_value(memory)
+
+    def _StartPlan(self, memory: TrackerMemory, plan: MentalPlan, key: tuple,
+                   t: float) -> TrackerMemory:
+        dt = plan.step_duration
+        t0 = max(t, plan.start_time)
+        if memory.hold_q is not None:
+            q0, v0 = np.array(memory.hold_q), np.zeros(self._n)
+        else:
+            q0, v0, _ = self._Evaluate(memory.segments, t0)
+        times = plan.times()
+        rows = [k for k in range(1, len(times)) if times[k] > t0 + 0.2 * dt]
+        if not rows:
+            # The whole plan lies in the past: go to its last row in one step.
+            rows, times = [len(times) - 1], times.copy()
+            times[-1] = t0 + dt
+        points_W = self._workspace.to_world(plan.positions[rows])
+        knots = [q0]
+        worst = 0.0
+        q = q0
+        for p_W in points_W:
+            result = self._ik.solve(p_W, q)
+            q = result.q
+            worst = max(worst, result.position_error)
+            knots.append(q)
+        t_knots = np.concatenate([[t0], times[rows]])
+        Q = np.column_stack(knots)
+        if Q.shape[1] >= 3:
+            v_end = (Q[:, -1] - Q[:, -2]) / (t_knots[-1] - t_knots[-2])
+        else:
+            v_end = np.zeros(self._n)
+        trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+            t_knots, Q, v0, v_end)
+        segment = JointSegment(trajectory, float(t_knots[0]), float(t_knots[-1]))
+        # Keep the segment still running until t0 (a plan that starts later).
+        earlier = tuple(s for s in memory.segments if s.start < t0)[-1:]
+        return TrackerMemory(hold_q=None, segments=earlier + (segment,), stopped=False,
+                             plan_key=key, ik_max_error=worst)
+
+    # ------------------------------------------------------------- outputs
+    def _Evaluate(self, segments: tuple[JointSegment, ...], t: float):
+        seg = segments[0]
+        for s in segments[1:]:
+            if t >= s.start:
+                seg = s
+        traj = seg.trajectory
+        if t >= seg.end:
+            return traj.value(seg.end)[:, 0], np.zeros(self._n), np.zeros(self._n)
+        if t < seg.start:
+            t = seg.start
+        return (traj.value(t)[:, 0], traj.EvalDerivative(t, 1)[:, 0],
+                traj.EvalDerivative(t, 2)[:, 0])
+
+    def _Holding(self, context: Context, memory: TrackerMemory) -> np.ndarray | None:
+        """The position to hold now, or None when following a segment."""
+        if self._stop.Eval(context)[0] > 0.5 and not memory.stopped:
+            return self._measured.Eval(context)[:self._n]
+        return memory.hold_q
+
+    def CalcDesiredState(self, context: Context, output: BasicVector) -> None:
+        memory = context.get_abstract_state(self._memory).get_value()
+        hold = self._Holding(context, memory)
+        if hold is not None:
+            output.SetFromVector(np.concatenate([hold, np.zeros(self._n)]))
+            return
+        q, v, _ = self._Evaluate(memory.segments, context.get_time())
+        output.SetFromVector(np.concatenate([q, v]))
+
+    def CalcDesiredAcceleration(self, context: Context, output: BasicVector) -> None:
+        memory = context.get_abstract_state(self._memory).get_value()
+        if self._Holding(context, memory) is not None:
+            output.SetFromVector(np.zeros(self._n))
+            return
+        _, _, a = self._Evaluate(memory.segments, context.get_time())
+        output.SetFromVector(a)

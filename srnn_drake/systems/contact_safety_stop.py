@@ -1,0 +1,128 @@
+"""ContactSafetyStop: latch a stop when the arm comes within a margin of an obstacle.
+
+It knows the obstacles only as SceneGraph collision geometry (their ids); the
+planner never sees them.  The check is a periodic discrete update (100-1000
+Hz) on the SceneGraph query object; the results are discrete state exposed
+through state output ports, so reading them costs no Python.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import GeometryId, QueryObject
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from srnn_drake.core.workspace import Workspace
+
+
+class ContactSafetyStop(LeafSystem):
+    """Latches ``stop`` when any non-obstacle geometry nears an obstacle.
+
+    .. pydrake_system::
+
+        name: ContactSafetyStop
+        input_ports:
+        - query_object
+        - reset
+        output_ports:
+        - stop
+        - stop_time
+        - contact_point_W
+        - contact_point
+        - distance
+
+    - ``query_object``: SceneGraph's query output.
+    - ``reset`` (1, optional): a segment counter.  Whenever its value differs
+      from the one seen at the previous check, the latch clears (the segment
+      has started).  Unconnected means never reset.
+    - ``stop`` (1): 1 after the latch, else 0.
+    - ``stop_time`` (1): time of the latch (NaN when not stopped).
+    - ``contact_point_W`` (3) / ``contact_point`` (2, normalized units, NaN
+      without a workspace): the obstacle-side closest point at the latch.
+    - ``distance`` (1): smallest signed distance (m) from any robot geometry
+      to any obstacle at the last check, capped at ``margin + 0.05``.
+
+    Latch rule: stop when the distance d < threshold.  The threshold is
+    ``margin``, except right after a reset while the arm still lies inside
+    the margin (it was stopped there): then it is ``d_reset - rearm_slack``,
+    so the arm may move away from the obstacle (or along it without
+    approaching) and only a further approach stops it again.  Once d exceeds
+    the margin the threshold returns to the margin.
+    """
+
+    def __init__(self, obstacle_ids: Iterable[GeometryId], *, margin: float = 0.01,
+                 period: float = 0.002, rearm_slack: float = 0.001,
+                 workspace: Workspace | None = None) -> None:
+        super().__init__()
+        self._obstacles = frozenset(obstacle_ids)
+        self._margin = float(margin)
+        self._query_distance = float(margin) + 0.05
+        self._rearm_slack = float(rearm_slack)
+        self._workspace = workspace
+        self._query = self.DeclareAbstractInputPort(
+            "query_object", AbstractValue.Make(QueryObject()))
+        self._reset = self.DeclareVectorInputPort("reset", 1)
+        self._stop = self.DeclareDiscreteState(1)
+        self._stop_time = self.DeclareDiscreteState([np.nan])
+        self._point_W = self.DeclareDiscreteState(np.full(3, np.nan))
+        self._point = self.DeclareDiscreteState(np.full(2, np.nan))
+        self._distance = self.DeclareDiscreteState([self._query_distance])
+        # [last reset value seen, current threshold]
+        self._internal = self.DeclareDiscreteState([np.nan, self._margin])
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Update)
+        self.DeclareForcedDiscreteUpdateEvent(self._Update)
+        self.DeclareStateOutputPort("stop", self._stop)
+        self.DeclareStateOutputPort("stop_time", self._stop_time)
+        self.DeclareStateOutputPort("contact_point_W", self._point_W)
+        self.DeclareStateOutputPort("contact_point", self._point)
+        self.DeclareStateOutputPort("distance", self._distance)
+
+    @property
+    def margin(self) -> float:
+        """Stop distance (m)."""
+        return self._margin
+
+    def _Closest(self, query: QueryObject) -> tuple[float, np.ndarray]:
+        """Smallest robot-obstacle signed distance and the obstacle-side point."""
+        best, point = self._query_distance, np.full(3, np.nan)
+        obstacles = self._obstacles
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(
+                max_distance=self._query_distance):
+            a_is, b_is = pair.id_A in obstacles, pair.id_B in obstacles
+            if a_is == b_is or pair.distance >= best:
+                continue
+            best = pair.distance
+            if a_is:
+                point = query.GetPoseInWorld(pair.id_A) @ pair.p_ACa
+            else:
+                point = query.GetPoseInWorld(pair.id_B) @ pair.p_BCb
+        return best, point
+
+    def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        stop = context.get_discrete_state(self._stop).GetAtIndex(0) > 0.5
+        last_reset, threshold = context.get_discrete_state(self._internal).value()
+        reset_value = (self._reset.Eval(context)[0] if self._reset.HasValue(context)
+                       else last_reset)
+        distance, point = self._Closest(self._query.Eval(context))
+        reset = not (reset_value == last_reset
+                     or (np.isnan(reset_value) and np.isnan(last_reset)))
+        if reset:
+            stop = False
+            discrete_state.set_value(self._stop, [0.0])
+            discrete_state.set_value(self._stop_time, [np.nan])
+            discrete_state.set_value(self._point_W, np.full(3, np.nan))
+            discrete_state.set_value(self._point, np.full(2, np.nan))
+            threshold = min(self._margin, distance - self._rearm_slack)
+        if distance >= self._margin:
+            threshold = self._margin
+        if not stop and distance < threshold:
+            discrete_state.set_value(self._stop, [1.0])
+            discrete_state.set_value(self._stop_time, [context.get_time()])
+            discrete_state.set_value(self._point_W, point)
+            if self._workspace is not None:
+                discrete_state.set_value(self._point, self._workspace.to_normalized(point))
+        discrete_state.set_value(self._distance, [distance])
+        discrete_state.set_value(self._internal, [reset_value, threshold])

@@ -1,0 +1,131 @@
+"""Damped least-squares inverse kinematics of the tool tip, tool axis held.
+
+Used by the CartesianTracker (once per mental plan, never per millisecond) and
+by the station to find its start pose.  Each solve iterates a damped
+least-squares (Levenberg-style) step on the 5-D error (tip position, tool
+axis direction) of the tool frame
+to convergence, with a null-space pull towards a nominal configuration.  The
+null-space term makes the solution a function of the target alone (not of the
+seed history), so repeated laps produce the same joint paths.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame, JacobianWrtVariable
+
+
+@dataclass
+class IkResult:
+    """Outcome of one IK solve."""
+
+    q: np.ndarray
+    position_error: float  # |p_target - p_tool| (m)
+    orientation_error: float  # angle between tool axis and target axis (rad)
+    iterations: int
+    converged: bool
+
+
+class ToolIk:
+    """Damped least-squares IK for a frame of a (control) plant.
+
+    The object owns a scratch plant Context used only inside ``solve`` (a
+    work buffer, not state: every solve starts by writing the positions).
+    """
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame,
+                 R_WT: np.ndarray, q_nominal: np.ndarray, *,
+                 damping: float = 1e-3, nullspace_gain: float = 0.8,
+                 orientation_weight: float = 0.3, limit_margin: float = 0.0,
+                 max_step: float = 0.2,
+                 nullspace_weights: np.ndarray | None = None) -> None:
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._frame = tool_frame
+        self._world = plant.world_frame()
+        self._R_WT = RotationMatrix(np.asarray(R_WT, dtype=float))
+        self._q_nominal = np.asarray(q_nominal, dtype=float).copy()
+        self._damping2 = damping * damping
+        self._k_null = nullspace_gain * (np.ones(plant.num_positions())
+                                         if nullspace_weights is None
+                                         else np.asarray(nullspace_weights, float))
+        self._w_rot = orientation_weight
+        self._lower = plant.GetPositionLowerLimits() + limit_margin
+        self._upper = plant.GetPositionUpperLimits() - limit_margin
+        self._max_step = max_step
+        self._eye5 = np.eye(5)
+        self._eye7 = np.eye(plant.num_positions())
+
+    @property
+    def q_nominal(self) -> np.ndarray:
+        """The configuration the null-space term pulls towards."""
+        return self._q_nominal.copy()
+
+    def set_nominal(self, q_nominal: np.ndarray) -> None:
+        """Changes the null-space target (used once, after finding it)."""
+        self._q_nominal = np.asarray(q_nominal, dtype=float).copy()
+
+    def tool_pose(self, q: np.ndarray) -> RigidTransform:
+        """X_WT of the tool frame at positions q."""
+        self._plant.SetPositions(self._context, q)
+        return self._frame.CalcPoseInWorld(self._context)
+
+    def solve(self, p_W: np.ndarray, q_seed: np.ndarray, *,
+              position_tolerance: float = 1e-7,
+              orientation_tolerance: float = 1e-6,
+              nullspace_tolerance: float = 1e-5,
+              max_iterations: int = 100) -> IkResult:
+        """Joint positions putting the tool tip at ``p_W``, tool axis held.
+
+        The task is 5-D: the tip position (3) and the direction of the tool
+        z axis (2).  Roll about the tool's own axis is left free (the stick
+        is rotationally symmetric) and goes to the null space with the rest
+        of the redundancy; without that freedom the wrist has to wind q5/q7
+        far round to keep the roll and the solution branch-hops.
+        """
+        p_W = np.asarray(p_W, dtype=float)
+        q = np.clip(np.asarray(q_seed, dtype=float).copy(), self._lower, self._upper)
+        z_goal = self._R_WT.matrix()[:, 2]
+        e = np.zeros(5)
+        J = np.zeros((5, self._eye7.shape[0]))
+        plant, ctx, frame, world = self._plant, self._context, self._frame, self._world
+        it = 0
+        pos_err = rot_err = np.inf
+        for it in range(1, max_iterations + 1):
+            plant.SetPositions(ctx, q)
+            X = frame.CalcPoseInWorld(ctx)
+            R = X.rotation().matrix()
+            e[2:] = p_W - X.translation()
+            axis_err = np.cross(R[:, 2], z_goal)  # rotation taking z to z_goal
+            pos_err = float(np.linalg.norm(e[2:]))
+            rot_err = float(np.arcsin(min(1.0, np.linalg.norm(axis_err))))
+            if R[:, 2] @ z_goal < 0:
+                rot_err = np.pi - rot_err
+                axis_err = R[:, 0]  # pointing backwards: turn about any normal
+            Js = plant.CalcJacobianSpatialVelocity(
+                ctx, JacobianWrtVariable.kQDot, frame, np.zeros(3), world, world)
+            # Angular rows perpendicular to the tool axis (2), weighted.
+            J[:2] = self._w_rot * (R[:, :2].T @ Js[:3])
+            e[:2] = self._w_rot * (R[:, :2].T @ axis_err)
+            J[2:] = Js[3:]
+            JJt = J @ J.T
+            JT_inv = J.T @ np.linalg.inv(JJt + self._damping2 * self._eye5)
+            # Exact null-space projection (undamped pseudo-inverse), so the
+            # centring pull never leaks into the task.
+            dq_null = self._k_null * (self._q_nominal - q)
+            dq_null -= J.T @ np.linalg.solve(JJt, J @ dq_null)
+            if (pos_err < position_tolerance and rot_err < orientation_tolerance
+                    and np.max(np.abs(dq_null)) < nullspace_tolerance):
+                break
+            dq = JT_inv @ e + dq_null
+            step = np.max(np.abs(dq))
+            if step > self._max_step:
+                dq *= self._max_step / step
+            q = np.clip(q + dq, self._lower, self._upper)
+        converged = pos_err < max(position_tolerance, 1e-6) and rot_err < 1e-4
+        return IkResult(q=q, position_error=pos_err, orientation_error=rot_err,
+                        iterations=it, converged=bool(converged))

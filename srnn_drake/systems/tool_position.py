@@ -1,0 +1,57 @@
+"""ToolPosition: the tool tip in the workspace plane, from the arm's state."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from srnn_drake.core.workspace import Workspace
+
+
+class ToolPosition(LeafSystem):
+    """Forward kinematics of the tool tip, in metres and in normalized units.
+
+    .. pydrake_system::
+
+        name: ToolPosition
+        input_ports:
+        - arm_state
+        output_ports:
+        - tool_position
+        - tool_position_W
+
+    ``tool_position`` (2) is the tip projected into the workspace plane in
+    normalized units (what the learner and the task see); ``tool_position_W``
+    (3) is the tip in the world frame (m).  Both are computed only when
+    pulled (loggers, the learner), never per step unless someone asks.
+    """
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame,
+                 workspace: Workspace) -> None:
+        super().__init__()
+        self._plant = plant
+        # Scratch context for kinematics: overwritten before every use.
+        self._plant_context = plant.CreateDefaultContext()
+        self._frame = tool_frame
+        self._workspace = workspace
+        n = plant.num_positions()
+        self._n = n
+        self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * n)
+        prereqs = {self._arm_state.ticket()}
+        self.DeclareVectorOutputPort("tool_position", 2, self.CalcToolPosition,
+                                     prerequisites_of_calc=prereqs)
+        self.DeclareVectorOutputPort("tool_position_W", 3, self.CalcToolPositionW,
+                                     prerequisites_of_calc=prereqs)
+
+    def _TipW(self, context: Context) -> np.ndarray:
+        self._plant.SetPositions(self._plant_context,
+                                 self._arm_state.Eval(context)[:self._n])
+        return self._frame.CalcPoseInWorld(self._plant_context).translation()
+
+    def CalcToolPosition(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._workspace.to_normalized(self._TipW(context)))
+
+    def CalcToolPositionW(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._TipW(context))
