@@ -25,3 +25,32 @@ e1_no_learning:
 smoke:
   <<: *e1
   simulation_duration: 8.0
+
+# Other layouts for the learning study (docs/learning.md); same parameters.
+# A smaller obstacle on the top edge, the loop run the other way round.
+layout_top_small:
+  <<: *e1
+  via_points: [[0.6, 0.6], [-0.6, 0.6], [-0.6, -0.6], [0.6, -0.6]]
+  obstacles:
+    - {center: [0.0, 0.6], radius: 0.15}
+
+# Three via points (a triangle); a large obstacle on its long edge.
+layout_triangle:
+  <<: *e1
+  via_points: [[-0.7, -0.6], [0.7, -0.6], [0.0, 0.7]]
+  obstacles:
+    - {center: [0.0, -0.6], radius: 0.22}
+
+# Five via points (a pentagon); an obstacle on one edge.
+layout_pentagon:
+  <<: *e1
+  via_points: [[0.0, 0.75], [-0.71, 0.23], [-0.44, -0.61], [0.44, -0.61], [0.71, 0.23]]
+  obstacles:
+    - {center: [-0.575, -0.19], radius: 0.17}
+
+# Two obstacles on opposite edges of the E1 square.
+layout_two_obstacles:
+  <<: *e1
+  obstacles:
+    - {center: [0.6, 0.0], radius: 0.2}
+    - {center: [-0.6, 0.0], radius: 0.18}

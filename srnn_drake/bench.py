@@ -37,22 +37,29 @@ def collision_experience(steps: int) -> tuple[np.ndarray, np.ndarray, int]:
     return plan, executed, stop
 
 
-def bench_grid(n: int, repetitions: int, learner: LearnerParams, seed: int = 0) -> dict:
-    """Plan and learn timings and memory for one grid size."""
+def bench_grid(n: int, repetitions: int, seed: int = 0) -> dict:
+    """Plan and learn timings and memory for one grid size.
+
+    ``learn_ms`` is the paper's learner (R = 20 sampled replays);
+    ``learn_default_ms`` the default preset (expected update).
+    """
     rng = np.random.default_rng(seed)
     planner = PlannerParams()
     network = NetworkParams(grid_size=n)
-    srnn = Srnn(network, planner, learner, [[0.6, 0.6]], rng)
+    srnn = Srnn(network, planner, LearnerParams(preset="paper"), [[0.6, 0.6]], rng)
+    default = Srnn(network, planner, LearnerParams(preset="default"), [[0.6, 0.6]], rng)
     weights = srnn.initial_weights()
     start = np.array([-0.6, -0.6])
     plan, executed, stop = collision_experience(planner.steps)
 
     plan_ms = _median_ms(lambda: srnn.plan(weights, start, 0, rng), repetitions)
     learn_ms = _median_ms(lambda: srnn.learn(plan, executed, rng, stop), repetitions)
+    learn_default_ms = _median_ms(lambda: default.learn(plan, executed, rng, stop), repetitions)
     result = srnn.learn(plan, executed, rng, stop)
     tracemalloc.start()
     srnn.plan(weights, start, 0, rng)
     srnn.learn(plan, executed, rng, stop)
+    default.learn(plan, executed, rng, stop)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     return {
@@ -60,37 +67,39 @@ def bench_grid(n: int, repetitions: int, learner: LearnerParams, seed: int = 0) 
         "neurons": n * n,
         "plan_ms": plan_ms,
         "learn_ms": learn_ms,
+        "learn_default_ms": learn_default_ms,
         "learn_active_steps": int(np.count_nonzero(result.alpha)),
         "weight_change_nnz": result.change.nnz,
+        "weight_change_nnz_default": default.learn(plan, executed, rng, stop).change.nnz,
         "weights_mb": weights.nbytes / 2 ** 20,
         "plan_learn_peak_mb": peak / 2 ** 20,
     }
 
 
 def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES) -> dict:
-    """Benchmark every grid size with the paper learner (R = 20 sampled replays)."""
-    learner = LearnerParams()
+    """Benchmark every grid size."""
     planner = PlannerParams()
     return {
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
         "repetitions": repetitions,
         "samples": planner.samples,
         "steps": planner.steps,
-        "replays": learner.replays,
-        "replay_mode": learner.replay_mode,
-        "grids": [bench_grid(n, repetitions, learner) for n in grid_sizes],
+        "replays": LearnerParams().replays,
+        "grids": [bench_grid(n, repetitions) for n in grid_sizes],
     }
 
 
 def format_core_table(result: dict) -> str:
     """A plain-text table of :func:`bench_core`'s result."""
-    head = (f"core benchmark: S={result['samples']} samples, T={result['steps']} steps, "
-            f"R={result['replays']} {result['replay_mode']} replays, "
+    head = ("learn_ms: paper learner (sampled replays); learn_default_ms: default preset "
+            "(expected update)\n"
+            f"core benchmark: S={result['samples']} samples, T={result['steps']} steps, "
+            f"R={result['replays']} replays, "
             f"median of {result['repetitions']}")
-    rows = [f"{'n':>4} {'K':>6} {'plan_ms':>9} {'learn_ms':>9} {'weights_MB':>11} "
-            f"{'peak_MB':>8}"]
+    rows = [f"{'n':>4} {'K':>6} {'plan_ms':>9} {'learn_ms':>9} {'learn_default_ms':>17} "
+            f"{'weights_MB':>11} {'peak_MB':>8}"]
     for g in result["grids"]:
         rows.append(f"{g['grid_size']:>4} {g['neurons']:>6} {g['plan_ms']:>9.3f} "
-                    f"{g['learn_ms']:>9.3f} {g['weights_mb']:>11.2f} "
+                    f"{g['learn_ms']:>9.3f} {g['learn_default_ms']:>17.3f} {g['weights_mb']:>11.2f} "
                     f"{g['plan_learn_peak_mb']:>8.2f}")
     return "\n".join([head, *rows])

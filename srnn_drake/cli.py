@@ -51,6 +51,40 @@ def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="repetitions per measurement (core; default 200)")
 
 
+def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
+    from srnn_drake.evaluation import CONDITIONS, LAYOUTS
+
+    p = subparsers.add_parser(
+        "ablate", help="seeded comparison of learner variants (docs/learning.md tables)",
+        description="Run layouts x conditions x seeds and print the acceptance table "
+                    "(median [min, max] per cell). Conditions: " + ", ".join(CONDITIONS))
+    p.add_argument("--backend", choices=["kinematic"], default="kinematic")
+    p.add_argument("--layouts", default=",".join(LAYOUTS),
+                   help="comma-separated scenario names (default: all study layouts)")
+    p.add_argument("--conditions", default="default,no_learning,paper",
+                   help="comma-separated conditions (default: default,no_learning,paper)")
+    p.add_argument("--seeds", default="0-9", help="seed range A-B (inclusive) or list 1,2,3")
+    p.add_argument("--duration", type=float, default=400.0, help="simulated seconds per run")
+    p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--out", default=None, help="also write the table to this Markdown file")
+    p.add_argument("--csv", default=None, help="write one row per run to this CSV file")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'0-9' or '1,4,7' into a list of seeds."""
+    try:
+        if "-" in text:
+            low, high = (int(v) for v in text.split("-"))
+            seeds = list(range(low, high + 1))
+        else:
+            seeds = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise UsageError(f"--seeds must look like 0-9 or 1,2,3, got {text!r}") from None
+    if not seeds or min(seeds) < 0:
+        raise UsageError(f"--seeds must name at least one seed >= 0, got {text!r}")
+    return seeds
+
+
 def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="srnn-drake",
@@ -60,6 +94,7 @@ def make_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True)
     _add_run_parser(subparsers)
     _add_bench_parser(subparsers)
+    _add_ablate_parser(subparsers)
     return parser
 
 
@@ -85,10 +120,22 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_ablate(args: argparse.Namespace) -> int:
+    from srnn_drake.evaluation import ablate_command
+
+    if args.duration <= 0:
+        raise UsageError(f"--duration must be > 0, got {args.duration}")
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    return ablate_command(layouts=args.layouts.split(","), conditions=args.conditions.split(","),
+                          seeds=parse_seeds(args.seeds), duration=args.duration,
+                          workers=args.workers, out=args.out, csv_path=args.csv)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = make_parser()
     args = parser.parse_args(argv)
-    handlers = {"run": _cmd_run, "bench": _cmd_bench}
+    handlers = {"run": _cmd_run, "bench": _cmd_bench, "ablate": _cmd_ablate}
     try:
         return handlers[args.command](args)
     except (ConfigError, FileNotFoundError) as exc:

@@ -7,7 +7,6 @@ crashed run never leaves a folder that looks complete.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -17,6 +16,7 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from srnn_drake import figures
 from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.files import make_private_dir_public
 from srnn_drake.core.model_io import save_model
 from srnn_drake.kinematic.loop import RunResult
 from srnn_drake.scenario import Scenario
@@ -26,12 +26,6 @@ def _json_default(value):
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"{type(value).__name__} is not JSON serializable")
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def check_output_folder(out: Path) -> None:
@@ -59,13 +53,8 @@ def log_arrays(result: RunResult) -> dict[str, np.ndarray]:
         "learn_ms": np.array([r.learn_ms for r in records]),
         "weight_change_nnz": np.array([r.weight_change_nnz for r in records]),
         "planning_lead_s": result.planning_leads,
-        "weight_change_incoming_mean": incoming_change(result),
+        "weight_change_incoming_mean": result.incoming_change,
     }
-
-
-def incoming_change(result: RunResult) -> np.ndarray:
-    """Mean change of each neuron's incoming weights over the run, (K,)."""
-    return (result.weights - result.initial_weights).mean(axis=0)
 
 
 def write_run_folder(result: RunResult, out: Path) -> Path:
@@ -74,7 +63,7 @@ def write_run_folder(result: RunResult, out: Path) -> Path:
     check_output_folder(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
-    tmp.chmod(0o777 & ~_umask())
+    make_private_dir_public(tmp)
     try:
         scenario: Scenario = result.scenario
         (tmp / "summary.json").write_text(
@@ -104,6 +93,6 @@ def _write_figures(result: RunResult, folder: Path) -> None:
     figures.plot_dissonance(folder / "dissonance.png", result.records,
                             scenario.learner.threshold, scenario.planner.step_duration,
                             "cognitive dissonance")
-    figures.plot_weight_change(folder / "weight_change.png", incoming_change(result),
+    figures.plot_weight_change(folder / "weight_change.png", result.incoming_change,
                                scenario.network.grid_size, scenario.obstacles,
                                "mean change of incoming weights")

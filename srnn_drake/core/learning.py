@@ -147,13 +147,13 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
     width = (params.responsibility_width or network.recurrent_width) * grid.spacing
     rate = params.eta * alpha
     data_rate = rate * data_step_mask(steps, stop_step, params.data_after_stop)
-    if params.replay_mode == "sampled":
+    if params.replay_mode == "expected":
+        change = _expected_change(mental, executed, data_rate, rate, grid, width, params)
+    else:
         pre, post, values = _sampled_pairs(mental, executed, data_rate, rate, grid,
                                            width, params, rng)
-    else:
-        pre, post, values = _expected_pairs(mental, executed, data_rate, rate, grid,
-                                            width, params)
-    return LearningResult(alpha, WeightChange.from_pairs(pre, post, values, grid.size))
+        change = WeightChange.from_pairs(pre, post, values, grid.size)
+    return LearningResult(alpha, change)
 
 
 def _sampled_pairs(mental, executed, data_rate, model_rate, grid, width, params, rng):
@@ -168,18 +168,23 @@ def _sampled_pairs(mental, executed, data_rate, model_rate, grid, width, params,
     return tuple(np.concatenate(arrays) for arrays in zip(*parts))
 
 
-def _expected_pairs(mental, executed, data_rate, model_rate, grid, width, params):
-    pre_parts, post_parts, value_parts = [], [], []
+def _expected_change(mental, executed, data_rate, model_rate, grid, width, params):
+    """R * sum_t rate_t (r_{t-1} r_t^T) for data minus model, on the support only.
+
+    The responsibilities are truncated, so the product only involves the
+    neurons near either trajectory; it is formed there as a small dense
+    matrix product and returned sparse.
+    """
+    terms = []
     for trajectory, rate, sign in ((executed, data_rate, 1.0), (mental, model_rate, -1.0)):
         r = grid.responsibilities(trajectory, width, params.truncation)
-        for t in np.nonzero(rate)[0] + 1:
-            k = np.nonzero(r[t - 1])[0]
-            i = np.nonzero(r[t])[0]
-            pre_parts.append(np.repeat(k, i.size))
-            post_parts.append(np.tile(i, k.size))
-            value_parts.append(sign * params.replays * rate[t - 1]
-                               * np.outer(r[t - 1, k], r[t, i]).ravel())
-    if not pre_parts:
-        none = np.zeros(0, dtype=np.intp)
-        return none, none, np.zeros(0)
-    return np.concatenate(pre_parts), np.concatenate(post_parts), np.concatenate(value_parts)
+        active = np.nonzero(rate)[0]
+        if active.size:
+            terms.append((sign * params.replays * rate[active, None] * r[active], r[active + 1]))
+    if not terms:
+        return WeightChange.empty(grid.size)
+    pre = np.unique(np.concatenate([np.nonzero(a.any(axis=0))[0] for a, _ in terms]))
+    post = np.unique(np.concatenate([np.nonzero(b.any(axis=0))[0] for _, b in terms]))
+    block = sum(a[:, pre].T @ b[:, post] for a, b in terms)
+    rows, cols = np.nonzero(block)
+    return WeightChange(pre[rows], post[cols], block[rows, cols], grid.size)

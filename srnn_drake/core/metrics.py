@@ -159,3 +159,24 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "plan_ms_median": float(np.median([r.plan_ms for r in records])) if records else None,
         "learn_ms_median": float(np.median([r.learn_ms for r in records])) if records else None,
     }
+
+
+def weight_change_near_obstacles(incoming_change: np.ndarray, positions: np.ndarray,
+                                 obstacles: Sequence[Obstacle], margin: float = 0.15) -> dict:
+    """How local the learned change is: evaluation only, never seen by the network.
+
+    Args:
+        incoming_change: (K,) mean change of each neuron's incoming weights.
+        positions: (K, 2) preferred positions of the neurons.
+        margin: neurons within radius + margin of an obstacle count as near.
+
+    Returns:
+        ``share``: fraction of the total absolute change on near neurons;
+        ``near_mean``: mean change of the near neurons (negative = inhibited).
+    """
+    total = float(np.abs(incoming_change).sum())
+    near = inside_any(positions, obstacles, margin) if obstacles else np.zeros(len(positions), bool)
+    if total == 0.0 or not near.any():
+        return {"share": None, "near_mean": None}
+    return {"share": float(np.abs(incoming_change[near]).sum() / total),
+            "near_mean": float(incoming_change[near].mean())}

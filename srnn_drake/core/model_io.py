@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import tempfile
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from srnn_drake.core.errors import ModelFileError
+from srnn_drake.core.files import atomic_write
 from srnn_drake.core.params import NetworkParams
 
 FORMAT_VERSION = 1
@@ -35,27 +35,17 @@ class SavedModel:
 
 def save_model(path: str | os.PathLike, weights: np.ndarray, network: NetworkParams) -> Path:
     """Write the model atomically (temporary file, then rename); returns the path."""
-    path = Path(path)
     k = network.grid_size ** 2
     if weights.shape != (k, k):
         raise ValueError(f"weights shape {weights.shape} does not match grid_size "
                          f"{network.grid_size} (expected {(k, k)})")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, magic=np.array(_MAGIC), format_version=np.array(FORMAT_VERSION),
-                     grid_size=np.array(network.grid_size), weights=weights,
-                     network=np.array(json.dumps(dataclasses.asdict(network))))
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+
+    def write(f) -> None:
+        np.savez(f, magic=np.array(_MAGIC), format_version=np.array(FORMAT_VERSION),
+                 grid_size=np.array(network.grid_size), weights=weights,
+                 network=np.array(json.dumps(dataclasses.asdict(network))))
+
+    return atomic_write(path, write)
 
 
 def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -> SavedModel:

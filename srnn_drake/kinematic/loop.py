@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from srnn_drake.core.metrics import SegmentRecord, summarize
+from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.model_io import load_model
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, advance
@@ -33,6 +33,7 @@ class RunResult:
     records: list[SegmentRecord]
     initial_weights: np.ndarray
     weights: np.ndarray
+    incoming_change: np.ndarray  # (K,) mean change of each neuron's incoming weights
     srnn: Srnn
     summary: dict
     planning_leads: np.ndarray
@@ -114,7 +115,10 @@ def run_kinematic(scenario: Scenario,
     wall_time = time.perf_counter() - wall_start
     summary = summarize(records, srnn.via_points, scenario.obstacles, scenario.tool_radius,
                         scenario.start(), num_segments * segment_duration, wall_time)
+    incoming_change = (weights - initial_weights).mean(axis=0)
+    summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
+        incoming_change, srnn.grid.positions, scenario.obstacles)
     summary["backend"] = "kinematic"
     summary["random_seed"] = scenario.random_seed
-    return RunResult(scenario, records, initial_weights, weights, srnn, summary,
-                     np.asarray(leads))
+    return RunResult(scenario, records, initial_weights, weights, incoming_change, srnn,
+                     summary, np.asarray(leads))

@@ -67,3 +67,13 @@ def test_the_paper_learner_does_not_adapt_on_e1():
     """The rule as written (DESIGN §2, "Known trouble"): collisions go on."""
     result = run_kinematic(scenario(duration=120.0, text="{learner: {preset: paper}}"))
     assert result.summary["collisions"] > 20
+
+
+def test_default_preset_adapts_on_a_shortened_e1():
+    """Seeded: the default learner stops colliding within a few experiences."""
+    for seed in (0, 1, 2):
+        s = run_kinematic(scenario(duration=120.0, seed=seed)).summary
+        assert 1 <= s["collisions"] <= 5, s
+        assert s["last_collision_time_s"] < 30.0, s
+        assert s["via_points_reached"] >= 25, s
+        assert s["weight_change_near_obstacles"]["near_mean"] < 0

@@ -39,3 +39,18 @@ def test_lag_trails_the_plan_and_noise_needs_rng():
     noisy = execute(PLAN, PLAN[0], 0.05, [], 0.0, noise=0.01, rng=np.random.default_rng(0))
     deviation = np.linalg.norm(noisy.executed - PLAN, axis=1)
     assert 0 < deviation.max() < 0.05
+
+
+def test_retract_backs_off_along_the_approach_path_then_holds():
+    result = execute(PLAN, PLAN[0], 0.05, [OBSTACLE], 0.03, retract_distance=0.1,
+                     retract_speed=1.0)
+    k = result.stop_step
+    contact = result.executed[k]
+    # 1 unit/s * 0.05 s = 0.05 per step back along the x axis, until 0.1 away.
+    np.testing.assert_allclose(result.executed[k + 1], contact - [0.05, 0.0])
+    np.testing.assert_allclose(result.executed[k + 2:], np.tile(contact - [0.1, 0.0],
+                                                                (13 - k - 2, 1)))
+    # A retract longer than the approach ends at the segment start.
+    long = execute(PLAN, PLAN[0], 0.05, [OBSTACLE], 0.03, retract_distance=5.0,
+                   retract_speed=100.0)
+    np.testing.assert_allclose(long.executed[-1], PLAN[0])

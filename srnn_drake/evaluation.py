@@ -1,0 +1,211 @@
+"""Seeded multi-run evaluation of learner variants (``srnn-drake ablate``).
+
+Runs every (layout, condition, seed) on the kinematic backend in worker
+processes, and aggregates the acceptance metrics of docs/learning.md.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import sys
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.files import atomic_write_text
+
+LAYOUTS = ("e1", "layout_top_small", "layout_triangle", "layout_pentagon",
+           "layout_two_obstacles")
+
+# Each condition is a YAML override applied to the layout's scenario.
+CONDITIONS: dict[str, str] = {
+    "default": "{}",
+    "no_learning": "{learner: {enabled: false}}",
+    "paper": "{learner: {preset: paper}}",
+    "eta=1": "{learner: {eta: 1.0}}",
+    "data_after_stop=keep": "{learner: {data_after_stop: keep}}",
+    "replay=sampled": "{learner: {replay_mode: sampled}}",
+    "metric=squared_l2": "{learner: {metric: squared_l2}}",
+    "responsibility_width=init": "{learner: {responsibility_width: 0.0}}",
+    "noise_3mm": "{kinematic: {noise: 0.01}}",
+}
+# Collisions must have stopped this long before the end of the run.
+QUIET_PERIOD_S = 300.0
+
+
+@dataclass
+class RunSpec:
+    """One run of an evaluation."""
+
+    layout: str
+    condition: str
+    seed: int
+    duration: float
+
+
+def _run(spec: RunSpec) -> dict:
+    # Imported here so that worker processes pay for it once each.
+    from srnn_drake.kinematic.loop import run_kinematic
+    from srnn_drake.scenario import load_scenario
+
+    scenario = load_scenario(scenario_name=spec.layout,
+                             scenario_text=CONDITIONS[spec.condition])
+    scenario.random_seed = spec.seed
+    scenario.simulation_duration = spec.duration
+    scenario.visualization.figures = False
+    s = run_kinematic(scenario).summary
+    last = s["last_collision_time_s"]
+    first_segment = s["first_collision_segment"]
+    hit = s["last_planned_hit_segment"]
+    near = s["weight_change_near_obstacles"]
+    return {
+        "layout": spec.layout, "condition": spec.condition, "seed": spec.seed,
+        "collisions": s["collisions"],
+        "stopped_for_good": last is None or last < s["sim_time_s"] - QUIET_PERIOD_S,
+        "adaptation_time_s": s["adaptation_time_s"],
+        "planned_hit_lag_segments": (None if hit is None or first_segment is None
+                                     else hit - first_segment),
+        "via_points_reached": s["via_points_reached"],
+        "throughput_per_min": s["throughput_per_min"],
+        "left": s["detours"]["left"], "right": s["detours"]["right"],
+        "near_share": near["share"], "near_mean": near["near_mean"],
+        "wall_time_s": s["wall_time_s"],
+    }
+
+
+def run_all(specs: Sequence[RunSpec], workers: int = 2, progress=None) -> list[dict]:
+    """Run every spec (in ``workers`` processes); rows come back in spec order."""
+    if workers <= 1:
+        rows = []
+        for i, spec in enumerate(specs):
+            rows.append(_run(spec))
+            if progress:
+                progress(i + 1, len(specs))
+        return rows
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        rows = []
+        for i, row in enumerate(pool.map(_run, specs, chunksize=4)):
+            rows.append(row)
+            if progress:
+                progress(i + 1, len(specs))
+    return rows
+
+
+def make_specs(layouts: Iterable[str], conditions: Iterable[str], seeds: Iterable[int],
+               duration: float) -> list[RunSpec]:
+    unknown = [c for c in conditions if c not in CONDITIONS]
+    if unknown:
+        raise ConfigError(f"unknown condition(s) {unknown}; choose from {list(CONDITIONS)}")
+    return [RunSpec(layout, condition, seed, duration)
+            for layout in layouts for condition in conditions for seed in seeds]
+
+
+def _median(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return float(np.median(values)) if values else None
+
+
+def _fmt(value, digits=1) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _stat(values, digits=1) -> str:
+    """median [min, max] of the values that exist."""
+    values = [v for v in values if v is not None]
+    if not values:
+        return "-"
+    return (f"{_fmt(float(np.median(values)), digits)} "
+            f"[{_fmt(min(values), digits)}, {_fmt(max(values), digits)}]")
+
+
+def aggregate(rows: Sequence[dict]) -> list[dict]:
+    """One row per (layout, condition) with the acceptance metrics."""
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["layout"], row["condition"]), []).append(row)
+    baseline = {layout: _median(r["throughput_per_min"] for r in group)
+                for (layout, condition), group in groups.items() if condition == "no_learning"}
+    table = []
+    for (layout, condition), group in groups.items():
+        collided = [r for r in group if r["collisions"] > 0]
+        base = baseline.get(layout)
+        throughput = _median(r["throughput_per_min"] for r in group)
+        table.append({
+            "layout": layout, "condition": condition, "seeds": len(group),
+            "stopped_for_good": sum(r["stopped_for_good"] for r in group),
+            "collisions": _stat([r["collisions"] for r in group], 0),
+            "adaptation_time_s": _stat([r["adaptation_time_s"] for r in collided]),
+            "planned_hit_lag_segments": _stat([r["planned_hit_lag_segments"] for r in collided], 0),
+            "throughput_per_min": _stat([r["throughput_per_min"] for r in group]),
+            "throughput_ratio": (None if not base else throughput / base),
+            "left_right": f"{sum(r['left'] for r in group)}/{sum(r['right'] for r in group)}",
+            "both_sides": sum(1 for r in group if r["left"] > 0 and r["right"] > 0),
+            "near_share": _stat([r["near_share"] for r in group], 2),
+            "near_mean_negative": sum(1 for r in group
+                                      if r["near_mean"] is not None and r["near_mean"] < 0),
+        })
+    return table
+
+
+COLUMNS = [
+    ("layout", "layout"), ("condition", "condition"), ("seeds", "seeds"),
+    ("stopped_for_good", "stopped for good"), ("collisions", "colliding segments"),
+    ("adaptation_time_s", "first→last collision (s)"),
+    ("planned_hit_lag_segments", "last planned hit − first collision (segments)"),
+    ("throughput_per_min", "via points / min"), ("throughput_ratio", "× no learning"),
+    ("left_right", "detours L/R"), ("both_sides", "seeds with both sides"),
+    ("near_share", "share of |Δw| near obstacle"), ("near_mean_negative", "near change < 0"),
+]
+
+
+def markdown_table(table: Sequence[dict]) -> str:
+    """The aggregate as a Markdown table (median [min, max] per cell)."""
+    lines = ["| " + " | ".join(title for _, title in COLUMNS) + " |",
+             "|" + "---|" * len(COLUMNS)]
+    for row in table:
+        cells = []
+        for key, _ in COLUMNS:
+            value = row[key]
+            cells.append(_fmt(value) if isinstance(value, float) or value is None else str(value))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def ablate_command(*, layouts: Sequence[str], conditions: Sequence[str], seeds: Sequence[int],
+                   duration: float, workers: int, out: str | None = None,
+                   csv_path: str | None = None) -> int:
+    """Run the evaluation, print the table, optionally write it and the per-run rows."""
+    from tqdm import tqdm
+
+    from srnn_drake.scenario import default_scenario_file, scenario_names
+
+    known = scenario_names(default_scenario_file())
+    unknown = [name for name in layouts if name not in known]
+    if unknown:
+        raise ConfigError(f"unknown layout(s) {unknown}; choose from {known}")
+    specs = make_specs(layouts, conditions, seeds, duration)
+    with tqdm(total=len(specs), unit="run", file=sys.stderr, desc="ablate") as bar:
+        rows = run_all(specs, workers, progress=lambda done, total: bar.update(done - bar.n))
+    table = markdown_table(aggregate(rows))
+    seed_text = f"{min(seeds)}-{max(seeds)}" if list(seeds) == list(
+        range(min(seeds), max(seeds) + 1)) else ",".join(map(str, seeds))
+    command = (f"srnn-drake ablate --layouts {','.join(layouts)} --conditions "
+               f"{','.join(conditions)} --seeds {seed_text} --duration {duration:g}")
+    text = f"Kinematic backend, {duration:g} s per run. Regenerate with:\n\n    {command}\n\n{table}\n"
+    print(text)
+    if out:
+        atomic_write_text(out, text)
+    if csv_path:
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+        atomic_write_text(csv_path, buffer.getvalue())
+    return 0
