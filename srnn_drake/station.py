@@ -47,6 +47,7 @@ FLANGE_BODY = "link_7"
 TOOL_BODY = "tool"
 TOOL_TIP_FRAME = "tool_tip"
 WRIST_BODIES = ("link_5", "link_6", "link_7", TOOL_BODY)
+ELBOW_FRAME = "link_4"
 
 
 # ------------------------------------------------------------------ config
@@ -72,8 +73,16 @@ class SafetyConfig:
     # Stop when any robot geometry is closer than this to an obstacle (m).
     # Must cover v_max * (period + 1 / (e sqrt(kp))): 1 cm is enough at 0.25 m/s.
     margin: float = 0.01
-    # Period of the SceneGraph distance check (s); 0.002 s = 500 Hz.
-    period: float = 0.002
+    # Period of the SceneGraph distance check (s); 0.004 s = 250 Hz.  Covers
+    # 0.25 m/s with the 1 cm margin: 1 mm travel per period + 1 ms reaction +
+    # ~3 mm overshoot at kp = 900.
+    period: float = 0.004
+    # True: the tool is checked against the margin by cheap pair queries and
+    # the rest of the arm stops on actual contact (it cannot reach the
+    # obstacles by construction, see SceneConfig.obstacle_front).  False: one
+    # all-pairs signed-distance query applies the margin to every geometry
+    # (~70 us per check instead of ~15 us).
+    watch_tool_only: bool = True
     # After a reset inside the margin, a further approach by this much (m)
     # stops again (see ContactSafetyStop).
     rearm_slack: float = 0.001
@@ -87,9 +96,24 @@ class TrackerConfig:
     """The CartesianTracker."""
 
     # Period of the tracker's event (s): takes up new plans, latches stops.
-    update_period: float = 0.002
+    # A plan must arrive at least this long before its start time.
+    update_period: float = 0.004
+    # Period at which the reference [q; v; a] is sampled from the stored
+    # joint trajectory into discrete state (s).  Equal to the plant step is
+    # exact; 4 ms holds each sample for four steps (error +-1.5 ms * speed,
+    # 0.2 mm at 0.144 m/s) and cuts the Python cost of this path by ~4x.
+    reference_period: float = 0.004
     # Damping of the damped least-squares IK step.
-    ik_damping: float = 1e-3
+    ik_damping: float = 1e-4
+    # Null-space objective: swivel the elbow (link_4 origin) towards this
+    # world direction.  Down and to the robot's left keeps the wrist (q6) at
+    # least ~27 deg from its singularity over the whole default square; the
+    # elbow-up posture crosses q6 = 0 inside it and then q5 must spin through
+    # ~90 deg within millimetres of tool motion (docs/station.md).
+    elbow_direction: list[float] = field(default_factory=lambda: [0.0, 0.866, -0.5])
+    elbow_gain: float = 2.0
+    # Weak pull of every joint towards the nominal pose (roll and regularity).
+    centring_gain: float = 0.05
 
 
 @dataclass
@@ -104,7 +128,7 @@ class SceneConfig:
     # How far obstacle cylinders stand out in front of the plane (towards the
     # robot).  Less than the tool length minus the margin, so only the tool
     # stick (never the flange) can touch an obstacle.
-    obstacle_front: float = 0.03
+    obstacle_front: float = 0.02
     # Point-contact material of the scene and the arm.
     point_stiffness: float = 1e5
     dissipation: float = 1.0
@@ -124,7 +148,7 @@ class StationConfig:
     # MultibodyPlant time step (s).
     time_step: float = 0.001
     # The tool stick on the flange, along the flange z axis (m, kg).
-    tool_length: float = 0.06
+    tool_length: float = 0.045
     tool_radius: float = 0.01
     tool_mass: float = 0.05
     # Tool start position, normalized units.
@@ -287,18 +311,21 @@ def MakeControlPlant(config: StationConfig) -> MultibodyPlant:
 
 
 # --------------------------------------------------------------- start pose
-#: A seed in the elbow-up family that holds the tool along +x for the default
-#: plane (-q2 + q4 - q6 = 90 deg with q1 = q3 = q5 = q7 = 0).
+#: A seed for the start-pose search (elbow-up, tool along +x for the default
+#: plane); the elbow-swivel objective then moves it to the nominal family.
 _SEED = np.array([0.0, -0.35, 0.0, 1.75, 0.0, 0.53, 0.0])
 
 
 def MakeIk(config: StationConfig, plant: MultibodyPlant | None = None) -> ToolIk:
-    """The station's tool IK with its nominal pose at the workspace centre."""
+    """The station's tool IK, its nominal pose the solution at the workspace centre."""
     plant = plant or MakeControlPlant(config)
-    ws = config.workspace
+    ws, tracker = config.workspace, config.tracker
     ik = ToolIk(plant, plant.GetFrameByName(TOOL_TIP_FRAME), ws.tool_rotation(), _SEED,
-                damping=config.tracker.ik_damping)
-    centre = ik.solve(ws.to_world([0.0, 0.0]), _SEED, max_iterations=300)
+                damping=tracker.ik_damping, nullspace_gain=tracker.centring_gain,
+                elbow_frame=plant.GetFrameByName(ELBOW_FRAME),
+                elbow_direction=np.asarray(tracker.elbow_direction, float),
+                elbow_gain=tracker.elbow_gain)
+    centre = ik.solve(ws.to_world([0.0, 0.0]), _SEED, max_iterations=1000)
     if not centre.converged:
         raise ConfigError(
             f"the workspace centre {ws.center} is not reachable with the tool along "
@@ -350,11 +377,15 @@ def MakeStation(config: StationConfig | None = None,
         has_reference_acceleration=True))
     tool_frame = control_plant.GetFrameByName(TOOL_TIP_FRAME)
     tracker = builder.AddNamedSystem("tracker", CartesianTracker(
-        control_plant, tool_frame, ws, ik.q_nominal,
-        update_period=config.tracker.update_period, ik_damping=config.tracker.ik_damping))
+        ik, ws, control_plant.num_positions(),
+        update_period=config.tracker.update_period,
+        reference_period=config.tracker.reference_period,
+        plant_time_step=config.time_step))
     # Anything in the world body's collision set (board and obstacles) stops.
+    watched = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY, arm))
     safety = builder.AddNamedSystem("safety_stop", ContactSafetyStop(
-        board_id, margin=config.safety.margin, period=config.safety.period,
+        board_id, watched_ids=watched if config.safety.watch_tool_only else None,
+        margin=config.safety.margin, period=config.safety.period,
         rearm_slack=config.safety.rearm_slack, workspace=ws))
     tool = builder.AddNamedSystem("tool_position", ToolPosition(control_plant, tool_frame, ws))
 

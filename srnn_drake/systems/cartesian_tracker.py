@@ -12,9 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame
-from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem, State
 from pydrake.trajectories import PiecewisePolynomial
 
 from srnn_drake.core.plan import MentalPlan
@@ -85,13 +83,16 @@ class CartesianTracker(LeafSystem):
       periodic update after it appears (within ``update_period``); execution
       starts at ``max(now, start_time)`` from the current desired state, so a
       plan should arrive at least one period before its start time.
-    - ``stop`` (1): > 0.5 means stop.  The outputs react in the same step
-      (desired = measured position, zero velocity); the next update latches
-      the measured position, which is then held until a *new* plan arrives
-      after the stop has cleared.
+    - ``stop`` (1): > 0.5 means stop.  The reference sampled at the next
+      1 kHz update holds the measured position with zero velocity (one
+      period of delay); the next slower update latches that position, which
+      is then held until a *new* plan arrives after the stop has cleared.
     - ``measured_state`` (2n): the arm's [q; v].
     - ``desired_state`` (2n): [q_d; v_d] for the InverseDynamicsController.
     - ``desired_acceleration`` (n): the feed-forward acceleration.
+
+    Both outputs are discrete state sampled by a ``reference_period``
+    (1 kHz) discrete update: at time t they hold the reference for t.
 
     The joint trajectory of a plan is a cubic spline with continuous second
     derivatives through the IK solutions of the rows, starting from the
@@ -99,17 +100,18 @@ class CartesianTracker(LeafSystem):
     velocity of its last interval; after its end it holds the last position.
     """
 
-    def __init__(self, plant: MultibodyPlant, tool_frame: Frame,
-                 workspace: Workspace, q_nominal: np.ndarray, *,
-                 update_period: float = 0.002,
-                 ik_damping: float = 1e-3) -> None:
+    def __init__(self, ik: ToolIk, workspace: Workspace, num_positions: int, *,
+                 update_period: float = 0.002, reference_period: float = 0.001,
+                 plant_time_step: float = 0.001) -> None:
         super().__init__()
-        n = plant.num_positions()
+        n = num_positions
         self._n = n
         self._workspace = workspace
         self._update_period = update_period
-        self._ik = ToolIk(plant, tool_frame, workspace.tool_rotation(), q_nominal,
-                          damping=ik_damping)
+        self._ik = ik
+        q_nominal = ik.q_nominal
+        self._lower, self._upper = ik.position_limits()
+        self._zeros = np.zeros(n)
         self._mental_plan = self.DeclareAbstractInputPort(
             "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
         self._stop = self.DeclareVectorInputPort("stop", 1)
@@ -117,16 +119,27 @@ class CartesianTracker(LeafSystem):
         initial = TrackerMemory(hold_q=_frozen(q_nominal), segments=(),
                                 stopped=False, plan_key=None)
         self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self._reference_period = reference_period
+        # A sample taken at t is used by the plant steps at t + dt ... t +
+        # reference_period; sampling the middle of that window halves the
+        # hold error (exact when reference_period == plant_time_step).
+        self._sample_ahead = 0.5 * (reference_period + plant_time_step)
+        self._state_ref = self.DeclareDiscreteState(
+            np.concatenate([q_nominal, np.zeros(n)]))
+        self._accel_ref = self.DeclareDiscreteState(n)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
         self.DeclarePeriodicUnrestrictedUpdateEvent(update_period, 0.0, self._Update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
-        prereqs = {self.time_ticket(), self.abstract_state_ticket(self._memory),
-                   self._stop.ticket(), self._measured.ticket()}
-        self._desired_state = self.DeclareVectorOutputPort(
-            "desired_state", 2 * n, self.CalcDesiredState, prerequisites_of_calc=prereqs)
-        self._desired_acceleration = self.DeclareVectorOutputPort(
-            "desired_acceleration", n, self.CalcDesiredAcceleration,
-            prerequisites_of_calc=prereqs)
+        # The 1 kHz path: a discrete update samples the stored trajectory one
+        # period ahead into discrete state, and the outputs expose that state
+        # directly (no Python per evaluation; ports are pulled several times
+        # per step).  At time t the outputs hold the reference for t.
+        self.DeclarePeriodicDiscreteUpdateEvent(reference_period, 0.0,
+                                                self._UpdateReference)
+        self.DeclareForcedDiscreteUpdateEvent(self._UpdateReference)
+        self._desired_state = self.DeclareStateOutputPort("desired_state", self._state_ref)
+        self._desired_acceleration = self.DeclareStateOutputPort(
+            "desired_acceleration", self._accel_ref)
 
     # ------------------------------------------------------------ accessors
     @property
@@ -143,6 +156,9 @@ class CartesianTracker(LeafSystem):
         q = self._measured.Eval(context)[:self._n]
         state.get_mutable_abstract_state(self._memory).set_value(
             TrackerMemory(hold_q=_frozen(q), segments=(), stopped=False, plan_key=None))
+        state.get_mutable_discrete_state(self._state_ref).set_value(
+            np.concatenate([q, np.zeros(self._n)]))
+        state.get_mutable_discrete_state(self._accel_ref).set_value(np.zeros(self._n))
 
     def _Update(self, context: Context, state: State) -> None:
         memory = context.get_abstract_state(self._memory).get_value()
@@ -178,7 +194,7 @@ class CartesianTracker(LeafSystem):
         if memory.hold_q is not None:
             q0, v0 = np.array(memory.hold_q), np.zeros(self._n)
         else:
-            q0, v0, _ = self._Evaluate(memory.segments, t0)
+            q0, v0, _ = self._Evaluate(memory.segments, t0, continuing=True)
         times = plan.times()
         rows = [k for k in range(1, len(times)) if times[k] > t0 + 0.2 * dt]
         if not rows:
@@ -188,12 +204,14 @@ class CartesianTracker(LeafSystem):
         points_W = self._workspace.to_world(plan.positions[rows])
         knots = [q0]
         worst = 0.0
-        q = q0
+        seed = q0
         for p_W in points_W:
-            result = self._ik.solve(p_W, q)
-            q = result.q
+            result = self._ik.solve(p_W, seed, position_tolerance=1e-6,
+                                    orientation_tolerance=1e-5, nullspace_tolerance=1e-4)
             worst = max(worst, result.position_error)
-            knots.append(q)
+            # Seed the next row by linear extrapolation (fewer iterations).
+            seed = np.clip(2 * result.q - knots[-1], self._lower, self._upper)
+            knots.append(result.q)
         t_knots = np.concatenate([[t0], times[rows]])
         Q = np.column_stack(knots)
         if Q.shape[1] >= 3:
@@ -209,38 +227,39 @@ class CartesianTracker(LeafSystem):
                              plan_key=key, ik_max_error=worst)
 
     # ------------------------------------------------------------- outputs
-    def _Evaluate(self, segments: tuple[JointSegment, ...], t: float):
+    def _Evaluate(self, segments: tuple[JointSegment, ...], t: float,
+                  continuing: bool = False):
+        """(q, v, a) at t; after a segment's end it holds still.
+
+        ``continuing``: a plan that starts exactly at the end of the current
+        one continues with its end velocity (not the hold's zero).
+        """
         seg = segments[0]
         for s in segments[1:]:
             if t >= s.start:
                 seg = s
         traj = seg.trajectory
+        if continuing and seg.end <= t <= seg.end + 1e-9:
+            return (traj.value(seg.end)[:, 0], traj.EvalDerivative(seg.end, 1)[:, 0],
+                    traj.EvalDerivative(seg.end, 2)[:, 0])
         if t >= seg.end:
-            return traj.value(seg.end)[:, 0], np.zeros(self._n), np.zeros(self._n)
+            return traj.value(seg.end)[:, 0], self._zeros, self._zeros
         if t < seg.start:
             t = seg.start
         return (traj.value(t)[:, 0], traj.EvalDerivative(t, 1)[:, 0],
                 traj.EvalDerivative(t, 2)[:, 0])
 
-    def _Holding(self, context: Context, memory: TrackerMemory) -> np.ndarray | None:
-        """The position to hold now, or None when following a segment."""
-        if self._stop.Eval(context)[0] > 0.5 and not memory.stopped:
-            return self._measured.Eval(context)[:self._n]
-        return memory.hold_q
-
-    def CalcDesiredState(self, context: Context, output: BasicVector) -> None:
+    def _UpdateReference(self, context: Context, discrete_state: DiscreteValues) -> None:
+        """Samples the reference used until the next update."""
         memory = context.get_abstract_state(self._memory).get_value()
-        hold = self._Holding(context, memory)
+        hold = memory.hold_q
+        if hold is None and self._stop.Eval(context)[0] > 0.5:
+            # Stop seen before the slower event latched it: hold where we are.
+            hold = self._measured.Eval(context)[:self._n]
         if hold is not None:
-            output.SetFromVector(np.concatenate([hold, np.zeros(self._n)]))
+            discrete_state.set_value(self._state_ref, np.concatenate([hold, self._zeros]))
+            discrete_state.set_value(self._accel_ref, self._zeros)
             return
-        q, v, _ = self._Evaluate(memory.segments, context.get_time())
-        output.SetFromVector(np.concatenate([q, v]))
-
-    def CalcDesiredAcceleration(self, context: Context, output: BasicVector) -> None:
-        memory = context.get_abstract_state(self._memory).get_value()
-        if self._Holding(context, memory) is not None:
-            output.SetFromVector(np.zeros(self._n))
-            return
-        _, _, a = self._Evaluate(memory.segments, context.get_time())
-        output.SetFromVector(a)
+        q, v, a = self._Evaluate(memory.segments, context.get_time() + self._sample_ahead)
+        discrete_state.set_value(self._state_ref, np.concatenate([q, v]))
+        discrete_state.set_value(self._accel_ref, a)

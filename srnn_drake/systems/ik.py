@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
@@ -39,10 +41,13 @@ class ToolIk:
 
     def __init__(self, plant: MultibodyPlant, tool_frame: Frame,
                  R_WT: np.ndarray, q_nominal: np.ndarray, *,
-                 damping: float = 1e-3, nullspace_gain: float = 0.8,
+                 damping: float = 1e-4, nullspace_gain: float = 0.8,
                  orientation_weight: float = 0.3, limit_margin: float = 0.0,
                  max_step: float = 0.2,
-                 nullspace_weights: np.ndarray | None = None) -> None:
+                 nullspace_weights: np.ndarray | None = None,
+                 elbow_frame: Frame | None = None,
+                 elbow_direction: np.ndarray | None = None,
+                 elbow_gain: float = 1.0) -> None:
         self._plant = plant
         self._context = plant.CreateDefaultContext()
         self._frame = tool_frame
@@ -57,13 +62,23 @@ class ToolIk:
         self._lower = plant.GetPositionLowerLimits() + limit_margin
         self._upper = plant.GetPositionUpperLimits() - limit_margin
         self._max_step = max_step
+        self._elbow = elbow_frame
+        self._elbow_dir = (None if elbow_direction is None
+                           else np.asarray(elbow_direction, float))
+        self._k_elbow = elbow_gain
         self._eye5 = np.eye(5)
+        self._z_goal = self._R_WT.matrix()[:, 2].copy()
+        self._origin = np.zeros(3)
         self._eye7 = np.eye(plant.num_positions())
 
     @property
     def q_nominal(self) -> np.ndarray:
         """The configuration the null-space term pulls towards."""
         return self._q_nominal.copy()
+
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) joint limits the solver clamps to."""
+        return self._lower.copy(), self._upper.copy()
 
     def set_nominal(self, q_nominal: np.ndarray) -> None:
         """Changes the null-space target (used once, after finding it)."""
@@ -88,11 +103,15 @@ class ToolIk:
         far round to keep the roll and the solution branch-hops.
         """
         p_W = np.asarray(p_W, dtype=float)
-        q = np.clip(np.asarray(q_seed, dtype=float).copy(), self._lower, self._upper)
-        z_goal = self._R_WT.matrix()[:, 2]
+        q = np.clip(np.asarray(q_seed, dtype=float), self._lower, self._upper)
+        z_goal = self._z_goal
         e = np.zeros(5)
-        J = np.zeros((5, self._eye7.shape[0]))
+        J = np.zeros((5, q.shape[0]))
+        rhs = np.zeros((5, 2))
         plant, ctx, frame, world = self._plant, self._context, self._frame, self._world
+        origin, kqdot = self._origin, JacobianWrtVariable.kQDot
+        lower, upper, k_null, w_rot = self._lower, self._upper, self._k_null, self._w_rot
+        reg = self._damping2 * self._eye5
         it = 0
         pos_err = rot_err = np.inf
         for it in range(1, max_iterations + 1):
@@ -100,32 +119,44 @@ class ToolIk:
             X = frame.CalcPoseInWorld(ctx)
             R = X.rotation().matrix()
             e[2:] = p_W - X.translation()
-            axis_err = np.cross(R[:, 2], z_goal)  # rotation taking z to z_goal
-            pos_err = float(np.linalg.norm(e[2:]))
-            rot_err = float(np.arcsin(min(1.0, np.linalg.norm(axis_err))))
-            if R[:, 2] @ z_goal < 0:
-                rot_err = np.pi - rot_err
+            # z x z_goal: the rotation taking the tool axis to the goal axis
+            # (written out: np.cross costs ~40 us per call in numpy 2).
+            z = R[:, 2]
+            axis_err = np.array([z[1] * z_goal[2] - z[2] * z_goal[1],
+                                 z[2] * z_goal[0] - z[0] * z_goal[2],
+                                 z[0] * z_goal[1] - z[1] * z_goal[0]])
+            pos_err = math.sqrt(e[2] * e[2] + e[3] * e[3] + e[4] * e[4])
+            rot_err = math.asin(min(1.0, math.sqrt(axis_err @ axis_err)))
+            if z @ z_goal < 0:
+                rot_err = math.pi - rot_err
                 axis_err = R[:, 0]  # pointing backwards: turn about any normal
-            Js = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kQDot, frame, np.zeros(3), world, world)
+            Js = plant.CalcJacobianSpatialVelocity(ctx, kqdot, frame, origin, world, world)
             # Angular rows perpendicular to the tool axis (2), weighted.
-            J[:2] = self._w_rot * (R[:, :2].T @ Js[:3])
-            e[:2] = self._w_rot * (R[:, :2].T @ axis_err)
+            J[:2] = w_rot * (R[:, :2].T @ Js[:3])
+            e[:2] = w_rot * (R[:, :2].T @ axis_err)
             J[2:] = Js[3:]
-            JJt = J @ J.T
-            JT_inv = J.T @ np.linalg.inv(JJt + self._damping2 * self._eye5)
-            # Exact null-space projection (undamped pseudo-inverse), so the
-            # centring pull never leaks into the task.
-            dq_null = self._k_null * (self._q_nominal - q)
-            dq_null -= J.T @ np.linalg.solve(JJt, J @ dq_null)
+            dq_null = k_null * (self._q_nominal - q)
+            if self._elbow is not None:
+                # Swivel the elbow towards elbow_direction (gradient of e . r).
+                Je = plant.CalcJacobianTranslationalVelocity(
+                    ctx, kqdot, self._elbow, origin, world, world)
+                dq_null += self._k_elbow * (Je.T @ self._elbow_dir)
+            # One solve for the task step and the null-space projection.  The
+            # damping is tiny (default 1e-4): the elbow objective's gradient
+            # never vanishes, and a damped projector leaks damping^2 /
+            # sigma^2 of it into the task.
+            rhs[:, 0] = e
+            rhs[:, 1] = J @ dq_null
+            sol = np.linalg.solve(J @ J.T + reg, rhs)
+            dq_null -= J.T @ sol[:, 1]
             if (pos_err < position_tolerance and rot_err < orientation_tolerance
-                    and np.max(np.abs(dq_null)) < nullspace_tolerance):
+                    and np.abs(dq_null).max() < nullspace_tolerance):
                 break
-            dq = JT_inv @ e + dq_null
-            step = np.max(np.abs(dq))
+            dq = J.T @ sol[:, 0] + dq_null
+            step = np.abs(dq).max()
             if step > self._max_step:
                 dq *= self._max_step / step
-            q = np.clip(q + dq, self._lower, self._upper)
+            q = np.minimum(np.maximum(q + dq, lower), upper)
         converged = pos_err < max(position_tolerance, 1e-6) and rot_err < 1e-4
         return IkResult(q=q, position_error=pos_err, orientation_error=rot_err,
                         iterations=it, converged=bool(converged))
