@@ -9,8 +9,6 @@ feed-forward; the CartesianTracker, the ContactSafetyStop and the
 ToolPosition systems; and exported ports (see ``MakeStation``).
 """
 
-from __future__ import annotations
-
 import contextlib
 import os
 from collections.abc import Iterator, Sequence

@@ -5,8 +5,6 @@ only the Drake station works in metres.  This small object is the one place
 where the two meet, so the mapping is never re-derived elsewhere.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -47,7 +47,8 @@ class ToolIk:
                  nullspace_weights: np.ndarray | None = None,
                  elbow_frame: Frame | None = None,
                  elbow_direction: np.ndarray | None = None,
-                 elbow_gain: float = 1.0) -> None:
+                 elbow_gain: float = 1.0, limit_zone: float = 0.26,
+                 limit_gain: float = 1.0) -> None:
         self._plant = plant
         self._context = plant.CreateDefaultContext()
         self._frame = tool_frame
@@ -66,6 +67,11 @@ class ToolIk:
         self._elbow_dir = (None if elbow_direction is None
                            else np.asarray(elbow_direction, float))
         self._k_elbow = elbow_gain
+        # Inside limit_zone (rad) of a joint limit the null space pushes back
+        # with limit_gain per radian of intrusion.
+        self._zone_lo = self._lower + limit_zone
+        self._zone_hi = self._upper - limit_zone
+        self._k_limit = limit_gain
         self._eye5 = np.eye(5)
         self._z_goal = self._R_WT.matrix()[:, 2].copy()
         self._origin = np.zeros(3)
@@ -141,6 +147,8 @@ class ToolIk:
                 Je = plant.CalcJacobianTranslationalVelocity(
                     ctx, kqdot, self._elbow, origin, world, world)
                 dq_null += self._k_elbow * (Je.T @ self._elbow_dir)
+            dq_null += self._k_limit * (np.maximum(self._zone_lo - q, 0.0)
+                                        - np.maximum(q - self._zone_hi, 0.0))
             # One solve for the task step and the null-space projection.  The
             # damping is tiny (default 1e-4): the elbow objective's gradient
             # never vanishes, and a damped projector leaks damping^2 /

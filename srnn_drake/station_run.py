@@ -1,0 +1,175 @@
+"""Running the station on given plans: logging, visualization, Graphviz.
+
+Helpers shared by the station example, the station benchmark and the tests;
+the closed loop (SRNN planner) wires the station the same way, with its
+planner in place of ``PlanSchedule``.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import (Meshcat, MeshcatParams, MeshcatVisualizer,
+                              MeshcatVisualizerParams, Rgba, Sphere)
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from srnn_drake.core.geometry import Obstacle
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.workspace import Workspace
+from srnn_drake.station import MakeStation, StationConfig
+from srnn_drake.systems.plan_source import PlanSchedule
+
+#: Station output ports logged by ``AddStationLoggers`` (name -> log name).
+LOGGED_PORTS = {
+    "arm_state": "arm_state",  # q (7), v (7)
+    "arm_torque": "torque",
+    "desired_state": "desired_state",
+    "tool_position": "tool_position",
+    "stop": "stop",
+}
+
+
+def AddStationLoggers(builder: DiagramBuilder, station: Diagram,
+                      period: float = 0.01) -> dict[str, VectorLogSink]:
+    """Adds a VectorLogSink per logged station output (q, v, tau, desired, tool, stop).
+
+    A periodic log at time t records the values at t before that step's
+    discrete updates, i.e. the plant state at t (DESIGN section 7).
+    """
+    return {name: LogVectorOutput(station.GetOutputPort(port), builder, period)
+            for port, name in LOGGED_PORTS.items()}
+
+
+def ReadLogs(loggers: dict[str, VectorLogSink], context: Context) -> dict[str, np.ndarray]:
+    """Log name -> (N, n) array, plus "time" (N,)."""
+    out = {}
+    for name, sink in loggers.items():
+        log = sink.FindLog(context)
+        out[name] = log.data().T.copy()
+        out["time"] = log.sample_times().copy()
+    return out
+
+
+def StartMeshcat() -> Meshcat:
+    """A headless Meshcat server bound to localhost only (never all interfaces)."""
+    return Meshcat(MeshcatParams(host="localhost", port=0))
+
+
+class MentalPlanDrawer(LeafSystem):
+    """Draws each new mental plan (and the workspace square) into Meshcat.
+
+    A publish event at ``period`` checks the plan input; a new plan becomes a
+    line under ``/plans/<k>``.  While recording, only the current plan is
+    visible at each frame, so the replay shows plans as they were executed.
+    Drawing state (which plans were drawn) lives in the Meshcat scene, the
+    System keeps only the Meshcat handle.
+    """
+
+    def __init__(self, meshcat: Meshcat, workspace: Workspace, *,
+                 period: float = 0.01, offset: float = -0.002) -> None:
+        super().__init__()
+        self._meshcat = meshcat
+        self._workspace = workspace
+        # Draw slightly in front of the plane (towards the robot) so the
+        # lines are not hidden inside the obstacles.
+        self._shift = offset * workspace.normal
+        self._plan = self.DeclareAbstractInputPort(
+            "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
+        self._recording = None
+        self._keys: list[tuple] = []
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._Publish)
+
+    def set_recording(self, animation) -> None:
+        """Frames of plan visibility go into this MeshcatAnimation."""
+        self._recording = animation
+
+    def _Publish(self, context: Context) -> None:
+        if not self._plan.HasValue(context):
+            return
+        plan = self._plan.Eval(context)
+        key = (plan.start_time, plan.positions.tobytes())
+        if self._keys and self._keys[-1] == key:
+            return
+        k = len(self._keys)
+        self._keys.append(key)
+        pts = (self._workspace.to_world(plan.positions) + self._shift).T
+        path = f"/plans/{k}"
+        self._meshcat.SetLine(path, pts, 3.0, Rgba(0.1, 0.4, 0.9, 1.0))
+        if self._recording is not None:
+            frame = self._recording.frame(context.get_time())
+            for j in range(k):
+                self._recording.SetProperty(frame, f"/plans/{j}", "visible", False)
+            self._recording.SetProperty(frame, path, "visible", True)
+            self._recording.SetProperty(0, path, "visible", False)
+
+
+def DrawWorkspace(meshcat: Meshcat, workspace: Workspace,
+                  via_points: Sequence[Sequence[float]] = ()) -> None:
+    """The workspace square as a line loop and via points as small spheres."""
+    shift = -0.002 * workspace.normal
+    meshcat.SetLine("/workspace/square", (workspace.square_corners_world() + shift).T,
+                    2.0, Rgba(0.1, 0.1, 0.1, 1.0))
+    for i, p in enumerate(via_points):
+        path = f"/workspace/via_{i}"
+        meshcat.SetObject(path, Sphere(0.012), Rgba(0.1, 0.7, 0.2, 1.0))
+        meshcat.SetTransform(path, RigidTransform(workspace.to_world(p) + shift))
+
+
+@dataclass
+class PlanRun:
+    """A station driven by a PlanSchedule, as built by ``BuildPlanDiagram``."""
+
+    diagram: Diagram
+    station: Diagram
+    loggers: dict[str, VectorLogSink]
+    visualizer: object | None = None
+    drawer: MentalPlanDrawer | None = None
+
+
+def BuildPlanDiagram(config: StationConfig, obstacles: Sequence[Obstacle],
+                     plans: Sequence[MentalPlan], *, log_period: float = 0.01,
+                     meshcat: Meshcat | None = None,
+                     via_points: Sequence[Sequence[float]] = (),
+                     meshcat_period: float = 1 / 32) -> PlanRun:
+    """Station + PlanSchedule (+ loggers, + Meshcat when given), as one Diagram."""
+    builder = DiagramBuilder()
+    station = builder.AddNamedSystem("station", MakeStation(config, obstacles))
+    source = builder.AddNamedSystem("plans", PlanSchedule(plans))
+    builder.Connect(source.GetOutputPort("mental_plan"), station.GetInputPort("mental_plan"))
+    builder.Connect(source.GetOutputPort("segment_index"), station.GetInputPort("reset"))
+    loggers = AddStationLoggers(builder, station, log_period)
+    visualizer = drawer = None
+    if meshcat is not None:
+        params = MeshcatVisualizerParams(publish_period=meshcat_period)
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, station.GetOutputPort("query_object"), meshcat, params)
+        drawer = builder.AddNamedSystem("plan_drawer",
+                                        MentalPlanDrawer(meshcat, config.workspace))
+        builder.Connect(source.GetOutputPort("mental_plan"), drawer.GetInputPort("mental_plan"))
+        DrawWorkspace(meshcat, config.workspace, via_points)
+    diagram = builder.Build()
+    diagram.set_name("station_on_plans")
+    return PlanRun(diagram, station, loggers, visualizer, drawer)
+
+
+def WriteGraphviz(diagram: Diagram, stem: str | Path, max_depth: int = 1) -> list[Path]:
+    """Writes ``stem.dot`` and, when Graphviz's ``dot`` is installed, ``stem.svg``."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    dot_path = stem.with_suffix(".dot")
+    dot_path.write_text(diagram.GetGraphvizString(max_depth=max_depth))
+    written = [dot_path]
+    dot = shutil.which("dot")
+    if dot is not None:
+        svg = stem.with_suffix(".svg")
+        subprocess.run([dot, "-Tsvg", str(dot_path), "-o", str(svg)], check=True)
+        written.append(svg)
+    return written
