@@ -20,8 +20,8 @@ from pydrake.geometry import (Box, CollisionFilterDeclaration, Cylinder, Geometr
                               GeometrySet, ProximityProperties, SceneGraph)
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, CoulombFriction,
-                                     MultibodyPlant)
+from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, ContactModel,
+                                     CoulombFriction, MultibodyPlant)
 from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex,
                                     SpatialInertia)
 from pydrake.geometry import AddContactMaterial
@@ -71,10 +71,11 @@ class SafetyConfig:
     # Stop when any robot geometry is closer than this to an obstacle (m).
     # Must cover v_max * (period + 1 / (e sqrt(kp))): 1 cm is enough at 0.25 m/s.
     margin: float = 0.01
-    # Period of the SceneGraph distance check (s); 0.004 s = 250 Hz.  Covers
-    # 0.25 m/s with the 1 cm margin: 1 mm travel per period + 1 ms reaction +
-    # ~3 mm overshoot at kp = 900.
-    period: float = 0.004
+    # Period of the SceneGraph distance check (s); 0.005 s = 200 Hz.  Covers
+    # 0.25 m/s with the 1 cm margin: 1.25 mm travel per period + up to one
+    # reference period of reaction + ~3 mm overshoot at kp = 900 (measured:
+    # the tool stops 5.3 mm short of the surface).
+    period: float = 0.005
     # True: the tool is checked against the margin by cheap pair queries and
     # the rest of the arm stops on actual contact (it cannot reach the
     # obstacles by construction, see SceneConfig.obstacle_front).  False: one
@@ -94,13 +95,15 @@ class TrackerConfig:
     """The CartesianTracker."""
 
     # Period of the tracker's event (s): takes up new plans, latches stops.
-    # A plan must arrive at least this long before its start time.
-    update_period: float = 0.004
+    # A plan must arrive at least this long before its start time.  (The
+    # reference update below already reacts to a stop.)
+    update_period: float = 0.01
     # Period at which the reference [q; v; a] is sampled from the stored
     # joint trajectory into discrete state (s).  Equal to the plant step is
-    # exact; 4 ms holds each sample for four steps (error +-1.5 ms * speed,
-    # 0.2 mm at 0.144 m/s) and cuts the Python cost of this path by ~4x.
-    reference_period: float = 0.004
+    # exact; 5 ms holds each sample for five steps (error +-2 ms * speed,
+    # 0.3 mm at 0.144 m/s between samples) and cuts the Python cost of this
+    # path ~5x.
+    reference_period: float = 0.005
     # Damping of the damped least-squares IK step.
     ik_damping: float = 1e-4
     # Null-space objective: swivel the elbow (link_4 origin) towards this
@@ -300,6 +303,19 @@ def FilterWristCollisions(plant: MultibodyPlant, scene_graph: SceneGraph,
         CollisionFilterDeclaration().ExcludeWithin(ids))
 
 
+def AddSimulationPlant(builder: DiagramBuilder,
+                       config: StationConfig) -> tuple[MultibodyPlant, SceneGraph]:
+    """The discrete plant + SceneGraph, point contact.
+
+    No geometry has hydroelastic properties, so the default
+    hydroelastic-with-fallback model computes point contact anyway; asking
+    for point contact directly skips the attempt (~12 % of a step, measured).
+    """
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=config.time_step)
+    plant.set_contact_model(ContactModel.kPoint)
+    return plant, scene_graph
+
+
 def MakeControlPlant(config: StationConfig) -> MultibodyPlant:
     """The arm and tool alone (no scene, no SceneGraph), for control and IK."""
     plant = MultibodyPlant(time_step=0.0)
@@ -354,7 +370,7 @@ def MakeStation(config: StationConfig | None = None,
     config.validate()
     ws = config.workspace
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=config.time_step)
+    plant, scene_graph = AddSimulationPlant(builder, config)
     arm = AddLwr(plant, config)
     _, obstacle_ids = AddScene(plant, config, obstacles)
     plant.Finalize()

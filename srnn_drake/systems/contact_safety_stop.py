@@ -159,5 +159,8 @@ class ContactSafetyStop(LeafSystem):
             discrete_state.set_value(self._point_W, point)
             if self._workspace is not None:
                 discrete_state.set_value(self._point, self._workspace.to_normalized(point))
-        discrete_state.set_value(self._distance, [distance])
-        discrete_state.set_value(self._internal, [reset_value, threshold])
+        # Write only what changed: each set_value costs a few microseconds.
+        if distance != context.get_discrete_state(self._distance).GetAtIndex(0):
+            discrete_state.set_value(self._distance, [distance])
+        if reset or threshold != context.get_discrete_state(self._internal).GetAtIndex(1):
+            discrete_state.set_value(self._internal, [reset_value, threshold])

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import Context, LeafSystem, State
 
 from srnn_drake.core.plan import MentalPlan
 
@@ -25,29 +25,42 @@ class PlanSchedule(LeafSystem):
         output_ports:
         - mental_plan
         - segment_index
+
+    The current plan and its index are state, switched by an event at each
+    release time (periodic when the releases are evenly spaced, else polled
+    every ``poll_period``), and exposed through state output ports, so
+    evaluating them runs no Python.
     """
 
-    def __init__(self, plans: Sequence[MentalPlan], *, lead: float = 0.01) -> None:
+    def __init__(self, plans: Sequence[MentalPlan], *, lead: float = 0.01,
+                 poll_period: float = 0.01) -> None:
         super().__init__()
         if not plans:
             raise ValueError("PlanSchedule needs at least one plan")
         self._plans = list(plans)
         self._release = np.array([p.start_time - lead for p in self._plans])
-        self.DeclareAbstractOutputPort(
-            "mental_plan", lambda: AbstractValue.Make(self._plans[0]),
-            self.CalcPlan, prerequisites_of_calc={self.time_ticket()})
-        self.DeclareVectorOutputPort(
-            "segment_index", 1, self.CalcIndex,
-            prerequisites_of_calc={self.time_ticket()})
+        self._plan = self.DeclareAbstractState(AbstractValue.Make(self._plans[0]))
+        self._index = self.DeclareDiscreteState(1)
+        gaps = np.diff(self._release)
+        if len(gaps) and np.allclose(gaps, gaps[0]) and gaps[0] > 0:
+            self.DeclarePeriodicUnrestrictedUpdateEvent(
+                float(gaps[0]), float(max(self._release[1], 0.0)), self._Switch)
+        else:
+            self.DeclarePeriodicUnrestrictedUpdateEvent(poll_period, 0.0, self._Switch)
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._Switch)
+        self.DeclareStateOutputPort("mental_plan", self._plan)
+        self.DeclareStateOutputPort("segment_index", self._index)
 
     def _Index(self, t: float) -> int:
-        return max(int(np.searchsorted(self._release, t, side="right")) - 1, 0)
+        # Tolerate round-off in event times.
+        return max(int(np.searchsorted(self._release, t + 1e-9, side="right")) - 1, 0)
 
-    def CalcPlan(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(self._plans[self._Index(context.get_time())])
-
-    def CalcIndex(self, context: Context, output: BasicVector) -> None:
-        output.SetAtIndex(0, float(self._Index(context.get_time())))
+    def _Switch(self, context: Context, state: State) -> None:
+        k = self._Index(context.get_time())
+        if k != int(context.get_discrete_state(self._index).GetAtIndex(0)) or \
+                context.get_time() == 0.0:
+            state.get_mutable_abstract_state(self._plan).set_value(self._plans[k])
+            state.get_mutable_discrete_state(self._index).set_value([float(k)])
 
 
 def plans_along(path: np.ndarray, *, step_duration: float = 0.05, steps: int = 16,

@@ -1,0 +1,241 @@
+"""``srnn-drake bench station``: accuracy, safety and speed of the Drake station.
+
+Measured (issue 4):
+- ``tracking_rms_mm`` / ``tracking_max_mm``: tool vs plan at the plan's own
+  time steps, free space, default plan speed (0.48 units/s = 0.144 m/s),
+  on a circle and a figure-eight cut into 16-step plans.
+- ``max_penetration_mm``: deepest tool penetration into an obstacle when
+  plans drive the tool straight into it at 0.25 m/s, over random placements.
+- ``realtime_factor``: simulated / wall time of the station tracking a
+  looping reference for 60 s (no planner), with its loggers at 100 Hz.
+- ``baseline_ratio``: that wall time over the wall time of the same plant +
+  InverseDynamicsController driven by a C++ TrajectorySource of the same joint
+  path, measured in the same run.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from srnn_drake.core.geometry import Obstacle
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.station import (AddLwr, AddScene, AddSimulationPlant, FilterWristCollisions,
+                                MakeControlPlant, MakeIk, StationConfig)
+from srnn_drake.station_run import BuildPlanDiagram, ReadLogs
+from srnn_drake.systems.plan_source import loop_path, plans_along
+
+#: Targets from issue 4.
+TARGETS = {"tracking_rms_mm": ("<=", 2.0), "tracking_max_mm": ("<=", 5.0),
+           "max_penetration_mm": ("<=", 2.0), "realtime_factor": (">=", 12.0),
+           "baseline_ratio": ("<=", 2.0)}
+
+STEP = 0.05  # plan step (s)
+SPEED = 0.48  # default plan speed (normalized units / s), DESIGN section 2
+
+
+def figure_eight(duration: float, amplitude: float = 0.6) -> np.ndarray:
+    """u = A sin(w t), v = A sin(2 w t) / 2, w chosen for mean speed SPEED."""
+    s = np.linspace(0, 2 * np.pi, 2001)
+    d = np.hypot(amplitude * np.cos(s), amplitude * np.cos(2 * s))
+    omega = SPEED / np.mean(d)
+    t = np.arange(int(round(duration / STEP)) + 1) * STEP
+    return np.column_stack([amplitude * np.sin(omega * t),
+                            0.5 * amplitude * np.sin(2 * omega * t)])
+
+
+def wobbly_path(duration: float, seed: int = 0) -> np.ndarray:
+    """A random smooth path like a decoded SRNN plan: a random walk of
+    0.024-unit steps whose heading drifts, Gaussian-smoothed over 2 steps,
+    kept inside [-0.9, 0.9]^2 by reflecting the heading."""
+    rng = np.random.default_rng(seed)
+    n = int(round(duration / STEP)) + 1
+    p, heading, pts = np.zeros(2), 0.0, []
+    for _ in range(n + 8):
+        heading += rng.normal(0.0, 0.35)
+        step = SPEED * STEP * np.array([np.cos(heading), np.sin(heading)])
+        for axis in range(2):
+            if abs(p[axis] + step[axis]) > 0.9:
+                step[axis] = -step[axis]
+                heading = np.arctan2(step[1], step[0])
+        p = p + step
+        pts.append(p.copy())
+    pts = np.array(pts)
+    kernel = np.exp(-0.5 * (np.arange(-6, 7) / 2.0) ** 2)
+    kernel /= kernel.sum()
+    smooth = np.column_stack([np.convolve(pts[:, i], kernel, mode="valid")
+                              for i in range(2)])
+    return smooth[:n]
+
+
+def _simulate(config: StationConfig, obstacles, plans, duration: float,
+              log_period: float):
+    run = BuildPlanDiagram(config, obstacles, plans, log_period=log_period)
+    simulator = Simulator(run.diagram)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    return ReadLogs(run.loggers, simulator.get_context()), wall
+
+
+def _plan_errors(config: StationConfig, path: np.ndarray, logs: dict,
+                 duration: float) -> np.ndarray:
+    """|tool - plan| (m) at every plan row k >= 1 with time <= duration."""
+    t, tool = logs["time"], logs["tool_position"]
+    k = np.arange(1, int(round(duration / STEP)) + 1)
+    idx = np.searchsorted(t, k * STEP - 1e-9)
+    ok = (idx < len(t)) & (np.abs(t[np.minimum(idx, len(t) - 1)] - k * STEP) < 1e-6)
+    return np.linalg.norm(tool[idx[ok]] - path[k[ok]], axis=1) * config.workspace.half_size
+
+
+def measure_tracking(duration: float = 8.0) -> dict:
+    """Free-space tracking error on a circle, a figure-eight and a wobbly path."""
+    errors = []
+    for path in (loop_path(duration + 1.0, speed=SPEED), figure_eight(duration + 1.0),
+                 wobbly_path(duration + 1.0)):
+        config = StationConfig(initial_position=list(path[0]))
+        logs, _ = _simulate(config, [], plans_along(path, step_duration=STEP), duration,
+                            log_period=0.001)
+        assert logs["stop"].max() == 0.0, "free-space run stopped"
+        errors.append(_plan_errors(config, path, logs, duration))
+    e = np.concatenate(errors) * 1e3
+    return {"tracking_rms_mm": float(np.sqrt(np.mean(e ** 2))),
+            "tracking_max_mm": float(e.max()), "tracking_samples": int(e.size)}
+
+
+def measure_penetration(trials: int = 20, speed: float = 0.25, seed: int = 0) -> dict:
+    """Drives the tool into a random obstacle at ``speed`` (m/s), ``trials`` times."""
+    rng = np.random.default_rng(seed)
+    base = StationConfig()
+    ws = base.workspace
+    units_per_s = speed / ws.half_size
+    depths, clearances, stopped = [], [], 0
+    while len(depths) < trials:
+        center = rng.uniform(-0.45, 0.45, 2)
+        radius = rng.uniform(0.1, 0.25)
+        angle = rng.uniform(0, 2 * np.pi)
+        direction = np.array([np.cos(angle), np.sin(angle)])
+        start = center - direction * (radius + 0.25)
+        if np.abs(start).max() > 0.95:
+            continue
+        n = int(np.ceil((radius + 0.25) / (units_per_s * STEP))) + 4
+        rows = start + np.outer(np.arange(n + 1) * STEP * units_per_s, direction)
+        config = StationConfig(initial_position=list(start))
+        obstacle = Obstacle(center=list(center), radius=float(radius))
+        plan = MentalPlan(rows, start_time=0.05, step_duration=STEP)
+        logs, _ = _simulate(config, [obstacle], [plan], plan.end_time + 0.3,
+                            log_period=0.001)
+        gap = ((np.linalg.norm(logs["tool_position"] - center, axis=1) - radius)
+               * ws.half_size - config.tool_radius)
+        depths.append(max(0.0, -gap.min()) * 1e3)
+        clearances.append(gap.min() * 1e3)
+        stopped += int(logs["stop"].max() > 0.5)
+    return {"max_penetration_mm": float(max(depths)), "penetration_trials": trials,
+            "penetration_speed_m_s": speed, "stopped_trials": stopped,
+            "min_clearance_mm": float(min(clearances)),
+            "mean_clearance_mm": float(np.mean(clearances))}
+
+
+def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> float:
+    """Plant + C++ InverseDynamicsController + C++ TrajectorySource of the same path."""
+    control_plant = MakeControlPlant(config)
+    ik = MakeIk(config, control_plant)
+    ws = config.workspace
+    q = ik.solve(ws.to_world(path[0]), ik.q_nominal, max_iterations=300).q
+    knots = []
+    for p in path:
+        q = ik.solve(ws.to_world(p), q, position_tolerance=1e-6,
+                     orientation_tolerance=1e-5, nullspace_tolerance=1e-4).q
+        knots.append(q)
+    times = np.arange(len(path)) * STEP
+    traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        times, np.column_stack(knots), np.zeros(7), np.zeros(7))
+    builder = DiagramBuilder()
+    plant, scene_graph = AddSimulationPlant(builder, config)
+    arm = AddLwr(plant, config)
+    AddScene(plant, config, [])
+    plant.Finalize()
+    FilterWristCollisions(plant, scene_graph, arm)
+    plant.SetDefaultPositions(arm, knots[0])
+    gains = config.controller
+    controller = builder.AddSystem(InverseDynamicsController(
+        control_plant, np.asarray(gains.kp), np.asarray(gains.ki), np.asarray(gains.kd),
+        has_reference_acceleration=True))
+    state_source = builder.AddSystem(TrajectorySource(traj, output_derivative_order=1))
+    accel_source = builder.AddSystem(TrajectorySource(traj.derivative(2)))
+    builder.Connect(state_source.get_output_port(), controller.get_input_port_desired_state())
+    builder.Connect(accel_source.get_output_port(),
+                    controller.get_input_port_desired_acceleration())
+    builder.Connect(plant.get_state_output_port(arm),
+                    controller.get_input_port_estimated_state())
+    builder.Connect(controller.get_output_port_control(), plant.get_actuation_input_port(arm))
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return time.perf_counter() - start
+
+
+def measure_speed(duration: float = 60.0) -> dict:
+    """Station vs C++ baseline wall time on the same 60 s looping reference."""
+    path = loop_path(duration + 1.0, speed=SPEED)
+    config = StationConfig(initial_position=list(path[0]))
+    baseline = _baseline_wall(config, path, duration)
+    _, station = _simulate(config, [], plans_along(path, step_duration=STEP), duration,
+                           log_period=0.01)
+    return {"realtime_factor": duration / station, "baseline_ratio": station / baseline,
+            "station_wall_s": station, "baseline_wall_s": baseline,
+            "baseline_realtime_factor": duration / baseline, "speed_sim_s": duration}
+
+
+def bench_station(*, tracking_duration: float = 8.0, penetration_trials: int = 20,
+                  speed_duration: float = 60.0) -> dict:
+    """Runs all station measurements; returns a JSON-ready dict."""
+    start = time.perf_counter()
+    result = {}
+    result.update(measure_tracking(tracking_duration))
+    result.update(measure_penetration(penetration_trials))
+    result.update(measure_speed(speed_duration))
+    result["targets"] = {k: f"{op} {v:g}" for k, (op, v) in TARGETS.items()}
+    result["met"] = {k: bool(result[k] <= v if op == "<=" else result[k] >= v)
+                     for k, (op, v) in TARGETS.items()}
+    import pydrake
+
+    result["environment"] = {
+        "drake": getattr(pydrake, "__version__", "unknown"),
+        "python": platform.python_version(), "cpus": os.cpu_count(),
+        "load_average_1min": os.getloadavg()[0]}
+    result["bench_wall_s"] = time.perf_counter() - start
+    return result
+
+
+def format_station_table(result: dict) -> str:
+    """A plain-text table of the measured values against their targets."""
+    rows = [("metric", "measured", "target", "met")]
+    for key, (op, value) in TARGETS.items():
+        rows.append((key, f"{result[key]:.3f}", f"{op} {value:g}",
+                     "yes" if result["met"][key] else "NO"))
+    width = [max(len(r[i]) for r in rows) for i in range(4)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, width)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in width))
+    env = result.get("environment", {})
+    lines.append("")
+    lines.append(
+        f"tracking: {result['tracking_samples']} plan rows (circle, figure-eight, wobbly; "
+        f"{SPEED} units/s); penetration: {result['stopped_trials']}/"
+        f"{result['penetration_trials']} stopped at {result['penetration_speed_m_s']} m/s, "
+        f"min clearance {result['min_clearance_mm']:.2f} mm; speed: station "
+        f"{result['station_wall_s']:.2f} s, baseline {result['baseline_wall_s']:.2f} s "
+        f"wall for {result['speed_sim_s']:g} s simulated (baseline "
+        f"{result['baseline_realtime_factor']:.1f}x real time); load average "
+        f"{env.get('load_average_1min', float('nan')):.2f} on {env.get('cpus')} CPUs")
+    return "\n".join(lines)
