@@ -21,6 +21,7 @@ from pydrake.math import RigidTransform
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.workspace import Workspace
@@ -59,8 +60,20 @@ def ReadLogs(loggers: dict[str, VectorLogSink], context: Context) -> dict[str, n
 
 
 def StartMeshcat() -> Meshcat:
-    """A headless Meshcat server bound to localhost only (never all interfaces)."""
-    return Meshcat(MeshcatParams(host="localhost", port=0))
+    """A headless Meshcat server bound to localhost only (never all interfaces).
+
+    Raises ConfigError when DRAKE_ALLOW_NETWORK denies meshcat (e.g. "none"):
+    allow it with DRAKE_ALLOW_NETWORK=meshcat, which still forbids package
+    downloads.
+    """
+    try:
+        return Meshcat(MeshcatParams(host="localhost", port=0))
+    except RuntimeError as error:
+        if "DRAKE_ALLOW_NETWORK" not in str(error):
+            raise
+        raise ConfigError(
+            "Meshcat is disabled by DRAKE_ALLOW_NETWORK; set DRAKE_ALLOW_NETWORK=meshcat "
+            "(a localhost-only server, no downloads) or run without the replay") from None
 
 
 class MentalPlanDrawer(LeafSystem):
