@@ -20,6 +20,6 @@ def test_demo_writes_offline_replay(tmp_path):
     assert run.returncode == 0, run.stderr
     html = (tmp_path / "replay.html").read_text()
     assert len(html) > 1_000_000  # the viewer is inlined
-    assert "<script src=" not in html.replace(" ", "")
+    assert "<scriptsrc=" not in html.replace(" ", "").lower()  # no external JS
     assert (tmp_path / "station.dot").read_text().startswith("digraph")
     assert (tmp_path / "log.npz").exists()
