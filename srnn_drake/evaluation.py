@@ -36,6 +36,8 @@ CONDITIONS: dict[str, str] = {
 }
 # Collisions must have stopped this long before the end of the run.
 QUIET_PERIOD_S = 300.0
+# A run is stuck when it has reached no via point for this long at its end.
+STUCK_PERIOD_S = 60.0
 
 
 @dataclass
@@ -60,16 +62,23 @@ def _run(spec: RunSpec) -> dict:
     scenario.visualization.figures = False
     s = run_kinematic(scenario).summary
     last = s["last_collision_time_s"]
-    first_segment = s["first_collision_segment"]
-    hit = s["last_planned_hit_segment"]
     near = s["weight_change_near_obstacles"]
+    # Adaptation is per obstacle: from its first collision to its last one,
+    # and from its first collision to the last plan that hits it.
+    hit_lags = [o["last_planned_hit_segment"] - o["first_collision_segment"]
+                for o in s["per_obstacle"]
+                if o["first_collision_segment"] is not None
+                and o["last_planned_hit_segment"] is not None]
+    adaptation = [o["adaptation_time_s"] for o in s["per_obstacle"]
+                  if o["adaptation_time_s"] is not None]
+    last_via = s["last_via_point_time_s"]
     return {
         "layout": spec.layout, "condition": spec.condition, "seed": spec.seed,
         "collisions": s["collisions"],
         "stopped_for_good": last is None or last < s["sim_time_s"] - QUIET_PERIOD_S,
-        "adaptation_time_s": s["adaptation_time_s"],
-        "planned_hit_lag_segments": (None if hit is None or first_segment is None
-                                     else hit - first_segment),
+        "adaptation_time_s": max(adaptation) if adaptation else None,
+        "planned_hit_lag_segments": max(hit_lags) if hit_lags else None,
+        "stuck": last_via is None or last_via < s["sim_time_s"] - STUCK_PERIOD_S,
         "via_points_reached": s["via_points_reached"],
         "throughput_per_min": s["throughput_per_min"],
         "left": s["detours"]["left"], "right": s["detours"]["right"],
@@ -113,6 +122,8 @@ def _median(values) -> float | None:
 def _fmt(value, digits=1) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
+    if value == math.inf:
+        return "∞"
     return f"{value:.{digits}f}"
 
 
@@ -140,11 +151,13 @@ def aggregate(rows: Sequence[dict]) -> list[dict]:
         table.append({
             "layout": layout, "condition": condition, "seeds": len(group),
             "stopped_for_good": sum(r["stopped_for_good"] for r in group),
+            "stuck": sum(r["stuck"] for r in group),
             "collisions": _stat([r["collisions"] for r in group], 0),
             "adaptation_time_s": _stat([r["adaptation_time_s"] for r in collided]),
             "planned_hit_lag_segments": _stat([r["planned_hit_lag_segments"] for r in collided], 0),
             "throughput_per_min": _stat([r["throughput_per_min"] for r in group]),
-            "throughput_ratio": (None if not base else throughput / base),
+            "throughput_ratio": (None if base is None or throughput is None
+                                 else math.inf if base == 0 else throughput / base),
             "left_right": f"{sum(r['left'] for r in group)}/{sum(r['right'] for r in group)}",
             "both_sides": sum(1 for r in group if r["left"] > 0 and r["right"] > 0),
             "near_share": _stat([r["near_share"] for r in group], 2),
@@ -156,7 +169,8 @@ def aggregate(rows: Sequence[dict]) -> list[dict]:
 
 COLUMNS = [
     ("layout", "layout"), ("condition", "condition"), ("seeds", "seeds"),
-    ("stopped_for_good", "stopped for good"), ("collisions", "colliding segments"),
+    ("stopped_for_good", "stopped for good"), ("stuck", "stuck"),
+    ("collisions", "colliding segments"),
     ("adaptation_time_s", "first→last collision (s)"),
     ("planned_hit_lag_segments", "last planned hit − first collision (segments)"),
     ("throughput_per_min", "via points / min"), ("throughput_ratio", "× no learning"),

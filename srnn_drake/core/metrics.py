@@ -120,20 +120,27 @@ def _score_leg(path, a, b, centers, radii, margin, counts) -> None:
 
 def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
               obstacles: Sequence[Obstacle], tool_radius: float,
-              start_position: np.ndarray, sim_time: float, wall_time: float) -> dict:
+              start_position: np.ndarray, sim_time: float, wall_time: float,
+              step_duration: float) -> dict:
     """The run's ``summary.json`` metrics from its segment records."""
     collisions = [r for r in records if r.collided]
     hits = [r.index for r in records if planned_hits(r.plan, obstacles, tool_radius)]
     first = collisions[0] if collisions else None
     last = collisions[-1] if collisions else None
-    reached = sum(len(r.reached_rows) for r in records)
+    reached_times = [r.start_time + row * step_duration for r in records for row in r.reached_rows]
+    reached = len(reached_times)
     per_obstacle = []
-    for j, _ in enumerate(obstacles):
+    for j, obstacle in enumerate(obstacles):
         own = [r for r in collisions if r.collided_obstacle == j]
+        own_hits = [r.index for r in records if planned_hits(r.plan, [obstacle], tool_radius)]
         per_obstacle.append({
             "collisions": len(own),
             "first_collision_time_s": own[0].stop_time if own else None,
+            "last_collision_time_s": own[-1].stop_time if own else None,
             "adaptation_time_s": (own[-1].stop_time - own[0].stop_time) if own else None,
+            "first_collision_segment": own[0].index if own else None,
+            "planned_hits": len(own_hits),
+            "last_planned_hit_segment": own_hits[-1] if own_hits else None,
         })
     side_counts = detours(records, via_points, obstacles, tool_radius, start_position)
     after_last = [i for i in hits if last is not None and i > last.index]
@@ -152,6 +159,7 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "last_planned_hit_segment": hits[-1] if hits else None,
         "planned_hits_after_adaptation": len(after_last),
         "via_points_reached": reached,
+        "last_via_point_time_s": reached_times[-1] if reached_times else None,
         "laps": reached // len(via_points),
         "throughput_per_min": reached / (sim_time / 60.0) if sim_time > 0 else 0.0,
         "detours": {side: sum(c[side] for c in side_counts) for side in ("left", "right")},

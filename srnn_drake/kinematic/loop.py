@@ -114,7 +114,7 @@ def run_kinematic(scenario: Scenario,
             progress(index + 1, num_segments)
     wall_time = time.perf_counter() - wall_start
     summary = summarize(records, srnn.via_points, scenario.obstacles, scenario.tool_radius,
-                        scenario.start(), num_segments * segment_duration, wall_time)
+                        scenario.start(), num_segments * segment_duration, wall_time, step)
     incoming_change = (weights - initial_weights).mean(axis=0)
     summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
         incoming_change, srnn.grid.positions, scenario.obstacles)

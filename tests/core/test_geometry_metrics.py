@@ -55,7 +55,7 @@ def test_summary_counts():
     ]
     records[0].reached_rows = [0]
     summary = summarize(records, via, [OBSTACLE], 0.03, np.array([-0.6, 0.0]),
-                        sim_time=60.0, wall_time=1.0)
+                        sim_time=60.0, wall_time=1.0, step_duration=0.25)
     assert summary["segments"] == 3
     assert summary["collisions"] == 2 and summary["learning_segments"] == 2
     assert summary["first_collision_time_s"] == 0.5
@@ -64,3 +64,5 @@ def test_summary_counts():
     assert summary["throughput_per_min"] == 2.0
     assert summary["detours"] == {"left": 1, "right": 0}
     assert summary["per_obstacle"][0]["collisions"] == 2
+    assert summary["per_obstacle"][0]["first_collision_segment"] == 0
+    assert summary["last_via_point_time_s"] == 2.0 + 4 * 0.25
