@@ -10,11 +10,12 @@ Measured (issue 4):
   looping reference for 60 s (no planner), with its loggers at 100 Hz.
 - ``baseline_ratio``: that wall time over the wall time of the same plant +
   InverseDynamicsController driven by a C++ TrajectorySource of the same joint
-  path, measured in the same run.
+  path, measured in the same run (alternating runs, fastest of each).
 """
 
 from __future__ import annotations
 
+import copy
 import os
 import platform
 import time
@@ -76,6 +77,12 @@ def wobbly_path(duration: float, seed: int = 0) -> np.ndarray:
     return smooth[:n]
 
 
+def _config(base: StationConfig | None, start) -> StationConfig:
+    config = copy.deepcopy(base) if base is not None else StationConfig()
+    config.initial_position = [float(start[0]), float(start[1])]
+    return config
+
+
 def _simulate(config: StationConfig, obstacles, plans, duration: float,
               log_period: float):
     run = BuildPlanDiagram(config, obstacles, plans, log_period=log_period)
@@ -97,12 +104,12 @@ def _plan_errors(config: StationConfig, path: np.ndarray, logs: dict,
     return np.linalg.norm(tool[idx[ok]] - path[k[ok]], axis=1) * config.workspace.half_size
 
 
-def measure_tracking(duration: float = 8.0) -> dict:
+def measure_tracking(duration: float = 8.0, base: StationConfig | None = None) -> dict:
     """Free-space tracking error on a circle, a figure-eight and a wobbly path."""
     errors = []
     for path in (loop_path(duration + 1.0, speed=SPEED), figure_eight(duration + 1.0),
                  wobbly_path(duration + 1.0)):
-        config = StationConfig(initial_position=list(path[0]))
+        config = _config(base, path[0])
         logs, _ = _simulate(config, [], plans_along(path, step_duration=STEP), duration,
                             log_period=0.001)
         assert logs["stop"].max() == 0.0, "free-space run stopped"
@@ -112,11 +119,11 @@ def measure_tracking(duration: float = 8.0) -> dict:
             "tracking_max_mm": float(e.max()), "tracking_samples": int(e.size)}
 
 
-def measure_penetration(trials: int = 20, speed: float = 0.25, seed: int = 0) -> dict:
+def measure_penetration(trials: int = 20, speed: float = 0.25, seed: int = 0,
+                        base: StationConfig | None = None) -> dict:
     """Drives the tool into a random obstacle at ``speed`` (m/s), ``trials`` times."""
     rng = np.random.default_rng(seed)
-    base = StationConfig()
-    ws = base.workspace
+    ws = (base or StationConfig()).workspace
     units_per_s = speed / ws.half_size
     depths, clearances, stopped = [], [], 0
     while len(depths) < trials:
@@ -124,12 +131,15 @@ def measure_penetration(trials: int = 20, speed: float = 0.25, seed: int = 0) ->
         radius = rng.uniform(0.1, 0.25)
         angle = rng.uniform(0, 2 * np.pi)
         direction = np.array([np.cos(angle), np.sin(angle)])
-        start = center - direction * (radius + 0.25)
+        # A random run-up, so the contact falls at a random phase of the
+        # safety check and of the reference sampling.
+        run_up = rng.uniform(0.2, 0.3)
+        start = center - direction * (radius + run_up)
         if np.abs(start).max() > 0.95:
             continue
-        n = int(np.ceil((radius + 0.25) / (units_per_s * STEP))) + 4
+        n = int(np.ceil((radius + run_up) / (units_per_s * STEP))) + 4
         rows = start + np.outer(np.arange(n + 1) * STEP * units_per_s, direction)
-        config = StationConfig(initial_position=list(start))
+        config = _config(base, start)
         obstacle = Obstacle(center=list(center), radius=float(radius))
         plan = MentalPlan(rows, start_time=0.05, step_duration=STEP)
         logs, _ = _simulate(config, [obstacle], [plan], plan.end_time + 0.3,
@@ -185,33 +195,47 @@ def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> 
     return time.perf_counter() - start
 
 
-def measure_speed(duration: float = 60.0) -> dict:
-    """Station vs C++ baseline wall time on the same 60 s looping reference."""
+def measure_speed(duration: float = 60.0, repeats: int = 2,
+                  base: StationConfig | None = None) -> dict:
+    """Station vs C++ baseline wall time on the same ``duration`` s looping reference.
+
+    Baseline and station runs alternate ``repeats`` times and the fastest of
+    each counts: other processes on the machine only ever add time, and
+    alternating keeps a load change from landing on one side only.
+    """
     path = loop_path(duration + 1.0, speed=SPEED)
-    config = StationConfig(initial_position=list(path[0]))
-    baseline = _baseline_wall(config, path, duration)
-    _, station = _simulate(config, [], plans_along(path, step_duration=STEP), duration,
-                           log_period=0.01)
-    return {"realtime_factor": duration / station, "baseline_ratio": station / baseline,
-            "station_wall_s": station, "baseline_wall_s": baseline,
-            "baseline_realtime_factor": duration / baseline, "speed_sim_s": duration}
+    config = _config(base, path[0])
+    plans = plans_along(path, step_duration=STEP)
+    baseline, station = [], []
+    for _ in range(repeats):
+        baseline.append(_baseline_wall(config, path, duration))
+        station.append(_simulate(config, [], plans, duration, log_period=0.01)[1])
+    b, s = min(baseline), min(station)
+    return {"realtime_factor": duration / s, "baseline_ratio": s / b,
+            "station_wall_s": s, "baseline_wall_s": b,
+            "station_wall_runs_s": station, "baseline_wall_runs_s": baseline,
+            "baseline_realtime_factor": duration / b, "speed_sim_s": duration}
 
 
 def bench_station(*, tracking_duration: float = 8.0, penetration_trials: int = 20,
-                  speed_duration: float = 60.0) -> dict:
-    """Runs all station measurements; returns a JSON-ready dict."""
+                  speed_duration: float = 60.0, config: StationConfig | None = None) -> dict:
+    """Runs all station measurements; returns a JSON-ready dict.
+
+    ``config`` (default StationConfig()) is the station measured; its
+    initial_position is set per run.
+    """
     start = time.perf_counter()
     result = {}
-    result.update(measure_tracking(tracking_duration))
-    result.update(measure_penetration(penetration_trials))
-    result.update(measure_speed(speed_duration))
+    result.update(measure_tracking(tracking_duration, base=config))
+    result.update(measure_penetration(penetration_trials, base=config))
+    result.update(measure_speed(speed_duration, base=config))
     result["targets"] = {k: f"{op} {v:g}" for k, (op, v) in TARGETS.items()}
     result["met"] = {k: bool(result[k] <= v if op == "<=" else result[k] >= v)
                      for k, (op, v) in TARGETS.items()}
-    import pydrake
+    from importlib import metadata
 
     result["environment"] = {
-        "drake": getattr(pydrake, "__version__", "unknown"),
+        "drake": metadata.version("drake"),
         "python": platform.python_version(), "cpus": os.cpu_count(),
         "load_average_1min": os.getloadavg()[0]}
     result["bench_wall_s"] = time.perf_counter() - start
@@ -235,7 +259,8 @@ def format_station_table(result: dict) -> str:
         f"{result['penetration_trials']} stopped at {result['penetration_speed_m_s']} m/s, "
         f"min clearance {result['min_clearance_mm']:.2f} mm; speed: station "
         f"{result['station_wall_s']:.2f} s, baseline {result['baseline_wall_s']:.2f} s "
-        f"wall for {result['speed_sim_s']:g} s simulated (baseline "
+        f"wall (fastest of {len(result['station_wall_runs_s'])} alternating runs) for "
+        f"{result['speed_sim_s']:g} s simulated (baseline "
         f"{result['baseline_realtime_factor']:.1f}x real time); load average "
         f"{env.get('load_average_1min', float('nan')):.2f} on {env.get('cpus')} CPUs")
     return "\n".join(lines)
