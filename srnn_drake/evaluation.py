@@ -28,11 +28,15 @@ CONDITIONS: dict[str, str] = {
     "no_learning": "{learner: {enabled: false}}",
     "paper": "{learner: {preset: paper}}",
     "eta=1": "{learner: {eta: 1.0}}",
+    "alpha_max=0.3": "{learner: {alpha_max: 0.3}}",
     "data_after_stop=keep": "{learner: {data_after_stop: keep}}",
     "replay=sampled": "{learner: {replay_mode: sampled}}",
     "metric=squared_l2": "{learner: {metric: squared_l2}}",
     "responsibility_width=init": "{learner: {responsibility_width: 0.0}}",
+    "gating=segment_peak": "{learner: {gating: segment_peak}}",
+    "post_stop=retract": "{safety: {post_stop: retract}}",
     "noise_3mm": "{kinematic: {noise: 0.01}}",
+    "no_learning_noise_3mm": "{learner: {enabled: false}, kinematic: {noise: 0.01}}",
 }
 # Collisions must have stopped this long before the end of the run.
 QUIET_PERIOD_S = 300.0

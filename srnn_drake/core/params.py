@@ -114,10 +114,12 @@ class PlannerParams:
 # The learner switches of each preset. "paper" is the rule as the paper
 # states it; "default" is the variant that adapts (docs/learning.md).
 PRESETS: dict[str, dict] = {
-    "paper": dict(eta=1.0, metric="squared_l2", gating="per_step", replay_mode="sampled",
-                  data_after_stop="keep", responsibility_width=0.0, post_stop="hold"),
-    "default": dict(eta=100.0, metric="l2", gating="per_step", replay_mode="expected",
-                    data_after_stop="drop", responsibility_width=1.5, post_stop="hold"),
+    "paper": dict(eta=1.0, alpha_max=0.3, metric="squared_l2", gating="per_step",
+                  replay_mode="sampled", data_after_stop="keep", responsibility_width=0.0,
+                  post_stop="hold"),
+    "default": dict(eta=70.0, alpha_max=0.2, metric="l2", gating="per_step",
+                    replay_mode="expected", data_after_stop="drop", responsibility_width=1.5,
+                    post_stop="hold"),
 }
 GATINGS = ("per_step", "segment_peak")
 POST_STOP = ("hold", "retract")
@@ -141,8 +143,8 @@ class LearnerParams:
     replays: int = 20
     # Dissonance below this is set to zero; in (0, alpha_max].
     threshold: float = 0.03
-    # Dissonance is clipped to [0, alpha_max] (> 0).
-    alpha_max: float = 0.3
+    # Dissonance is clipped to [0, alpha_max] (> 0; the paper: 0.3).
+    alpha_max: Optional[float] = None
     # Learning-rate scale: w += eta * alpha_t * dw (> 0; 1 = the paper).
     eta: Optional[float] = None
     # Dissonance metric: "squared_l2" (the paper) or "l2".
