@@ -16,15 +16,14 @@ from dataclasses import dataclass, field
 from importlib import resources
 
 import numpy as np
-from pydrake.geometry import (Box, CollisionFilterDeclaration, Cylinder, GeometryId,
-                              GeometrySet, ProximityProperties, SceneGraph)
+from pydrake.geometry import (AddContactMaterial, Box, CollisionFilterDeclaration,
+                              Cylinder, GeometryId, ProximityProperties, SceneGraph)
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, ContactModel,
                                      CoulombFriction, MultibodyPlant)
 from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex,
                                     SpatialInertia)
-from pydrake.geometry import AddContactMaterial
 from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
@@ -372,10 +371,11 @@ def MakeStation(config: StationConfig | None = None,
     builder = DiagramBuilder()
     plant, scene_graph = AddSimulationPlant(builder, config)
     arm = AddLwr(plant, config)
-    _, obstacle_ids = AddScene(plant, config, obstacles)
+    AddScene(plant, config, obstacles)
     plant.Finalize()
     FilterWristCollisions(plant, scene_graph, arm)
-    board_id = plant.GetCollisionGeometriesForBody(plant.world_body())
+    # Everything the world body carries (board and obstacles) stops the arm.
+    scene_ids = plant.GetCollisionGeometriesForBody(plant.world_body())
 
     control_plant = MakeControlPlant(config)
     ik = MakeIk(config, control_plant)
@@ -395,10 +395,9 @@ def MakeStation(config: StationConfig | None = None,
         update_period=config.tracker.update_period,
         reference_period=config.tracker.reference_period,
         plant_time_step=config.time_step))
-    # Anything in the world body's collision set (board and obstacles) stops.
     watched = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY, arm))
     safety = builder.AddNamedSystem("safety_stop", ContactSafetyStop(
-        board_id, watched_ids=watched if config.safety.watch_tool_only else None,
+        scene_ids, watched_ids=watched if config.safety.watch_tool_only else None,
         margin=config.safety.margin, period=config.safety.period,
         rearm_slack=config.safety.rearm_slack, workspace=ws))
     tool = builder.AddNamedSystem("tool_position", ToolPosition(control_plant, tool_frame, ws))

@@ -58,8 +58,9 @@ class Workspace:
 
     def basis(self) -> np.ndarray:
         """(3, 2) matrix whose columns are x_axis and y_axis (world frame)."""
-        return np.column_stack([np.asarray(self.x_axis, float),
-                                np.asarray(self.y_axis, float)])
+        # np.array of the two lists, transposed: cheaper than column_stack,
+        # and this runs in the tool-position output.
+        return np.array([self.x_axis, self.y_axis], dtype=float).T
 
     def to_world(self, points: np.ndarray) -> np.ndarray:
         """Normalized points (..., 2) -> world points (..., 3) in the plane (m)."""

@@ -8,6 +8,7 @@ only evaluate that stored polynomial: no IK runs per millisecond.
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,11 +29,46 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class JointSegment:
-    """A joint trajectory q(t) valid on [start, end]; held at q(end) after."""
+    """A joint trajectory q(t) valid on [start, end]; held at q(end) after.
+
+    ``breaks`` (m + 1,) and ``coefficients`` (m, 4, n) hold the same cubics
+    as ``trajectory`` in numpy form (q = c0 + c1 tau + c2 tau^2 + c3 tau^3),
+    so that the 200 Hz sampling costs a few numpy operations instead of
+    three PiecewisePolynomial calls.
+    """
 
     trajectory: PiecewisePolynomial
     start: float
     end: float
+    breaks: tuple[float, ...]
+    coefficients: np.ndarray
+
+    @staticmethod
+    def FromTrajectory(trajectory: PiecewisePolynomial) -> "JointSegment":
+        """Wraps a piecewise cubic; the coefficients come from its Hermite data."""
+        breaks = list(map(float, trajectory.get_segment_times()))
+        q = np.column_stack([trajectory.value(t)[:, 0] for t in breaks])
+        v = np.column_stack([trajectory.EvalDerivative(t, 1)[:, 0] for t in breaks])
+        h = np.diff(breaks)[:, None]
+        breaks = tuple(breaks)
+        q0, q1, v0, v1 = q[:, :-1].T, q[:, 1:].T, v[:, :-1].T, v[:, 1:].T
+        c2 = (3 * (q1 - q0) / h - 2 * v0 - v1) / h
+        c3 = (2 * (q0 - q1) / h + v0 + v1) / h ** 2
+        coefficients = np.stack([q0, v0, c2, c3], axis=1)
+        coefficients.flags.writeable = False
+        return JointSegment(trajectory, float(breaks[0]), float(breaks[-1]), breaks,
+                            coefficients)
+
+    def Sample(self, t: float) -> np.ndarray:
+        """(3, n) rows q, v, a at t in [start, end]."""
+        breaks = self.breaks
+        k = min(max(bisect.bisect_right(breaks, t) - 1, 0), len(self.coefficients) - 1)
+        tau = t - breaks[k]
+        tau2 = tau * tau
+        basis = np.array([[1.0, tau, tau2, tau2 * tau],
+                          [0.0, 1.0, 2.0 * tau, 3.0 * tau2],
+                          [0.0, 0.0, 2.0, 6.0 * tau]])
+        return basis @ self.coefficients[k]
 
 
 @dataclass(frozen=True)
@@ -220,7 +256,7 @@ class CartesianTracker(LeafSystem):
             v_end = np.zeros(self._n)
         trajectory = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
             t_knots, Q, v0, v_end)
-        segment = JointSegment(trajectory, float(t_knots[0]), float(t_knots[-1]))
+        segment = JointSegment.FromTrajectory(trajectory)
         # Keep the segment still running until t0 (a plan that starts later).
         earlier = tuple(s for s in memory.segments if s.start < t0)[-1:]
         return TrackerMemory(hold_q=None, segments=earlier + (segment,), stopped=False,
@@ -244,10 +280,8 @@ class CartesianTracker(LeafSystem):
                     traj.EvalDerivative(seg.end, 2)[:, 0])
         if t >= seg.end:
             return traj.value(seg.end)[:, 0], self._zeros, self._zeros
-        if t < seg.start:
-            t = seg.start
-        return (traj.value(t)[:, 0], traj.EvalDerivative(t, 1)[:, 0],
-                traj.EvalDerivative(t, 2)[:, 0])
+        qva = seg.Sample(max(t, seg.start))
+        return qva[0], qva[1], qva[2]
 
     def _UpdateReference(self, context: Context, discrete_state: DiscreteValues) -> None:
         """Samples the reference used until the next update."""
@@ -260,6 +294,16 @@ class CartesianTracker(LeafSystem):
             discrete_state.set_value(self._state_ref, np.concatenate([hold, self._zeros]))
             discrete_state.set_value(self._accel_ref, self._zeros)
             return
-        q, v, a = self._Evaluate(memory.segments, context.get_time() + self._sample_ahead)
-        discrete_state.set_value(self._state_ref, np.concatenate([q, v]))
-        discrete_state.set_value(self._accel_ref, a)
+        t = context.get_time() + self._sample_ahead
+        seg = memory.segments[0]
+        for s in memory.segments[1:]:
+            if t >= s.start:
+                seg = s
+        if t >= seg.end:
+            q, v, a = self._Evaluate(memory.segments, t)
+            discrete_state.set_value(self._state_ref, np.concatenate([q, v]))
+            discrete_state.set_value(self._accel_ref, a)
+            return
+        qva = seg.Sample(max(t, seg.start))  # rows q, v, a
+        discrete_state.set_value(self._state_ref, qva[:2].ravel())
+        discrete_state.set_value(self._accel_ref, qva[2])

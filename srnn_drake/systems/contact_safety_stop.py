@@ -73,6 +73,7 @@ class ContactSafetyStop(LeafSystem):
         self._query_distance = float(margin) + 0.002
         self._rearm_slack = float(rearm_slack)
         self._workspace = workspace
+        self._nan3, self._nan2 = np.full(3, np.nan), np.full(2, np.nan)
         self._query = self.DeclareAbstractInputPort(
             "query_object", AbstractValue.Make(QueryObject()))
         self._reset = self.DeclareVectorInputPort("reset", 1)
@@ -81,8 +82,9 @@ class ContactSafetyStop(LeafSystem):
         self._point_W = self.DeclareDiscreteState(np.full(3, np.nan))
         self._point = self.DeclareDiscreteState(np.full(2, np.nan))
         self._distance = self.DeclareDiscreteState([self._query_distance])
-        # [last reset value seen, current threshold]
-        self._internal = self.DeclareDiscreteState([np.nan, self._margin])
+        # [last reset value seen, current threshold, last distance written]
+        self._internal = self.DeclareDiscreteState(
+            [np.nan, self._margin, self._query_distance])
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
         self.DeclareStateOutputPort("stop", self._stop)
@@ -98,9 +100,9 @@ class ContactSafetyStop(LeafSystem):
 
     def _Closest(self, query: QueryObject) -> tuple[float, np.ndarray]:
         """Smallest robot-obstacle signed distance and the obstacle-side point."""
-        best, point = self._query_distance, np.full(3, np.nan)
         if self._pairs is not None:
             return self._ClosestWatched(query)
+        best, point = self._query_distance, self._nan3
         obstacles = self._obstacles
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(
                 max_distance=self._query_distance):
@@ -134,22 +136,26 @@ class ContactSafetyStop(LeafSystem):
         if query.HasCollisions():
             for contact in query.ComputePointPairPenetration():
                 return min(best, -contact.depth), 0.5 * (contact.p_WCa + contact.p_WCb)
-        return best, np.full(3, np.nan)
+        return best, self._nan3
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        # Reads and writes of discrete state cost ~5 us each through pydrake:
+        # read two groups, write only what changed.
         stop = context.get_discrete_state(self._stop).GetAtIndex(0) > 0.5
-        last_reset, threshold = context.get_discrete_state(self._internal).value()
+        last_reset, threshold, last_distance = \
+            context.get_discrete_state(self._internal).value()
         reset_value = (self._reset.Eval(context)[0] if self._reset.HasValue(context)
                        else last_reset)
         distance, point = self._Closest(self._query.Eval(context))
         reset = not (reset_value == last_reset
                      or (np.isnan(reset_value) and np.isnan(last_reset)))
+        old_threshold = threshold
         if reset:
             stop = False
             discrete_state.set_value(self._stop, [0.0])
             discrete_state.set_value(self._stop_time, [np.nan])
-            discrete_state.set_value(self._point_W, np.full(3, np.nan))
-            discrete_state.set_value(self._point, np.full(2, np.nan))
+            discrete_state.set_value(self._point_W, self._nan3)
+            discrete_state.set_value(self._point, self._nan2)
             threshold = min(self._margin, distance - self._rearm_slack)
         if distance >= self._margin:
             threshold = self._margin
@@ -159,8 +165,7 @@ class ContactSafetyStop(LeafSystem):
             discrete_state.set_value(self._point_W, point)
             if self._workspace is not None:
                 discrete_state.set_value(self._point, self._workspace.to_normalized(point))
-        # Write only what changed: each set_value costs a few microseconds.
-        if distance != context.get_discrete_state(self._distance).GetAtIndex(0):
+        if distance != last_distance:
             discrete_state.set_value(self._distance, [distance])
-        if reset or threshold != context.get_discrete_state(self._internal).GetAtIndex(1):
-            discrete_state.set_value(self._internal, [reset_value, threshold])
+        if reset or threshold != old_threshold or distance != last_distance:
+            discrete_state.set_value(self._internal, [reset_value, threshold, distance])
