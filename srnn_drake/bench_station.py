@@ -174,7 +174,8 @@ def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> 
     arm = AddLwr(plant, config)
     AddScene(plant, config, [])
     plant.Finalize()
-    FilterWristCollisions(plant, scene_graph, arm)
+    FilterWristCollisions(plant, scene_graph, arm,
+                          whole_arm=not config.scene.arm_self_collision)
     plant.SetDefaultPositions(arm, knots[0])
     gains = config.controller
     controller = builder.AddSystem(InverseDynamicsController(

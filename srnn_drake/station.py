@@ -129,6 +129,10 @@ class SceneConfig:
     # robot).  Less than the tool length minus the margin, so only the tool
     # stick (never the flange) can touch an obstacle.
     obstacle_front: float = 0.02
+    # False: ignore contact between any two arm links (not only the wrist
+    # group).  Saves ~13 % of a plant step (measured); the arm then passes
+    # through itself and the safety stop no longer sees self-contact.
+    arm_self_collision: bool = True
     # Point-contact material of the scene and the arm.
     point_stiffness: float = 1e5
     dissipation: float = 1.0
@@ -294,9 +298,15 @@ def AddScene(plant: MultibodyPlant, config: StationConfig,
 
 
 def FilterWristCollisions(plant: MultibodyPlant, scene_graph: SceneGraph,
-                          arm: ModelInstanceIndex) -> None:
-    """Ignores contact among the wrist links and the tool (they overlap at rest)."""
-    bodies = [plant.GetBodyByName(name, arm) for name in WRIST_BODIES]
+                          arm: ModelInstanceIndex, *, whole_arm: bool = False) -> None:
+    """Ignores contact among the wrist links and the tool (they overlap at rest).
+
+    ``whole_arm``: among all arm bodies instead (SceneConfig.arm_self_collision).
+    """
+    if whole_arm:
+        bodies = [plant.get_body(i) for i in plant.GetBodyIndices(arm)]
+    else:
+        bodies = [plant.GetBodyByName(name, arm) for name in WRIST_BODIES]
     ids = plant.CollectRegisteredGeometries(bodies)
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeWithin(ids))
@@ -373,7 +383,8 @@ def MakeStation(config: StationConfig | None = None,
     arm = AddLwr(plant, config)
     AddScene(plant, config, obstacles)
     plant.Finalize()
-    FilterWristCollisions(plant, scene_graph, arm)
+    FilterWristCollisions(plant, scene_graph, arm,
+                          whole_arm=not config.scene.arm_self_collision)
     # Everything the world body carries (board and obstacles) stops the arm.
     scene_ids = plant.GetCollisionGeometriesForBody(plant.world_body())
 

@@ -82,8 +82,9 @@ class MentalPlanDrawer(LeafSystem):
     A publish event at ``period`` checks the plan input; a new plan becomes a
     line under ``/plans/<k>``.  While recording, only the current plan is
     visible at each frame, so the replay shows plans as they were executed.
-    Drawing state (which plans were drawn) lives in the Meshcat scene, the
-    System keeps only the Meshcat handle.
+    Like Drake's MeshcatVisualizer it keeps its drawing bookkeeping (which
+    plans were drawn) on the System: a visualization side effect, not
+    simulation state.  Use one drawer per simulation.
     """
 
     def __init__(self, meshcat: Meshcat, workspace: Workspace, *,
