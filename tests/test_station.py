@@ -96,8 +96,17 @@ def test_every_grid_point_is_reachable_within_limits():
     assert worst_margin > 5 * DEG
 
 
-def _run(config, obstacles, plans, duration, log_period=0.001):
+def _run(config, obstacles, plans, duration, log_period=0.001, ik_calls=None):
     run = BuildPlanDiagram(config, obstacles, plans, log_period=log_period)
+    if ik_calls is not None:
+        ik = run.station.GetSubsystemByName("tracker").ik
+        solve = ik.solve
+
+        def counted(*args, **kwargs):
+            ik_calls.append(args[0])
+            return solve(*args, **kwargs)
+
+        ik.solve = counted
     simulator = Simulator(run.diagram)
     simulator.Initialize()
     simulator.AdvanceTo(duration)
@@ -109,7 +118,11 @@ def test_closed_loop_tracks_a_plan_in_free_space():
     path = loop_path(2.0, radius=0.5)
     config.initial_position = list(path[0])
     plans = plans_along(path)
-    run, simulator, logs = _run(config, [], plans, 1.6)
+    ik_calls = []
+    run, simulator, logs = _run(config, [], plans, 1.6, ik_calls=ik_calls)
+    # IK runs once per plan row (16 per plan; two or three plans taken up
+    # by t = 1.6 s), never per millisecond (1600 steps).
+    assert len(ik_calls) in (32, 48)
     t, tool = logs["time"], logs["tool_position"]
     errors = []
     for k in range(1, 33):
@@ -118,6 +131,8 @@ def test_closed_loop_tracks_a_plan_in_free_space():
     assert max(errors) < 0.002  # metres: the tool follows the plan time-aligned
     assert logs["stop"].max() == 0.0
     assert np.abs(logs["torque"]).max() < 100
+    limits = MakeControlPlant(config).GetVelocityUpperLimits()
+    assert np.all(np.abs(logs["arm_state"][:, 7:]).max(axis=0) < 0.5 * limits)
     # It really moved along the path.
     assert np.linalg.norm(tool[-1] - tool[0]) > 0.3
 
