@@ -8,6 +8,7 @@
 - planned hit: a mental plan with a point inside an obstacle, tool radius
   included.
 - throughput: via points reached per minute; laps completed.
+- skipped via point: one given up on after the task's timeout (not reached).
 - detours: for each pass by an obstacle between two via points, the side
   (left or right, seen travelling from one via point to the next) it was
   passed on.
@@ -37,6 +38,7 @@ class SegmentRecord:
     stop_time: float | None = None
     collided_obstacle: int | None = None  # which obstacle, when known
     reached_rows: list[int] = field(default_factory=list)  # rows where a via point was reached
+    skipped_rows: list[int] = field(default_factory=list)  # rows where one timed out
     plan_ms: float = 0.0
     learn_ms: float = 0.0
     weight_change_nnz: int = 0
@@ -79,7 +81,8 @@ def detours(records: Sequence[SegmentRecord], via_points: np.ndarray,
 
     A leg runs from one reached via point (or the start) to the next; it
     passes an obstacle when the straight line between them comes within the
-    obstacle radius + tool radius + ``near_margin``.
+    obstacle radius + tool radius + ``near_margin``. A skipped via point ends
+    the leg unscored; the next leg starts where the tool was then.
     """
     via_points = np.asarray(via_points, dtype=float)
     centers, radii = obstacle_arrays(obstacles)
@@ -88,7 +91,10 @@ def detours(records: Sequence[SegmentRecord], via_points: np.ndarray,
     leg_path: list[np.ndarray] = []
     for record in records:
         begin = 0
-        for row in record.reached_rows:
+        for row in sorted(record.reached_rows + record.skipped_rows):
+            if row in record.skipped_rows:
+                leg_start, leg_path, begin = record.executed[row], [], row + 1
+                continue
             leg_path.append(record.executed[begin:row + 1])
             target = via_points[record_via_at(record, row, via_points)]
             _score_leg(np.concatenate(leg_path), leg_start, target, centers, radii,
@@ -99,8 +105,8 @@ def detours(records: Sequence[SegmentRecord], via_points: np.ndarray,
 
 
 def record_via_at(record: SegmentRecord, row: int, via_points: np.ndarray) -> int:
-    """Index of the via point reached at ``row`` of a segment."""
-    order = record.reached_rows.index(row)
+    """Index of the via point reached (or skipped) at ``row`` of a segment."""
+    order = sum(1 for r in record.reached_rows + record.skipped_rows if r < row)
     return (record.active_via + order) % len(via_points)
 
 
@@ -129,6 +135,10 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
     last = collisions[-1] if collisions else None
     reached_times = [r.start_time + row * step_duration for r in records for row in r.reached_rows]
     reached = len(reached_times)
+    skipped_per_via = [0] * len(via_points)
+    for record in records:
+        for row in record.skipped_rows:
+            skipped_per_via[record_via_at(record, row, via_points)] += 1
     per_obstacle = []
     for j, obstacle in enumerate(obstacles):
         own = [r for r in collisions if r.collided_obstacle == j]
@@ -161,6 +171,8 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "via_points_reached": reached,
         "last_via_point_time_s": reached_times[-1] if reached_times else None,
         "laps": reached // len(via_points),
+        "via_points_skipped": sum(skipped_per_via),
+        "via_points_skipped_per_via": skipped_per_via,
         "throughput_per_min": reached / (sim_time / 60.0) if sim_time > 0 else 0.0,
         "detours": {side: sum(c[side] for c in side_counts) for side in ("left", "right")},
         "per_obstacle": [dict(p, detours=c) for p, c in zip(per_obstacle, side_counts)],

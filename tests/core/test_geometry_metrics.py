@@ -66,3 +66,25 @@ def test_summary_counts():
     assert summary["per_obstacle"][0]["collisions"] == 2
     assert summary["per_obstacle"][0]["first_collision_segment"] == 0
     assert summary["last_via_point_time_s"] == 2.0 + 4 * 0.25
+
+
+def test_skipped_via_points_are_counted_per_via_and_end_the_leg_unscored():
+    via = np.array([[-0.6, 0.0], [0.6, 0.0], [0.9, 0.9]])
+    around = [[-0.6, 0.0], [-0.3, 0.4], [0.0, 0.4], [0.3, 0.4], [0.6, 0.0]]
+    # Via point 1 is skipped at row 2 (after passing above the obstacle);
+    # via point 2 is reached at row 4 of the next segment.
+    first = make_record(0, around, active=1)
+    first.skipped_rows = [2]
+    second = make_record(1, [[0.6, 0.0], [0.7, 0.3], [0.8, 0.6], [0.9, 0.8], [0.9, 0.9]],
+                         reached=[4], active=2)
+    summary = summarize([first, second], via, [OBSTACLE], 0.03, np.array([-0.6, 0.0]),
+                        sim_time=60.0, wall_time=1.0, step_duration=0.25)
+    assert summary["via_points_skipped"] == 1
+    assert summary["via_points_skipped_per_via"] == [0, 1, 0]
+    assert summary["via_points_reached"] == 1
+    assert summary["detours"] == {"left": 0, "right": 0}
+    # Without the skip the same path counts as a detour past the obstacle.
+    first.skipped_rows, first.reached_rows = [], [4]
+    redo = summarize([first], via, [OBSTACLE], 0.03, np.array([-0.6, 0.0]),
+                     sim_time=60.0, wall_time=1.0, step_duration=0.25)
+    assert redo["detours"] == {"left": 1, "right": 0} and redo["via_points_skipped"] == 0
