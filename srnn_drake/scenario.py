@@ -62,6 +62,10 @@ class Scenario:
     via_points: list[list[float]] = dc.field(default_factory=_e1_via_points)
     # A via point is reached when the tool is closer than this.
     via_tolerance: float = 0.1
+    # A via point not reached within this many seconds of becoming active is
+    # recorded as skipped and the next one becomes active (so an unreachable
+    # one never stalls a run); 0 or null: never skip.
+    via_timeout: Optional[float] = 30.0
     # Obstacles unknown to the planner (E1: one on the right edge).
     obstacles: list[Obstacle] = dc.field(default_factory=_e1_obstacles)
     # Radius of the tool in the workspace plane: obstacles stop it this early.
@@ -85,30 +89,69 @@ class Scenario:
 
     def validate(self) -> None:
         """Raise ConfigError naming the first field outside its allowed range."""
-        if not self.simulation_duration > 0:
+        if not 0 < self.simulation_duration < np.inf:
             raise ConfigError(
-                f"simulation_duration must be > 0 s, got {self.simulation_duration}")
+                f"simulation_duration must be > 0 s (finite), got {self.simulation_duration}")
         if len(self.via_points) < 1:
             raise ConfigError("via_points must hold at least 1 via point")
         for i, via in enumerate(self.via_points):
-            if len(via) != 2 or max(abs(v) for v in via) > 1.0:
-                raise ConfigError(f"via_points[{i}] = {via} must be [x, y] within [-1, 1]")
-        if not self.via_tolerance > 0:
+            _check_point(f"via_points[{i}]", via)
+        if not 0 < self.via_tolerance < np.inf:
             raise ConfigError(f"via_tolerance must be > 0, got {self.via_tolerance}")
+        if self.via_timeout is not None and not 0 <= self.via_timeout < np.inf:
+            raise ConfigError(
+                f"via_timeout must be >= 0 s (0 or null: never skip), got {self.via_timeout}")
         for i, obstacle in enumerate(self.obstacles):
-            if len(obstacle.center) != 2 or max(abs(c) for c in obstacle.center) > 1.0:
-                raise ConfigError(
-                    f"obstacles[{i}].center = {obstacle.center} must be [x, y] within [-1, 1]")
-            if not obstacle.radius > 0:
+            _check_point(f"obstacles[{i}].center", obstacle.center)
+            if not 0 < obstacle.radius < np.inf:
                 raise ConfigError(f"obstacles[{i}].radius must be > 0, got {obstacle.radius}")
-        if self.tool_radius < 0:
+        if not 0 <= self.tool_radius < np.inf:
             raise ConfigError(f"tool_radius must be >= 0, got {self.tool_radius}")
-        if self.kinematic.lag < 0 or self.kinematic.noise < 0:
-            raise ConfigError("kinematic.lag and kinematic.noise must be >= 0")
+        for i, via in enumerate(self.via_points):
+            _check_free(f"via_points[{i}]", via, self.obstacles, self.tool_radius)
+        if self.start_position is not None:
+            _check_point("start_position", self.start_position)
+            _check_free("start_position", self.start_position, self.obstacles,
+                        self.tool_radius)
+        for name in ("lag", "noise"):
+            value = getattr(self.kinematic, name)
+            if not 0 <= value < np.inf:
+                raise ConfigError(f"kinematic.{name} must be >= 0, got {value}")
         self.network.validate()
         self.planner.validate()
         self.learner.validate()
         self.safety.validate()
+        segment = self.planner.steps * self.planner.step_duration
+        if self.simulation_duration < segment - 1e-9:
+            raise ConfigError(
+                f"simulation_duration must be at least one segment (planner.steps * "
+                f"planner.step_duration = {segment:g} s), got {self.simulation_duration}")
+
+
+def _check_point(name: str, point: list[float]) -> None:
+    """A position must be [x, y], finite, within the workspace square."""
+    if len(point) != 2 or not all(abs(v) <= 1.0 for v in point):  # NaN fails too
+        raise ConfigError(f"{name} = {point} must be [x, y] within [-1, 1]")
+
+
+def _check_free(name: str, point: list[float], obstacles: list[Obstacle],
+                tool_radius: float) -> None:
+    """A position must lie outside every obstacle grown by the tool radius."""
+    for j, obstacle in enumerate(obstacles):
+        clearance = obstacle.radius + tool_radius
+        if np.hypot(*np.subtract(point, obstacle.center)) < clearance:
+            raise ConfigError(
+                f"{name} = {point} lies inside obstacles[{j}]: it must be at least "
+                f"radius + tool_radius = {clearance:g} from its center {obstacle.center}")
+
+
+def _one_line(exc: Exception) -> str:
+    """An exception's message on one line (YAML parser messages span several)."""
+    problem = getattr(exc, "problem", None)
+    mark = getattr(exc, "problem_mark", None)
+    if problem and mark is not None:
+        return f"{problem} at line {mark.line + 1}, column {mark.column + 1}"
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def default_scenario_file() -> Path:
@@ -121,7 +164,7 @@ def scenario_names(path: Path) -> list[str]:
     try:
         data = yaml_load_file(str(path))
     except Exception as exc:  # the YAML parser raises several types
-        raise ConfigError(f"cannot read scenario file {path}: {exc}") from None
+        raise ConfigError(f"cannot read scenario file {path}: {_one_line(exc)}") from None
     if not isinstance(data, dict):
         raise ConfigError(f"scenario file {path} must be a mapping of named scenarios")
     return list(data)
@@ -141,21 +184,27 @@ def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str
         ConfigError: unreadable file, unknown scenario or field, or a bad value.
     """
     path = Path(filename) if filename else default_scenario_file()
-    if not path.is_file():
+    if not path.exists():
         raise ConfigError(f"scenario file {path} does not exist")
+    if not path.is_file():
+        raise ConfigError(f"scenario file {path} is not a file")
     if scenario_name is not None:
         names = scenario_names(path)
         if scenario_name not in names:
             raise ConfigError(f"no scenario named {scenario_name!r} in {path}; "
                               f"available: {', '.join(names)}")
+    # The typed loader and the YAML parser raise several exception types.
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path),
                                    child_name=scenario_name, defaults=Scenario())
-        if scenario_text:
-            scenario = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=scenario)
-    except (RuntimeError, ValueError, TypeError, AssertionError, KeyError) as exc:
+    except Exception as exc:
         where = f"{path}" + (f" [{scenario_name}]" if scenario_name else "")
-        message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ConfigError(f"cannot load scenario {where}: {message}") from None
+        raise ConfigError(f"cannot load scenario {where}: {_one_line(exc)}") from None
+    if scenario_text:
+        try:
+            scenario = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=scenario)
+        except Exception as exc:
+            raise ConfigError(f"cannot apply the scenario overrides {scenario_text!r}: "
+                              f"{_one_line(exc)}") from None
     scenario.validate()
     return scenario
