@@ -17,6 +17,7 @@ from pydrake.common.yaml import yaml_load_file, yaml_load_typed
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams, SafetyParams
+from srnn_drake.station import StationConfig
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 
@@ -38,6 +39,17 @@ class KinematicConfig:
     lag: float = 0.0
     # Std (normalized units) of i.i.d. execution noise added per step.
     noise: float = 0.0
+
+
+@dc.dataclass
+class SchedulerConfig:
+    """Segment timing of the Drake loop (DESIGN §3)."""
+
+    # Period (s) at which the scheduler and the planner look at the clock.
+    tick: float = 0.01
+    # Smallest planning lead (s): the tracker takes a new plan up within its
+    # update period, so the plan must exist a little before its start.
+    min_lead: float = 0.02
 
 
 @dc.dataclass
@@ -77,6 +89,10 @@ class Scenario:
     learner: LearnerParams = dc.field(default_factory=LearnerParams)
     safety: SafetyParams = dc.field(default_factory=SafetyParams)
     kinematic: KinematicConfig = dc.field(default_factory=KinematicConfig)
+    # The Drake station: arm, controller, tracker, safety stop, workspace plane.
+    # Its initial_position is replaced by start_position (or the last via point).
+    station: StationConfig = dc.field(default_factory=StationConfig)
+    scheduler: SchedulerConfig = dc.field(default_factory=SchedulerConfig)
     # A saved model (.npz) to start from instead of the initial weights.
     initial_model: Optional[str] = None
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
@@ -117,6 +133,10 @@ class Scenario:
             value = getattr(self.kinematic, name)
             if not 0 <= value < np.inf:
                 raise ConfigError(f"kinematic.{name} must be >= 0, got {value}")
+        if not (self.scheduler.tick > 0 and self.scheduler.min_lead >= self.scheduler.tick):
+            raise ConfigError("scheduler.tick must be > 0 and scheduler.min_lead >= tick, got "
+                              f"{self.scheduler.tick} and {self.scheduler.min_lead}")
+        self.station.validate()
         self.network.validate()
         self.planner.validate()
         self.learner.validate()

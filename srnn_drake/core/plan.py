@@ -33,6 +33,11 @@ class MentalPlan:
         if not self.step_duration > 0:
             raise ValueError(f"MentalPlan.step_duration must be > 0, got {self.step_duration}")
 
+    def __deepcopy__(self, memo: dict) -> "MentalPlan":
+        # Drake clones abstract state before every unrestricted update; a plan
+        # is a small array and two floats, so copy just those (fast).
+        return MentalPlan(self.positions.copy(), self.start_time, self.step_duration)
+
     @property
     def steps(self) -> int:
         """Number of network steps T (rows minus the start row)."""

@@ -25,6 +25,18 @@ class PlanningTimeEstimator:
         self._mean = 0.0
         self._m2 = 0.0
 
+    @classmethod
+    def from_moments(cls, count: float, mean: float, m2: float,
+                     initial_lead: float = 0.05, sigmas: float = 3.0) -> "PlanningTimeEstimator":
+        """An estimator resumed from :meth:`moments` (for state kept as numbers)."""
+        estimator = cls(initial_lead, sigmas)
+        estimator._count, estimator._mean, estimator._m2 = int(count), float(mean), float(m2)
+        return estimator
+
+    def moments(self) -> list[float]:
+        """[count, mean, m2]: everything the estimator knows, as numbers."""
+        return [float(self._count), self._mean, self._m2]
+
     def record(self, seconds: float) -> None:
         """Add one measured planning time (s)."""
         if not seconds >= 0:

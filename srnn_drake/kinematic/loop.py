@@ -10,33 +10,19 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.model_io import load_model
 from srnn_drake.core.srnn import Srnn
-from srnn_drake.core.task import TaskState, advance
+from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.timing import PlanningTimeEstimator
 from srnn_drake.kinematic.tool import execute
+from srnn_drake.run_result import RunResult
 from srnn_drake.scenario import Scenario
 
 RNG_STREAMS = ("context", "planner", "learner", "noise")
-
-
-@dataclass
-class RunResult:
-    """Everything a run produced, for the run folder."""
-
-    scenario: Scenario
-    records: list[SegmentRecord]
-    initial_weights: np.ndarray
-    weights: np.ndarray
-    incoming_change: np.ndarray  # (K,) mean change of each neuron's incoming weights
-    srnn: Srnn
-    summary: dict
-    planning_leads: np.ndarray
 
 
 def make_rngs(seed: int) -> dict[str, np.random.Generator]:
@@ -81,8 +67,11 @@ def run_kinematic(scenario: Scenario,
                             scenario.tool_radius, scenario.kinematic.lag,
                             scenario.kinematic.noise, rngs["noise"], retract,
                             safety.retract_speed)
-        task, reached_rows = advance(task, execution.executed, srnn.via_points,
-                                     scenario.via_tolerance)
+        update = update_task(task, execution.executed, srnn.via_points,
+                             scenario.via_tolerance,
+                             times=start_time + step * np.arange(len(execution.executed)),
+                             timeout=scenario.via_timeout)
+        task = update.state
         position = execution.executed[-1]
         # The planning-time rule says when the next plan would start; its lead
         # (ms) is far below one 50 ms step here, so the tool has not moved
@@ -107,7 +96,8 @@ def run_kinematic(scenario: Scenario,
             stop_step=execution.stop_step,
             stop_time=(start_time + execution.stop_offset
                        if execution.stop_offset is not None else None),
-            collided_obstacle=execution.obstacle, reached_rows=reached_rows,
+            collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
+            skipped_rows=update.skipped_rows,
             plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=result.change.nnz))
         plan, plan_ms = next_plan, next_plan_ms
         if progress is not None:

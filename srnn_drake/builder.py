@@ -1,0 +1,103 @@
+"""The closed-loop Diagram: station + SRNN planner, learner, scheduler and task.
+
+``BuildOnlineLoop`` reads top to bottom as the recipe of DESIGN §4.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import VectorLogSink, LogVectorOutput
+
+from srnn_drake.core.srnn import Srnn
+from srnn_drake.scenario import Scenario
+from srnn_drake.station import MakeStation
+from srnn_drake.systems.segment_scheduler import SegmentScheduler
+from srnn_drake.systems.srnn_learner import SrnnLearner
+from srnn_drake.systems.srnn_planner import SrnnPlanner
+from srnn_drake.systems.via_point_task import ViaPointTask
+
+#: Period (s) of the time-series loggers (tool position, distance, stop).
+LOG_PERIOD = 0.01
+
+
+@dataclass
+class OnlineLoop:
+    """The built Diagram and handles to its parts."""
+
+    diagram: Diagram
+    builder_systems: dict
+    loggers: dict[str, VectorLogSink]
+
+
+def BuildOnlineLoop(scenario: Scenario, srnn: Srnn, initial_weights: np.ndarray,
+                    seeds: dict[str, np.random.SeedSequence],
+                    meshcat=None) -> OnlineLoop:
+    """Assemble the online-adaptation Diagram for ``scenario``.
+
+    Args:
+        srnn: the network (grid, parameters, context neurons).
+        initial_weights: recurrent weights the learner starts from.
+        seeds: seed sequences for the "planner" and "learner" generators.
+        meshcat: when given, a visualizer and the mental-plan drawer are added.
+    """
+    planner_params = scenario.planner
+    step = planner_params.step_duration
+    segment = planner_params.steps * step
+    builder = DiagramBuilder()
+
+    station_config = dataclasses.replace(scenario.station,
+                                         initial_position=list(scenario.start()))
+    station = builder.AddNamedSystem("station", MakeStation(station_config, scenario.obstacles))
+    task = builder.AddNamedSystem("via_point_task", ViaPointTask(
+        np.asarray(scenario.via_points), scenario.via_tolerance, step))
+    scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
+        segment, scenario.scheduler.tick, scenario.scheduler.min_lead))
+    planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
+        srnn, seeds["planner"], scenario.scheduler.tick))
+    learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
+        srnn, initial_weights, seeds["learner"]))
+
+    tool = station.GetOutputPort("tool_position")
+    builder.Connect(tool, task.GetInputPort("tool_position"))
+    builder.Connect(tool, planner.GetInputPort("tool_position"))
+    builder.Connect(tool, learner.GetInputPort("tool_position"))
+    builder.Connect(task.GetOutputPort("task"), planner.GetInputPort("task"))
+    builder.Connect(scheduler.GetOutputPort("plan_request"), planner.GetInputPort("plan_request"))
+    builder.Connect(planner.GetOutputPort("planning_time"), scheduler.GetInputPort("planning_time"))
+    builder.Connect(learner.GetOutputPort("weights"), planner.GetInputPort("weights"))
+    builder.Connect(planner.GetOutputPort("mental_plan"), station.GetInputPort("mental_plan"))
+    builder.Connect(planner.GetOutputPort("mental_plan"), learner.GetInputPort("mental_plan"))
+    builder.Connect(station.GetOutputPort("stop_time"), learner.GetInputPort("stop_time"))
+    builder.Connect(scheduler.GetOutputPort("segment_index"), station.GetInputPort("reset"))
+
+    loggers = {name: LogVectorOutput(station.GetOutputPort(port), builder, LOG_PERIOD)
+               for name, port in (("tool_position", "tool_position"),
+                                  ("obstacle_distance", "obstacle_distance"),
+                                  ("stop", "stop"))}
+    systems = {"station": station, "task": task, "scheduler": scheduler,
+               "planner": planner, "learner": learner}
+    if meshcat is not None:
+        systems.update(_AddMeshcat(builder, meshcat, station, planner, station_config,
+                                   scenario.via_points))
+    diagram = builder.Build()
+    diagram.set_name("online_adaptation")
+    return OnlineLoop(diagram, systems, loggers)
+
+
+def _AddMeshcat(builder, meshcat, station, planner, station_config, via_points) -> dict:
+    from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+
+    from srnn_drake.station_run import DrawWorkspace, MentalPlanDrawer
+
+    visualizer = MeshcatVisualizer.AddToBuilder(
+        builder, station.GetOutputPort("query_object"), meshcat,
+        MeshcatVisualizerParams(publish_period=1 / 32))
+    drawer = builder.AddNamedSystem("plan_drawer",
+                                    MentalPlanDrawer(meshcat, station_config.workspace))
+    builder.Connect(planner.GetOutputPort("mental_plan"), drawer.GetInputPort("mental_plan"))
+    DrawWorkspace(meshcat, station_config.workspace, via_points)
+    return {"visualizer": visualizer, "plan_drawer": drawer}

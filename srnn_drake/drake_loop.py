@@ -1,0 +1,132 @@
+"""The online loop on the Drake station (the ``drake`` backend)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from srnn_drake.builder import BuildOnlineLoop
+from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
+from srnn_drake.core.model_io import load_model
+from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.task import TaskState, advance
+from srnn_drake.kinematic.loop import make_rngs, RNG_STREAMS
+from srnn_drake.run_result import RunResult
+from srnn_drake.scenario import Scenario
+
+# Logs are read this long after a segment boundary, once its events have run.
+_READ_DELAY = 0.002
+
+
+def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = None,
+              html: bool = False) -> RunResult:
+    """Simulate the closed loop for ``scenario.simulation_duration`` seconds."""
+    scenario.validate()
+    seeds = dict(zip(RNG_STREAMS, np.random.SeedSequence(scenario.random_seed).spawn(
+        len(RNG_STREAMS))))
+    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
+                make_rngs(scenario.random_seed)["context"])
+    if scenario.initial_model:
+        weights = load_model(scenario.initial_model, scenario.network.grid_size).weights.copy()
+    else:
+        weights = srnn.initial_weights()
+    meshcat = None
+    if html:
+        from srnn_drake.station_run import StartMeshcat
+
+        meshcat = StartMeshcat()
+    loop = BuildOnlineLoop(scenario, srnn, weights, seeds, meshcat)
+    simulator = Simulator(loop.diagram)
+    context = simulator.get_mutable_context()
+    systems = loop.builder_systems
+    if meshcat is not None:
+        systems["visualizer"].StartRecording(set_transforms_while_recording=False)
+        systems["plan_drawer"].set_recording(systems["visualizer"].get_mutable_recording())
+
+    step = scenario.planner.step_duration
+    duration = scenario.planner.steps * step
+    num_segments = int(np.floor(scenario.simulation_duration / duration + 1e-9))
+    planner_context = systems["planner"].GetMyContextFromRoot(context)
+    learner_context = systems["learner"].GetMyContextFromRoot(context)
+    scheduler_context = systems["scheduler"].GetMyContextFromRoot(context)
+    planning = systems["planner"].GetOutputPort("planning_time")
+    experience_port = systems["learner"].GetOutputPort("experience")
+    lead_port = systems["scheduler"].GetOutputPort("lead")
+
+    wall_start = time.perf_counter()
+    simulator.Initialize()
+    records, leads = [], []
+    for index in range(num_segments):
+        start = index * duration
+        simulator.AdvanceTo(max(start + _READ_DELAY, context.get_time()))
+        _, plan_seconds, via = planning.Eval(planner_context)
+        simulator.AdvanceTo((index + 1) * duration + _READ_DELAY)
+        experience = experience_port.Eval(learner_context)
+        assert experience.segment == index, (experience.segment, index)
+        leads.append(float(lead_port.Eval(scheduler_context)[1]))
+        records.append(SegmentRecord(
+            index=index, start_time=start, plan=experience.plan, executed=experience.executed,
+            alpha=experience.alpha, active_via=int(via), stop_step=experience.stop_step,
+            stop_time=experience.stop_time,
+            collided_obstacle=None, plan_ms=1e3 * plan_seconds,
+            learn_ms=1e3 * experience.learn_seconds,
+            weight_change_nnz=experience.weight_change_nnz))
+        if progress is not None:
+            progress(index + 1, num_segments)
+    wall_time = time.perf_counter() - wall_start
+    sim_time = num_segments * duration
+
+    logs = {name: sink.FindLog(context) for name, sink in loop.loggers.items()}
+    series = {f"{name}": log.data().T.copy() for name, log in logs.items()}
+    series["time"] = logs["tool_position"].sample_times().copy()
+    _assign_reached_rows(records, scenario)
+    _assign_obstacles(records, scenario)
+    final_weights = systems["learner"].GetOutputPort("weights").Eval(learner_context).copy()
+    incoming_change = (final_weights - weights).mean(axis=0)
+    summary = summarize(records, srnn.via_points, scenario.obstacles, scenario.tool_radius,
+                        scenario.start(), sim_time, wall_time, step)
+    task_reached = int(systems["task"].GetOutputPort("task").Eval(
+        systems["task"].GetMyContextFromRoot(context))[1])
+    distance = series["obstacle_distance"][:, 0]
+    summary.update({
+        "backend": "drake",
+        "random_seed": scenario.random_seed,
+        "realtime_factor": sim_time / wall_time,
+        "max_penetration_mm": float(max(0.0, -distance.min()) * 1e3) if distance.size else 0.0,
+        "min_obstacle_distance_mm": float(distance.min() * 1e3) if distance.size else None,
+        "via_points_reached_live": task_reached,
+        "weight_change_near_obstacles": weight_change_near_obstacles(
+            incoming_change, srnn.grid.positions, scenario.obstacles),
+    })
+    files = {}
+    if meshcat is not None:
+        systems["visualizer"].StopRecording()
+        systems["visualizer"].PublishRecording()
+        files["replay.html"] = meshcat.StaticHtml()
+    files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
+    return RunResult(scenario, records, weights, final_weights, incoming_change, srnn,
+                     summary, np.asarray(leads), extra_logs=series, extra_files=files)
+
+
+def _assign_reached_rows(records: list[SegmentRecord], scenario: Scenario) -> None:
+    """Via points reached, from the executed rows (each sample time once, as the task)."""
+    state = TaskState()
+    via = np.asarray(scenario.via_points, dtype=float)
+    for i, record in enumerate(records):
+        rows = record.executed if i == len(records) - 1 else record.executed[:-1]
+        state, record.reached_rows = advance(state, rows, via, scenario.via_tolerance)
+
+
+def _assign_obstacles(records: list[SegmentRecord], scenario: Scenario) -> None:
+    """Which obstacle stopped the tool: the nearest to the stop position (evaluation only)."""
+    if not scenario.obstacles:
+        return
+    centers = np.array([o.center for o in scenario.obstacles])
+    radii = np.array([o.radius for o in scenario.obstacles])
+    for record in records:
+        if record.stop_step is not None:
+            gap = np.linalg.norm(centers - record.executed[record.stop_step], axis=1) - radii
+            record.collided_obstacle = int(np.argmin(gap))

@@ -1,0 +1,29 @@
+"""What a run of either backend produced, for the run folder."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srnn_drake.core.metrics import SegmentRecord
+from srnn_drake.core.srnn import Srnn
+from srnn_drake.scenario import Scenario
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced."""
+
+    scenario: Scenario
+    records: list[SegmentRecord]
+    initial_weights: np.ndarray
+    weights: np.ndarray
+    incoming_change: np.ndarray  # (K,) mean change of each neuron's incoming weights
+    srnn: Srnn
+    summary: dict
+    planning_leads: np.ndarray
+    # Backend-specific time series for log.npz (e.g. Drake's loggers).
+    extra_logs: dict[str, np.ndarray] = field(default_factory=dict)
+    # Files the backend wrote itself: name -> bytes or text (replay.html, diagram.dot).
+    extra_files: dict[str, bytes | str] = field(default_factory=dict)

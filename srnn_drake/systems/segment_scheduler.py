@@ -1,0 +1,73 @@
+"""SegmentScheduler: segment timing of the online loop (DESIGN §3)."""
+
+from __future__ import annotations
+
+import math
+
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from srnn_drake.core.timing import PlanningTimeEstimator
+
+
+class SegmentScheduler(LeafSystem):
+    """Owns the segment index and says when to plan the next segment.
+
+    .. pydrake_system::
+
+        name: SegmentScheduler
+        input_ports:
+        - planning_time
+        output_ports:
+        - segment_index
+        - plan_request
+        - lead
+
+    Segment i runs over [i T, (i + 1) T). The next segment is requested at
+    t_end - lead, where lead is the running mean + 3 std of the measured
+    planning times (``planning_time``: [plans made, wall seconds of the last
+    one, ...], from the planner), rounded up to whole ticks plus one tick
+    for the planner to see the request, and at least ``min_lead``.
+    ``plan_request`` is the index of the segment to plan; ``segment_index``
+    (the safety stop's reset) changes at every segment start. All state is
+    discrete (the estimator as [count, mean, m2]).
+    """
+
+    def __init__(self, segment_duration: float, tick: float, min_lead: float) -> None:
+        super().__init__()
+        self._duration = float(segment_duration)
+        self._tick = float(tick)
+        self._min_lead = float(min_lead)
+        self._planning = self.DeclareVectorInputPort("planning_time", 3)
+        self._segment = self.DeclareDiscreteState(1)
+        self._request = self.DeclareDiscreteState(1)
+        # [plans recorded, lead in use (s)] and the estimator's [count, mean, m2]
+        self._book = self.DeclareDiscreteState([0.0, min_lead])
+        self._estimate = self.DeclareDiscreteState(3)
+        self.DeclarePeriodicDiscreteUpdateEvent(tick, 0.0, self._Update)
+        self.DeclareForcedDiscreteUpdateEvent(self._Update)
+        self.DeclareStateOutputPort("segment_index", self._segment)
+        self.DeclareStateOutputPort("plan_request", self._request)
+        self.DeclareStateOutputPort("lead", self._book)
+
+    def lead_from(self, estimator: PlanningTimeEstimator) -> float:
+        """The planning lead (s): mean + 3 std in whole ticks, plus one tick."""
+        ticks = math.ceil(estimator.lead() / self._tick - 1e-9) + 1
+        return max(self._min_lead, ticks * self._tick)
+
+    def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        t = context.get_time()
+        made, seconds, _ = self._planning.Eval(context)
+        recorded, _ = context.get_discrete_state(self._book).get_value()
+        estimator = PlanningTimeEstimator.from_moments(
+            *context.get_discrete_state(self._estimate).get_value())
+        if made > recorded:
+            estimator.record(float(seconds))
+        lead = self.lead_from(estimator)
+        segment = math.floor(t / self._duration + 1e-9)
+        request = int(context.get_discrete_state(self._request).GetAtIndex(0))
+        if t >= (segment + 1) * self._duration - lead - 1e-9:
+            request = max(request, segment + 1)
+        discrete_state.set_value(self._segment, [float(segment)])
+        discrete_state.set_value(self._request, [float(request)])
+        discrete_state.set_value(self._book, [max(made, recorded), lead])
+        discrete_state.set_value(self._estimate, estimator.moments())

@@ -1,0 +1,119 @@
+"""SrnnLearner: owns the recurrent weights and learns from every executed segment."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem, State
+
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.rng import segment_seed
+from srnn_drake.core.srnn import Srnn
+
+
+@dataclass
+class Experience:
+    """The last executed segment and what the learner made of it (for loggers)."""
+
+    segment: int = -1
+    plan: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    executed: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    alpha: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    stop_step: int | None = None
+    stop_time: float | None = None
+    weight_change_nnz: int = 0
+    weight_change_sum: float = 0.0
+    learn_seconds: float = 0.0
+
+
+class SrnnLearner(LeafSystem):
+    """Samples the executed tool path at the plan's steps and applies the CD update.
+
+    .. pydrake_system::
+
+        name: SrnnLearner
+        input_ports:
+        - mental_plan
+        - tool_position
+        - stop_time
+        output_ports:
+        - weights
+        - experience
+
+    A discrete update every plan step records the tool position into the
+    row of the running segment; at each segment end an unrestricted update
+    compares the plan (latched just after the segment started) with the
+    executed rows (the stop step comes from the safety stop's
+    ``stop_time``) and updates the weights (abstract state, on the
+    ``weights`` port for the planner). With
+    learning disabled the dissonance is still computed and logged.
+    """
+
+    _LATCH_DELAY = 0.001
+
+    def __init__(self, srnn: Srnn, initial_weights: np.ndarray,
+                 seed: np.random.SeedSequence) -> None:
+        super().__init__()
+        self._srnn = srnn
+        self._seed = seed
+        planner = srnn.planner
+        self._steps, self._dt = planner.steps, planner.step_duration
+        self._duration = self._steps * self._dt
+        self._plan_in = self.DeclareAbstractInputPort(
+            "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
+        self._tool = self.DeclareVectorInputPort("tool_position", 2)
+        self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
+        self._weights = self.DeclareAbstractState(AbstractValue.Make(initial_weights.copy()))
+        self._current = self.DeclareAbstractState(AbstractValue.Make(
+            MentalPlan(np.zeros((2, 2)))))
+        self._experience = self.DeclareAbstractState(AbstractValue.Make(Experience()))
+        self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._Record)
+        # The planner makes plan i before segment i starts; it is latched just
+        # after the start, when the planner's output is certainly plan i.
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._duration, self._LATCH_DELAY,
+                                                    self._Latch)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(self._duration, self._duration, self._Learn)
+        self.DeclareStateOutputPort("weights", self._weights)
+        self.DeclareStateOutputPort("experience", self._experience)
+
+    def _Latch(self, context: Context, state: State) -> None:
+        state.get_mutable_abstract_state(self._current).set_value(self._plan_in.Eval(context))
+
+    def _Record(self, context: Context, discrete_state: DiscreteValues) -> None:
+        row = round((context.get_time() % self._duration) / self._dt) % self._steps
+        rows = context.get_discrete_state(self._rows).get_value().copy()
+        rows[2 * row:2 * row + 2] = self._tool.Eval(context)
+        discrete_state.set_value(self._rows, rows)
+
+    def _Learn(self, context: Context, state: State) -> None:
+        t = context.get_time()
+        plan = context.get_abstract_state(self._current).get_value()
+        executed = context.get_discrete_state(self._rows).get_value().reshape(-1, 2).copy()
+        executed[-1] = self._tool.Eval(context)  # row T is now; the record event runs later
+        stop = float(self._stop_time.Eval(context)[0])
+        start = t - self._duration
+        stop_step = None
+        if not math.isnan(stop) and start - 1e-9 <= stop <= t + 1e-9:
+            stop_step = min(self._steps, max(1, math.ceil((stop - start) / self._dt - 1e-9)))
+        segment = round(start / self._duration)
+        rng = np.random.default_rng(segment_seed(self._seed, segment))
+        tic = time.perf_counter()
+        result = self._srnn.learn(plan.positions, executed, rng, stop_step)
+        weights = context.get_abstract_state(self._weights).get_value()
+        if result.change.nnz:
+            weights = weights.copy()
+            result.change.apply(weights)
+            state.get_mutable_abstract_state(self._weights).set_value(weights)
+        seconds = time.perf_counter() - tic
+        state.get_mutable_abstract_state(self._experience).set_value(Experience(
+            segment=segment, plan=plan.positions, executed=executed,
+            alpha=result.alpha, stop_step=stop_step,
+            stop_time=None if stop_step is None else stop,
+            weight_change_nnz=result.change.nnz,
+            weight_change_sum=float(result.change.delta.sum()), learn_seconds=seconds))
+

@@ -1,0 +1,91 @@
+"""SrnnPlanner: samples mental plans from the network on the scheduler's request."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.rng import segment_seed
+from srnn_drake.core.srnn import Srnn
+
+
+def plan_to_vector(plan: MentalPlan) -> np.ndarray:
+    """[start_time, step_duration, x0, y0, x1, y1, ...]: a plan as discrete state."""
+    return np.concatenate([[plan.start_time, plan.step_duration], plan.positions.ravel()])
+
+
+def plan_from_vector(vector: np.ndarray) -> MentalPlan:
+    """Inverse of :func:`plan_to_vector`."""
+    return MentalPlan(vector[2:].reshape(-1, 2).copy(), float(vector[0]), float(vector[1]))
+
+
+class SrnnPlanner(LeafSystem):
+    """Plans segment k when ``plan_request`` reaches k.
+
+    .. pydrake_system::
+
+        name: SrnnPlanner
+        input_ports:
+        - plan_request
+        - tool_position
+        - task
+        - weights
+        output_ports:
+        - mental_plan
+        - planning_time
+
+    The plan starts from the actual tool position, aims at the active via
+    point (``task`` = [active index, reached]), and is due from
+    ``k * segment_duration`` on. Segment 0 is planned in the initialization
+    event. The plan and the bookkeeping are discrete state (so polling for
+    requests copies no abstract state), and segment k draws from its own
+    child of the scenario seed. ``planning_time`` is [plans made, wall
+    seconds of the last one, its via point] for the scheduler and the logs.
+    """
+
+    def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, tick: float) -> None:
+        super().__init__()
+        self._srnn = srnn
+        self._seed = seed
+        self._duration = srnn.planner.steps * srnn.planner.step_duration
+        self._request = self.DeclareVectorInputPort("plan_request", 1)
+        self._tool = self.DeclareVectorInputPort("tool_position", 2)
+        self._task = self.DeclareVectorInputPort("task", 2)
+        self._weights = self.DeclareAbstractInputPort(
+            "weights", AbstractValue.Make(np.zeros((1, 1))))
+        empty = MentalPlan(np.zeros((srnn.planner.steps + 1, 2)), 0.0,
+                           srnn.planner.step_duration)
+        self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
+        self._made = self.DeclareDiscreteState(3)
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(tick, 0.0, self._Update)
+        self.DeclareForcedDiscreteUpdateEvent(self._Update)
+        self.DeclareAbstractOutputPort(
+            "mental_plan", lambda: AbstractValue.Make(empty), self._CalcPlan,
+            prerequisites_of_calc={self.discrete_state_ticket(self._plan)})
+        self.DeclareStateOutputPort("planning_time", self._made)
+
+    def _CalcPlan(self, context: Context, output: AbstractValue) -> None:
+        output.set_value(plan_from_vector(context.get_discrete_state(self._plan).get_value()))
+
+    def _Initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
+        self._Plan(context, discrete_state, segment=0)
+
+    def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        made = int(context.get_discrete_state(self._made).GetAtIndex(0))
+        if int(self._request.Eval(context)[0]) >= made:
+            self._Plan(context, discrete_state, segment=made)
+
+    def _Plan(self, context: Context, discrete_state: DiscreteValues, segment: int) -> None:
+        rng = np.random.default_rng(segment_seed(self._seed, segment))
+        via = int(self._task.Eval(context)[0])
+        tic = time.perf_counter()
+        plan, _, _ = self._srnn.plan(self._weights.Eval(context), self._tool.Eval(context),
+                                     via, rng, start_time=segment * self._duration)
+        seconds = time.perf_counter() - tic
+        discrete_state.set_value(self._plan, plan_to_vector(plan))
+        discrete_state.set_value(self._made, [float(segment + 1), seconds, float(via)])
