@@ -10,6 +10,9 @@ e1: &e1
   simulation_duration: 400.0
   via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]
   via_tolerance: 0.1
+  # No via-point timeout: these experiments measure how long the arm stays
+  # stuck (the default, 30 s, would skip the blocked via point and move on).
+  via_timeout: null
   obstacles:
     - {center: [0.6, 0.0], radius: 0.2}
   learner:

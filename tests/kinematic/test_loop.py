@@ -2,11 +2,13 @@ import json
 
 import numpy as np
 
+from srnn_drake.core.metrics import record_via_at
 from srnn_drake.core.model_io import load_model, save_model
 from srnn_drake.kinematic.loop import run_kinematic
 from srnn_drake.scenario import load_scenario
 
 WALL = "{obstacles: [{center: [0.6, 0.0], radius: 0.2}]}"
+VIA3 = np.zeros((3, 2))  # record_via_at only needs the number of via points
 
 
 def scenario(duration=40.0, text="{}", seed=0):
@@ -77,3 +79,36 @@ def test_default_preset_adapts_on_a_shortened_e1():
         assert s["last_collision_time_s"] < 30.0, s
         assert s["via_points_reached"] >= 25, s
         assert s["weight_change_near_obstacles"]["near_mean"] < 0
+
+
+def enclosed_via_point(timeout):
+    """Via point 1 sits inside a closed ring of eight obstacles."""
+    ring = ", ".join(f"{{center: [{0.3 * np.cos(a):.4f}, {0.3 * np.sin(a):.4f}], radius: 0.15}}"
+                     for a in np.arange(8) * np.pi / 4)
+    return scenario(duration=40.0, text=f"{{via_points: [[-0.7, 0.7], [0.0, 0.0], [0.7, 0.7]], "
+                                        f"obstacles: [{ring}], via_timeout: {timeout}}}")
+
+
+def test_an_enclosed_via_point_is_skipped_after_the_timeout():
+    result = run_kinematic(enclosed_via_point(5.0))
+    s = result.summary
+    assert s["segments"] == 50
+    skipped = [(r.start_time + row * 0.05, record_via_at(r, row, VIA3))
+               for r in result.records for row in r.skipped_rows]
+    reached = [(r.start_time + row * 0.05, record_via_at(r, row, VIA3))
+               for r in result.records for row in r.reached_rows]
+    assert 1 not in [via for _, via in reached]
+    assert [via for _, via in skipped].count(1) >= 2
+    assert s["via_points_skipped"] == len(skipped) == sum(s["via_points_skipped_per_via"])
+    assert s["via_points_skipped_per_via"][1] == [via for _, via in skipped].count(1)
+    # Each skip comes the first step the active via point has been active 5 s.
+    events = sorted([(0.0, None)] + skipped + reached)
+    for (before, _), (at, via) in zip(events, events[1:]):
+        if (at, via) in skipped:
+            assert 5.0 <= at - before < 5.0 + 0.05 + 1e-9
+    # Without a timeout the task waits for via point 1 for the rest of the run.
+    stalled = run_kinematic(enclosed_via_point("null"))
+    assert stalled.summary["via_points_skipped"] == 0
+    first = next(i for i, r in enumerate(stalled.records) if r.active_via == 1)
+    assert all(r.active_via == 1 for r in stalled.records[first:])
+    assert first < 10
