@@ -45,3 +45,73 @@ def test_unknown_scenario_and_file(tmp_path):
     broken.write_text("e1: [unclosed\n")
     with pytest.raises(ConfigError, match="cannot read"):
         load_scenario(filename=str(broken), scenario_name="e1")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("{via_points: [[0.6, 0.1]]}",
+     r"via_points\[0\] = \[0.6, 0.1\] lies inside obstacles\[0\]: it must be at least "
+     r"radius \+ tool_radius = 0.23 from its center \[0.6, 0.0\]"),
+    # The tool radius counts: 0.21 from the centre is outside the disc, not the grown one.
+    ("{via_points: [[0.6, 0.21]]}", r"via_points\[0\] .* lies inside obstacles\[0\]"),
+    ("{via_points: [[.nan, 0.0]]}", r"via_points\[0\] = \[nan, 0.0\] must be \[x, y\] within"),
+    ("{via_points: [[0.0]]}", r"via_points\[0\] = \[0.0\] must be \[x, y\]"),
+    ("{obstacles: [{center: [1.2, 0.0], radius: 0.3}]}",
+     r"obstacles\[0\].center = \[1.2, 0.0\] must be \[x, y\] within \[-1, 1\]"),
+    ("{obstacles: [{center: [0.0, 0.0], radius: .inf}]}", r"obstacles\[0\].radius must be > 0"),
+    ("{start_position: [0.6, 0.05]}", r"start_position = .* lies inside obstacles\[0\]"),
+    ("{start_position: [0.0, -1.5]}", r"start_position = .* within \[-1, 1\]"),
+    ("{via_tolerance: 0}", "via_tolerance must be > 0"),
+    ("{via_timeout: -1}", r"via_timeout must be >= 0 s \(0 or null: never skip\)"),
+    ("{tool_radius: -0.01}", "tool_radius must be >= 0"),
+    ("{simulation_duration: .inf}", "simulation_duration must be > 0 s"),
+    ("{simulation_duration: 0.5}", r"simulation_duration must be at least one segment "
+                                   r"\(planner.steps \* planner.step_duration = 0.8 s\)"),
+    ("{planner: {step_duration: 0}}", "planner.step_duration must be > 0"),
+    ("{planner: {samples: 0}}", "planner.samples must be an integer >= 1"),
+    ("{planner: {start: middle}}", r"planner.start must be one of \['nearest'"),
+    ("{kinematic: {lag: -1}}", "kinematic.lag must be >= 0"),
+    ("{kinematic: {noise: .nan}}", "kinematic.noise must be >= 0"),
+    ("{safety: {retract_speed: 0}}", "safety.retract_speed must be > 0"),
+    ("{safety: {retract_distance: -0.1}}", "safety.retract_distance must be >= 0"),
+    ("{learner: {threshold: 0}}", r"learner.threshold must be in \(0, alpha_max=0.2\]"),
+    ("{learner: {preset: fancy}}", "learner.preset must be one of"),
+    ("{network: {spiking: relu}}", "network.spiking must be one of"),
+])
+def test_more_bad_values_name_the_field_on_one_line(text, message):
+    with pytest.raises(ConfigError, match=message) as info:
+        load_scenario(scenario_name="e1", scenario_text=text)
+    assert "\n" not in str(info.value)
+
+
+def test_via_timeout_default_and_packaged_experiments():
+    assert Scenario().via_timeout == 30.0
+    assert load_scenario(scenario_name="e1").via_timeout is None
+    assert load_scenario(scenario_name="e1", scenario_text="{via_timeout: 0}").via_timeout == 0
+    # A via point right next to an obstacle is fine.
+    load_scenario(scenario_name="e1", scenario_text="{via_points: [[0.6, 0.231]]}")
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"e1: [unclosed\n", "cannot read scenario file .*: expected ',' or ']', but got "
+                         "'<stream end>' at line 2, column 1"),
+    (b"\xff\xfe\x00binary", "cannot read scenario file .*codec can't decode"),
+    (b"- 1\n- 2\n", "must be a mapping of named scenarios"),
+    (b"", "must be a mapping of named scenarios"),
+    (b"e1: {random_seed: [1, 2]}\n", r"cannot load scenario .* \[e1\]: "),
+])
+def test_unreadable_scenario_files_give_one_line(tmp_path, content, message):
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(content)
+    with pytest.raises(ConfigError, match=message) as info:
+        load_scenario(filename=str(path), scenario_name="e1")
+    assert "\n" not in str(info.value)
+
+
+def test_unreadable_overrides_and_folders_give_one_line(tmp_path):
+    with pytest.raises(ConfigError, match="is not a file"):
+        load_scenario(filename=str(tmp_path))
+    for text, message in (("{a: [", r"cannot apply the scenario overrides '\{a: \['"),
+                          ("[1, 2]", "YAML root was a .*list")):
+        with pytest.raises(ConfigError, match=message) as info:
+            load_scenario(scenario_name="e1", scenario_text=text)
+        assert "\n" not in str(info.value)
