@@ -57,3 +57,18 @@ layout_two_obstacles:
   obstacles:
     - {center: [0.6, 0.0], radius: 0.2}
     - {center: [-0.6, 0.0], radius: 0.18}
+
+# E2: E1's obstacle plus a second, unknown one on the left edge. Start it
+# from a model trained on E1 (`--model runs/.../model.npz`, or
+# `srnn-drake experiment e2`, which trains E1 first).
+e2:
+  <<: *e1
+  obstacles:
+    - {center: [0.6, 0.0], radius: 0.2}
+    - {center: [-0.6, 0.0], radius: 0.18}
+
+# No obstacles: with a good tracker nothing should ever be learned.
+free_space:
+  <<: *e1
+  simulation_duration: 200.0
+  obstacles: []

@@ -20,12 +20,15 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
         help="run the online-adaptation loop on a scenario",
         description=(
             "Run the online-adaptation loop and write a run folder (summary.json, "
-            "model.npz, log.npz, figures). Until the Drake closed loop lands, the "
-            "only backend is 'kinematic': a 2-D point tool that follows the mental "
-            "plan and stops at obstacles."),
+            "model.npz, log.npz, figures/). The 'drake' backend simulates the KUKA "
+            "LWR station; 'kinematic' is a 2-D point tool that follows the mental plan "
+            "and stops at obstacles (seconds instead of a minute)."),
     )
-    p.add_argument("--backend", choices=["kinematic"], default="kinematic",
-                   help="execution backend (default: kinematic)")
+    p.add_argument("--backend", choices=["drake", "kinematic"], default="drake",
+                   help="execution backend (default: drake)")
+    p.add_argument("--html", action="store_true",
+                   help="record a Meshcat replay into replay.html (drake backend; needs "
+                        "DRAKE_ALLOW_NETWORK unset or including 'meshcat')")
     p.add_argument("--scenario-file", default=None,
                    help="YAML file of named scenarios (default: the packaged "
                         "diagrams/online_adaptation.yaml)")
@@ -39,7 +42,7 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-learning", action="store_true", help="disable the learner")
     p.add_argument("--model", default=None, help="initial model .npz (overrides initial_model)")
     p.add_argument("--out", default=None,
-                   help="run folder to write (default: runs/<scenario>-seed<N>)")
+                   help="run folder to write (default: runs/<scenario>-seed<N>-<time>)")
     p.add_argument("--quiet", action="store_true", help="print only the summary path")
 
 
@@ -70,6 +73,19 @@ def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--csv", default=None, help="write one row per run to this CSV file")
 
 
+def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "experiment", help="the paper's experiments E1 / E2 over seeds, with figures",
+        description="e1: E1 with and without learning per seed, and the Fig. 3 comparison; "
+                    "e2: train E1, save the model, run E2 (second unknown obstacle) from it.")
+    p.add_argument("name", choices=["e1", "e2"])
+    p.add_argument("--seeds", default="0-4", help="seed range A-B or list (default 0-4)")
+    p.add_argument("--backend", choices=["drake", "kinematic"], default="drake")
+    p.add_argument("--duration", type=float, default=None, help="override simulation_duration")
+    p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--out", default="runs/experiments", help="folder for all runs and tables")
+
+
 def parse_seeds(text: str) -> list[int]:
     """'0-9' or '1,4,7' into a list of seeds."""
     try:
@@ -95,6 +111,7 @@ def make_parser() -> argparse.ArgumentParser:
     _add_run_parser(subparsers)
     _add_bench_parser(subparsers)
     _add_ablate_parser(subparsers)
+    _add_experiment_parser(subparsers)
     return parser
 
 
@@ -132,10 +149,26 @@ def _cmd_ablate(args: argparse.Namespace) -> int:
                           workers=args.workers, out=args.out, csv_path=args.csv)
 
 
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from srnn_drake.experiments import experiment_e1, experiment_e2
+
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    run = experiment_e1 if args.name == "e1" else experiment_e2
+    medians = run(Path(args.out), parse_seeds(args.seeds), args.backend, args.workers,
+                  args.duration)
+    print(json.dumps(medians, indent=2))
+    print(Path(args.out) / f"{args.name}.md")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = make_parser()
     args = parser.parse_args(argv)
-    handlers = {"run": _cmd_run, "bench": _cmd_bench, "ablate": _cmd_ablate}
+    handlers = {"run": _cmd_run, "bench": _cmd_bench, "ablate": _cmd_ablate,
+                "experiment": _cmd_experiment}
     try:
         return handlers[args.command](args)
     except (ConfigError, FileNotFoundError) as exc:

@@ -17,7 +17,7 @@ from srnn_drake.core.metrics import SegmentRecord  # noqa: E402
 EARLY_SEGMENTS = 15
 
 
-def _draw_workspace(ax, via_points: np.ndarray, obstacles: Sequence[Obstacle]) -> None:
+def draw_workspace(ax, via_points: np.ndarray, obstacles: Sequence[Obstacle]) -> None:
     for obstacle in obstacles:
         ax.add_patch(plt.Circle(obstacle.center, obstacle.radius, color="tab:red", alpha=0.5))
     loop = np.vstack([via_points, via_points[:1]])
@@ -33,7 +33,7 @@ def plot_paths(path: Path, records: Sequence[SegmentRecord], via_points: np.ndar
     """Mental (left) and executed (right) paths; first segments blue, the rest orange."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 5), constrained_layout=True)
     for ax, key, name in ((axes[0], "plan", "mental plans"), (axes[1], "executed", "executed")):
-        _draw_workspace(ax, via_points, obstacles)
+        draw_workspace(ax, via_points, obstacles)
         for record in records[EARLY_SEGMENTS:]:
             xy = getattr(record, key)
             ax.plot(xy[:, 0], xy[:, 1], color="tab:orange", lw=0.5, alpha=0.4)

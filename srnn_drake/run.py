@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from tqdm import tqdm
 
+from srnn_drake.core.errors import ConfigError
 from srnn_drake.kinematic.loop import run_kinematic
 from srnn_drake.run_folder import check_output_folder, write_run_folder
+from srnn_drake.run_result import RunResult
 from srnn_drake.scenario import Scenario, load_scenario
 
 HEADLINE = ("segments", "collisions", "learning_segments", "first_collision_time_s",
             "adaptation_time_s", "via_points_reached", "laps", "throughput_per_min",
-            "detours", "wall_time_s")
+            "detours", "wall_time_s", "realtime_factor", "max_penetration_mm")
 
 
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
@@ -33,20 +36,40 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     return scenario
 
 
+def default_out(scenario_name: str, seed: int) -> Path:
+    """runs/<scenario>-seed<N>-<timestamp>"""
+    return Path("runs") / f"{scenario_name}-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def run_backend(scenario: Scenario, backend: str, *, html: bool = False,
+                quiet: bool = True, label: str = "") -> RunResult:
+    """Run ``scenario`` on a backend, with a progress bar of simulated time."""
+    if html and backend != "drake":
+        raise ConfigError("--html needs the drake backend (the kinematic backend has no 3-D scene)")
+    duration = scenario.planner.steps * scenario.planner.step_duration
+    with tqdm(total=round(scenario.simulation_duration, 3), unit="sim s", disable=quiet,
+              file=sys.stderr, desc=f"{backend} {label}".strip(),
+              bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]") as bar:
+        def progress(done: int, total: int) -> None:
+            bar.update(done * duration - bar.n)
+
+        if backend == "drake":
+            from srnn_drake.drake_loop import run_drake
+
+            return run_drake(scenario, progress=progress, html=html)
+        return run_kinematic(scenario, progress=progress)
+
+
 def run_command(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
-    out = Path(args.out) if args.out else Path("runs") / f"{args.scenario}-seed{scenario.random_seed}"
+    out = Path(args.out) if args.out else default_out(args.scenario, scenario.random_seed)
     check_output_folder(out)
-    with tqdm(total=None, unit="segment", disable=args.quiet, file=sys.stderr,
-              desc=f"{args.backend} {args.scenario}") as bar:
-        def progress(done: int, total: int) -> None:
-            bar.total = total
-            bar.update(done - bar.n)
-
-        result = run_kinematic(scenario, progress=progress)
+    result = run_backend(scenario, args.backend, html=args.html, quiet=args.quiet,
+                         label=args.scenario)
     folder = write_run_folder(result, out)
     if not args.quiet:
         for key in HEADLINE:
-            print(f"{key:>24}: {result.summary[key]}")
+            if key in result.summary:
+                print(f"{key:>24}: {result.summary[key]}")
     print(folder / "summary.json")
     return 0

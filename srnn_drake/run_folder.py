@@ -7,6 +7,7 @@ crashed run never leaves a folder that looks complete.
 from __future__ import annotations
 
 import json
+import subprocess
 import shutil
 import tempfile
 from pathlib import Path
@@ -71,9 +72,17 @@ def write_run_folder(result: RunResult, out: Path) -> Path:
         (tmp / "scenario.yaml").write_text(yaml_dump_typed(scenario))
         save_model(tmp / "model.npz", result.weights, scenario.network)
         with open(tmp / "log.npz", "wb") as f:
-            np.savez_compressed(f, **log_arrays(result))
+            np.savez_compressed(f, **log_arrays(result), **result.extra_logs)
+        for name, content in result.extra_files.items():
+            mode = "wb" if isinstance(content, bytes) else "w"
+            with open(tmp / name, mode) as f:
+                f.write(content)
+        if "diagram.dot" in result.extra_files and shutil.which("dot"):
+            subprocess.run(["dot", "-Tsvg", str(tmp / "diagram.dot"), "-o",
+                            str(tmp / "diagram.svg")], check=False, capture_output=True)
         if scenario.visualization.figures:
-            _write_figures(result, tmp)
+            (tmp / "figures").mkdir()
+            _write_figures(result, tmp / "figures")
         if out.exists():
             shutil.rmtree(out)
         tmp.rename(out)
