@@ -47,9 +47,11 @@ class SchedulerConfig:
 
     # Period (s) at which the scheduler and the planner look at the clock.
     tick: float = 0.01
-    # Smallest planning lead (s): the tracker takes a new plan up within its
-    # update period, so the plan must exist a little before its start.
-    min_lead: float = 0.02
+    # Smallest planning lead (s). The tracker takes a new plan up within its
+    # update period, so a plan must exist a little before its start; and
+    # with a floor above the measured mean + 3 std (a few ms here) the lead,
+    # hence the run, does not depend on wall-clock noise: one plan step.
+    min_lead: float = 0.05
 
 
 @dc.dataclass

@@ -1,0 +1,141 @@
+"""Port tests of the closed-loop systems on bare contexts, and the loop Diagram."""
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+
+from srnn_drake.builder import BuildOnlineLoop
+from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.srnn import Srnn
+from srnn_drake.scenario import load_scenario
+from srnn_drake.systems.segment_scheduler import SegmentScheduler
+from srnn_drake.systems.srnn_learner import SrnnLearner
+from srnn_drake.systems.srnn_planner import SrnnPlanner, plan_from_vector, plan_to_vector
+from srnn_drake.systems.via_point_task import ViaPointTask
+
+VIA = np.array([[-0.6, -0.6], [0.6, -0.6]])
+
+
+def make_srnn(**learner):
+    return Srnn(NetworkParams(), PlannerParams(), LearnerParams(**learner), VIA,
+                np.random.default_rng(0))
+
+
+def test_via_point_task_switches_when_reached():
+    task = ViaPointTask(VIA, tolerance=0.1, period=0.05)
+    context = task.CreateDefaultContext()
+    task.GetInputPort("tool_position").FixValue(context, [0.0, 0.0])
+    task.ExecuteForcedEvents(context)
+    np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [0, 0])
+    task.GetInputPort("tool_position").FixValue(context, [-0.62, -0.58])
+    task.ExecuteForcedEvents(context)
+    np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [1, 1])
+    np.testing.assert_array_equal(task.GetOutputPort("active_via_point").Eval(context), VIA[1])
+
+
+def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
+    scheduler = SegmentScheduler(segment_duration=0.8, tick=0.01, min_lead=0.02)
+    context = scheduler.CreateDefaultContext()
+    scheduler.GetInputPort("planning_time").FixValue(context, [1.0, 0.002, 0.0])
+    context.SetTime(0.5)
+    scheduler.ExecuteForcedEvents(context)
+    assert scheduler.GetOutputPort("plan_request").Eval(context)[0] == 0
+    lead = scheduler.GetOutputPort("lead").Eval(context)[1]
+    assert lead == pytest.approx(0.02)  # 2 ms of planning -> one tick + one tick
+    context.SetTime(0.8 - lead)
+    scheduler.ExecuteForcedEvents(context)
+    assert scheduler.GetOutputPort("plan_request").Eval(context)[0] == 1
+    context.SetTime(0.8)
+    scheduler.ExecuteForcedEvents(context)
+    assert scheduler.GetOutputPort("segment_index").Eval(context)[0] == 1
+
+
+def test_planner_plans_from_the_tool_position_on_request():
+    srnn = make_srnn()
+    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), tick=0.01)
+    context = planner.CreateDefaultContext()
+    planner.GetInputPort("tool_position").FixValue(context, [-0.6, -0.6])
+    planner.GetInputPort("task").FixValue(context, [1.0, 0.0])
+    planner.GetInputPort("weights").FixValue(context, AbstractValue.Make(srnn.initial_weights()))
+    planner.GetInputPort("plan_request").FixValue(context, [0.0])
+    planner.ExecuteInitializationEvents(context)
+    first = planner.GetOutputPort("mental_plan").Eval(context)
+    np.testing.assert_allclose(first.positions[0], [-0.6, -0.6])
+    assert first.start_time == 0.0 and first.steps == 16
+    assert first.positions[-1, 0] > -0.6  # heads for via point 1 at (0.6, -0.6)
+    made = planner.GetOutputPort("planning_time").Eval(context)
+    assert made[0] == 1 and made[1] > 0 and made[2] == 1
+    planner.ExecuteForcedEvents(context)  # no new request: nothing changes
+    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == 0.0
+    planner.GetInputPort("plan_request").FixValue(context, [1.0])
+    planner.ExecuteForcedEvents(context)
+    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == pytest.approx(0.8)
+
+
+def test_plan_vector_round_trip():
+    plan = MentalPlan(np.arange(10.0).reshape(5, 2), 1.6, 0.05)
+    back = plan_from_vector(plan_to_vector(plan))
+    np.testing.assert_array_equal(back.positions, plan.positions)
+    assert (back.start_time, back.step_duration) == (1.6, 0.05)
+
+
+def run_learner(executed_offset, stop_time=np.nan):
+    """A learner fed a fixed plan and a tool that follows it with an offset."""
+    srnn = make_srnn()
+    plan = MentalPlan(np.column_stack([np.linspace(-0.5, 0.1, 17), np.zeros(17)]), 0.0, 0.05)
+    builder = DiagramBuilder()
+    learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
+                                            np.random.SeedSequence(0)))
+    plan_source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan)))
+    tool = builder.AddSystem(ConstantVectorSource([0.1 + executed_offset, 0.0]))
+    stop = builder.AddSystem(ConstantVectorSource([stop_time]))
+    builder.Connect(plan_source.get_output_port(), learner.GetInputPort("mental_plan"))
+    builder.Connect(tool.get_output_port(), learner.GetInputPort("tool_position"))
+    builder.Connect(stop.get_output_port(), learner.GetInputPort("stop_time"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.801)
+    context = learner.GetMyContextFromRoot(simulator.get_context())
+    return (learner.GetOutputPort("experience").Eval(context),
+            learner.GetOutputPort("weights").Eval(context), srnn.initial_weights())
+
+
+def test_learner_samples_each_step_and_learns_from_the_stop():
+    experience, weights, initial = run_learner(0.0, stop_time=0.21)
+    assert experience.segment == 0
+    # The tool sat at (0.1, 0) all along: every row is that position.
+    np.testing.assert_allclose(experience.executed, np.tile([0.1, 0.0], (17, 1)))
+    assert experience.stop_step == 5  # first row at or after 0.21 s
+    assert experience.alpha.max() > 0
+    assert np.any(weights != initial)
+
+
+def test_learner_dissonance_only_where_plan_and_tool_diverge():
+    experience, _, _ = run_learner(0.0)
+    mismatch = np.linalg.norm(experience.plan[1:] - experience.executed[1:], axis=1)
+    assert mismatch.min() < 0.03 < mismatch.max()
+    np.testing.assert_array_equal(experience.alpha > 0, mismatch >= 0.03)
+    assert experience.stop_step is None
+
+
+def test_online_loop_diagram_structure():
+    scenario = load_scenario(scenario_name="smoke")
+    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
+                np.random.default_rng(0))
+    seeds = dict(zip(("planner", "learner"), np.random.SeedSequence(0).spawn(2)))
+    loop = BuildOnlineLoop(scenario, srnn, srnn.initial_weights(), seeds)
+    for name in ("station", "via_point_task", "segment_scheduler", "srnn_planner",
+                 "srnn_learner"):
+        assert loop.diagram.HasSubsystemNamed(name), name
+    connections = {(out_sys.get_name(), out_sys.get_output_port(out_index).get_name(),
+                    in_sys.get_name(), in_sys.get_input_port(in_index).get_name())
+                   for (in_sys, in_index), (out_sys, out_index)
+                   in loop.diagram.connection_map().items()}
+    assert ("srnn_planner", "mental_plan", "station", "mental_plan") in connections
+    assert ("srnn_learner", "weights", "srnn_planner", "weights") in connections
+    assert ("segment_scheduler", "segment_index", "station", "reset") in connections
+    assert ("station", "stop_time", "srnn_learner", "stop_time") in connections

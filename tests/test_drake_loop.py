@@ -1,0 +1,34 @@
+"""The closed loop on the Drake station: short, seeded runs."""
+
+import numpy as np
+
+from srnn_drake.drake_loop import run_drake
+from srnn_drake.scenario import load_scenario
+
+
+def smoke(duration=3.2, text="{}"):
+    scenario = load_scenario(scenario_name="smoke", scenario_text=text)
+    scenario.simulation_duration = duration
+    return scenario
+
+
+def test_same_seed_same_run():
+    a, b = run_drake(smoke()), run_drake(smoke())
+    assert len(a.records) == 4
+    for ra, rb in zip(a.records, b.records):
+        np.testing.assert_array_equal(ra.plan, rb.plan)
+        np.testing.assert_array_equal(ra.executed, rb.executed)
+        np.testing.assert_array_equal(ra.alpha, rb.alpha)
+    np.testing.assert_array_equal(a.weights, b.weights)
+    np.testing.assert_array_equal(a.extra_logs["tool_position"], b.extra_logs["tool_position"])
+
+
+def test_tool_follows_the_plan_in_free_space():
+    result = run_drake(smoke(text="{obstacles: []}"))
+    for record in result.records:
+        error = np.linalg.norm(record.plan[1:] - record.executed[1:], axis=1)
+        assert error.max() < 0.01  # 3 mm: far below the 9 mm learning threshold
+        assert not record.alpha.any()
+    s = result.summary
+    assert s["collisions"] == 0 and s["learning_segments"] == 0
+    assert s["via_points_reached"] == s["via_points_reached_live"]
