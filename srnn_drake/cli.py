@@ -48,10 +48,14 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("bench", help="benchmarks (speed, not correctness)")
-    p.add_argument("target", choices=["core", "station"], help="what to benchmark")
+    p.add_argument("target", choices=["core", "station", "soak"],
+                   help="what to benchmark (soak: a long kinematic run checking NaN/inf, "
+                        "weight bounds and memory)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--repetitions", type=int, default=200,
                    help="repetitions per measurement (core; default 200)")
+    p.add_argument("--segments", type=int, default=20_000,
+                   help="segments to run (soak; default 20000)")
 
 
 def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -130,6 +134,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         result = bench_core(repetitions=args.repetitions)
         print(json.dumps(result, indent=2) if args.json else format_core_table(result))
         return 0
+    if args.target == "soak":
+        from srnn_drake.bench_soak import soak_command
+
+        if args.segments < 1:
+            raise UsageError(f"--segments must be >= 1, got {args.segments}")
+        return soak_command(args.segments, args.json)
     from srnn_drake.bench_station import bench_station, format_station_table
 
     result = bench_station()
