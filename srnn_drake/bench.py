@@ -89,6 +89,18 @@ def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES)
     }
 
 
+def format_columns(columns: list[tuple[str, str, int, str]], rows: list[dict]) -> list[str]:
+    """Right-aligned text columns: a header line, then one line per row.
+
+    Args:
+        columns: (title, key in the row, width, format such as ".3f") per column.
+    """
+    lines = [" ".join(f"{title:>{width}}" for title, _, width, _ in columns)]
+    lines += [" ".join(f"{row[key]:>{width}{fmt}}" for _, key, width, fmt in columns)
+              for row in rows]
+    return lines
+
+
 def format_core_table(result: dict) -> str:
     """A plain-text table of :func:`bench_core`'s result."""
     head = ("learn_ms: paper learner (sampled replays); learn_default_ms: default preset "
@@ -96,10 +108,9 @@ def format_core_table(result: dict) -> str:
             f"core benchmark: S={result['samples']} samples, T={result['steps']} steps, "
             f"R={result['replays']} replays, "
             f"median of {result['repetitions']}")
-    rows = [f"{'n':>4} {'K':>6} {'plan_ms':>9} {'learn_ms':>9} {'learn_default_ms':>17} "
-            f"{'weights_MB':>11} {'peak_MB':>8}"]
-    for g in result["grids"]:
-        rows.append(f"{g['grid_size']:>4} {g['neurons']:>6} {g['plan_ms']:>9.3f} "
-                    f"{g['learn_ms']:>9.3f} {g['learn_default_ms']:>17.3f} {g['weights_mb']:>11.2f} "
-                    f"{g['plan_learn_peak_mb']:>8.2f}")
-    return "\n".join([head, *rows])
+    columns = [("n", "grid_size", 4, ""), ("K", "neurons", 6, ""),
+               ("plan_ms", "plan_ms", 9, ".3f"), ("learn_ms", "learn_ms", 9, ".3f"),
+               ("learn_default_ms", "learn_default_ms", 17, ".3f"),
+               ("weights_MB", "weights_mb", 11, ".2f"),
+               ("peak_MB", "plan_learn_peak_mb", 8, ".2f")]
+    return "\n".join([head, *format_columns(columns, result["grids"])])

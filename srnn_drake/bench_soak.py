@@ -19,6 +19,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from srnn_drake.bench import format_columns
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.kinematic.loop import make_rngs
@@ -153,21 +154,21 @@ def _last(windows: list[dict]) -> int:
 
 def format_soak_table(result: dict) -> str:
     """A plain-text table of :func:`soak`'s result."""
+    bad = result["nonfinite_segment"]
+    nonfinite = "none" if bad is None else f"at segment {bad}"
     head = (f"soak: {result['segments']} segments ({result['sim_time_s']:.0f} sim s) of "
             f"{result['scenario']}, grid {result['grid_size']}, "
             f"{result['wall_time_s']:.0f} s wall\n"
-            f"non-finite values: {'none' if result['nonfinite_segment'] is None else 'at segment ' + str(result['nonfinite_segment'])}; "
-            f"max |w| {result['max_abs_weight']:.3f} (initial {result['initial_max_abs_weight']:.3f}); "
+            f"non-finite values: {nonfinite}; max |w| {result['max_abs_weight']:.3f} "
+            f"(initial {result['initial_max_abs_weight']:.3f}); "
             f"RSS {result['rss_first_window_mb']:.1f} -> {result['rss_last_mb']:.1f} MB "
             f"({'bounded' if result['memory_bounded'] else 'GROWING'})")
-    rows = [f"{'segments':>9} {'max|w|':>8} {'min w':>9} {'RSS_MB':>8} {'coll':>5} "
-            f"{'learn':>6} {'reached':>8} {'skipped':>8} {'ms/seg':>7}"]
-    for w in result["windows"]:
-        rows.append(f"{w['segments']:>9} {w['max_abs_weight']:>8.3f} {w['min_weight']:>9.3f} "
-                    f"{w['rss_mb']:>8.1f} {w['collisions']:>5} {w['learning_segments']:>6} "
-                    f"{w['via_points_reached']:>8} {w['via_points_skipped']:>8} "
-                    f"{w['ms_per_segment']:>7.2f}")
-    return "\n".join([head, *rows])
+    columns = [("segments", "segments", 9, ""), ("max|w|", "max_abs_weight", 8, ".3f"),
+               ("min w", "min_weight", 9, ".3f"), ("RSS_MB", "rss_mb", 8, ".1f"),
+               ("coll", "collisions", 5, ""), ("learn", "learning_segments", 6, ""),
+               ("reached", "via_points_reached", 8, ""), ("skipped", "via_points_skipped", 8, ""),
+               ("ms/seg", "ms_per_segment", 7, ".2f")]
+    return "\n".join([head, *format_columns(columns, result["windows"])])
 
 
 def soak_command(segments: int, as_json: bool) -> int:

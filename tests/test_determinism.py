@@ -49,7 +49,8 @@ def test_runs_and_continued_runs_are_bit_identical(tmp_path):
     assert_identical(*first)
     metrics, arrays = contents(first[0])
     assert metrics["collisions"] >= 1 and metrics["segments"] == 50
-    assert {"log.npz:plan", "log.npz:executed", "log.npz:alpha", "model.npz:weights"} <= set(arrays)
+    assert {"log.npz:plan", "log.npz:executed", "log.npz:alpha",
+            "model.npz:weights"} <= set(arrays)
     # Continue from each saved model: the continued runs match each other too.
     second = [run(tmp_path / f"b{i}", "--duration", "24", "--model", str(a / "model.npz"))
               for i, a in zip((1, 2), first)]
