@@ -184,7 +184,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError) as exc:
         if args.debug:
             raise
-        print(f"srnn-drake: error: {exc}", file=sys.stderr)
+        message = " ".join(str(exc).split())  # always one line
+        print(f"srnn-drake: error: {message}", file=sys.stderr)
         return 2
 
 

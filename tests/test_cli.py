@@ -101,3 +101,15 @@ def test_bad_scenarios_exit_2_with_one_line_and_no_run_folder(tmp_path, args, me
     assert result.stderr.splitlines() == [f"srnn-drake: error: {message}"]
     assert result.stdout == ""
     assert [p.name for p in tmp_path.iterdir()] == ["broken.yaml"]  # no runs/ folder
+
+
+def test_errors_are_printed_on_one_line(tmp_path, capsys):
+    scenario = tmp_path / "multi.yaml"
+    scenario.write_text("e1: {via_points: [[0.0, 0.0]]}\n")
+    model = tmp_path / "bad\nname.npz"  # a file name with a line break
+    code = main(["run", "--backend", "kinematic", "--scenario-file", str(scenario),
+                 "--model", str(model), "--quiet", "--out", str(tmp_path / "out")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("srnn-drake: error: model file")
+    assert not (tmp_path / "out").exists()
