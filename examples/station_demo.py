@@ -28,8 +28,8 @@ from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, Leaf
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.station import MakeStation, StationConfig
-from srnn_drake.station_run import (AddStationLoggers, DrawWorkspace, MentalPlanDrawer,
-                                    ReadLogs, StartMeshcat, WriteGraphviz)
+from srnn_drake.station_run import (AddMeshcatReplay, AddStationLoggers, ReadLogs, StartMeshcat,
+                                    WriteGraphviz)
 
 VIA_POINTS = [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]
 
@@ -110,16 +110,10 @@ def main() -> None:
     loggers = AddStationLoggers(builder, station, period=0.01)
     meshcat = visualizer = drawer = None
     if not args.no_meshcat:
-        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
-
         meshcat = StartMeshcat()
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, station.GetOutputPort("query_object"), meshcat,
-            MeshcatVisualizerParams(publish_period=1 / 32))
-        drawer = builder.AddNamedSystem("plan_drawer",
-                                        MentalPlanDrawer(meshcat, config.workspace))
-        builder.Connect(planner.GetOutputPort("mental_plan"), drawer.GetInputPort("mental_plan"))
-        DrawWorkspace(meshcat, config.workspace, VIA_POINTS)
+        visualizer, drawer = AddMeshcatReplay(builder, meshcat, station,
+                                              planner.GetOutputPort("mental_plan"),
+                                              config.workspace, VIA_POINTS)
     diagram = builder.Build()
     diagram.set_name("station_demo")
     written = WriteGraphviz(station, out / "station") + WriteGraphviz(diagram, out / "demo")

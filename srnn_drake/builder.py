@@ -81,23 +81,12 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn, initial_weights: np.ndarray,
     systems = {"station": station, "task": task, "scheduler": scheduler,
                "planner": planner, "learner": learner}
     if meshcat is not None:
-        systems.update(_AddMeshcat(builder, meshcat, station, planner, station_config,
-                                   scenario.via_points))
+        from srnn_drake.station_run import AddMeshcatReplay
+
+        systems["visualizer"], systems["plan_drawer"] = AddMeshcatReplay(
+            builder, meshcat, station, planner.GetOutputPort("mental_plan"),
+            station_config.workspace, scenario.via_points)
     diagram = builder.Build()
     diagram.set_name("online_adaptation")
     return OnlineLoop(diagram, systems, loggers)
 
-
-def _AddMeshcat(builder, meshcat, station, planner, station_config, via_points) -> dict:
-    from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
-
-    from srnn_drake.station_run import DrawWorkspace, MentalPlanDrawer
-
-    visualizer = MeshcatVisualizer.AddToBuilder(
-        builder, station.GetOutputPort("query_object"), meshcat,
-        MeshcatVisualizerParams(publish_period=1 / 32))
-    drawer = builder.AddNamedSystem("plan_drawer",
-                                    MentalPlanDrawer(meshcat, station_config.workspace))
-    builder.Connect(planner.GetOutputPort("mental_plan"), drawer.GetInputPort("mental_plan"))
-    DrawWorkspace(meshcat, station_config.workspace, via_points)
-    return {"visualizer": visualizer, "plan_drawer": drawer}

@@ -148,6 +148,22 @@ class PlanRun:
     drawer: MentalPlanDrawer | None = None
 
 
+def AddMeshcatReplay(builder: DiagramBuilder, meshcat: Meshcat, station: Diagram,
+                     plan_port, workspace: Workspace,
+                     via_points: Sequence[Sequence[float]] = (),
+                     period: float = 1 / 32) -> tuple[MeshcatVisualizer, MentalPlanDrawer]:
+    """A MeshcatVisualizer of the station, a drawer of ``plan_port``'s plans, and the
+    workspace square with the via points. Call ``StartRecording`` on the visualizer
+    and ``set_recording`` on the drawer before simulating."""
+    visualizer = MeshcatVisualizer.AddToBuilder(
+        builder, station.GetOutputPort("query_object"), meshcat,
+        MeshcatVisualizerParams(publish_period=period))
+    drawer = builder.AddNamedSystem("plan_drawer", MentalPlanDrawer(meshcat, workspace))
+    builder.Connect(plan_port, drawer.GetInputPort("mental_plan"))
+    DrawWorkspace(meshcat, workspace, via_points)
+    return visualizer, drawer
+
+
 def BuildPlanDiagram(config: StationConfig, obstacles: Sequence[Obstacle],
                      plans: Sequence[MentalPlan], *, log_period: float = 0.01,
                      meshcat: Meshcat | None = None,
@@ -162,13 +178,9 @@ def BuildPlanDiagram(config: StationConfig, obstacles: Sequence[Obstacle],
     loggers = AddStationLoggers(builder, station, log_period)
     visualizer = drawer = None
     if meshcat is not None:
-        params = MeshcatVisualizerParams(publish_period=meshcat_period)
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, station.GetOutputPort("query_object"), meshcat, params)
-        drawer = builder.AddNamedSystem("plan_drawer",
-                                        MentalPlanDrawer(meshcat, config.workspace))
-        builder.Connect(source.GetOutputPort("mental_plan"), drawer.GetInputPort("mental_plan"))
-        DrawWorkspace(meshcat, config.workspace, via_points)
+        visualizer, drawer = AddMeshcatReplay(
+            builder, meshcat, station, source.GetOutputPort("mental_plan"), config.workspace,
+            via_points, meshcat_period)
     diagram = builder.Build()
     diagram.set_name("station_on_plans")
     return PlanRun(diagram, station, loggers, visualizer, drawer)
