@@ -216,7 +216,8 @@ def ablate_command(*, layouts: Sequence[str], conditions: Sequence[str], seeds: 
         range(min(seeds), max(seeds) + 1)) else ",".join(map(str, seeds))
     command = (f"srnn-drake ablate --layouts {','.join(layouts)} --conditions "
                f"{','.join(conditions)} --seeds {seed_text} --duration {duration:g}")
-    text = f"Kinematic backend, {duration:g} s per run. Regenerate with:\n\n    {command}\n\n{table}\n"
+    text = (f"Kinematic backend, {duration:g} s per run. Regenerate with:\n\n"
+            f"    {command}\n\n{table}\n")
     print(text)
     if out:
         atomic_write_text(out, text)

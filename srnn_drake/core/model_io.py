@@ -82,5 +82,6 @@ def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -
     try:
         network = NetworkParams(**json.loads(str(fields["network"])))
     except (TypeError, ValueError) as exc:
-        raise ModelFileError(f"model file {path} has unreadable network parameters ({exc})") from None
+        raise ModelFileError(
+            f"model file {path} has unreadable network parameters ({exc})") from None
     return SavedModel(weights=weights, network=network, format_version=version)

@@ -63,7 +63,8 @@ def test_expected_update_is_the_mean_of_sampled_replays():
     plan, executed, stop = wall_experience()
     params = LearnerParams(preset="paper", replays=20)
     expected = learn(plan, executed, GRID, NETWORK,
-                     LearnerParams(preset="paper", replay_mode="expected"), np.random.default_rng(0),
+                     LearnerParams(preset="paper", replay_mode="expected"),
+                     np.random.default_rng(0),
                      stop).change.dense()
     rng = np.random.default_rng(1)
     runs = 300

@@ -61,7 +61,8 @@ def test_same_seed_same_plan_different_seed_different_plan():
 
 def test_bernoulli_spiking_and_responsibility_start_run():
     srnn = Srnn(NetworkParams(grid_size=7, spiking="bernoulli", recurrent_gain=4.0,
-                              recurrent_offset=-6.0), PlannerParams(samples=5, start="responsibility"),
+                              recurrent_offset=-6.0),
+                PlannerParams(samples=5, start="responsibility"),
                 LearnerParams(), [TARGET], np.random.default_rng(0))
     plan, samples, _ = srnn.plan(srnn.initial_weights(), START, 0, np.random.default_rng(1))
     assert samples.spikes is None
