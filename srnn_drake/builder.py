@@ -53,7 +53,7 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn, initial_weights: np.ndarray,
                                          initial_position=list(scenario.start()))
     station = builder.AddNamedSystem("station", MakeStation(station_config, scenario.obstacles))
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
-        np.asarray(scenario.via_points), scenario.via_tolerance, step))
+        np.asarray(scenario.via_points), scenario.via_tolerance, step, scenario.via_timeout))
     scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
         segment, scenario.scheduler.tick, scenario.scheduler.min_lead))
     planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(

@@ -12,7 +12,7 @@ from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.model_io import load_model
 from srnn_drake.core.srnn import Srnn
-from srnn_drake.core.task import TaskState, advance
+from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.kinematic.loop import make_rngs, RNG_STREAMS
 from srnn_drake.run_result import RunResult
 from srnn_drake.scenario import Scenario
@@ -88,8 +88,8 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     incoming_change = (final_weights - weights).mean(axis=0)
     summary = summarize(records, srnn.via_points, scenario.obstacles, scenario.tool_radius,
                         scenario.start(), sim_time, wall_time, step)
-    task_reached = int(systems["task"].GetOutputPort("task").Eval(
-        systems["task"].GetMyContextFromRoot(context))[1])
+    task_state = systems["task"].GetOutputPort("task").Eval(
+        systems["task"].GetMyContextFromRoot(context))
     distance = series["obstacle_distance"][:, 0]
     summary.update({
         "backend": "drake",
@@ -97,7 +97,8 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         "realtime_factor": sim_time / wall_time,
         "max_penetration_mm": float(max(0.0, -distance.min()) * 1e3) if distance.size else 0.0,
         "min_obstacle_distance_mm": float(distance.min() * 1e3) if distance.size else None,
-        "via_points_reached_live": task_reached,
+        "via_points_reached_live": int(task_state[1]),
+        "via_points_skipped_live": int(task_state[3]),
         "weight_change_near_obstacles": weight_change_near_obstacles(
             incoming_change, srnn.grid.positions, scenario.obstacles),
     })
@@ -112,12 +113,21 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
 
 
 def _assign_reached_rows(records: list[SegmentRecord], scenario: Scenario) -> None:
-    """Via points reached, from the executed rows (each sample time once, as the task)."""
+    """Via points reached or skipped, from the executed rows.
+
+    Each sample time is used once, as the live ViaPointTask saw it (row T of
+    a segment is row 0 of the next), with the same timeout rule.
+    """
     state = TaskState()
     via = np.asarray(scenario.via_points, dtype=float)
+    step = scenario.planner.step_duration
     for i, record in enumerate(records):
         rows = record.executed if i == len(records) - 1 else record.executed[:-1]
-        state, record.reached_rows = advance(state, rows, via, scenario.via_tolerance)
+        update = update_task(state, rows, via, scenario.via_tolerance,
+                             times=record.start_time + step * np.arange(len(rows)),
+                             timeout=scenario.via_timeout)
+        state, record.reached_rows, record.skipped_rows = (
+            update.state, update.reached_rows, update.skipped_rows)
 
 
 def _assign_obstacles(records: list[SegmentRecord], scenario: Scenario) -> None:

@@ -32,3 +32,4 @@ def test_tool_follows_the_plan_in_free_space():
     s = result.summary
     assert s["collisions"] == 0 and s["learning_segments"] == 0
     assert s["via_points_reached"] == s["via_points_reached_live"]
+    assert s["via_points_skipped"] == s["via_points_skipped_live"]

@@ -39,7 +39,7 @@ class SrnnPlanner(LeafSystem):
         - planning_time
 
     The plan starts from the actual tool position, aims at the active via
-    point (``task`` = [active index, reached]), and is due from
+    point (``task`` = [active index, reached, activated at, skipped]), and is due from
     ``k * segment_duration`` on. Segment 0 is planned in the initialization
     event. The plan and the bookkeeping are discrete state (so polling for
     requests copies no abstract state), and segment k draws from its own
@@ -54,7 +54,7 @@ class SrnnPlanner(LeafSystem):
         self._duration = srnn.planner.steps * srnn.planner.step_duration
         self._request = self.DeclareVectorInputPort("plan_request", 1)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
-        self._task = self.DeclareVectorInputPort("task", 2)
+        self._task = self.DeclareVectorInputPort("task", 4)
         self._weights = self.DeclareAbstractInputPort(
             "weights", AbstractValue.Make(np.zeros((1, 1))))
         empty = MentalPlan(np.zeros((srnn.planner.steps + 1, 2)), 0.0,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from srnn_drake.core.task import TaskState, advance
+from srnn_drake.core.task import TaskState, update_task
 
 
 class ViaPointTask(LeafSystem):
@@ -22,26 +22,32 @@ class ViaPointTask(LeafSystem):
         - reached
 
     The tool position is checked every ``period`` (the plan step, so that the
-    Drake and kinematic backends count via points on the same samples). The
-    task state (active index, via points reached) is discrete state, exposed
-    through state output ports.
+    Drake and kinematic backends count via points on the same samples). A
+    via point active for ``timeout`` seconds without being reached is
+    skipped (None or 0: never). The task state [active index, reached,
+    activated at, skipped] is discrete state, exposed as ``task``; ``active_via_point`` is
+    the active position.
     """
 
-    def __init__(self, via_points: np.ndarray, tolerance: float, period: float) -> None:
+    def __init__(self, via_points: np.ndarray, tolerance: float, period: float,
+                 timeout: float | None = None) -> None:
         super().__init__()
         self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
         self._tolerance = float(tolerance)
+        self._timeout = timeout
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._active = self.DeclareDiscreteState(self._via[0])
-        self._task = self.DeclareDiscreteState(2)  # [active index, reached]
+        self._task = self.DeclareDiscreteState(4)  # [active, reached, activated_at, skipped]
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
         self.DeclareStateOutputPort("active_via_point", self._active)
         self._task_port = self.DeclareStateOutputPort("task", self._task)
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        active, reached = context.get_discrete_state(self._task).get_value()
-        state, _ = advance(TaskState(int(active), int(reached)),
-                           self._tool.Eval(context)[None, :], self._via, self._tolerance)
-        discrete_state.set_value(self._task, [state.active, state.reached])
+        active, reached, activated_at, skipped = context.get_discrete_state(self._task).get_value()
+        state = update_task(TaskState(int(active), int(reached), activated_at, int(skipped)),
+                            self._tool.Eval(context)[None, :], self._via, self._tolerance,
+                            times=[context.get_time()], timeout=self._timeout).state
+        discrete_state.set_value(self._task, [state.active, state.reached,
+                                              state.activated_at, state.skipped])
         discrete_state.set_value(self._active, self._via[state.active])

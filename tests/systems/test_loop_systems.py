@@ -30,11 +30,23 @@ def test_via_point_task_switches_when_reached():
     context = task.CreateDefaultContext()
     task.GetInputPort("tool_position").FixValue(context, [0.0, 0.0])
     task.ExecuteForcedEvents(context)
-    np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [0, 0])
+    np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [0, 0, 0, 0])
     task.GetInputPort("tool_position").FixValue(context, [-0.62, -0.58])
     task.ExecuteForcedEvents(context)
-    np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [1, 1])
+    np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [1, 1, 0, 0])
     np.testing.assert_array_equal(task.GetOutputPort("active_via_point").Eval(context), VIA[1])
+
+
+def test_via_point_task_skips_after_the_timeout():
+    task = ViaPointTask(VIA, tolerance=0.1, period=0.05, timeout=2.0)
+    context = task.CreateDefaultContext()
+    task.GetInputPort("tool_position").FixValue(context, [0.0, 0.0])
+    context.SetTime(1.95)
+    task.ExecuteForcedEvents(context)
+    assert task.GetOutputPort("task").Eval(context)[0] == 0
+    context.SetTime(2.0)
+    task.ExecuteForcedEvents(context)
+    np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [1, 0, 2.0, 1])
 
 
 def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
@@ -59,7 +71,7 @@ def test_planner_plans_from_the_tool_position_on_request():
     planner = SrnnPlanner(srnn, np.random.SeedSequence(3), tick=0.01)
     context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(context, [-0.6, -0.6])
-    planner.GetInputPort("task").FixValue(context, [1.0, 0.0])
+    planner.GetInputPort("task").FixValue(context, [1.0, 0.0, 0.0, 0.0])
     planner.GetInputPort("weights").FixValue(context, AbstractValue.Make(srnn.initial_weights()))
     planner.GetInputPort("plan_request").FixValue(context, [0.0])
     planner.ExecuteInitializationEvents(context)
