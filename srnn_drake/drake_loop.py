@@ -73,7 +73,8 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
             stop_time=experience.stop_time,
             collided_obstacle=None, plan_ms=1e3 * plan_seconds,
             learn_ms=1e3 * experience.learn_seconds,
-            weight_change_nnz=experience.weight_change_nnz))
+            weight_change_nnz=experience.weight_change_nnz,
+            weight_change_sum=experience.weight_change_sum))
         if progress is not None:
             progress(index + 1, num_segments)
     wall_time = time.perf_counter() - wall_start

@@ -64,7 +64,8 @@ def run_command(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     out = Path(args.out) if args.out else default_out(args.scenario, scenario.random_seed)
     check_output_folder(out)
-    result = run_backend(scenario, args.backend, html=args.html, quiet=args.quiet,
+    html = args.html or (scenario.visualization.meshcat and args.backend == "drake")
+    result = run_backend(scenario, args.backend, html=html, quiet=args.quiet,
                          label=args.scenario)
     folder = write_run_folder(result, out)
     if not args.quiet:

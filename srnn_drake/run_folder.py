@@ -53,6 +53,7 @@ def log_arrays(result: RunResult) -> dict[str, np.ndarray]:
         "plan_ms": np.array([r.plan_ms for r in records]),
         "learn_ms": np.array([r.learn_ms for r in records]),
         "weight_change_nnz": np.array([r.weight_change_nnz for r in records]),
+        "weight_change_sum": np.array([r.weight_change_sum for r in records]),
         "planning_lead_s": result.planning_leads,
         "weight_change_incoming_mean": result.incoming_change,
     }

@@ -58,7 +58,8 @@ class SchedulerConfig:
 class VisualizationConfig:
     """Optional outputs that cost time."""
 
-    # Record a Meshcat replay (Drake backend) and export it as HTML.
+    # Record a Meshcat replay (Drake backend) into the run folder's
+    # replay.html, as --html does.
     meshcat: bool = False
     # Write the paper-style figures into the run folder.
     figures: bool = True

@@ -42,6 +42,7 @@ class SegmentRecord:
     plan_ms: float = 0.0
     learn_ms: float = 0.0
     weight_change_nnz: int = 0
+    weight_change_sum: float = 0.0   # sum of the segment's weight change
 
     @property
     def collided(self) -> bool:

@@ -98,7 +98,8 @@ def run_kinematic(scenario: Scenario,
                        if execution.stop_offset is not None else None),
             collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
             skipped_rows=update.skipped_rows,
-            plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=result.change.nnz))
+            plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=result.change.nnz,
+            weight_change_sum=float(result.change.delta.sum())))
         plan, plan_ms = next_plan, next_plan_ms
         if progress is not None:
             progress(index + 1, num_segments)
