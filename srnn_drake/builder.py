@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import VectorLogSink, LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.scenario import Scenario
@@ -78,6 +78,8 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn, initial_weights: np.ndarray,
                for name, port in (("tool_position", "tool_position"),
                                   ("obstacle_distance", "obstacle_distance"),
                                   ("stop", "stop"))}
+    for name, sink in loggers.items():
+        sink.set_name(f"log_{name}")
     systems = {"station": station, "task": task, "scheduler": scheduler,
                "planner": planner, "learner": learner}
     if meshcat is not None:
