@@ -131,7 +131,7 @@ def _figure_e1(out: Path, seeds: list[int]) -> None:
             late = k >= EARLY_SEGMENTS
             ax.plot(plan[:, 0], plan[:, 1], color="tab:orange" if late else "tab:blue",
                     lw=0.5 if late else 1.0, alpha=0.4 if late else 1.0)
-        ax.set_title(f"{title} (mental plans; blue: first {EARLY_SEGMENTS} segments)")
+        ax.set_title(title)
     log = np.load(out / f"e1-seed{seed}-learning" / "log.npz")
     n = scenario.network.grid_size
     field = log["weight_change_incoming_mean"].reshape(n, n)
@@ -142,6 +142,7 @@ def _figure_e1(out: Path, seeds: list[int]) -> None:
         axes[2].add_patch(plt.Circle(obstacle.center, obstacle.radius, fill=False, color="k"))
     fig.colorbar(image, ax=axes[2], label="mean incoming weight change")
     axes[2].set_title("C: weight change")
-    fig.suptitle(f"E1, seed {seed}")
+    fig.suptitle(f"E1, seed {seed}: mental plans (blue: first {EARLY_SEGMENTS} segments, "
+                 "orange: the rest) and the learned change")
     fig.savefig(out / "e1_fig3.png", dpi=110)
     plt.close(fig)
