@@ -23,7 +23,7 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import InverseDynamicsController
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -153,6 +153,149 @@ def measure_penetration(trials: int = 20, speed: float = 0.25, seed: int = 0,
             "penetration_speed_m_s": speed, "stopped_trials": stopped,
             "min_clearance_mm": float(min(clearances)),
             "mean_clearance_mm": float(np.mean(clearances))}
+
+
+#: Plan speeds measured from sampled SRNN plans (normalized units per 50 ms
+#: step; tests/test_safety_stress.py): 99.9th percentile of the step length
+#: over 20 000 plans of the untrained e1 network from random starts (0.0476),
+#: and over 3 000 plans of a network trained on e1 (seed 0) from random
+#: starts outside the obstacles (0.0719, the largest of the two).
+PLAN_STEP_P999_UNTRAINED = 0.0476
+PLAN_STEP_P999_TRAINED = 0.0719
+
+
+def scene_signed_distance(query, obstacle_ids: frozenset) -> float:
+    """Smallest signed distance (m) between any robot geometry and an obstacle.
+
+    Uncapped below (penetration is negative); pairs farther than 5 cm are
+    reported as 0.05.
+    """
+    best = 0.05
+    for pair in query.ComputeSignedDistancePairwiseClosestPoints(max_distance=0.05):
+        if (pair.id_A in obstacle_ids) != (pair.id_B in obstacle_ids):
+            best = min(best, pair.distance)
+    return best
+
+
+def approach_obstacle(center, radius: float, direction, speed: float, run_up: float,
+                      base: StationConfig | None = None, settle: float = 0.2) -> dict:
+    """Drives the tool in a straight line at ``speed`` (m/s) into one obstacle.
+
+    The plan starts ``run_up`` (normalized) short of the surface and runs
+    through the obstacle's centre; the simulation ends ``settle`` s after the
+    nominal contact.  The signed distance from SceneGraph is checked after
+    every simulator step (1 kHz, the plant step), so the minimum is the true
+    deepest point of the approach at that resolution.
+    """
+    center, direction = np.asarray(center, float), np.asarray(direction, float)
+    ws = (base or StationConfig()).workspace
+    units_per_step = speed / ws.half_size * STEP
+    start = center - direction * (radius + run_up)
+    n = int(np.ceil((radius + run_up) / units_per_step))
+    rows = start + np.outer(np.arange(n + 1) * units_per_step, direction)
+    config = _config(base, start)
+    plan = MentalPlan(rows, start_time=0.05, step_duration=STEP)
+    run = BuildPlanDiagram(config, [Obstacle(center=list(center), radius=float(radius))],
+                           [plan], log_period=0.005)
+    simulator = Simulator(run.diagram)
+    context = simulator.get_mutable_context()
+    query_port = run.station.GetOutputPort("query_object")
+    station_context = run.station.GetMyContextFromRoot(context)
+    seen = {"min": np.inf, "time": np.nan, "steps": 0}
+
+    def monitor(root_context):
+        query = query_port.Eval(station_context)
+        ids = seen.get("ids")
+        if ids is None:
+            inspector = query.inspector()
+            ids = seen["ids"] = frozenset(
+                i for i in inspector.GetAllGeometryIds()
+                if inspector.GetName(i).startswith("obstacle_"))
+        distance = scene_signed_distance(query, ids)
+        if distance < seen["min"]:
+            seen["min"], seen["time"] = distance, root_context.get_time()
+        seen["steps"] += 1
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+    simulator.Initialize()
+    contact_time = plan.start_time + run_up / (speed / ws.half_size)
+    simulator.AdvanceTo(contact_time + settle)
+    logs = ReadLogs(run.loggers, context)
+    stop = run.station.GetOutputPort("stop_time").Eval(station_context)[0]
+    tool_gap = ((np.linalg.norm(logs["tool_position"] - center, axis=1) - radius)
+                * ws.half_size - config.tool_radius)
+    # Tool speed reached before the stop (m/s), from the 5 ms log.
+    moving = logs["time"][1:] <= (stop if np.isfinite(stop) else np.inf)
+    speeds = (np.linalg.norm(np.diff(logs["tool_position"], axis=0), axis=1)
+              / np.diff(logs["time"]) * ws.half_size)
+    return {"center": center.tolist(), "radius": float(radius),
+            "tool_speed_m_s": float(speeds[moving].max()) if moving.any() else 0.0,
+            "direction": direction.tolist(), "speed_m_s": float(speed),
+            "run_up": float(run_up), "stopped": bool(logs["stop"].max() > 0.5),
+            "stop_time": float(stop), "contact_time": float(contact_time),
+            "min_signed_distance_mm": float(seen["min"] * 1e3),
+            "min_time": float(seen["time"]), "end_time": float(contact_time + settle),
+            "min_tool_gap_mm": float(tool_gap.min() * 1e3), "checks": seen["steps"],
+            "penetration_mm": float(max(0.0, -seen["min"]) * 1e3)}
+
+
+def random_placements(count: int, seed: int = 0) -> list[tuple]:
+    """``count`` random (centre, radius, direction, run_up) inside the square.
+
+    Centre in [-0.6, 0.6]^2, radius in [0.08, 0.3] (normalized), approach
+    direction uniform; the run-up (0.15-0.25 units from the surface) puts the
+    contact at a random phase of the 5 ms safety check; starts outside
+    [-0.95, 0.95]^2 are redrawn.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        center = rng.uniform(-0.6, 0.6, 2)
+        radius = float(rng.uniform(0.08, 0.3))
+        angle = rng.uniform(0, 2 * np.pi)
+        direction = np.array([np.cos(angle), np.sin(angle)])
+        run_up = float(rng.uniform(0.15, 0.25))
+        if np.abs(center - direction * (radius + run_up)).max() <= 0.95:
+            out.append((center, radius, direction, run_up))
+    return out
+
+
+def measure_stop_stress(placements: int = 50, speeds=(0.25,), seed: int = 0,
+                        base: StationConfig | None = None) -> dict:
+    """``approach_obstacle`` over random placements at each speed (m/s).
+
+    Returns per-speed rows and min/median/max of the penetration and of the
+    closest signed distance.
+    """
+    result = {"placements": placements, "seed": seed, "speeds": {}}
+    for speed in speeds:
+        rows = [approach_obstacle(c, r, d, speed, u, base)
+                for c, r, d, u in random_placements(placements, seed)]
+        d = np.array([row["min_signed_distance_mm"] for row in rows])
+        p = np.array([row["penetration_mm"] for row in rows])
+        v = np.array([row["tool_speed_m_s"] for row in rows])
+        result["speeds"][f"{speed:g}"] = {
+            "tool_speed_m_s": [float(v.min()), float(np.median(v)), float(v.max())],
+            "rows": rows, "stopped": int(sum(row["stopped"] for row in rows)),
+            "penetration_mm": [float(p.min()), float(np.median(p)), float(p.max())],
+            "signed_distance_mm": [float(d.min()), float(np.median(d)), float(d.max())]}
+    return result
+
+
+def format_stress_table(result: dict) -> str:
+    """Per speed: stops latched and min / median / max of penetration and distance."""
+    head = (f"{'speed m/s':>9}  {'stopped':>7}  {'penetration mm min/med/max':>27}  "
+            f"{'signed distance mm min/med/max':>31}  {'tool m/s min/max':>16}")
+    lines = [f"{result['placements']} placements (seed {result['seed']}); signed "
+             "distance robot-obstacle checked every 1 ms step", head]
+    for speed, s in result["speeds"].items():
+        p, d = s["penetration_mm"], s["signed_distance_mm"]
+        lines.append(f"{speed:>9}  {s['stopped']:>3}/{len(s['rows']):<3}  "
+                     f"{p[0]:>8.3f} {p[1]:>8.3f} {p[2]:>8.3f}  "
+                     f"{d[0]:>9.3f} {d[1]:>9.3f} {d[2]:>9.3f}  "
+                     f"{s['tool_speed_m_s'][0]:>7.3f} {s['tool_speed_m_s'][2]:>7.3f}")
+    return "\n".join(lines)
 
 
 def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> float:
