@@ -14,7 +14,7 @@ from srnn_drake.core.model_io import load_model
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.kinematic.loop import make_rngs, RNG_STREAMS
-from srnn_drake.run_result import RunResult
+from srnn_drake.run_result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
 
 # Logs are read this long after a segment boundary, once its events have run.
@@ -59,26 +59,28 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     wall_start = time.perf_counter()
     simulator.Initialize()
     records, leads = [], []
-    for index in range(num_segments):
-        start = index * duration
-        simulator.AdvanceTo(max(start + _READ_DELAY, context.get_time()))
-        _, plan_seconds, via = planning.Eval(planner_context)
-        simulator.AdvanceTo((index + 1) * duration + _READ_DELAY)
-        experience = experience_port.Eval(learner_context)
-        assert experience.segment == index, (experience.segment, index)
-        leads.append(float(lead_port.Eval(scheduler_context)[1]))
-        records.append(SegmentRecord(
-            index=index, start_time=start, plan=experience.plan, executed=experience.executed,
-            alpha=experience.alpha, active_via=int(via), stop_step=experience.stop_step,
-            stop_time=experience.stop_time,
-            collided_obstacle=None, plan_ms=1e3 * plan_seconds,
-            learn_ms=1e3 * experience.learn_seconds,
-            weight_change_nnz=experience.weight_change_nnz,
-            weight_change_sum=experience.weight_change_sum))
-        if progress is not None:
-            progress(index + 1, num_segments)
+    interruption = Interruption()
+    with interruption:
+        for index in range(num_segments):
+            start = index * duration
+            simulator.AdvanceTo(max(start + _READ_DELAY, context.get_time()))
+            _, plan_seconds, via = planning.Eval(planner_context)
+            simulator.AdvanceTo((index + 1) * duration + _READ_DELAY)
+            experience = experience_port.Eval(learner_context)
+            assert experience.segment == index, (experience.segment, index)
+            leads.append(float(lead_port.Eval(scheduler_context)[1]))
+            records.append(SegmentRecord(
+                index=index, start_time=start, plan=experience.plan, executed=experience.executed,
+                alpha=experience.alpha, active_via=int(via), stop_step=experience.stop_step,
+                stop_time=experience.stop_time,
+                collided_obstacle=None, plan_ms=1e3 * plan_seconds,
+                learn_ms=1e3 * experience.learn_seconds,
+                weight_change_nnz=experience.weight_change_nnz,
+                weight_change_sum=experience.weight_change_sum))
+            if progress is not None:
+                progress(index + 1, num_segments)
     wall_time = time.perf_counter() - wall_start
-    sim_time = num_segments * duration
+    sim_time = len(records) * duration
 
     logs = {name: sink.FindLog(context) for name, sink in loop.loggers.items()}
     series = {f"{name}": log.data().T.copy() for name, log in logs.items()}
@@ -94,6 +96,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     distance = series["obstacle_distance"][:, 0]
     summary.update({
         "backend": "drake",
+        "complete": not interruption.interrupted,
         "random_seed": scenario.random_seed,
         "realtime_factor": sim_time / wall_time,
         "max_penetration_mm": float(max(0.0, -distance.min()) * 1e3) if distance.size else 0.0,

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
 import time
 from pathlib import Path
@@ -10,10 +12,14 @@ from pathlib import Path
 from tqdm import tqdm
 
 from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.model_io import load_model
 from srnn_drake.kinematic.loop import run_kinematic
 from srnn_drake.run_folder import check_output_folder, write_run_folder
 from srnn_drake.run_result import RunResult
 from srnn_drake.scenario import Scenario, load_scenario
+
+# Exit code of a run ended by Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
+INTERRUPTED = 130
 
 HEADLINE = ("segments", "collisions", "learning_segments", "first_collision_time_s",
             "adaptation_time_s", "via_points_reached", "laps", "throughput_per_min",
@@ -33,6 +39,8 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     if args.model is not None:
         scenario.initial_model = args.model
     scenario.validate()
+    if scenario.initial_model:
+        load_model(scenario.initial_model, scenario.network.grid_size)  # fail before running
     return scenario
 
 
@@ -60,14 +68,32 @@ def run_backend(scenario: Scenario, backend: str, *, html: bool = False,
         return run_kinematic(scenario, progress=progress)
 
 
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """While inside, SIGTERM ends the run like Ctrl-C: cleanly, keeping what is done."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run_command(args: argparse.Namespace) -> int:
     scenario = scenario_from_args(args)
     out = Path(args.out) if args.out else default_out(args.scenario, scenario.random_seed)
     check_output_folder(out)
     html = args.html or (scenario.visualization.meshcat and args.backend == "drake")
-    result = run_backend(scenario, args.backend, html=html, quiet=args.quiet,
-                         label=args.scenario)
-    folder = write_run_folder(result, out)
+    with sigterm_as_interrupt():
+        result = run_backend(scenario, args.backend, html=html, quiet=args.quiet,
+                             label=args.scenario)
+        folder = write_run_folder(result, out)
+    if not result.summary["complete"]:
+        print(f"srnn-drake: interrupted after {result.summary['sim_time_s']:g} simulated s; "
+              f"kept the partial run in {folder}", file=sys.stderr)
+        return INTERRUPTED
     if not args.quiet:
         for key in HEADLINE:
             if key in result.summary:

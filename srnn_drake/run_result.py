@@ -27,3 +27,23 @@ class RunResult:
     extra_logs: dict[str, np.ndarray] = field(default_factory=dict)
     # Files the backend wrote itself: name -> bytes or text (replay.html, diagram.dot).
     extra_files: dict[str, bytes | str] = field(default_factory=dict)
+
+
+class Interruption:
+    """Context manager that turns Ctrl-C (and SIGTERM, see ``run.py``) into a flag.
+
+    The loop inside stops where it was; the caller keeps the segments done so
+    far and marks the run incomplete.
+    """
+
+    def __init__(self) -> None:
+        self.interrupted = False
+
+    def __enter__(self) -> "Interruption":
+        return self
+
+    def __exit__(self, kind, value, traceback) -> bool:
+        if kind is not None and issubclass(kind, KeyboardInterrupt):
+            self.interrupted = True
+            return True
+        return False

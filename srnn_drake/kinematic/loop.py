@@ -19,7 +19,7 @@ from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.timing import PlanningTimeEstimator
 from srnn_drake.kinematic.tool import execute
-from srnn_drake.run_result import RunResult
+from srnn_drake.run_result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
 
 RNG_STREAMS = ("context", "planner", "learner", "noise")
@@ -60,56 +60,59 @@ def run_kinematic(scenario: Scenario,
     estimator.record(time.perf_counter() - tic)
     plan_ms = 1e3 * (time.perf_counter() - tic)
     wall_start = tic
-    for index in range(num_segments):
-        start_time = index * segment_duration
-        active_via = task.active
-        execution = execute(plan.positions, position, step, scenario.obstacles,
-                            scenario.tool_radius, scenario.kinematic.lag,
-                            scenario.kinematic.noise, rngs["noise"], retract,
-                            safety.retract_speed)
-        update = update_task(task, execution.executed, srnn.via_points,
-                             scenario.via_tolerance,
-                             times=start_time + step * np.arange(len(execution.executed)),
-                             timeout=scenario.via_timeout)
-        task = update.state
-        position = execution.executed[-1]
-        # The planning-time rule says when the next plan would start; its lead
-        # (ms) is far below one 50 ms step here, so the tool has not moved
-        # since and the plan starts from the segment-end position (keeping
-        # runs bit-identical, independent of wall-clock timing).
-        leads.append(estimator.lead())
-        tic = time.perf_counter()
-        next_plan, _, _ = srnn.plan(weights, position, task.active, rngs["planner"],
-                                    start_time + segment_duration)
-        next_plan_ms = 1e3 * (time.perf_counter() - tic)
-        estimator.record(next_plan_ms / 1e3)
+    interruption = Interruption()
+    with interruption:
+        for index in range(num_segments):
+            start_time = index * segment_duration
+            active_via = task.active
+            execution = execute(plan.positions, position, step, scenario.obstacles,
+                                scenario.tool_radius, scenario.kinematic.lag,
+                                scenario.kinematic.noise, rngs["noise"], retract,
+                                safety.retract_speed)
+            update = update_task(task, execution.executed, srnn.via_points,
+                                 scenario.via_tolerance,
+                                 times=start_time + step * np.arange(len(execution.executed)),
+                                 timeout=scenario.via_timeout)
+            task = update.state
+            position = execution.executed[-1]
+            # The planning-time rule says when the next plan would start; its lead
+            # (ms) is far below one 50 ms step here, so the tool has not moved
+            # since and the plan starts from the segment-end position (keeping
+            # runs bit-identical, independent of wall-clock timing).
+            leads.append(estimator.lead())
+            tic = time.perf_counter()
+            next_plan, _, _ = srnn.plan(weights, position, task.active, rngs["planner"],
+                                        start_time + segment_duration)
+            next_plan_ms = 1e3 * (time.perf_counter() - tic)
+            estimator.record(next_plan_ms / 1e3)
 
-        tic = time.perf_counter()
-        result = srnn.learn(plan.positions, execution.executed, rngs["learner"],
-                            execution.stop_step)
-        result.change.apply(weights)
-        learn_ms = 1e3 * (time.perf_counter() - tic)
+            tic = time.perf_counter()
+            result = srnn.learn(plan.positions, execution.executed, rngs["learner"],
+                                execution.stop_step)
+            result.change.apply(weights)
+            learn_ms = 1e3 * (time.perf_counter() - tic)
 
-        records.append(SegmentRecord(
-            index=index, start_time=start_time, plan=plan.positions,
-            executed=execution.executed, alpha=result.alpha, active_via=active_via,
-            stop_step=execution.stop_step,
-            stop_time=(start_time + execution.stop_offset
-                       if execution.stop_offset is not None else None),
-            collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
-            skipped_rows=update.skipped_rows,
-            plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=result.change.nnz,
-            weight_change_sum=float(result.change.delta.sum())))
-        plan, plan_ms = next_plan, next_plan_ms
-        if progress is not None:
-            progress(index + 1, num_segments)
+            records.append(SegmentRecord(
+                index=index, start_time=start_time, plan=plan.positions,
+                executed=execution.executed, alpha=result.alpha, active_via=active_via,
+                stop_step=execution.stop_step,
+                stop_time=(start_time + execution.stop_offset
+                           if execution.stop_offset is not None else None),
+                collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
+                skipped_rows=update.skipped_rows,
+                plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=result.change.nnz,
+                weight_change_sum=float(result.change.delta.sum())))
+            plan, plan_ms = next_plan, next_plan_ms
+            if progress is not None:
+                progress(index + 1, num_segments)
     wall_time = time.perf_counter() - wall_start
     summary = summarize(records, srnn.via_points, scenario.obstacles, scenario.tool_radius,
-                        scenario.start(), num_segments * segment_duration, wall_time, step)
+                        scenario.start(), len(records) * segment_duration, wall_time, step)
     incoming_change = (weights - initial_weights).mean(axis=0)
     summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
         incoming_change, srnn.grid.positions, scenario.obstacles)
     summary["backend"] = "kinematic"
+    summary["complete"] = not interruption.interrupted
     summary["random_seed"] = scenario.random_seed
     return RunResult(scenario, records, initial_weights, weights, incoming_change, srnn,
                      summary, np.asarray(leads))
