@@ -287,8 +287,9 @@ def format_stress_table(result: dict) -> str:
     """Per speed: stops latched and min / median / max of penetration and distance."""
     head = (f"{'speed m/s':>9}  {'stopped':>7}  {'penetration mm min/med/max':>27}  "
             f"{'signed distance mm min/med/max':>31}  {'tool m/s min/max':>16}")
-    lines = [f"{result['placements']} placements (seed {result['seed']}); signed "
-             "distance robot-obstacle checked every 1 ms step", head]
+    title = (f"{result['placements']} placements (seed {result['seed']}); signed "
+             "distance robot-obstacle checked every 1 ms step")
+    lines = [title, head]
     for speed, s in result["speeds"].items():
         p, d = s["penetration_mm"], s["signed_distance_mm"]
         lines.append(f"{speed:>9}  {s['stopped']:>3}/{len(s['rows']):<3}  "
