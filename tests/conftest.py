@@ -1,6 +1,48 @@
-"""Test configuration: no network for Drake, no display for matplotlib."""
+"""Test configuration: no network for Drake, no display for matplotlib; shared fixtures."""
 
+import json
 import os
+import re
+
+import numpy as np
+import pytest
 
 os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+# Wall-clock measurements: the only run-folder outputs allowed to differ between runs.
+TIMING = re.compile(r"wall|_ms(_|$)|lead|realtime_factor")
+
+
+def run_folder_contents(folder):
+    """summary.json without timings, and every array of log.npz and model.npz."""
+    summary = json.loads((folder / "summary.json").read_text())
+    metrics = {k: v for k, v in summary.items() if not TIMING.search(k)}
+    arrays = {}
+    for name in ("log.npz", "model.npz"):
+        with np.load(folder / name) as data:
+            arrays.update({f"{name}:{k}": data[k] for k in data.files if not TIMING.search(k)})
+    return metrics, arrays
+
+
+def _assert_same_run(a, b):
+    (metrics_a, arrays_a), (metrics_b, arrays_b) = run_folder_contents(a), run_folder_contents(b)
+    assert json.dumps(metrics_a, sort_keys=True) == json.dumps(metrics_b, sort_keys=True)
+    assert arrays_a.keys() == arrays_b.keys()
+    for key in arrays_a:
+        # Bit-identical: equal shapes, dtypes and bytes (NaN == NaN here).
+        assert arrays_a[key].dtype == arrays_b[key].dtype, key
+        assert arrays_a[key].shape == arrays_b[key].shape, key
+        assert arrays_a[key].tobytes() == arrays_b[key].tobytes(), key
+
+
+@pytest.fixture
+def contents():
+    """contents(folder) -> (metrics without timings, {file:array: array})."""
+    return run_folder_contents
+
+
+@pytest.fixture
+def assert_same_run():
+    """assert_same_run(a, b): two run folders are bit-identical apart from timings."""
+    return _assert_same_run
