@@ -66,6 +66,7 @@ def experiment_e2(out: Path, seeds: list[int], backend: str, workers: int,
              duration) for s, folder in zip(seeds, trained)]
     summaries = run_jobs(jobs, workers)
     rows = {(job[1], "learning"): s for job, s in zip(jobs, summaries)}
+    _figure_e2(out, seeds)
     return _write_table(out, "e2", rows)
 
 
@@ -145,4 +146,46 @@ def _figure_e1(out: Path, seeds: list[int]) -> None:
     fig.suptitle(f"E1, seed {seed}: mental plans (blue: first {EARLY_SEGMENTS} segments, "
                  "orange: the rest) and the learned change")
     fig.savefig(out / "e1_fig3.png", dpi=110)
+    plt.close(fig)
+
+
+def _figure_e2(out: Path, seeds: list[int]) -> None:
+    """Fig. 4 for the first seed: plans, dissonance over time, weight change in E2."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from srnn_drake.figures import EARLY_SEGMENTS, draw_workspace
+    from srnn_drake.scenario import load_scenario
+
+    scenario = load_scenario(scenario_name="e2")
+    seed = seeds[0]
+    log = np.load(out / f"e2-seed{seed}-learning" / "log.npz")
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5), constrained_layout=True)
+    draw_workspace(axes[0], np.asarray(scenario.via_points), scenario.obstacles)
+    for k, plan in enumerate(log["plan"]):
+        late = k >= EARLY_SEGMENTS
+        axes[0].plot(plan[:, 0], plan[:, 1], color="tab:orange" if late else "tab:blue",
+                     lw=0.5 if late else 1.0, alpha=0.4 if late else 1.0)
+    axes[0].set_title("A: mental plans (started from the E1 model)")
+    step = scenario.planner.step_duration
+    times = (log["start_time"][:, None] + step * np.arange(1, log["alpha"].shape[1] + 1)).ravel()
+    axes[1].plot(times, log["alpha"].ravel(), lw=0.8)
+    axes[1].axhline(scenario.learner.threshold, color="k", ls="--", lw=0.8, label="threshold")
+    axes[1].set_xlim(0, min(60.0, times.max()))
+    axes[1].set_xlabel("time (s)")
+    axes[1].set_title("B: cognitive dissonance, first minute")
+    axes[1].legend()
+    n = scenario.network.grid_size
+    field = log["weight_change_incoming_mean"].reshape(n, n)
+    bound = max(float(np.abs(field).max()), 1e-12)
+    image = axes[2].imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap="RdBu_r",
+                           vmin=-bound, vmax=bound)
+    for obstacle in scenario.obstacles:
+        axes[2].add_patch(plt.Circle(obstacle.center, obstacle.radius, fill=False, color="k"))
+    fig.colorbar(image, ax=axes[2], label="mean incoming weight change in E2")
+    axes[2].set_title("C: what E2 changed")
+    fig.suptitle(f"E2, seed {seed}: the first obstacle is known, the second learned online")
+    fig.savefig(out / "e2_fig4.png", dpi=110)
     plt.close(fig)
