@@ -113,3 +113,20 @@ def test_errors_are_printed_on_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("srnn-drake: error: model file")
     assert not (tmp_path / "out").exists()
+
+
+def test_experiments_write_tables_and_figures(tmp_path):
+    out = tmp_path / "exp"
+    args = ["--backend", "kinematic", "--seeds", "0", "--duration", "16", "--workers", "1",
+            "--out", str(out)]
+    assert main(["experiment", "e1", *args]) == 0
+    assert main(["experiment", "e2", *args]) == 0
+    for name in ("e1.md", "e1.json", "e1_fig3.png", "e2.md", "e2.json", "e2_fig4.png",
+                 "e1-seed0-learning/model.npz", "e1-seed0-no_learning/summary.json",
+                 "e2-seed0-learning/summary.json"):
+        assert (out / name).exists(), name
+    medians = json.loads((out / "e1.json").read_text())["medians"]
+    assert set(medians) == {"learning", "no_learning"}
+    e2 = json.loads((out / "e2-seed0-learning" / "summary.json").read_text())
+    assert len(e2["per_obstacle"]) == 2
+    assert "e1-seed0-learning/model.npz" in (out / "e2-seed0-learning" / "scenario.yaml").read_text()
