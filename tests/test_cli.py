@@ -129,4 +129,5 @@ def test_experiments_write_tables_and_figures(tmp_path):
     assert set(medians) == {"learning", "no_learning"}
     e2 = json.loads((out / "e2-seed0-learning" / "summary.json").read_text())
     assert len(e2["per_obstacle"]) == 2
-    assert "e1-seed0-learning/model.npz" in (out / "e2-seed0-learning" / "scenario.yaml").read_text()
+    scenario_text = (out / "e2-seed0-learning" / "scenario.yaml").read_text()
+    assert "e1-seed0-learning/model.npz" in scenario_text
