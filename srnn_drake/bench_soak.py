@@ -22,7 +22,7 @@ import numpy as np
 from srnn_drake.bench import format_columns
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, update_task
-from srnn_drake.kinematic.loop import make_rngs
+from srnn_drake.network_setup import make_rngs
 from srnn_drake.kinematic.tool import execute
 from srnn_drake.scenario import Scenario, load_scenario
 

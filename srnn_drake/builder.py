@@ -29,7 +29,7 @@ class OnlineLoop:
     """The built Diagram and handles to its parts."""
 
     diagram: Diagram
-    builder_systems: dict
+    systems: dict  # name -> system (station, task, scheduler, planner, learner, ...)
     loggers: dict[str, VectorLogSink]
 
 

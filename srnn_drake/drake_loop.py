@@ -10,10 +10,8 @@ from pydrake.systems.analysis import Simulator
 
 from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
-from srnn_drake.core.model_io import load_model
-from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, update_task
-from srnn_drake.kinematic.loop import make_rngs, RNG_STREAMS
+from srnn_drake.network_setup import make_network, seed_sequences
 from srnn_drake.run_result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
 
@@ -25,14 +23,8 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
               html: bool = False) -> RunResult:
     """Simulate the closed loop for ``scenario.simulation_duration`` seconds."""
     scenario.validate()
-    seeds = dict(zip(RNG_STREAMS, np.random.SeedSequence(scenario.random_seed).spawn(
-        len(RNG_STREAMS))))
-    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
-                make_rngs(scenario.random_seed)["context"])
-    if scenario.initial_model:
-        weights = load_model(scenario.initial_model, scenario.network.grid_size).weights.copy()
-    else:
-        weights = srnn.initial_weights()
+    seeds = seed_sequences(scenario.random_seed)
+    srnn, weights = make_network(scenario)
     meshcat = None
     if html:
         from srnn_drake.station_run import StartMeshcat
@@ -41,7 +33,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     loop = BuildOnlineLoop(scenario, srnn, weights, seeds, meshcat)
     simulator = Simulator(loop.diagram)
     context = simulator.get_mutable_context()
-    systems = loop.builder_systems
+    systems = loop.systems
     if meshcat is not None:
         systems["visualizer"].StartRecording(set_transforms_while_recording=False)
         systems["plan_drawer"].set_recording(systems["visualizer"].get_mutable_recording())

@@ -14,35 +14,19 @@ from collections.abc import Callable
 import numpy as np
 
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
-from srnn_drake.core.model_io import load_model
-from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.timing import PlanningTimeEstimator
 from srnn_drake.kinematic.tool import execute
+from srnn_drake.network_setup import make_network, make_rngs
 from srnn_drake.run_result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
-
-RNG_STREAMS = ("context", "planner", "learner", "noise")
-
-
-def make_rngs(seed: int) -> dict[str, np.random.Generator]:
-    """Independent generators per purpose, so e.g. disabling learning leaves the
-    planner's draws for the first segments unchanged."""
-    children = np.random.SeedSequence(seed).spawn(len(RNG_STREAMS))
-    return {name: np.random.default_rng(child) for name, child in zip(RNG_STREAMS, children)}
-
 
 def run_kinematic(scenario: Scenario,
                   progress: Callable[[int, int], None] | None = None) -> RunResult:
     """Run the online loop for ``scenario.simulation_duration`` seconds."""
     scenario.validate()
     rngs = make_rngs(scenario.random_seed)
-    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
-                rngs["context"])
-    if scenario.initial_model:
-        weights = load_model(scenario.initial_model, scenario.network.grid_size).weights.copy()
-    else:
-        weights = srnn.initial_weights()
+    srnn, weights = make_network(scenario)
     initial_weights = weights.copy()
     safety = scenario.safety.resolved(scenario.learner)
     retract = safety.retract_distance if safety.post_stop == "retract" else 0.0

@@ -1,0 +1,34 @@
+"""What every backend builds first: seeds, the network and its starting weights."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from srnn_drake.core.model_io import load_model
+from srnn_drake.core.srnn import Srnn
+from srnn_drake.scenario import Scenario
+
+# One independent stream per purpose, so e.g. disabling learning leaves the
+# planner's draws for the first segments unchanged.
+RNG_STREAMS = ("context", "planner", "learner", "noise")
+
+
+def seed_sequences(seed: int) -> dict[str, np.random.SeedSequence]:
+    """The child seed of every stream of a run."""
+    return dict(zip(RNG_STREAMS, np.random.SeedSequence(seed).spawn(len(RNG_STREAMS))))
+
+
+def make_rngs(seed: int) -> dict[str, np.random.Generator]:
+    """A generator per stream of a run."""
+    return {name: np.random.default_rng(child) for name, child in seed_sequences(seed).items()}
+
+
+def make_network(scenario: Scenario) -> tuple[Srnn, np.ndarray]:
+    """The scenario's network and the weights it starts from (its model file, if any)."""
+    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
+                make_rngs(scenario.random_seed)["context"])
+    if scenario.initial_model:
+        weights = load_model(scenario.initial_model, scenario.network.grid_size).weights.copy()
+    else:
+        weights = srnn.initial_weights()
+    return srnn, weights
