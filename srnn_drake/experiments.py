@@ -117,7 +117,7 @@ def _figure_e1(out: Path, seeds: list[int]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from srnn_drake.figures import EARLY_SEGMENTS, draw_workspace
+    from srnn_drake.figures import EARLY_SEGMENTS, draw_plans, draw_weight_change, draw_workspace
     from srnn_drake.scenario import load_scenario
 
     scenario = load_scenario(scenario_name="e1")
@@ -128,20 +128,11 @@ def _figure_e1(out: Path, seeds: list[int]) -> None:
                              (axes[1], "learning", "B: with learning")):
         log = np.load(out / f"e1-seed{seed}-{label}" / "log.npz")
         draw_workspace(ax, via, scenario.obstacles)
-        for k, plan in enumerate(log["plan"]):
-            late = k >= EARLY_SEGMENTS
-            ax.plot(plan[:, 0], plan[:, 1], color="tab:orange" if late else "tab:blue",
-                    lw=0.5 if late else 1.0, alpha=0.4 if late else 1.0)
+        draw_plans(ax, log["plan"])
         ax.set_title(title)
     log = np.load(out / f"e1-seed{seed}-learning" / "log.npz")
-    n = scenario.network.grid_size
-    field = log["weight_change_incoming_mean"].reshape(n, n)
-    bound = max(float(np.abs(field).max()), 1e-12)
-    image = axes[2].imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap="RdBu_r",
-                           vmin=-bound, vmax=bound)
-    for obstacle in scenario.obstacles:
-        axes[2].add_patch(plt.Circle(obstacle.center, obstacle.radius, fill=False, color="k"))
-    fig.colorbar(image, ax=axes[2], label="mean incoming weight change")
+    draw_weight_change(axes[2], log["weight_change_incoming_mean"],
+                       scenario.network.grid_size, scenario.obstacles)
     axes[2].set_title("C: weight change")
     fig.suptitle(f"E1, seed {seed}: mental plans (blue: first {EARLY_SEGMENTS} segments, "
                  "orange: the rest) and the learned change")
@@ -156,7 +147,7 @@ def _figure_e2(out: Path, seeds: list[int]) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from srnn_drake.figures import EARLY_SEGMENTS, draw_workspace
+    from srnn_drake.figures import draw_plans, draw_weight_change, draw_workspace
     from srnn_drake.scenario import load_scenario
 
     scenario = load_scenario(scenario_name="e2")
@@ -164,10 +155,7 @@ def _figure_e2(out: Path, seeds: list[int]) -> None:
     log = np.load(out / f"e2-seed{seed}-learning" / "log.npz")
     fig, axes = plt.subplots(1, 3, figsize=(15, 5), constrained_layout=True)
     draw_workspace(axes[0], np.asarray(scenario.via_points), scenario.obstacles)
-    for k, plan in enumerate(log["plan"]):
-        late = k >= EARLY_SEGMENTS
-        axes[0].plot(plan[:, 0], plan[:, 1], color="tab:orange" if late else "tab:blue",
-                     lw=0.5 if late else 1.0, alpha=0.4 if late else 1.0)
+    draw_plans(axes[0], log["plan"])
     axes[0].set_title("A: mental plans (started from the E1 model)")
     step = scenario.planner.step_duration
     times = (log["start_time"][:, None] + step * np.arange(1, log["alpha"].shape[1] + 1)).ravel()
@@ -177,14 +165,9 @@ def _figure_e2(out: Path, seeds: list[int]) -> None:
     axes[1].set_xlabel("time (s)")
     axes[1].set_title("B: cognitive dissonance, first minute")
     axes[1].legend()
-    n = scenario.network.grid_size
-    field = log["weight_change_incoming_mean"].reshape(n, n)
-    bound = max(float(np.abs(field).max()), 1e-12)
-    image = axes[2].imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap="RdBu_r",
-                           vmin=-bound, vmax=bound)
-    for obstacle in scenario.obstacles:
-        axes[2].add_patch(plt.Circle(obstacle.center, obstacle.radius, fill=False, color="k"))
-    fig.colorbar(image, ax=axes[2], label="mean incoming weight change in E2")
+    draw_weight_change(axes[2], log["weight_change_incoming_mean"],
+                       scenario.network.grid_size, scenario.obstacles,
+                       label="mean incoming weight change in E2")
     axes[2].set_title("C: what E2 changed")
     fig.suptitle(f"E2, seed {seed}: the first obstacle is known, the second learned online")
     fig.savefig(out / "e2_fig4.png", dpi=110)

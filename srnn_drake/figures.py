@@ -73,10 +73,10 @@ def plot_dissonance(path: Path, records: Sequence[SegmentRecord], threshold: flo
     plt.close(fig)
 
 
-def plot_weight_change(path: Path, incoming_mean: np.ndarray, grid_size: int,
-                       obstacles: Sequence[Obstacle], title: str) -> None:
-    """Map of the mean change of each neuron's incoming weights."""
-    fig, ax = plt.subplots(figsize=(5, 4.4), constrained_layout=True)
+def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
+                       obstacles: Sequence[Obstacle],
+                       label: str = "mean incoming weight change") -> None:
+    """The per-neuron mean incoming-weight change as a map, obstacles outlined."""
     field = incoming_mean.reshape(grid_size, grid_size)
     bound = max(float(np.abs(field).max()), 1e-12)
     image = ax.imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap="RdBu_r",
@@ -84,7 +84,22 @@ def plot_weight_change(path: Path, incoming_mean: np.ndarray, grid_size: int,
     for obstacle in obstacles:
         ax.add_patch(plt.Circle(obstacle.center, obstacle.radius, fill=False,
                                 color="k", lw=1.2))
-    fig.colorbar(image, ax=ax, label="mean incoming weight change")
+    ax.figure.colorbar(image, ax=ax, label=label)
+
+
+def draw_plans(ax, plans: np.ndarray) -> None:
+    """Mental plans: the first EARLY_SEGMENTS blue, the rest orange (the paper's colours)."""
+    for k, plan in enumerate(plans):
+        late = k >= EARLY_SEGMENTS
+        ax.plot(plan[:, 0], plan[:, 1], color="tab:orange" if late else "tab:blue",
+                lw=0.5 if late else 1.0, alpha=0.4 if late else 1.0)
+
+
+def plot_weight_change(path: Path, incoming_mean: np.ndarray, grid_size: int,
+                       obstacles: Sequence[Obstacle], title: str) -> None:
+    """Map of the mean change of each neuron's incoming weights."""
+    fig, ax = plt.subplots(figsize=(5, 4.4), constrained_layout=True)
+    draw_weight_change(ax, incoming_mean, grid_size, obstacles)
     ax.set_title(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
