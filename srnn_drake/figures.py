@@ -34,12 +34,7 @@ def plot_paths(path: Path, records: Sequence[SegmentRecord], via_points: np.ndar
     fig, axes = plt.subplots(1, 2, figsize=(10, 5), constrained_layout=True)
     for ax, key, name in ((axes[0], "plan", "mental plans"), (axes[1], "executed", "executed")):
         draw_workspace(ax, via_points, obstacles)
-        for record in records[EARLY_SEGMENTS:]:
-            xy = getattr(record, key)
-            ax.plot(xy[:, 0], xy[:, 1], color="tab:orange", lw=0.5, alpha=0.4)
-        for record in records[:EARLY_SEGMENTS]:
-            xy = getattr(record, key)
-            ax.plot(xy[:, 0], xy[:, 1], color="tab:blue", lw=1.0)
+        draw_plans(ax, [getattr(record, key) for record in records])
         stops = np.array([r.executed[r.stop_step] for r in records if r.stop_step is not None])
         if key == "executed" and stops.size:
             ax.plot(stops[:, 0], stops[:, 1], "x", color="k", ms=5, label="safety stops")
@@ -87,12 +82,13 @@ def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
     ax.figure.colorbar(image, ax=ax, label=label)
 
 
-def draw_plans(ax, plans: np.ndarray) -> None:
-    """Mental plans: the first EARLY_SEGMENTS blue, the rest orange (the paper's colours)."""
-    for k, plan in enumerate(plans):
-        late = k >= EARLY_SEGMENTS
-        ax.plot(plan[:, 0], plan[:, 1], color="tab:orange" if late else "tab:blue",
-                lw=0.5 if late else 1.0, alpha=0.4 if late else 1.0)
+def draw_plans(ax, paths: Sequence[np.ndarray]) -> None:
+    """Paths per segment: the first EARLY_SEGMENTS blue, on top of the rest in orange
+    (the paper's colours)."""
+    for xy in paths[EARLY_SEGMENTS:]:
+        ax.plot(xy[:, 0], xy[:, 1], color="tab:orange", lw=0.5, alpha=0.4)
+    for xy in paths[:EARLY_SEGMENTS]:
+        ax.plot(xy[:, 0], xy[:, 1], color="tab:blue", lw=1.0)
 
 
 def plot_weight_change(path: Path, incoming_mean: np.ndarray, grid_size: int,

@@ -131,7 +131,10 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
               step_duration: float) -> dict:
     """The run's ``summary.json`` metrics from its segment records."""
     collisions = [r for r in records if r.collided]
-    hits = [r.index for r in records if planned_hits(r.plan, obstacles, tool_radius)]
+    # hit[i, j]: segment i's plan enters obstacle j (tool radius included).
+    hit = np.array([[planned_hits(r.plan, [o], tool_radius) for o in obstacles]
+                    for r in records], dtype=bool).reshape(len(records), len(obstacles))
+    hits = [r.index for r, row in zip(records, hit) if row.any()]
     first = collisions[0] if collisions else None
     last = collisions[-1] if collisions else None
     reached_times = [r.start_time + row * step_duration for r in records for row in r.reached_rows]
@@ -141,9 +144,9 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         for row in record.skipped_rows:
             skipped_per_via[record_via_at(record, row, via_points)] += 1
     per_obstacle = []
-    for j, obstacle in enumerate(obstacles):
+    for j in range(len(obstacles)):
         own = [r for r in collisions if r.collided_obstacle == j]
-        own_hits = [r.index for r in records if planned_hits(r.plan, [obstacle], tool_radius)]
+        own_hits = [r.index for r, row in zip(records, hit) if row[j]]
         per_obstacle.append({
             "collisions": len(own),
             "first_collision_time_s": own[0].stop_time if own else None,

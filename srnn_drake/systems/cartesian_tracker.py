@@ -143,7 +143,6 @@ class CartesianTracker(LeafSystem):
         n = num_positions
         self._n = n
         self._workspace = workspace
-        self._update_period = update_period
         self._ik = ik
         q_nominal = ik.q_nominal
         self._lower, self._upper = ik.position_limits()
@@ -155,7 +154,6 @@ class CartesianTracker(LeafSystem):
         initial = TrackerMemory(hold_q=_frozen(q_nominal), segments=(),
                                 stopped=False, plan_key=None)
         self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
-        self._reference_period = reference_period
         # A sample taken at t is used by the plant steps at t + dt ... t +
         # reference_period; sampling the middle of that window halves the
         # hold error (exact when reference_period == plant_time_step).

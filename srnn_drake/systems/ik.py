@@ -75,7 +75,6 @@ class ToolIk:
         self._eye5 = np.eye(5)
         self._z_goal = self._R_WT.matrix()[:, 2].copy()
         self._origin = np.zeros(3)
-        self._eye7 = np.eye(plant.num_positions())
 
     @property
     def q_nominal(self) -> np.ndarray:

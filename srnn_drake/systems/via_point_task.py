@@ -41,7 +41,7 @@ class ViaPointTask(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
         self.DeclareStateOutputPort("active_via_point", self._active)
-        self._task_port = self.DeclareStateOutputPort("task", self._task)
+        self.DeclareStateOutputPort("task", self._task)
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
         active, reached, activated_at, skipped = context.get_discrete_state(self._task).get_value()
