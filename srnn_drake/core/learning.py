@@ -91,9 +91,12 @@ def dissonance(mental: np.ndarray, executed: np.ndarray, params: LearnerParams) 
     The distance between the plan and the execution at each step (squared
     L2 or L2, normalized units), clipped to [0, alpha_max]. Per-step gating
     zeroes every step below the threshold; segment-peak gating learns on all
-    diverged steps once the segment's peak passes the threshold.
+    diverged steps once the segment's peak passes the threshold. Constant
+    gating ignores the divergence: every step gets ``constant_alpha``.
     """
     params = params.resolved()
+    if params.gating == "constant":
+        return np.full(len(mental) - 1, params.constant_alpha)
     distance = np.linalg.norm(np.asarray(mental)[1:] - np.asarray(executed)[1:], axis=1)
     raw = distance ** 2 if params.metric == "squared_l2" else distance
     alpha = np.clip(raw, 0.0, params.alpha_max)

@@ -121,7 +121,7 @@ PRESETS: dict[str, dict] = {
                     replay_mode="expected", data_after_stop="drop", responsibility_width=1.5,
                     post_stop="hold"),
 }
-GATINGS = ("per_step", "segment_peak")
+GATINGS = ("per_step", "segment_peak", "constant")
 POST_STOP = ("hold", "retract")
 
 
@@ -151,8 +151,12 @@ class LearnerParams:
     metric: Optional[str] = None
     # "per_step": alpha_t is zero wherever it is below the threshold (the
     # paper); "segment_peak": once the segment's peak passes the threshold,
-    # every step diverged by more than divergence_floor learns.
+    # every step diverged by more than divergence_floor learns; "constant":
+    # no dissonance at all, every step of every segment learns with
+    # alpha_t = constant_alpha (the ablation "constant learning rate").
     gating: Optional[str] = None
+    # alpha_t of every step under constant gating, in [0, alpha_max].
+    constant_alpha: float = 0.0
     # Divergence (normalized units) a step needs under segment_peak gating.
     divergence_floor: float = 0.01
     # "sampled": R fresh spike encodings per experience (the paper);
@@ -192,6 +196,9 @@ class LearnerParams:
         _check(params.eta > 0, f"learner.eta must be > 0, got {params.eta}")
         _check_choice("learner.metric", params.metric, METRICS)
         _check_choice("learner.gating", params.gating, GATINGS)
+        _check(0 <= params.constant_alpha <= params.alpha_max,
+               f"learner.constant_alpha must be in [0, alpha_max={params.alpha_max}], "
+               f"got {params.constant_alpha}")
         _check(params.divergence_floor >= 0,
                f"learner.divergence_floor must be >= 0, got {params.divergence_floor}")
         _check_choice("learner.replay_mode", params.replay_mode, REPLAY_MODES)

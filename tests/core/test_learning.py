@@ -3,6 +3,7 @@ import pytest
 
 from srnn_drake.core.grid import StateGrid, recurrent_weights
 from srnn_drake.core.learning import WeightChange, data_step_mask, dissonance, learn
+from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.params import LearnerParams, NetworkParams
 
 NETWORK = NetworkParams()
@@ -135,3 +136,16 @@ def test_presets_fill_unset_switches_and_explicit_values_win():
     assert mixed.eta == 5.0 and mixed.metric == "squared_l2"
     with pytest.raises(ValueError, match="learner.preset"):
         LearnerParams(preset="best").validate()
+
+
+def test_constant_gating_learns_every_step_regardless_of_dissonance():
+    plan, executed, stop = wall_experience()
+    params = LearnerParams(gating="constant", constant_alpha=0.01)
+    np.testing.assert_allclose(dissonance(plan, plan, params), 0.01)
+    result = learn(plan, executed, GRID, NETWORK, params, np.random.default_rng(0), stop)
+    gated = learn(plan, executed, GRID, NETWORK, LearnerParams(), np.random.default_rng(0), stop)
+    assert result.learned and result.change.nnz > 0
+    np.testing.assert_allclose(result.alpha, 0.01)
+    assert not np.array_equal(result.alpha, gated.alpha)
+    with pytest.raises(ConfigError, match="constant_alpha"):
+        LearnerParams(gating="constant", constant_alpha=0.5).validate()
