@@ -90,6 +90,52 @@ def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="runs/experiments", help="folder for all runs and tables")
 
 
+def _add_sweep_parser(subparsers: argparse._SubParsersAction) -> None:
+    from srnn_drake.evaluation import CONDITIONS
+
+    p = subparsers.add_parser(
+        "sweep", help="conditions x settings x seeds as independent runs on Dask",
+        description="Run the cross product of --conditions, every --vary and --seeds, one "
+                    "run folder each under OUT/runs/, on a Dask LocalCluster (or an existing "
+                    "cluster with --scheduler). Finished runs are skipped on a re-run; a failed "
+                    "run is recorded and the sweep goes on. Writes OUT/results.csv and "
+                    "OUT/table.md. Needs pip install '.[sweep]'. Conditions: "
+                    + ", ".join(CONDITIONS))
+    p.add_argument("--scenario-file", default=None,
+                   help="YAML file of named scenarios (default: the packaged one)")
+    p.add_argument("--scenario", default="e1", help="scenario name (default: e1)")
+    p.add_argument("--seeds", required=True, help="seed range A-B (inclusive) or list 1,2,3")
+    p.add_argument("--conditions", default="full",
+                   help="comma-separated named conditions (default: full)")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2",
+                   help="dotted scenario key and its values, e.g. learner.replays=1,5,20 "
+                        "(repeatable; scalar values)")
+    p.add_argument("--backend", choices=["drake", "kinematic"], default="kinematic",
+                   help="execution backend (default: kinematic)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="override simulation_duration (s)")
+    p.add_argument("--model-from", default=None, metavar="DIR",
+                   help="start each run from the model of the same run in the sweep DIR "
+                        "(E2 from E1)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="an existing Dask scheduler, e.g. tcp://host:8786 (default: a "
+                        "LocalCluster on this machine)")
+    p.add_argument("--workers", type=int, default=2,
+                   help="LocalCluster worker processes (default 2)")
+    p.add_argument("--out", required=True, help="sweep folder")
+
+
+def _add_report_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "report", help="turn sweeps into report.md with tables and figures",
+        description="Aggregate one or more sweep folders into a Markdown report with the "
+                    "median [IQR] tables, box plots, learning curves and the paper's numbers.")
+    p.add_argument("sweeps", nargs="+", help="sweep folders (from srnn-drake sweep)")
+    p.add_argument("--out", default=None,
+                   help="report folder (default: the first sweep folder)")
+    p.add_argument("--title", default="Evaluation report", help="report title")
+
+
 def parse_seeds(text: str) -> list[int]:
     """'0-9' or '1,4,7' into a list of seeds."""
     try:
@@ -116,6 +162,8 @@ def make_parser() -> argparse.ArgumentParser:
     _add_bench_parser(subparsers)
     _add_ablate_parser(subparsers)
     _add_experiment_parser(subparsers)
+    _add_sweep_parser(subparsers)
+    _add_report_parser(subparsers)
     return parser
 
 
@@ -174,11 +222,37 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from srnn_drake.sweep import SweepSettings, sweep_command
+
+    if args.duration is not None and args.duration <= 0:
+        raise UsageError(f"--duration must be > 0, got {args.duration}")
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    settings = SweepSettings(scenario=args.scenario, scenario_file=args.scenario_file,
+                             backend=args.backend, duration=args.duration,
+                             model_from=args.model_from)
+    return sweep_command(settings=settings, conditions=args.conditions.split(","),
+                         vary_items=args.vary, seeds=parse_seeds(args.seeds),
+                         out=Path(args.out), scheduler=args.scheduler, workers=args.workers)
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from srnn_drake.report import report_command
+
+    return report_command([Path(s) for s in args.sweeps],
+                          Path(args.out) if args.out else None, args.title)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = make_parser()
     args = parser.parse_args(argv)
     handlers = {"run": _cmd_run, "bench": _cmd_bench, "ablate": _cmd_ablate,
-                "experiment": _cmd_experiment}
+                "experiment": _cmd_experiment, "sweep": _cmd_sweep, "report": _cmd_report}
     try:
         return handlers[args.command](args)
     except (ConfigError, FileNotFoundError) as exc:

@@ -37,6 +37,17 @@ CONDITIONS: dict[str, str] = {
     "post_stop=retract": "{safety: {post_stop: retract}}",
     "noise_3mm": "{kinematic: {noise: 0.01}}",
     "no_learning_noise_3mm": "{learner: {enabled: false}, kinematic: {noise: 0.01}}",
+    # The conditions of the evaluation at scale (srnn-drake sweep, docs/results/).
+    "full": "{}",
+    # One sampled encoding per experience instead of R replays.
+    "no_replay": "{learner: {replay_mode: sampled, replays: 1}}",
+    # No dissonance: every step of every segment learns at the full method's
+    # mean per-step alpha (0.00043, the median over kinematic E1 seeds 0-4).
+    "constant_lr": "{learner: {gating: constant, constant_alpha: 0.00043}}",
+    # Keep every sample: within 180 degrees of the reference is always true.
+    "no_rejection": "{planner: {rejection_angle_deg: 180.0}}",
+    "grid30": "{network: {grid_size: 30}}",
+    "astar": "{method: astar}",
 }
 # Collisions must have stopped this long before the end of the run.
 QUIET_PERIOD_S = 300.0
@@ -64,9 +75,15 @@ def _run(spec: RunSpec) -> dict:
     scenario.random_seed = spec.seed
     scenario.simulation_duration = spec.duration
     scenario.visualization.figures = False
-    s = run_kinematic(scenario).summary
+    row = {"layout": spec.layout, "condition": spec.condition, "seed": spec.seed}
+    row.update(acceptance_metrics(run_kinematic(scenario).summary))
+    return row
+
+
+def acceptance_metrics(s: dict) -> dict:
+    """The acceptance metrics of docs/learning.md, derived from one run's summary."""
     last = s["last_collision_time_s"]
-    near = s["weight_change_near_obstacles"]
+    near = s.get("weight_change_near_obstacles") or {}
     # Adaptation is per obstacle: from its first collision to its last one,
     # and from its first collision to the last plan that hits it.
     hit_lags = [o["last_planned_hit_segment"] - o["first_collision_segment"]
@@ -77,7 +94,6 @@ def _run(spec: RunSpec) -> dict:
                   if o["adaptation_time_s"] is not None]
     last_via = s["last_via_point_time_s"]
     return {
-        "layout": spec.layout, "condition": spec.condition, "seed": spec.seed,
         "collisions": s["collisions"],
         "stopped_for_good": last is None or last < s["sim_time_s"] - QUIET_PERIOD_S,
         "adaptation_time_s": max(adaptation) if adaptation else None,
@@ -86,7 +102,7 @@ def _run(spec: RunSpec) -> dict:
         "via_points_reached": s["via_points_reached"],
         "throughput_per_min": s["throughput_per_min"],
         "left": s["detours"]["left"], "right": s["detours"]["right"],
-        "near_share": near["share"], "near_mean": near["near_mean"],
+        "near_share": near.get("share"), "near_mean": near.get("near_mean"),
         "wall_time_s": s["wall_time_s"],
     }
 

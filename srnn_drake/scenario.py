@@ -14,12 +14,15 @@ from typing import Optional
 import numpy as np
 from pydrake.common.yaml import yaml_load_file, yaml_load_typed
 
+from srnn_drake.core.astar import AstarParams
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams, SafetyParams
 from srnn_drake.station import StationConfig
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
+# Planners a scenario can select with ``method`` (docs/baseline.md).
+METHODS = ("srnn", "astar")
 
 
 def _e1_via_points() -> list[list[float]]:
@@ -87,10 +90,15 @@ class Scenario:
     tool_radius: float = 0.03
     # Where the tool starts; null starts at the last via point of the loop.
     start_position: Optional[list[float]] = None
+    # The planner: "srnn" (the spiking network and its learner) or "astar"
+    # (the classical baseline: occupancy grid from contacts + A*).
+    method: str = "srnn"
     network: NetworkParams = dc.field(default_factory=NetworkParams)
     planner: PlannerParams = dc.field(default_factory=PlannerParams)
     learner: LearnerParams = dc.field(default_factory=LearnerParams)
     safety: SafetyParams = dc.field(default_factory=SafetyParams)
+    # The baseline planner's parameters (used when method is "astar").
+    astar: AstarParams = dc.field(default_factory=AstarParams)
     kinematic: KinematicConfig = dc.field(default_factory=KinematicConfig)
     # The Drake station: arm, controller, tracker, safety stop, workspace plane.
     # Its initial_position is replaced by start_position (or the last via point).
@@ -144,6 +152,9 @@ class Scenario:
         self.planner.validate()
         self.learner.validate()
         self.safety.validate()
+        if self.method not in METHODS:
+            raise ConfigError(f"method must be one of {list(METHODS)}, got {self.method!r}")
+        self.astar.validate()
         segment = self.planner.steps * self.planner.step_duration
         if self.simulation_duration < segment - 1e-9:
             raise ConfigError(
@@ -224,10 +235,18 @@ def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str
         where = f"{path}" + (f" [{scenario_name}]" if scenario_name else "")
         raise ConfigError(f"cannot load scenario {where}: {_one_line(exc)}") from None
     if scenario_text:
-        try:
-            scenario = yaml_load_typed(schema=Scenario, data=scenario_text, defaults=scenario)
-        except Exception as exc:
-            raise ConfigError(f"cannot apply the scenario overrides {scenario_text!r}: "
-                              f"{_one_line(exc)}") from None
+        scenario = apply_overrides(scenario, [scenario_text])
     scenario.validate()
+    return scenario
+
+
+def apply_overrides(scenario: Scenario, texts: list[str]) -> Scenario:
+    """A copy of ``scenario`` with YAML override mappings applied in order (not validated)."""
+    for text in texts:
+        # The typed loader and the YAML parser raise several exception types.
+        try:
+            scenario = yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
+        except Exception as exc:
+            raise ConfigError(f"cannot apply the scenario overrides {text!r}: "
+                              f"{_one_line(exc)}") from None
     return scenario

@@ -1,0 +1,423 @@
+"""``srnn-drake sweep``: conditions x varied settings x seeds as independent runs on Dask.
+
+Each run writes its normal run folder to ``DIR/runs/<label>/seed<N>`` (plus
+``sweep_run.json``, which says how it was made); a failed run leaves
+``DIR/runs/<label>/seed<N>.error.json`` instead and the sweep goes on.
+Re-running a sweep skips every run whose folder is complete, so an
+interrupted sweep resumes. ``results.csv`` and ``table.md`` are rebuilt
+from the run folders on disk after every sweep (and by ``srnn-drake report``).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import itertools
+import json
+import math
+import sys
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.files import atomic_write_text
+from srnn_drake.evaluation import CONDITIONS, acceptance_metrics
+
+#: Columns of ``table.md`` (derived acceptance metrics, then summary metrics).
+TABLE_METRICS = (
+    ("collisions", "colliding segments", 0),
+    ("adaptation_time_s", "adaptation time (s)", 2),
+    ("first_collision_time_s", "first collision (s)", 1),
+    ("last_collision_time_s", "last collision (s)", 1),
+    ("throughput_per_min", "via points / min", 1),
+    ("planned_hits_after_adaptation", "planned hits after last collision", 0),
+    ("realtime_factor", "real-time factor", 1),
+)
+#: Counts over the runs of a condition in ``table.md``.
+TABLE_COUNTS = (("stopped_for_good", "collision-free last 300 s"), ("stuck", "stuck at the end"))
+RUNS = "runs"
+MANIFEST = "sweep.json"
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """One run of a sweep: a condition, one value per varied key, a seed."""
+
+    condition: str
+    varied: tuple[tuple[str, str], ...]
+    seed: int
+
+    @property
+    def label(self) -> str:
+        """The run's condition and varied values, e.g. ``full,learner.replays=5``."""
+        return ",".join([self.condition] + [f"{k}={v}" for k, v in self.varied])
+
+    def folder(self, out: Path) -> Path:
+        return out / RUNS / self.label.replace("/", "_") / f"seed{self.seed}"
+
+    def error_file(self, out: Path) -> Path:
+        folder = self.folder(out)
+        return folder.with_name(folder.name + ".error.json")
+
+    def overrides(self) -> list[str]:
+        """YAML override texts, applied in order on top of the scenario."""
+        return [CONDITIONS[self.condition]] + [nested_override(k, v) for k, v in self.varied]
+
+
+def nested_override(key: str, value: str) -> str:
+    """``learner.replays``, ``5`` -> ``{learner: {replays: 5}}``."""
+    parts = key.split(".")
+    return "".join("{" + p + ": " for p in parts) + value + "}" * len(parts)
+
+
+def check_key(key: str) -> None:
+    """Raise ConfigError unless ``key`` is a dotted path to a scenario field."""
+    from srnn_drake.scenario import Scenario
+
+    schema, path = Scenario, []
+    for part in key.split("."):
+        if schema is None or not dataclasses.is_dataclass(schema):
+            raise ConfigError(f"--vary key {key!r}: {'.'.join(path)} has no fields")
+        names = [f.name for f in dataclasses.fields(schema)]
+        if part not in names:
+            where = ".".join(path) or "the scenario"
+            raise ConfigError(f"--vary key {key!r}: {where} has no field {part!r}; "
+                              f"choose from {', '.join(names)}")
+        field_type = {f.name: f.type for f in dataclasses.fields(schema)}[part]
+        schema = field_type if dataclasses.is_dataclass(field_type) else None
+        path.append(part)
+    if schema is not None:
+        raise ConfigError(f"--vary key {key!r} names a whole section; vary one of its fields")
+
+
+def parse_vary(items: Sequence[str]) -> list[tuple[str, list[str]]]:
+    """``["learner.replays=1,5,20"]`` -> ``[("learner.replays", ["1", "5", "20"])]``."""
+    parsed = []
+    for item in items:
+        key, sep, values = item.partition("=")
+        key = key.strip()
+        choices = [v.strip() for v in values.split(",")] if sep else []
+        if not key or not choices or not all(choices):
+            raise ConfigError(f"--vary must look like KEY=V1,V2,..., got {item!r}")
+        check_key(key)
+        if key in (k for k, _ in parsed):
+            raise ConfigError(f"--vary key {key!r} is given twice")
+        parsed.append((key, choices))
+    return parsed
+
+
+def expand(conditions: Sequence[str], vary: Sequence[tuple[str, list[str]]],
+           seeds: Sequence[int]) -> list[SweepRun]:
+    """The cross product conditions x values of every varied key x seeds."""
+    unknown = [c for c in conditions if c not in CONDITIONS]
+    if unknown:
+        raise ConfigError(f"unknown condition(s) {unknown}; choose from {list(CONDITIONS)}")
+    keys = [k for k, _ in vary]
+    combos = list(itertools.product(*(values for _, values in vary)))  # [()] if none
+    return [SweepRun(condition, tuple(zip(keys, combo)), seed)
+            for condition in conditions for combo in combos for seed in seeds]
+
+
+@dataclass
+class SweepSettings:
+    """What every run of a sweep shares."""
+
+    scenario: str
+    scenario_file: str | None
+    backend: str
+    duration: float | None
+    model_from: str | None
+
+    def command(self, runs: Sequence[SweepRun], out: Path, vary) -> str:
+        """The command line that (re)creates this sweep."""
+        conditions = list(dict.fromkeys(r.condition for r in runs))
+        seeds = sorted({r.seed for r in runs})
+        words = ["srnn-drake sweep", f"--scenario {self.scenario}"]
+        if self.scenario_file:
+            words.append(f"--scenario-file {self.scenario_file}")
+        words += [f"--seeds {format_seeds(seeds)}", f"--conditions {','.join(conditions)}"]
+        words += [f"--vary {k}={','.join(v)}" for k, v in vary]
+        words.append(f"--backend {self.backend}")
+        if self.duration is not None:
+            words.append(f"--duration {self.duration:g}")
+        if self.model_from:
+            words.append(f"--model-from {self.model_from}")
+        words.append(f"--out {out}")
+        return " ".join(words)
+
+
+def format_seeds(seeds: Sequence[int]) -> str:
+    seeds = sorted(seeds)
+    if seeds == list(range(seeds[0], seeds[-1] + 1)) and len(seeds) > 1:
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ",".join(map(str, seeds))
+
+
+def is_complete(folder: Path) -> bool:
+    """A run folder whose summary says the run finished (not interrupted)."""
+    try:
+        return bool(json.loads((folder / "summary.json").read_text()).get("complete", True))
+    except (OSError, ValueError):
+        return False
+
+
+def run_one(run: SweepRun, settings: SweepSettings, out: str) -> dict:
+    """Run one sweep entry and write its folder; never raises (errors are recorded)."""
+    out_path = Path(out)
+    folder, error_file = run.folder(out_path), run.error_file(out_path)
+    try:
+        from srnn_drake.run import run_backend
+        from srnn_drake.run_folder import write_run_folder
+        from srnn_drake.scenario import apply_overrides, load_scenario
+
+        scenario = load_scenario(filename=settings.scenario_file,
+                                 scenario_name=settings.scenario)
+        scenario = apply_overrides(scenario, run.overrides())
+        scenario.random_seed = run.seed
+        if settings.duration is not None:
+            scenario.simulation_duration = settings.duration
+        if settings.model_from:
+            model = source_model(run, Path(settings.model_from))
+            if model is not None:
+                scenario.initial_model = str(model)
+        scenario.validate()
+        result = run_backend(scenario, settings.backend)
+        result.extra_files["sweep_run.json"] = json.dumps(
+            {"condition": run.condition, "varied": dict(run.varied), "seed": run.seed,
+             "label": run.label, "backend": settings.backend,
+             "scenario": settings.scenario}, indent=2) + "\n"
+        write_run_folder(result, folder)
+        error_file.unlink(missing_ok=True)
+        return {"label": run.label, "seed": run.seed, "status": "ok"}
+    except Exception as exc:  # recorded, so that one failed run does not end the sweep
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        atomic_write_text(error_file, json.dumps(
+            {"label": run.label, "seed": run.seed, "error": f"{type(exc).__name__}: {message}",
+             "traceback": traceback.format_exc()}, indent=2) + "\n")
+        return {"label": run.label, "seed": run.seed, "status": "failed", "error": message}
+
+
+def source_model(run: SweepRun, model_from: Path) -> Path | None:
+    """The model a run starts from: the same run's model.npz in an earlier sweep.
+
+    Runs without a network model (the A* baseline) start from scratch.
+    """
+    folder = run.folder(model_from)
+    if not is_complete(folder):
+        raise ConfigError(f"--model-from: no complete run {folder}")
+    model = folder / "model.npz"
+    return model if model.exists() else None
+
+
+def make_client(scheduler: str | None, workers: int):
+    """A Dask client: on an existing scheduler, or on a LocalCluster of ``workers``."""
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:
+        raise ConfigError("srnn-drake sweep needs Dask: pip install 'srnn_drake[sweep]' "
+                          "(or pip install 'dask[distributed]')") from None
+    if scheduler:
+        try:
+            return Client(scheduler, timeout="10s")
+        except OSError as exc:
+            raise ConfigError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    import logging
+
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster)
+
+
+def run_sweep(runs: Sequence[SweepRun], settings: SweepSettings, out: Path, *,
+              scheduler: str | None = None, workers: int = 2,
+              progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Run every run not yet complete under ``out`` on Dask; returns their statuses."""
+    todo = [r for r in runs if not is_complete(r.folder(out))]
+    done = len(runs) - len(todo)
+    if progress:
+        progress(done, len(runs))
+    if not todo:
+        return []
+    from dask.distributed import as_completed
+
+    client = make_client(scheduler, workers)
+    statuses = []
+    try:
+        futures = {client.submit(run_one, run, settings, str(out), pure=False): run
+                   for run in todo}
+        for future in as_completed(futures):
+            run = futures[future]
+            try:
+                status = future.result()
+            except Exception as exc:  # the worker itself died (e.g. killed)
+                status = {"label": run.label, "seed": run.seed, "status": "failed",
+                          "error": f"worker lost: {' '.join(str(exc).split())}"}
+                atomic_write_text(run.error_file(out), json.dumps(status, indent=2) + "\n")
+            statuses.append(status)
+            done += 1
+            if progress:
+                progress(done, len(runs))
+    finally:
+        cluster = getattr(client, "cluster", None)
+        client.close()
+        if cluster is not None and scheduler is None:
+            cluster.close()
+    return statuses
+
+
+def flatten(value, prefix: str = "") -> dict:
+    """Nested dicts and lists of a summary as dotted scalar columns."""
+    if isinstance(value, dict):
+        items = value.items()
+    elif isinstance(value, list) and any(isinstance(v, (dict, list)) for v in value):
+        items = ((str(i), v) for i, v in enumerate(value))
+    else:
+        return {prefix: json.dumps(value) if isinstance(value, list) else value}
+    flat = {}
+    for key, item in items:
+        flat.update(flatten(item, f"{prefix}.{key}" if prefix else str(key)))
+    return flat
+
+
+def collect(out: Path) -> list[dict]:
+    """One row per run found under ``out/runs``: identity, status, every metric."""
+    rows = []
+    base = out / RUNS
+    if not base.is_dir():
+        return rows
+    for meta_file in sorted(base.glob("*/seed*/sweep_run.json")):
+        folder = meta_file.parent
+        meta = json.loads(meta_file.read_text())
+        summary = json.loads((folder / "summary.json").read_text())
+        row = {"label": meta["label"], "condition": meta["condition"], "seed": meta["seed"],
+               **{f"vary.{k}": v for k, v in meta["varied"].items()},
+               "status": "ok" if summary.get("complete", True) else "interrupted",
+               "error": "", "folder": str(folder.relative_to(out))}
+        row.update(acceptance_metrics(summary))
+        row.update({k: v for k, v in flatten(summary).items() if k not in row})
+        rows.append(row)
+    for error_file in sorted(base.glob("*/seed*.error.json")):
+        if is_complete(error_file.with_name(error_file.name[:-len(".error.json")])):
+            continue
+        error = json.loads(error_file.read_text())
+        condition = error["label"].split(",")[0]
+        rows.append({"label": error["label"], "condition": condition, "seed": error["seed"],
+                     "status": "failed", "error": error["error"],
+                     "folder": str(error_file.relative_to(out))})
+    rows.sort(key=lambda r: (r["label"], r["seed"]))
+    return rows
+
+
+def quartiles(values) -> tuple[float, float, float] | None:
+    """Median and interquartile range of the values that exist."""
+    values = [float(v) for v in values if v is not None and v != ""
+              and not (isinstance(v, float) and math.isnan(v))]
+    if not values:
+        return None
+    q1, median, q3 = np.percentile(values, [25, 50, 75])
+    return float(median), float(q1), float(q3)
+
+
+def format_quartiles(stats: tuple[float, float, float] | None, digits: int) -> str:
+    if stats is None:
+        return "–"
+    median, q1, q3 = stats
+    return f"{median:.{digits}f} [{q1:.{digits}f}, {q3:.{digits}f}]"
+
+
+def group_rows(rows: Sequence[dict]) -> dict[str, list[dict]]:
+    groups: dict[str, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(row["label"], []).append(row)
+    return groups
+
+
+def markdown_table(rows: Sequence[dict]) -> str:
+    """Median [IQR] per condition of the headline metrics, plus counts."""
+    header = (["condition", "runs ok / failed"] + [t for _, t in TABLE_COUNTS]
+              + [t for _, t, _ in TABLE_METRICS])
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for label, group in group_rows(rows).items():
+        ok = [r for r in group if r["status"] == "ok"]
+        cells = [label, f"{len(ok)} / {len(group) - len(ok)}"]
+        cells += [f"{sum(bool(r[key]) for r in ok)}/{len(ok)}" for key, _ in TABLE_COUNTS]
+        for key, _, digits in TABLE_METRICS:
+            # Times about collisions only exist for runs that collided.
+            cells.append(format_quartiles(quartiles(r.get(key) for r in ok), digits))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_results(out: Path, command: str | None = None) -> list[dict]:
+    """Rebuild ``results.csv`` and ``table.md`` from the run folders under ``out``."""
+    rows = collect(out)
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, restval="")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(out / "results.csv", buffer.getvalue())
+    manifest = read_manifest(out)
+    command = command or manifest.get("command", "")
+    text = (f"# Sweep {out.name}\n\nScenario `{manifest.get('scenario', '?')}`, backend "
+            f"`{manifest.get('backend', '?')}`. Cells are median [first quartile, third "
+            "quartile] over the runs of a condition (times about collisions over the runs "
+            "that collided). Regenerate with:\n\n"
+            f"    {command}\n\n{markdown_table(rows)}\n")
+    atomic_write_text(out / "table.md", text)
+    return rows
+
+
+def read_manifest(out: Path) -> dict:
+    try:
+        return json.loads((out / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def write_manifest(out: Path, settings: SweepSettings, command: str) -> None:
+    """Record the sweep's settings; a folder holds one scenario/backend/duration only."""
+    previous = read_manifest(out)
+    mine = dataclasses.asdict(settings)
+    clash = {k: (previous[k], v) for k, v in mine.items() if k in previous and previous[k] != v}
+    if clash:
+        details = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in clash.items())
+        raise ConfigError(f"--out {out} holds another sweep ({details}); use another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / MANIFEST, json.dumps({**mine, "command": command}, indent=2) + "\n")
+
+
+def sweep_command(*, settings: SweepSettings, conditions: Sequence[str], vary_items: Sequence[str],
+                  seeds: Sequence[int], out: Path, scheduler: str | None, workers: int) -> int:
+    """The CLI entry: check everything, run what is missing, aggregate, print the table."""
+    from tqdm import tqdm
+
+    from srnn_drake.scenario import apply_overrides, load_scenario
+
+    vary = parse_vary(vary_items)
+    runs = expand(conditions, vary, seeds)
+    # Fail now, on one line, for a bad scenario, condition or value, not in every worker.
+    base = load_scenario(filename=settings.scenario_file, scenario_name=settings.scenario)
+    for run in {r.label: r for r in runs}.values():
+        apply_overrides(base, run.overrides()).validate()
+    if settings.model_from:
+        for run in runs:
+            source_model(run, Path(settings.model_from))
+    command = settings.command(runs, out, vary)
+    write_manifest(out, settings, command)
+    with tqdm(total=len(runs), unit="run", file=sys.stderr, desc="sweep") as bar:
+        statuses = run_sweep(runs, settings, out, scheduler=scheduler, workers=workers,
+                             progress=lambda done, total: bar.update(done - bar.n))
+    rows = write_results(out, command)
+    print(markdown_table(rows))
+    failed = [s for s in statuses if s["status"] != "ok"]
+    for status in failed:
+        print(f"srnn-drake: run {status['label']} seed {status['seed']} failed: "
+              f"{status['error']}", file=sys.stderr)
+    print(out / "table.md")
+    return 1 if failed else 0
