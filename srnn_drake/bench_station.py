@@ -299,10 +299,10 @@ def format_stress_table(result: dict) -> str:
     return "\n".join(lines)
 
 
-def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> float:
-    """Plant + C++ InverseDynamicsController + C++ TrajectorySource of the same path."""
-    control_plant = MakeControlPlant(config)
-    ik = MakeIk(config, control_plant)
+def joint_path(config: StationConfig, path: np.ndarray) -> np.ndarray:
+    """IK of every row of ``path`` (normalized tool positions), seeded by the
+    previous row; (len(path), 7) joint positions."""
+    ik = MakeIk(config)
     ws = config.workspace
     q = ik.solve(ws.to_world(path[0]), ik.q_nominal, max_iterations=300).q
     knots = []
@@ -310,13 +310,21 @@ def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> 
         q = ik.solve(ws.to_world(p), q, position_tolerance=1e-6,
                      orientation_tolerance=1e-5, nullspace_tolerance=1e-4).q
         knots.append(q)
-    times = np.arange(len(path)) * STEP
+    return np.array(knots)
+
+
+def BuildBaselineDiagram(config: StationConfig, times: np.ndarray, knots: np.ndarray,
+                         obstacles=()):
+    """The C++-only reference: the station's plant and scene (with ``obstacles``)
+    + its InverseDynamicsController, driven by C++ TrajectorySources of a C2
+    cubic through the joint ``knots`` (rows) at ``times``.  No Python system."""
     traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
-        times, np.column_stack(knots), np.zeros(7), np.zeros(7))
+        np.asarray(times, float), np.asarray(knots, float).T, np.zeros(7), np.zeros(7))
+    control_plant = MakeControlPlant(config)
     builder = DiagramBuilder()
     plant, scene_graph = AddSimulationPlant(builder, config)
     arm = AddLwr(plant, config)
-    AddScene(plant, config, [])
+    AddScene(plant, config, list(obstacles))
     plant.Finalize()
     FilterWristCollisions(plant, scene_graph, arm,
                           whole_arm=not config.scene.arm_self_collision)
@@ -333,11 +341,23 @@ def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> 
     builder.Connect(plant.get_state_output_port(arm),
                     controller.get_input_port_estimated_state())
     builder.Connect(controller.get_output_port_control(), plant.get_actuation_input_port(arm))
-    simulator = Simulator(builder.Build())
+    return builder.Build()
+
+
+def time_baseline(diagram, duration: float) -> float:
+    """Wall time (s) of ``AdvanceTo(duration)`` on a fresh Simulator."""
+    simulator = Simulator(diagram)
     simulator.Initialize()
     start = time.perf_counter()
     simulator.AdvanceTo(duration)
     return time.perf_counter() - start
+
+
+def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> float:
+    """Plant + C++ InverseDynamicsController + C++ TrajectorySource of the same path."""
+    knots = joint_path(config, path)
+    diagram = BuildBaselineDiagram(config, np.arange(len(path)) * STEP, knots)
+    return time_baseline(diagram, duration)
 
 
 def measure_speed(duration: float = 60.0, repeats: int = 2,

@@ -48,14 +48,19 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("bench", help="benchmarks (speed, not correctness)")
-    p.add_argument("target", choices=["core", "station", "soak"],
+    p.add_argument("target", choices=["core", "station", "soak", "loop"],
                    help="what to benchmark (soak: a long kinematic run checking NaN/inf, "
-                        "weight bounds and memory)")
+                        "weight bounds and memory; loop: the E1 closed loop against the "
+                        "C++-only physics)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--repetitions", type=int, default=200,
                    help="repetitions per measurement (core; default 200)")
     p.add_argument("--segments", type=int, default=20_000,
                    help="segments to run (soak; default 20000)")
+    p.add_argument("--duration", type=float, default=60.0,
+                   help="simulated seconds per run (loop; default 60)")
+    p.add_argument("--profile", action=argparse.BooleanOptionalAction, default=True,
+                   help="also profile one loop run with cProfile (loop; default on)")
 
 
 def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -188,6 +193,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         if args.segments < 1:
             raise UsageError(f"--segments must be >= 1, got {args.segments}")
         return soak_command(args.segments, args.json)
+    if args.target == "loop":
+        from srnn_drake.bench_loop import bench_loop, format_loop_table
+
+        if not args.duration > 0:
+            raise UsageError(f"--duration must be > 0, got {args.duration}")
+        result = bench_loop(args.duration, profile=args.profile)
+        print(json.dumps(result, indent=2) if args.json else format_loop_table(result))
+        return 0
     from srnn_drake.bench_station import bench_station, format_station_table
 
     result = bench_station()

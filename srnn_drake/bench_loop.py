@@ -1,0 +1,157 @@
+"""``srnn-drake bench loop``: the E1 closed loop against the C++-only physics (issue 7).
+
+In one process and one go:
+
+- **loop**: the full E1 closed loop (Drake backend, learning on, seed 0) for
+  ``duration`` simulated seconds; its wall time is ``run_drake``'s own
+  (``Simulator.Initialize`` + the segment-by-segment ``AdvanceTo`` loop, not
+  the Diagram build).
+- **baseline**: the same plant and scene (E1's obstacle included) + the same
+  C++ InverseDynamicsController, driven by C++ ``TrajectorySource``\\ s
+  following the tool path the first loop run recorded (its 100 Hz
+  ``tool_position`` log, turned into joint positions with the station's IK
+  and a C2 cubic).  No Python system; this is what the physics alone costs.
+
+Loop and baseline runs alternate ``repeats`` times and the fastest of each
+counts (other processes only ever add time; alternating keeps a load change
+from landing on one side only).  ``loop_over_baseline`` is their ratio.
+
+With ``profile``, one more loop run under cProfile reports the top entries by
+cumulative time.  cProfile inflates every Python call, so its shares overstate
+the Python systems somewhat; the wall times above come from unprofiled runs.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import os
+import platform
+import pstats
+import time
+
+import numpy as np
+
+from srnn_drake.bench_station import BuildBaselineDiagram, joint_path, time_baseline
+from srnn_drake.scenario import Scenario, load_scenario
+
+#: Targets from issue 7.
+TARGETS = {"loop_over_baseline": ("<=", 1.6), "realtime_factor": (">=", 15.0)}
+
+
+def e1_scenario(duration: float, seed: int = 0) -> Scenario:
+    """The packaged E1 scenario (learning on), ``duration`` simulated seconds."""
+    scenario = load_scenario(scenario_name="e1")
+    scenario.simulation_duration = float(duration)
+    scenario.random_seed = seed
+    scenario.visualization.figures = False
+    scenario.validate()
+    return scenario
+
+
+def run_loop(scenario: Scenario):
+    """One closed-loop run; returns (RunResult, wall seconds)."""
+    from srnn_drake.drake_loop import run_drake
+
+    result = run_drake(scenario)
+    return result, float(result.summary["wall_time_s"])
+
+
+def build_baseline(scenario: Scenario, result) -> tuple[object, dict]:
+    """The C++-only Diagram following the tool path ``result`` recorded."""
+    logs = result.extra_logs
+    times = np.asarray(logs["time"], float)
+    path = np.asarray(logs["tool_position"], float)
+    times, first = np.unique(np.round(times, 9), return_index=True)
+    path = path[first]
+    config = scenario.station
+    config.initial_position = list(map(float, path[0]))
+    tic = time.perf_counter()
+    knots = joint_path(config, path)
+    ik_seconds = time.perf_counter() - tic
+    diagram = BuildBaselineDiagram(config, times, knots, scenario.obstacles)
+    return diagram, {"path_samples": int(len(times)), "path_ik_s": ik_seconds}
+
+
+def _profile_loop(scenario: Scenario, top: int) -> tuple[list[dict], float]:
+    profiler = cProfile.Profile()
+    profiler.enable()
+    run_loop(scenario)
+    profiler.disable()
+    stats = pstats.Stats(profiler)
+    total = max(stats.total_tt, 1e-12)
+    rows = []
+    for (filename, line, name), (_, ncalls, tottime, cumtime, _) in stats.stats.items():
+        short = filename
+        marker = f"{os.sep}srnn_drake{os.sep}"
+        if marker in filename:
+            short = "srnn_drake/" + filename.split(marker, 1)[1]
+        label = name if filename == "~" else f"{short}:{line}({name})"
+        rows.append({"function": label, "ncalls": int(ncalls),
+                     "tottime_s": float(tottime), "cumtime_s": float(cumtime),
+                     "cum_share": float(cumtime / total)})
+    rows.sort(key=lambda r: -r["cumtime_s"])
+    return rows[:top], float(stats.total_tt)
+
+
+def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True,
+               top: int = 25, seed: int = 0) -> dict:
+    """Loop vs C++ baseline; returns a JSON-ready dict."""
+    start = time.perf_counter()
+    loop_walls, base_walls = [], []
+    first, info, baseline, sim = None, {}, None, float(duration)
+    for _ in range(repeats):
+        result, wall = run_loop(e1_scenario(duration, seed))
+        loop_walls.append(wall)
+        if baseline is None:
+            # Whole segments only: the loop simulates floor(duration / 0.8 s) of them.
+            first, sim = result, float(result.summary["sim_time_s"])
+            baseline, info = build_baseline(e1_scenario(duration, seed), result)
+        base_walls.append(time_baseline(baseline, sim))
+    loop_wall, base_wall = min(loop_walls), min(base_walls)
+    out = {
+        "sim_s": sim,
+        "loop_wall_s": loop_wall, "baseline_wall_s": base_wall,
+        "realtime_factor": sim / loop_wall,
+        "baseline_realtime_factor": sim / base_wall,
+        "loop_over_baseline": loop_wall / base_wall,
+        "loop_wall_runs_s": loop_walls, "baseline_wall_runs_s": base_walls,
+        "repeats": repeats, "seed": seed,
+        "loop_summary": {k: first.summary.get(k) for k in (
+            "segments", "collisions", "via_points_reached", "laps", "max_penetration_mm")},
+        **info,
+    }
+    if profile:
+        entries, total = _profile_loop(e1_scenario(duration, seed), top)
+        out["profile"] = {"total_s": total, "top_cumulative": entries}
+    out["targets"] = {k: f"{op} {v:g}" for k, (op, v) in TARGETS.items()}
+    out["met"] = {k: bool(out[k] <= v if op == "<=" else out[k] >= v)
+                  for k, (op, v) in TARGETS.items()}
+    from importlib import metadata
+
+    out["environment"] = {"drake": metadata.version("drake"),
+                          "python": platform.python_version(), "cpus": os.cpu_count(),
+                          "load_average_1min": os.getloadavg()[0]}
+    out["bench_wall_s"] = time.perf_counter() - start
+    return out
+
+
+def format_loop_table(result: dict) -> str:
+    """Plain-text summary: wall times, ratios against targets, profile top entries."""
+    lines = [
+        f"E1 closed loop, {result['sim_s']:g} s simulated (fastest of {result['repeats']})",
+        f"  loop      {result['loop_wall_s']:7.2f} s wall  realtime_factor "
+        f"{result['realtime_factor']:6.2f}  (target {result['targets']['realtime_factor']})",
+        f"  baseline  {result['baseline_wall_s']:7.2f} s wall  baseline_realtime_factor "
+        f"{result['baseline_realtime_factor']:6.2f}",
+        f"  loop_over_baseline {result['loop_over_baseline']:.3f}  "
+        f"(target {result['targets']['loop_over_baseline']})",
+        f"  load average {result['environment']['load_average_1min']:.2f} on "
+        f"{result['environment']['cpus']} CPUs"]
+    profile = result.get("profile")
+    if profile:
+        lines.append(f"profile (cProfile, {profile['total_s']:.2f} s), top by cumulative time:")
+        for row in profile["top_cumulative"]:
+            lines.append(f"  {row['cum_share']:6.1%} {row['cumtime_s']:7.3f} s "
+                         f"{row['tottime_s']:7.3f} s self {row['ncalls']:>8}  "
+                         f"{row['function']}")
+    return "\n".join(lines)
