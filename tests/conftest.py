@@ -46,3 +46,35 @@ def contents():
 def assert_same_run():
     """assert_same_run(a, b): two run folders are bit-identical apart from timings."""
     return _assert_same_run
+
+
+def _fake_run(out, run, collisions, adaptation, throughput, obstacles=1):
+    """A sweep run folder with a hand-made summary and log (for aggregation tests)."""
+    folder = run.folder(out)
+    folder.mkdir(parents=True)
+    first = None if adaptation is None else 10.0
+    per_obstacle = [{"adaptation_time_s": adaptation, "collisions": collisions,
+                     "first_collision_time_s": first, "first_collision_segment": 1,
+                     "last_planned_hit_segment": 3} for _ in range(obstacles)]
+    summary = {
+        "sim_time_s": 400.0, "wall_time_s": 10.0, "collisions": collisions,
+        "last_collision_time_s": None if adaptation is None else 10.0 + adaptation,
+        "first_collision_time_s": first, "last_via_point_time_s": 399.0,
+        "via_points_reached": 90, "throughput_per_min": throughput,
+        "detours": {"left": 3, "right": 4}, "last_planned_hit_segment": 3,
+        "per_obstacle": per_obstacle, "complete": True,
+    }
+    (folder / "summary.json").write_text(json.dumps(summary))
+    (folder / "sweep_run.json").write_text(json.dumps(
+        {"condition": run.condition, "varied": dict(run.varied), "seed": run.seed,
+         "label": run.label}))
+    stop_step = np.full(500, -1)
+    stop_step[10:10 + collisions] = 5
+    np.savez(folder / "log.npz", start_time=0.8 * np.arange(500), stop_step=stop_step)
+    return folder
+
+
+@pytest.fixture
+def fake_run():
+    """fake_run(out, sweep_run, collisions, adaptation_s, throughput[, obstacles])."""
+    return _fake_run

@@ -49,27 +49,7 @@ def test_unknown_condition_is_rejected():
         sweep.expand(["fulll"], [], [0])
 
 
-def fake_run(out: Path, run: SweepRun, collisions: int, adaptation: float | None,
-             throughput: float) -> None:
-    folder = run.folder(out)
-    folder.mkdir(parents=True)
-    summary = {
-        "sim_time_s": 400.0, "wall_time_s": 10.0, "collisions": collisions,
-        "last_collision_time_s": None if adaptation is None else 10.0 + adaptation,
-        "first_collision_time_s": None if adaptation is None else 10.0,
-        "last_via_point_time_s": 399.0, "via_points_reached": 90,
-        "throughput_per_min": throughput, "detours": {"left": 3, "right": 4},
-        "per_obstacle": [{"adaptation_time_s": adaptation, "collisions": collisions,
-                          "first_collision_segment": 1, "last_planned_hit_segment": 3}],
-        "complete": True,
-    }
-    (folder / "summary.json").write_text(json.dumps(summary))
-    (folder / "sweep_run.json").write_text(json.dumps(
-        {"condition": run.condition, "varied": dict(run.varied), "seed": run.seed,
-         "label": run.label}))
-
-
-def test_aggregation_of_fake_run_folders(tmp_path):
+def test_aggregation_of_fake_run_folders(tmp_path, fake_run):
     for seed, (collisions, adaptation, throughput) in enumerate(
             [(2, 1.0, 14.0), (4, 3.0, 12.0), (3, 2.0, 13.0), (5, None, 11.0)]):
         fake_run(tmp_path, SweepRun("full", (), seed), collisions, adaptation, throughput)
@@ -115,7 +95,7 @@ def test_a_failed_run_is_recorded_and_does_not_raise(tmp_path, monkeypatch):
     assert not run.folder(tmp_path).exists()
 
 
-def test_complete_runs_are_skipped_without_starting_a_cluster(tmp_path):
+def test_complete_runs_are_skipped_without_starting_a_cluster(tmp_path, fake_run):
     run = SweepRun("full", (), 0)
     fake_run(tmp_path, run, 2, 1.0, 14.0)
     settings = SweepSettings("smoke", None, "kinematic", None, None)

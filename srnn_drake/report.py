@@ -1,0 +1,217 @@
+"""``srnn-drake report``: sweeps into one Markdown report with tables and figures.
+
+For every sweep folder: the median [IQR] table per condition (and per
+obstacle when there are several), box plots of adaptation time, collisions
+and throughput, and learning curves (colliding segments over time). A
+headline table puts the paper's numbers beside ours.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from srnn_drake.core.errors import ConfigError  # noqa: E402
+from srnn_drake.core.files import atomic_write_text  # noqa: E402
+from srnn_drake.sweep import (  # noqa: E402
+    format_quartiles, group_rows, markdown_table, quartiles, read_manifest,
+    write_results)
+
+PAPER = ("Efficient Online Adaptation with Stochastic Recurrent Neural Networks "
+         "(Humanoids 2017)")
+#: What the paper reports, per scenario: (metric, the paper's value, our column).
+PAPER_NUMBERS = {
+    "e1": [
+        ("colliding experiences before adaptation", "7-9", "collisions"),
+        ("adaptation time after the first collision (s)", "4-5", "adaptation_time_s"),
+        ("no planned segment hits the obstacle after", "segment 15",
+         "last_planned_hit_segment"),
+    ],
+    "e2": [
+        ("collisions with the obstacle learned in E1", "0 (avoided from the start)",
+         "per_obstacle.0.collisions"),
+        ("first collision with the new obstacle (s)", "about 20", "per_obstacle.1.first_collision_time_s"),
+        ("adaptation time for the new obstacle (s)", "4-5", "per_obstacle.1.adaptation_time_s"),
+    ],
+}
+#: The conditions of the headline table, in this order, when a sweep has them.
+HEADLINE = ("full", "no_learning", "astar", "paper")
+BOX_METRICS = (("adaptation_time_s", "adaptation time (s)"),
+               ("collisions", "colliding segments"),
+               ("throughput_per_min", "via points / min"))
+
+
+def _savefig(fig, path: Path) -> None:
+    """Save a figure under a temporary name, then rename it (never half-written)."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _values(group: Sequence[dict], key: str) -> list[float]:
+    return [float(r[key]) for r in group
+            if r["status"] == "ok" and r.get(key) not in (None, "")]
+
+
+def plot_boxes(rows: Sequence[dict], path: Path, title: str) -> None:
+    """Box plots per condition of adaptation time, collisions and throughput."""
+    groups = group_rows(rows)
+    fig, axes = plt.subplots(1, len(BOX_METRICS), figsize=(4.2 * len(BOX_METRICS), 4),
+                             constrained_layout=True)
+    for ax, (key, name) in zip(axes, BOX_METRICS):
+        labels = list(groups)
+        data = [_values(groups[label], key) for label in labels]
+        shown = [(label, d) for label, d in zip(labels, data) if d]
+        if shown:
+            ax.boxplot([d for _, d in shown], tick_labels=[label for label, _ in shown],
+                       showfliers=True)
+        ax.set_title(name)
+        ax.tick_params(axis="x", rotation=40, labelsize=8)
+        if key != "throughput_per_min":
+            ax.set_yscale("symlog", linthresh=1.0)
+        ax.grid(axis="y", alpha=0.3)
+    fig.suptitle(title)
+    _savefig(fig, path)
+
+
+def collision_curve(folder: Path, times: np.ndarray) -> np.ndarray | None:
+    """Colliding segments up to each time of ``times`` in one run (None without a log)."""
+    try:
+        with np.load(folder / "log.npz") as log:
+            start, stop = log["start_time"], log["stop_step"]
+    except (OSError, KeyError):
+        return None
+    collided = np.sort(start[stop >= 0])
+    return np.searchsorted(collided, times, side="right").astype(float)
+
+
+def plot_curves(out: Path, rows: Sequence[dict], path: Path, title: str,
+                early: float = 60.0) -> None:
+    """Median and IQR over seeds of cumulative colliding segments, whole run and early part."""
+    groups = group_rows(rows)
+    horizon = max((float(r["sim_time_s"]) for r in rows if r["status"] == "ok"), default=1.0)
+    times = np.linspace(0.0, horizon, 801)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    for label, group in groups.items():
+        curves = [collision_curve(out / r["folder"], times) for r in group if r["status"] == "ok"]
+        curves = np.array([c for c in curves if c is not None])
+        if not len(curves):
+            continue
+        q1, median, q3 = np.percentile(curves, [25, 50, 75], axis=0)
+        for ax in axes:
+            (line,) = ax.plot(times, median, label=f"{label} ({len(curves)})")
+            ax.fill_between(times, q1, q3, color=line.get_color(), alpha=0.2)
+    axes[0].set_yscale("symlog", linthresh=10.0)
+    axes[1].set_xlim(0.0, min(early, horizon))
+    for ax in axes:
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("colliding segments so far")
+        ax.grid(alpha=0.3)
+    axes[1].set_title(f"first {min(early, horizon):g} s (linear)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title + ": median and IQR over seeds")
+    _savefig(fig, path)
+
+
+def per_obstacle_table(rows: Sequence[dict]) -> str:
+    """Median [IQR] of each obstacle's collisions, first collision and adaptation time."""
+    count = max((int(k.split(".")[1]) + 1 for r in rows for k in r
+                 if k.startswith("per_obstacle.") and k.endswith(".collisions")), default=0)
+    header = ["condition"] + [f"obstacle {j}: {name}" for j in range(count)
+                              for name in ("collisions", "first collision (s)",
+                                           "adaptation (s)")]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for label, group in group_rows(rows).items():
+        cells = [label]
+        for j in range(count):
+            for key, digits in (("collisions", 0), ("first_collision_time_s", 1),
+                                ("adaptation_time_s", 2)):
+                cells.append(format_quartiles(
+                    quartiles(_values(group, f"per_obstacle.{j}.{key}")), digits))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def headline_table(sweeps: Sequence[tuple[Path, dict, list[dict]]]) -> str:
+    """The paper's numbers beside our full method, no learning and the baseline."""
+    lines = []
+    for folder, manifest, rows in sweeps:
+        scenario = manifest.get("scenario", "")
+        numbers = PAPER_NUMBERS.get(scenario)
+        if not numbers:
+            continue
+        groups = group_rows(rows)
+        shown = [c for c in HEADLINE if c in groups]
+        lines += [f"**{scenario}, {manifest.get('backend')} backend** (`{folder.name}`; "
+                  "median [IQR] over seeds)", "",
+                  "| metric | paper | " + " | ".join(shown) + " |",
+                  "|" + "---|" * (len(shown) + 2)]
+        for name, paper, key in numbers:
+            cells = [format_quartiles(quartiles(_values(groups[c], key)),
+                                      0 if "collisions" in key or "segment" in key else 2)
+                     for c in shown]
+            lines.append(f"| {name} | {paper} | " + " | ".join(cells) + " |")
+        free = [f"{sum(bool(r['stopped_for_good']) for r in groups[c] if r['status'] == 'ok')}"
+                f"/{len(_values(groups[c], 'collisions'))}" for c in shown]
+        lines.append("| runs collision-free in the last 300 s | all (one run shown) | "
+                     + " | ".join(free) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
+    """Write ``report.md`` and its figures for the given sweep folders."""
+    for folder in sweeps:
+        if not (folder / "sweep.json").exists():
+            raise ConfigError(f"{folder} is not a sweep folder (no sweep.json); "
+                              "make one with srnn-drake sweep")
+    out = out or sweeps[0]
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    loaded = []
+    for folder in sweeps:
+        rows = write_results(folder)
+        if not rows:
+            raise ConfigError(f"sweep {folder} has no runs yet")
+        loaded.append((folder, read_manifest(folder), rows))
+    command = "srnn-drake report " + " ".join(str(s) for s in sweeps) + f" --out {out}"
+    parts = [f"# {title}", "",
+             "Every number below was measured by the sweeps listed with each section; the "
+             "paper's numbers are from " + PAPER + ". Regenerate the runs with the sweep "
+             "commands and this report with:", "", f"    {command}", "",
+             "## Headline: the paper beside our runs", "", headline_table(loaded)]
+    for folder, manifest, rows in loaded:
+        name = folder.name
+        label = f"{manifest.get('scenario')}, {manifest.get('backend')} backend"
+        plot_boxes(rows, out / "figures" / f"{name}_boxes.png", label)
+        plot_curves(folder, rows, out / "figures" / f"{name}_curves.png", label)
+        parts += [f"## {label} (`{name}`)", "", "Made with:", "",
+                  f"    {manifest.get('command', '?')}", "",
+                  "Median [first quartile, third quartile] over the runs of each condition; "
+                  "times about collisions are over the runs that collided.", "",
+                  markdown_table(rows), ""]
+        if any(k.startswith("per_obstacle.1.") for r in rows for k in r):
+            parts += ["Per obstacle:", "", per_obstacle_table(rows), ""]
+        parts += [f"![box plots](figures/{name}_boxes.png)", "",
+                  f"![learning curves](figures/{name}_curves.png)", ""]
+        failed = [r for r in rows if r["status"] != "ok"]
+        if failed:
+            parts += ["Failed runs:", ""] + [f"- {r['label']} seed {r['seed']}: {r['error']}"
+                                             for r in failed] + [""]
+    atomic_write_text(out / "report.md", "\n".join(parts))
+    print(out / "report.md")
+    return 0
+

@@ -1,0 +1,52 @@
+import pytest
+
+from srnn_drake import sweep
+from srnn_drake.cli import main
+from srnn_drake.report import collision_curve
+from srnn_drake.sweep import SweepRun, SweepSettings
+
+
+def make_sweep(out, scenario, fake_run, obstacles=1):
+    sweep.write_manifest(out, SweepSettings(scenario, None, "kinematic", None, None),
+                         f"srnn-drake sweep --scenario {scenario} --out {out}")
+    for seed in range(3):
+        fake_run(out, SweepRun("full", (), seed), 2 + seed, 1.0 + seed, 14.0, obstacles)
+        fake_run(out, SweepRun("no_learning", (), seed), 300 + seed, 380.0, 3.0, obstacles)
+        fake_run(out, SweepRun("astar", (), seed), 5, 2.0, 12.0, obstacles)
+
+
+def test_report_has_tables_figures_paper_numbers_and_the_command(tmp_path, fake_run):
+    e1, e2, out = tmp_path / "e1", tmp_path / "e2", tmp_path / "report"
+    make_sweep(e1, "e1", fake_run)
+    make_sweep(e2, "e2", fake_run, obstacles=2)
+    assert main(["report", str(e1), str(e2), "--out", str(out)]) == 0
+    text = (out / "report.md").read_text()
+    assert f"srnn-drake report {e1} {e2} --out {out}" in text
+    assert f"srnn-drake sweep --scenario e1 --out {e1}" in text
+    # The headline puts the paper's E1 numbers beside ours, in HEADLINE order.
+    assert "| metric | paper | full | no_learning | astar |" in text
+    assert "| colliding experiences before adaptation | 7-9 | 3 [2, 4] | 301 [300, 302] | 5 [5, 5] |" in text
+    assert "adaptation time for the new obstacle (s) | 4-5 |" in text
+    assert "Per obstacle:" in text  # E2 has two obstacles
+    for name in ("e1_boxes.png", "e1_curves.png", "e2_boxes.png", "e2_curves.png"):
+        assert (out / "figures" / name).stat().st_size > 10_000
+        assert f"figures/{name}" in text
+
+
+def test_collision_curve_counts_colliding_segments(tmp_path, fake_run):
+    folder = fake_run(tmp_path, SweepRun("full", (), 0), 3, 1.0, 14.0)
+    # Collisions are segments 10, 11, 12, starting at 8.0, 8.8 and 9.6 s.
+    curve = collision_curve(folder, [0.0, 8.0, 9.0, 100.0])
+    assert curve.tolist() == [0.0, 1.0, 2.0, 3.0]
+
+
+def test_report_of_a_folder_without_a_sweep_is_a_usage_error(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "is not a sweep folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("folder", ["report"])
+def test_report_defaults_to_the_first_sweep_folder(tmp_path, fake_run, folder):
+    make_sweep(tmp_path / folder, "e1", fake_run)
+    assert main(["report", str(tmp_path / folder)]) == 0
+    assert (tmp_path / folder / "report.md").exists()
