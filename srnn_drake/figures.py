@@ -99,3 +99,20 @@ def plot_weight_change(path: Path, incoming_mean: np.ndarray, grid_size: int,
     ax.set_title(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_occupancy(path: Path, occupancy: dict[str, np.ndarray], via_points: np.ndarray,
+                   obstacles: Sequence[Obstacle], title: str) -> None:
+    """The A* baseline's blocked cells, its contact points and the true obstacles."""
+    fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
+    ax.imshow(occupancy["blocked"], origin="lower", extent=(-1, 1, -1, 1), cmap="Greys",
+              vmin=0, vmax=1.5, interpolation="nearest")
+    draw_workspace(ax, via_points, obstacles)
+    contacts = occupancy["contacts"]
+    if contacts.size:
+        ax.plot(contacts[:, 0], contacts[:, 1], "x", color="k", ms=5, label="contacts")
+    ax.plot([], [], "s", color="0.55", label="blocked cells")
+    ax.legend(loc="lower center", fontsize=7, ncol=3)
+    ax.set_title(title)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

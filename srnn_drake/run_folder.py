@@ -55,7 +55,8 @@ def log_arrays(result: RunResult) -> dict[str, np.ndarray]:
         "weight_change_nnz": np.array([r.weight_change_nnz for r in records]),
         "weight_change_sum": np.array([r.weight_change_sum for r in records]),
         "planning_lead_s": result.planning_leads,
-        "weight_change_incoming_mean": result.incoming_change,
+        **({} if result.incoming_change is None
+           else {"weight_change_incoming_mean": result.incoming_change}),
     }
 
 
@@ -71,7 +72,11 @@ def write_run_folder(result: RunResult, out: Path) -> Path:
         (tmp / "summary.json").write_text(
             json.dumps(result.summary, indent=2, default=_json_default) + "\n")
         (tmp / "scenario.yaml").write_text(yaml_dump_typed(scenario))
-        save_model(tmp / "model.npz", result.weights, scenario.network)
+        if result.weights is not None:
+            save_model(tmp / "model.npz", result.weights, scenario.network)
+        if result.occupancy is not None:
+            with open(tmp / "occupancy.npz", "wb") as f:
+                np.savez_compressed(f, **result.occupancy.arrays())
         with open(tmp / "log.npz", "wb") as f:
             np.savez_compressed(f, **log_arrays(result), **result.extra_logs)
         for name, content in result.extra_files.items():
@@ -96,13 +101,20 @@ def write_run_folder(result: RunResult, out: Path) -> Path:
 def _write_figures(result: RunResult, folder: Path) -> None:
     scenario = result.scenario
     via = np.asarray(scenario.via_points, dtype=float)
-    label = ("learning on" if scenario.learner.enabled else "learning off")
+    if scenario.method == "astar":
+        label = "A* baseline"
+    else:
+        label = "learning on" if scenario.learner.enabled else "learning off"
     figures.plot_paths(folder / "paths.png", result.records, via, scenario.obstacles,
                        f"{result.summary['backend']} backend, seed {scenario.random_seed}, "
                        f"{label}")
     figures.plot_dissonance(folder / "dissonance.png", result.records,
                             scenario.learner.threshold, scenario.planner.step_duration,
                             "cognitive dissonance")
-    figures.plot_weight_change(folder / "weight_change.png", result.incoming_change,
-                               scenario.network.grid_size, scenario.obstacles,
-                               "mean change of incoming weights")
+    if result.incoming_change is not None:
+        figures.plot_weight_change(folder / "weight_change.png", result.incoming_change,
+                                   scenario.network.grid_size, scenario.obstacles,
+                                   "mean change of incoming weights")
+    if result.occupancy is not None:
+        figures.plot_occupancy(folder / "occupancy.png", result.occupancy.arrays(), via,
+                               scenario.obstacles, "A* baseline: cells blocked by contacts")

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from srnn_drake.core.astar import OccupancyGrid
 from srnn_drake.core.metrics import SegmentRecord
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.scenario import Scenario
@@ -13,20 +14,26 @@ from srnn_drake.scenario import Scenario
 
 @dataclass
 class RunResult:
-    """Everything a run produced."""
+    """Everything a run produced.
+
+    The weight fields and ``srnn`` are None for the A* baseline
+    (``scenario.method == "astar"``), which has ``occupancy`` instead.
+    """
 
     scenario: Scenario
     records: list[SegmentRecord]
-    initial_weights: np.ndarray
-    weights: np.ndarray
-    incoming_change: np.ndarray  # (K,) mean change of each neuron's incoming weights
-    srnn: Srnn
+    initial_weights: np.ndarray | None
+    weights: np.ndarray | None
+    incoming_change: np.ndarray | None  # (K,) mean change of each neuron's incoming weights
+    srnn: Srnn | None
     summary: dict
     planning_leads: np.ndarray
     # Backend-specific time series for log.npz (e.g. Drake's loggers).
     extra_logs: dict[str, np.ndarray] = field(default_factory=dict)
     # Files the backend wrote itself: name -> bytes or text (replay.html, diagram.dot).
     extra_files: dict[str, bytes | str] = field(default_factory=dict)
+    # The baseline's occupancy grid at the end of the run (occupancy.npz).
+    occupancy: OccupancyGrid | None = None
 
 
 class Interruption:

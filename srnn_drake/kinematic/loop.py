@@ -4,6 +4,10 @@ Per segment: execute the current plan; update the via-point task from the
 executed positions; plan the next segment from where the tool is (before
 learning, as in the Drake loop, where the next segment is planned while the
 current one ends); learn from the finished segment.
+
+``scenario.method`` selects the planner: the spiking network ("srnn"), or the
+classical A* baseline ("astar", docs/baseline.md), which marks the contact of
+a stopped segment in its occupancy grid before it plans the next one.
 """
 
 from __future__ import annotations
@@ -13,21 +17,79 @@ from collections.abc import Callable
 
 import numpy as np
 
+from srnn_drake.core.astar import OccupancyGrid
+from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
+from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.timing import PlanningTimeEstimator
-from srnn_drake.kinematic.tool import execute
+from srnn_drake.kinematic.tool import Execution, execute
 from srnn_drake.network_setup import make_network, make_rngs
 from srnn_drake.run_result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
+
+
+class SrnnMethod:
+    """The spiking network: plans by sampling, learns after the next plan is made."""
+
+    def __init__(self, scenario: Scenario, rngs: dict[str, np.random.Generator]) -> None:
+        self.srnn, self.weights = make_network(scenario)
+        self.initial_weights = self.weights.copy()
+        self._rngs = rngs
+
+    def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
+        plan, _, _ = self.srnn.plan(self.weights, position, via, self._rngs["planner"],
+                                    start_time)
+        return plan
+
+    def observe(self, plan: MentalPlan, execution: Execution) -> None:
+        """Nothing: the network learns from a segment only after the next plan."""
+
+    def learn(self, plan: MentalPlan, execution: Execution) -> tuple[np.ndarray, int, float]:
+        """The CD update; returns (alpha, weight-change nnz, weight-change sum)."""
+        result = self.srnn.learn(plan.positions, execution.executed, self._rngs["learner"],
+                                 execution.stop_step)
+        result.change.apply(self.weights)
+        return result.alpha, result.change.nnz, float(result.change.delta.sum())
+
+
+class AstarMethod:
+    """The baseline: A* on an occupancy grid that blocks cells around each contact."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.grid = OccupancyGrid(scenario.astar, scenario.tool_radius)
+        self._via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
+        self._steps = scenario.planner.steps
+        self._step = scenario.planner.step_duration
+        self._learner = scenario.learner
+        # Plans that found no free route and cross blocked cells.
+        self.blocked_plans = 0
+
+    def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
+        plan, path = self.grid.plan(position, self._via_points[via], self._steps, self._step,
+                                    start_time)
+        self.blocked_plans += int(path.blocked)
+        return plan
+
+    def observe(self, plan: MentalPlan, execution: Execution) -> None:
+        """Marks the contact of a stopped segment, moving along the attempted step."""
+        k = execution.stop_step
+        if k is not None:
+            self.grid.mark_contact(execution.executed[k],
+                                   plan.positions[k] - execution.executed[k - 1])
+
+    def learn(self, plan: MentalPlan, execution: Execution) -> tuple[np.ndarray, int, float]:
+        """No weights: the dissonance alone, logged by the same definition as the SRNN's."""
+        return dissonance(plan.positions, execution.executed, self._learner), 0, 0.0
+
 
 def run_kinematic(scenario: Scenario,
                   progress: Callable[[int, int], None] | None = None) -> RunResult:
     """Run the online loop for ``scenario.simulation_duration`` seconds."""
     scenario.validate()
     rngs = make_rngs(scenario.random_seed)
-    srnn, weights = make_network(scenario)
-    initial_weights = weights.copy()
+    method = AstarMethod(scenario) if scenario.method == "astar" else SrnnMethod(scenario, rngs)
+    via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
     safety = scenario.safety.resolved(scenario.learner)
     retract = safety.retract_distance if safety.post_stop == "retract" else 0.0
     step = scenario.planner.step_duration
@@ -40,7 +102,7 @@ def run_kinematic(scenario: Scenario,
     leads = []
 
     tic = time.perf_counter()
-    plan, _, _ = srnn.plan(weights, position, task.active, rngs["planner"], 0.0)
+    plan = method.plan(position, task.active, 0.0)
     estimator.record(time.perf_counter() - tic)
     plan_ms = 1e3 * (time.perf_counter() - tic)
     wall_start = tic
@@ -53,50 +115,60 @@ def run_kinematic(scenario: Scenario,
                                 scenario.tool_radius, scenario.kinematic.lag,
                                 scenario.kinematic.noise, rngs["noise"], retract,
                                 safety.retract_speed)
-            update = update_task(task, execution.executed, srnn.via_points,
+            update = update_task(task, execution.executed, via_points,
                                  scenario.via_tolerance,
                                  times=start_time + step * np.arange(len(execution.executed)),
                                  timeout=scenario.via_timeout)
             task = update.state
             position = execution.executed[-1]
+            method.observe(plan, execution)
             # The planning-time rule says when the next plan would start; its lead
             # (ms) is far below one 50 ms step here, so the tool has not moved
             # since and the plan starts from the segment-end position (keeping
             # runs bit-identical, independent of wall-clock timing).
             leads.append(estimator.lead())
             tic = time.perf_counter()
-            next_plan, _, _ = srnn.plan(weights, position, task.active, rngs["planner"],
-                                        start_time + segment_duration)
+            next_plan = method.plan(position, task.active, start_time + segment_duration)
             next_plan_ms = 1e3 * (time.perf_counter() - tic)
             estimator.record(next_plan_ms / 1e3)
 
             tic = time.perf_counter()
-            result = srnn.learn(plan.positions, execution.executed, rngs["learner"],
-                                execution.stop_step)
-            result.change.apply(weights)
+            alpha, nnz, change_sum = method.learn(plan, execution)
             learn_ms = 1e3 * (time.perf_counter() - tic)
 
             records.append(SegmentRecord(
                 index=index, start_time=start_time, plan=plan.positions,
-                executed=execution.executed, alpha=result.alpha, active_via=active_via,
+                executed=execution.executed, alpha=alpha, active_via=active_via,
                 stop_step=execution.stop_step,
                 stop_time=(start_time + execution.stop_offset
                            if execution.stop_offset is not None else None),
                 collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
                 skipped_rows=update.skipped_rows,
-                plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=result.change.nnz,
-                weight_change_sum=float(result.change.delta.sum())))
+                plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=nnz,
+                weight_change_sum=change_sum))
             plan, plan_ms = next_plan, next_plan_ms
             if progress is not None:
                 progress(index + 1, num_segments)
     wall_time = time.perf_counter() - wall_start
-    summary = summarize(records, srnn.via_points, scenario.obstacles, scenario.tool_radius,
+    summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
                         scenario.start(), len(records) * segment_duration, wall_time, step)
-    incoming_change = (weights - initial_weights).mean(axis=0)
-    summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
-        incoming_change, srnn.grid.positions, scenario.obstacles)
     summary["backend"] = "kinematic"
+    summary["method"] = scenario.method
     summary["complete"] = not interruption.interrupted
     summary["random_seed"] = scenario.random_seed
-    return RunResult(scenario, records, initial_weights, weights, incoming_change, srnn,
-                     summary, np.asarray(leads))
+    if isinstance(method, AstarMethod):
+        summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
+        summary["astar"] = astar_summary(method.grid, method.blocked_plans)
+        return RunResult(scenario, records, None, None, None, None, summary,
+                         np.asarray(leads), occupancy=method.grid)
+    incoming_change = (method.weights - method.initial_weights).mean(axis=0)
+    summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
+        incoming_change, method.srnn.grid.positions, scenario.obstacles)
+    return RunResult(scenario, records, method.initial_weights, method.weights,
+                     incoming_change, method.srnn, summary, np.asarray(leads))
+
+
+def astar_summary(grid: OccupancyGrid, blocked_plans: int) -> dict:
+    """The baseline's own numbers for ``summary.json``."""
+    return {"contacts_marked": len(grid.contacts), "blocked_cells": int(grid.blocked.sum()),
+            "cells": int(grid.blocked.size), "blocked_plans": int(blocked_plans)}
