@@ -46,7 +46,9 @@ CONDITIONS: dict[str, str] = {
     "constant_lr": "{learner: {gating: constant, constant_alpha: 0.00043}}",
     # Keep every sample: within 180 degrees of the reference is always true.
     "no_rejection": "{planner: {rejection_angle_deg: 180.0}}",
-    "grid30": "{network: {grid_size: 30}}",
+    # 30 x 30 neurons; the transition kernel keeps its width in the workspace
+    # (2 spacings of 2/14 = 4.14 spacings of 2/29), so a step moves as far.
+    "grid30": "{network: {grid_size: 30, recurrent_width: 4.14}}",
     "astar": "{method: astar}",
 }
 # Collisions must have stopped this long before the end of the run.
