@@ -9,8 +9,10 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from srnn_drake.builder import BuildOnlineLoop
+from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.task import TaskState, update_task
+from srnn_drake.kinematic.loop import astar_summary
 from srnn_drake.network_setup import make_network, seed_sequences
 from srnn_drake.run_result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
@@ -21,10 +23,15 @@ _READ_DELAY = 0.002
 
 def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = None,
               html: bool = False) -> RunResult:
-    """Simulate the closed loop for ``scenario.simulation_duration`` seconds."""
+    """Simulate the closed loop for ``scenario.simulation_duration`` seconds.
+
+    ``scenario.method`` selects the SRNN (planner + learner) or the A*
+    baseline (one AstarPlanner, no weights).
+    """
     scenario.validate()
     seeds = seed_sequences(scenario.random_seed)
-    srnn, weights = make_network(scenario)
+    astar = scenario.method == "astar"
+    srnn, weights = (None, None) if astar else make_network(scenario)
     meshcat = None
     if html:
         from srnn_drake.station_run import StartMeshcat
@@ -42,10 +49,10 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     duration = scenario.planner.steps * step
     num_segments = int(np.floor(scenario.simulation_duration / duration + 1e-9))
     planner_context = systems["planner"].GetMyContextFromRoot(context)
-    learner_context = systems["learner"].GetMyContextFromRoot(context)
+    recorder_context = systems["recorder"].GetMyContextFromRoot(context)
     scheduler_context = systems["scheduler"].GetMyContextFromRoot(context)
     planning = systems["planner"].GetOutputPort("planning_time")
-    experience_port = systems["learner"].GetOutputPort("experience")
+    experience_port = systems["recorder"].GetOutputPort("experience")
     lead_port = systems["scheduler"].GetOutputPort("lead")
 
     wall_start = time.perf_counter()
@@ -58,12 +65,15 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
             simulator.AdvanceTo(max(start + _READ_DELAY, context.get_time()))
             _, plan_seconds, via = planning.Eval(planner_context)
             simulator.AdvanceTo((index + 1) * duration + _READ_DELAY)
-            experience = experience_port.Eval(learner_context)
+            experience = experience_port.Eval(recorder_context)
             assert experience.segment == index, (experience.segment, index)
             leads.append(float(lead_port.Eval(scheduler_context)[1]))
+            # The baseline has no learner: its dissonance only for the logs.
+            alpha = (dissonance(experience.plan, experience.executed, scenario.learner)
+                     if astar else experience.alpha)
             records.append(SegmentRecord(
                 index=index, start_time=start, plan=experience.plan, executed=experience.executed,
-                alpha=experience.alpha, active_via=int(via), stop_step=experience.stop_step,
+                alpha=alpha, active_via=int(via), stop_step=experience.stop_step,
                 stop_time=experience.stop_time,
                 collided_obstacle=None, plan_ms=1e3 * plan_seconds,
                 learn_ms=1e3 * experience.learn_seconds,
@@ -79,9 +89,8 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     series["time"] = logs["tool_position"].sample_times().copy()
     _assign_reached_rows(records, scenario)
     _assign_obstacles(records, scenario)
-    final_weights = systems["learner"].GetOutputPort("weights").Eval(learner_context).copy()
-    incoming_change = (final_weights - weights).mean(axis=0)
-    summary = summarize(records, srnn.via_points, scenario.obstacles, scenario.tool_radius,
+    via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
+    summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
                         scenario.start(), sim_time, wall_time, step)
     task_state = systems["task"].GetOutputPort("task").Eval(
         systems["task"].GetMyContextFromRoot(context))
@@ -95,9 +104,20 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         "min_obstacle_distance_mm": float(distance.min() * 1e3) if distance.size else None,
         "via_points_reached_live": int(task_state[1]),
         "via_points_skipped_live": int(task_state[3]),
-        "weight_change_near_obstacles": weight_change_near_obstacles(
-            incoming_change, srnn.grid.positions, scenario.obstacles),
+        "method": scenario.method,
     })
+    occupancy, final_weights, incoming_change = None, None, None
+    if astar:
+        occupancy = systems["planner"].Grid(planner_context)
+        summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
+        summary["astar"] = astar_summary(
+            occupancy, systems["planner"].BlockedPlans(planner_context))
+    else:
+        final_weights = systems["learner"].GetOutputPort("weights").Eval(
+            recorder_context).copy()
+        incoming_change = (final_weights - weights).mean(axis=0)
+        summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
+            incoming_change, srnn.grid.positions, scenario.obstacles)
     files = {}
     if meshcat is not None:
         systems["visualizer"].StopRecording()
@@ -105,7 +125,8 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         files["replay.html"] = meshcat.StaticHtml()
     files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
     return RunResult(scenario, records, weights, final_weights, incoming_change, srnn,
-                     summary, np.asarray(leads), extra_logs=series, extra_files=files)
+                     summary, np.asarray(leads), extra_logs=series, extra_files=files,
+                     occupancy=occupancy)
 
 
 def _assign_reached_rows(records: list[SegmentRecord], scenario: Scenario) -> None:

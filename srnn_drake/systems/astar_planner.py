@@ -1,0 +1,197 @@
+"""AstarPlanner: the classical baseline in place of SrnnPlanner and SrnnLearner."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
+
+from srnn_drake.core.astar import AstarParams, OccupancyGrid
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.systems.srnn_learner import Experience
+from srnn_drake.systems.srnn_planner import plan_from_vector, plan_to_vector
+
+
+class AstarPlanner(LeafSystem):
+    """Plans segment k by A* on an occupancy grid that learns from safety stops.
+
+    .. pydrake_system::
+
+        name: AstarPlanner
+        input_ports:
+        - plan_request
+        - tool_position
+        - task
+        - stop_time
+        output_ports:
+        - mental_plan
+        - planning_time
+        - occupancy
+        - experience
+
+    ``plan_request``, ``tool_position``, ``task``, ``mental_plan`` and
+    ``planning_time`` are those of :class:`SrnnPlanner`: segment k is planned
+    when the request reaches k, from the actual tool position to the active
+    via point, due from ``k * segment_duration`` (segment 0 in the
+    initialization event). There are no weights: at every scheduler tick, a
+    new safety stop (``stop_time``, the station's latch time, NaN when not
+    stopped) is marked in the occupancy grid at the tool position, moving
+    along the executing plan's step at the stop, before any plan of that
+    tick, so the next plan already avoids it (docs/baseline.md).
+
+    ``occupancy`` is the grid's depth per cell (n * n, 0 = free). With no
+    learner in the Diagram, this system also keeps the segment log the
+    learner would: it samples the tool position at every plan step and, at
+    each segment end, publishes the finished segment on ``experience`` (an
+    :class:`Experience` with zero dissonance and no weight change; the loop
+    computes the dissonance for the logs).
+
+    Everything is discrete state: the plan, the grid, the contacts (at most
+    ``max_contacts`` kept, one per segment is the most a latch allows), the
+    sampled rows and the finished segment.
+    """
+
+    _LATCH_DELAY = 0.001
+
+    def __init__(self, params: AstarParams, via_points: np.ndarray, tool_radius: float,
+                 steps: int, step_duration: float, tick: float, max_contacts: int) -> None:
+        super().__init__()
+        self._params = params
+        self._tool_radius = float(tool_radius)
+        self._via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        self._steps, self._dt = int(steps), float(step_duration)
+        self._duration = self._steps * self._dt
+        self._max_contacts = int(max_contacts)
+        cells = OccupancyGrid(params, tool_radius).depth.size
+        self._request = self.DeclareVectorInputPort("plan_request", 1)
+        self._tool = self.DeclareVectorInputPort("tool_position", 2)
+        self._task = self.DeclareVectorInputPort("task", 4)
+        self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
+        empty = MentalPlan(np.zeros((self._steps + 1, 2)), 0.0, self._dt)
+        self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
+        self._made = self.DeclareDiscreteState(3)
+        self._depth = self.DeclareDiscreteState(cells)
+        # [stop time last marked (NaN: none), contacts marked, plans through
+        # blocked cells (no free route found)]
+        self._marked = self.DeclareDiscreteState([np.nan, 0.0, 0.0])
+        self._contacts = self.DeclareDiscreteState(np.full(2 * self._max_contacts, np.nan))
+        # The executing plan (latched just after its segment starts) and its rows.
+        self._current = self.DeclareDiscreteState(plan_to_vector(empty))
+        self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
+        # The finished segment: [segment, stop step (-1: none), stop time, plan..., rows...]
+        self._finished = self.DeclareDiscreteState(np.concatenate(
+            [[-1.0, -1.0, np.nan], plan_to_vector(empty), np.zeros(2 * (self._steps + 1))]))
+        self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
+        self.DeclarePeriodicDiscreteUpdateEvent(tick, 0.0, self._Update)
+        self.DeclareForcedDiscreteUpdateEvent(self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._Record)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._duration, self._LATCH_DELAY, self._Latch)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._duration, self._duration, self._Finish)
+        self.DeclareAbstractOutputPort(
+            "mental_plan", lambda: AbstractValue.Make(empty), self._CalcPlan,
+            prerequisites_of_calc={self.discrete_state_ticket(self._plan)})
+        self.DeclareStateOutputPort("planning_time", self._made)
+        self.DeclareStateOutputPort("occupancy", self._depth)
+        self.DeclareAbstractOutputPort(
+            "experience", lambda: AbstractValue.Make(Experience()), self._CalcExperience,
+            prerequisites_of_calc={self.discrete_state_ticket(self._finished)})
+
+    def BlockedPlans(self, context: Context) -> int:
+        """Plans so far that found no free route (they cross blocked cells)."""
+        return int(context.get_discrete_state(self._marked).GetAtIndex(2))
+
+    def Grid(self, context: Context) -> OccupancyGrid:
+        """The occupancy grid held in ``context``, with its marked contacts."""
+        grid = OccupancyGrid(self._params, self._tool_radius,
+                             context.get_discrete_state(self._depth).get_value())
+        count = min(int(context.get_discrete_state(self._marked).GetAtIndex(1)),
+                    self._max_contacts)
+        contacts = context.get_discrete_state(self._contacts).get_value()
+        grid.contacts = [contacts[2 * i:2 * i + 2].copy() for i in range(count)]
+        return grid
+
+    def _CalcPlan(self, context: Context, output: AbstractValue) -> None:
+        output.set_value(plan_from_vector(context.get_discrete_state(self._plan).get_value()))
+
+    def _CalcExperience(self, context: Context, output: AbstractValue) -> None:
+        vector = context.get_discrete_state(self._finished).get_value()
+        segment, stop_step, stop_time = int(vector[0]), int(vector[1]), float(vector[2])
+        size = 2 + 2 * (self._steps + 1)
+        plan = plan_from_vector(vector[3:3 + size])
+        output.set_value(Experience(
+            segment=segment, plan=plan.positions,
+            executed=vector[3 + size:].reshape(-1, 2).copy(),
+            alpha=np.zeros(self._steps), stop_step=None if stop_step < 0 else stop_step,
+            stop_time=None if stop_step < 0 else stop_time))
+
+    def _Initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
+        self._Plan(context, discrete_state, OccupancyGrid(self._params, self._tool_radius), 0)
+
+    def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        grid = None
+        stop = float(self._stop_time.Eval(context)[0])
+        last, count, blocked_plans = context.get_discrete_state(self._marked).get_value()
+        if not math.isnan(stop) and (math.isnan(last) or stop != last):
+            grid = self.Grid(context)
+            touched = grid.mark_contact(self._tool.Eval(context),
+                                        self._DirectionAt(context, stop))
+            discrete_state.set_value(self._depth, grid.depth)
+            discrete_state.set_value(self._marked, [stop, count + 1, blocked_plans])
+            if count < self._max_contacts:
+                contacts = context.get_discrete_state(self._contacts).get_value().copy()
+                contacts[2 * int(count):2 * int(count) + 2] = touched
+                discrete_state.set_value(self._contacts, contacts)
+        made = int(context.get_discrete_state(self._made).GetAtIndex(0))
+        if int(self._request.Eval(context)[0]) >= made:
+            if grid is None:
+                grid = OccupancyGrid(self._params, self._tool_radius,
+                                     context.get_discrete_state(self._depth).get_value())
+            self._Plan(context, discrete_state, grid, made)
+
+    def _DirectionAt(self, context: Context, stop: float) -> np.ndarray:
+        """The executing plan's step at time ``stop`` (zero before the plan began)."""
+        plan = plan_from_vector(context.get_discrete_state(self._current).get_value())
+        if stop < plan.start_time:
+            return np.zeros(2)
+        k = min(self._steps, max(1, math.ceil((stop - plan.start_time) / self._dt - 1e-9)))
+        return plan.positions[k] - plan.positions[k - 1]
+
+    def _Plan(self, context: Context, discrete_state: DiscreteValues, grid: OccupancyGrid,
+              segment: int) -> None:
+        via = int(self._task.Eval(context)[0])
+        tic = time.perf_counter()
+        plan, path = grid.plan(self._tool.Eval(context), self._via_points[via], self._steps,
+                               self._dt, start_time=segment * self._duration)
+        seconds = time.perf_counter() - tic
+        if path.blocked:  # after any contact marked in this event
+            marked = discrete_state.get_value(self._marked).copy()
+            marked[2] += 1.0
+            discrete_state.set_value(self._marked, marked)
+        discrete_state.set_value(self._plan, plan_to_vector(plan))
+        discrete_state.set_value(self._made, [float(segment + 1), seconds, float(via)])
+
+    def _Record(self, context: Context, discrete_state: DiscreteValues) -> None:
+        row = round((context.get_time() % self._duration) / self._dt) % self._steps
+        rows = context.get_discrete_state(self._rows).get_value().copy()
+        rows[2 * row:2 * row + 2] = self._tool.Eval(context)
+        discrete_state.set_value(self._rows, rows)
+
+    def _Latch(self, context: Context, discrete_state: DiscreteValues) -> None:
+        discrete_state.set_value(self._current, context.get_discrete_state(self._plan).get_value())
+
+    def _Finish(self, context: Context, discrete_state: DiscreteValues) -> None:
+        t = context.get_time()
+        rows = context.get_discrete_state(self._rows).get_value().copy()
+        rows[-2:] = self._tool.Eval(context)  # row T is now; the record event runs later
+        stop = float(self._stop_time.Eval(context)[0])
+        start = t - self._duration
+        stop_step = -1
+        if not math.isnan(stop) and start - 1e-9 <= stop <= t + 1e-9:
+            stop_step = min(self._steps, max(1, math.ceil((stop - start) / self._dt - 1e-9)))
+        discrete_state.set_value(self._finished, np.concatenate(
+            [[float(round(start / self._duration)), float(stop_step),
+              stop if stop_step >= 0 else np.nan],
+             context.get_discrete_state(self._current).get_value(), rows]))

@@ -1,0 +1,96 @@
+"""AstarPlanner on a bare context, and the baseline's Diagram and a short closed-loop run."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from srnn_drake.builder import BuildOnlineLoop
+from srnn_drake.core.astar import AstarParams
+from srnn_drake.drake_loop import run_drake
+from srnn_drake.scenario import load_scenario
+from srnn_drake.systems.astar_planner import AstarPlanner
+
+VIA = np.array([[-0.6, -0.6], [0.6, -0.6]])
+STEP, STEPS, TICK = 0.05, 16, 0.01
+
+
+def make_context(tool=(-0.6, -0.6), via=1):
+    planner = AstarPlanner(AstarParams(), VIA, tool_radius=0.03, steps=STEPS,
+                           step_duration=STEP, tick=TICK, max_contacts=4)
+    context = planner.CreateDefaultContext()
+    planner.GetInputPort("tool_position").FixValue(context, list(tool))
+    planner.GetInputPort("task").FixValue(context, [float(via), 0.0, 0.0, 0.0])
+    planner.GetInputPort("plan_request").FixValue(context, [0.0])
+    planner.GetInputPort("stop_time").FixValue(context, [np.nan])
+    planner.ExecuteInitializationEvents(context)
+    return planner, context
+
+
+def test_plans_from_the_tool_position_on_request():
+    planner, context = make_context()
+    first = planner.GetOutputPort("mental_plan").Eval(context)
+    np.testing.assert_allclose(first.positions[0], [-0.6, -0.6])
+    assert first.start_time == 0.0 and first.steps == STEPS
+    # Straight at via point 1, at the configured speed.
+    np.testing.assert_allclose(first.positions[:, 1], -0.6)
+    np.testing.assert_allclose(np.diff(first.positions[:, 0]), AstarParams().speed)
+    made = planner.GetOutputPort("planning_time").Eval(context)
+    assert made[0] == 1 and made[1] > 0 and made[2] == 1
+    planner.ExecuteForcedEvents(context)  # no new request: nothing changes
+    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == 0.0
+    planner.GetInputPort("plan_request").FixValue(context, [1.0])
+    planner.GetInputPort("tool_position").FixValue(context, [0.0, -0.6])
+    planner.ExecuteForcedEvents(context)
+    second = planner.GetOutputPort("mental_plan").Eval(context)
+    assert second.start_time == pytest.approx(0.8)
+    np.testing.assert_allclose(second.positions[0], [0.0, -0.6])
+
+
+def test_a_safety_stop_is_marked_once_and_the_next_plan_goes_around():
+    planner, context = make_context()
+    assert not planner.GetOutputPort("occupancy").Eval(context).any()
+    simulator = Simulator(planner, context)
+    simulator.AdvanceTo(0.4)  # segment 0 (heading +x) is executing
+    assert not planner.GetOutputPort("occupancy").Eval(context).any()
+    # Stopped at (0.0, -0.6) at t = 0.4: marked by the tick at 0.4, once.
+    planner.GetInputPort("tool_position").FixValue(context, [0.0, -0.6])
+    planner.GetInputPort("stop_time").FixValue(context, [0.4])
+    simulator.AdvanceTo(0.405)
+    depth = planner.GetOutputPort("occupancy").Eval(context)
+    grid = planner.Grid(context)
+    assert grid.contacts and len(grid.contacts) == 1
+    np.testing.assert_allclose(grid.contacts[0], [0.03, -0.6], atol=1e-9)  # touched ahead
+    blocked_centres = grid.centers[depth > 0]
+    assert blocked_centres[:, 0].mean() > 0.05  # the disc lies beyond the contact (+x)
+    planner.ExecuteForcedEvents(context)  # the same stop again: not marked twice
+    assert len(planner.Grid(context).contacts) == 1
+    np.testing.assert_array_equal(planner.GetOutputPort("occupancy").Eval(context), depth)
+    # The next plan backs off, then detours instead of heading straight on.
+    planner.GetInputPort("plan_request").FixValue(context, [1.0])
+    planner.ExecuteForcedEvents(context)
+    plan = planner.GetOutputPort("mental_plan").Eval(context)
+    assert plan.positions[1, 0] < 0.0
+    assert np.abs(plan.positions[:, 1] + 0.6).max() > 0.1
+    assert planner.BlockedPlans(context) == 0
+
+
+def test_astar_diagram_has_no_learner_and_runs_the_closed_loop():
+    scenario = load_scenario(scenario_name="smoke", scenario_text="{method: astar}")
+    loop = BuildOnlineLoop(scenario, None, None, {})
+    assert loop.diagram.HasSubsystemNamed("astar_planner")
+    assert not loop.diagram.HasSubsystemNamed("srnn_learner")
+    connections = {(out_sys.get_name(), out_sys.get_output_port(out_index).get_name(),
+                    in_sys.get_name(), in_sys.get_input_port(in_index).get_name())
+                   for (in_sys, in_index), (out_sys, out_index)
+                   in loop.diagram.connection_map().items()}
+    assert ("astar_planner", "mental_plan", "station", "mental_plan") in connections
+    assert ("station", "stop_time", "astar_planner", "stop_time") in connections
+    # 4 s on the arm: from the last via point along the left edge, no obstacle there.
+    scenario.simulation_duration = 4.0
+    result = run_drake(scenario)
+    s = result.summary
+    assert s["method"] == "astar" and s["segments"] == 5 and s["collisions"] == 0
+    assert s["via_points_reached"] >= 1
+    assert result.weights is None and result.occupancy is not None
+    for record in result.records:  # the tool tracked the A* plan within a few mm
+        assert np.abs(record.plan[1:] - record.executed[1:]).max() < 0.03
