@@ -13,8 +13,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from srnn_drake.core.learning import _expected_change, data_step_mask, dissonance
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.weights import BandedWeights, memory_bytes, storage_of
 
 GRID_SIZES = (15, 30, 60)
 
@@ -37,11 +39,55 @@ def collision_experience(steps: int) -> tuple[np.ndarray, np.ndarray, int]:
     return plan, executed, stop
 
 
-def bench_grid(n: int, repetitions: int, seed: int = 0) -> dict:
+def _network_bytes(srnn: Srnn, weights) -> dict:
+    """Bytes the network holds: one copy of the weights, shared tables, context."""
+    weights_bytes = memory_bytes(weights)
+    shared = weights.stencil.nbytes if isinstance(weights, BandedWeights) else 0
+    tables = sum(t.nbytes for _, _, t in srnn.context_tables(0).groups) \
+        if isinstance(weights, BandedWeights) else 0
+    context = sum(theta.nbytes for theta in srnn.context_weights)
+    return {"weights_mb": weights_bytes / 2 ** 20, "stencil_mb": shared / 2 ** 20,
+            "context_mb": (tables * len(srnn.context_weights) + context) / 2 ** 20,
+            "network_mb": (2 * weights_bytes + shared + tables * len(srnn.context_weights)
+                           + context) / 2 ** 20}
+
+
+def learn_split(srnn: Srnn, plan: np.ndarray, executed: np.ndarray, stop: int,
+                weights, rng: np.random.Generator, repetitions: int) -> dict:
+    """Median ms of each part of one expected-update experience (the default learner).
+
+    ``dissonance``: alpha_t; ``encoding``: the truncated responsibilities of
+    both trajectories; ``update``: the block product on their support and
+    its sparse pairs; ``apply``: adding them to the weights.
+    """
+    params, grid, network = srnn.learner, srnn.grid, srnn.network
+    width = (params.responsibility_width or network.recurrent_width) * grid.spacing
+    alpha = dissonance(plan, executed, params)
+    rate = params.eta * alpha
+    data_rate = rate * data_step_mask(alpha.size, stop, params.data_after_stop)
+    change = _expected_change(plan, executed, data_rate, rate, grid, width, params)
+    target = weights.copy()
+    return {
+        "dissonance": _median_ms(lambda: dissonance(plan, executed, params), repetitions),
+        "encoding": _median_ms(lambda: (grid.responsibilities(plan, width, params.truncation),
+                                        grid.responsibilities(executed, width,
+                                                              params.truncation)),
+                               repetitions),
+        "update": _median_ms(lambda: _expected_change(plan, executed, data_rate, rate, grid,
+                                                      width, params), repetitions),
+        "apply": _median_ms(lambda: change.apply(target), repetitions),
+    }
+
+
+def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) -> dict:
     """Plan and learn timings and memory for one grid size.
 
     ``learn_ms`` is the paper's learner (R = 20 sampled replays);
-    ``learn_default_ms`` the default preset (expected update).
+    ``learn_default_ms`` the default preset (expected update), split into
+    ``learn_split_ms``. Weights use the default (automatic) storage; with
+    ``reference``, ``*_dense_ms`` time the dense reference representation in
+    the same run (fewer repetitions on large grids), and ``plan_speedup`` is
+    their ratio.
     """
     rng = np.random.default_rng(seed)
     planner = PlannerParams()
@@ -51,33 +97,63 @@ def bench_grid(n: int, repetitions: int, seed: int = 0) -> dict:
     weights = srnn.initial_weights()
     start = np.array([-0.6, -0.6])
     plan, executed, stop = collision_experience(planner.steps)
+    srnn.plan(weights, start, 0, rng)  # builds the cached context tables
 
     plan_ms = _median_ms(lambda: srnn.plan(weights, start, 0, rng), repetitions)
     learn_ms = _median_ms(lambda: srnn.learn(plan, executed, rng, stop), repetitions)
     learn_default_ms = _median_ms(lambda: default.learn(plan, executed, rng, stop), repetitions)
     result = srnn.learn(plan, executed, rng, stop)
+    default_change = default.learn(plan, executed, rng, stop).change
+    row = {
+        "grid_size": n,
+        "neurons": n * n,
+        "storage": storage_of(network),
+        "band_radius": weights.radius if isinstance(weights, BandedWeights) else None,
+        "plan_ms": plan_ms,
+        "learn_ms": learn_ms,
+        "learn_default_ms": learn_default_ms,
+        "plan_learn_default_ms": plan_ms + learn_default_ms,
+        "learn_split_ms": learn_split(default, plan, executed, stop, weights, rng,
+                                      repetitions),
+        "learn_active_steps": int(np.count_nonzero(result.alpha)),
+        "weight_change_nnz": result.change.nnz,
+        "weight_change_nnz_default": default_change.nnz,
+        **_network_bytes(srnn, weights),
+    }
+    if isinstance(weights, BandedWeights):
+        row["band_dropped_paper"] = _outside_share(weights, result.change)
+        row["band_dropped_default"] = _outside_share(weights, default_change)
+    if reference:
+        dense = NetworkParams(grid_size=n, weight_storage="dense")
+        reference_net = Srnn(dense, planner, LearnerParams(preset="paper"), [[0.6, 0.6]], rng)
+        dense_weights = reference_net.initial_weights()
+        reps = max(2, repetitions // max(1, (n * n) // 225))
+        row["plan_dense_ms"] = _median_ms(
+            lambda: reference_net.plan(dense_weights, start, 0, rng), reps)
+        row["dense_weights_mb"] = dense_weights.nbytes / 2 ** 20
+        row["plan_speedup"] = row["plan_dense_ms"] / plan_ms
     tracemalloc.start()
     srnn.plan(weights, start, 0, rng)
     srnn.learn(plan, executed, rng, stop)
     default.learn(plan, executed, rng, stop)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return {
-        "grid_size": n,
-        "neurons": n * n,
-        "plan_ms": plan_ms,
-        "learn_ms": learn_ms,
-        "learn_default_ms": learn_default_ms,
-        "learn_active_steps": int(np.count_nonzero(result.alpha)),
-        "weight_change_nnz": result.change.nnz,
-        "weight_change_nnz_default": default.learn(plan, executed, rng, stop).change.nnz,
-        "weights_mb": weights.nbytes / 2 ** 20,
-        "plan_learn_peak_mb": peak / 2 ** 20,
-    }
+    row["plan_learn_peak_mb"] = peak / 2 ** 20
+    return row
 
 
-def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES) -> dict:
-    """Benchmark every grid size."""
+def _outside_share(weights: BandedWeights, change) -> float:
+    """Share of a change's summed |delta| that falls outside the band."""
+    total = float(np.abs(change.delta).sum())
+    if total == 0.0:
+        return 0.0
+    outside = weights.slots(change.pre, change.post) < 0
+    return float(np.abs(change.delta[outside]).sum() / total)
+
+
+def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
+               reference: bool = True) -> dict:
+    """Benchmark every grid size (and the dense reference, with ``reference``)."""
     planner = PlannerParams()
     return {
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
@@ -85,7 +161,7 @@ def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES)
         "samples": planner.samples,
         "steps": planner.steps,
         "replays": LearnerParams().replays,
-        "grids": [bench_grid(n, repetitions) for n in grid_sizes],
+        "grids": [bench_grid(n, repetitions, reference=reference) for n in grid_sizes],
     }
 
 
@@ -103,14 +179,27 @@ def format_columns(columns: list[tuple[str, str, int, str]], rows: list[dict]) -
 
 def format_core_table(result: dict) -> str:
     """A plain-text table of :func:`bench_core`'s result."""
-    head = ("learn_ms: paper learner (sampled replays); learn_default_ms: default preset "
-            "(expected update)\n"
+    head = ("learn_ms: paper learner (sampled replays); learn_def: default preset "
+            "(expected update), split into dissonance/encoding/update/apply; "
+            "network_MB: two weight copies + shared stencil + context tables\n"
             f"core benchmark: S={result['samples']} samples, T={result['steps']} steps, "
             f"R={result['replays']} replays, "
             f"median of {result['repetitions']}")
+    rows = []
+    for grid in result["grids"]:
+        row = dict(grid)
+        split = grid["learn_split_ms"]
+        row["split"] = "/".join(f"{split[k]:.2f}" for k in
+                                ("dissonance", "encoding", "update", "apply"))
+        row.setdefault("plan_dense_ms", float("nan"))
+        row.setdefault("plan_speedup", float("nan"))
+        rows.append(row)
     columns = [("n", "grid_size", 4, ""), ("K", "neurons", 6, ""),
-               ("plan_ms", "plan_ms", 9, ".3f"), ("learn_ms", "learn_ms", 9, ".3f"),
-               ("learn_default_ms", "learn_default_ms", 17, ".3f"),
-               ("weights_MB", "weights_mb", 11, ".2f"),
+               ("storage", "storage", 7, ""),
+               ("plan_ms", "plan_ms", 8, ".3f"), ("dense_ms", "plan_dense_ms", 9, ".3f"),
+               ("speedup", "plan_speedup", 8, ".1f"),
+               ("learn_ms", "learn_ms", 9, ".3f"), ("learn_def", "learn_default_ms", 10, ".3f"),
+               ("split_def", "split", 24, ""),
+               ("weights_MB", "weights_mb", 11, ".2f"), ("network_MB", "network_mb", 11, ".2f"),
                ("peak_MB", "plan_learn_peak_mb", 8, ".2f")]
-    return "\n".join([head, *format_columns(columns, result["grids"])])
+    return "\n".join([head, *format_columns(columns, rows)])

@@ -12,6 +12,7 @@ from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.task import TaskState, update_task
+from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.kinematic.loop import astar_summary
 from srnn_drake.network_setup import make_network, seed_sequences
 from srnn_drake.run_result import Interruption, RunResult
@@ -115,7 +116,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     else:
         final_weights = systems["learner"].GetOutputPort("weights").Eval(
             recorder_context).copy()
-        incoming_change = (final_weights - weights).mean(axis=0)
+        incoming_change = incoming_mean_change(final_weights, weights)
         summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
             incoming_change, srnn.grid.positions, scenario.obstacles)
     files = {}

@@ -6,6 +6,7 @@ import numpy as np
 
 from srnn_drake.core.model_io import load_model
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.weights import BandedWeights, as_storage
 from srnn_drake.scenario import Scenario
 
 # One independent stream per purpose, so e.g. disabling learning leaves the
@@ -23,12 +24,13 @@ def make_rngs(seed: int) -> dict[str, np.random.Generator]:
     return {name: np.random.default_rng(child) for name, child in seed_sequences(seed).items()}
 
 
-def make_network(scenario: Scenario) -> tuple[Srnn, np.ndarray]:
+def make_network(scenario: Scenario) -> tuple[Srnn, np.ndarray | BandedWeights]:
     """The scenario's network and the weights it starts from (its model file, if any)."""
     srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
                 make_rngs(scenario.random_seed)["context"])
     if scenario.initial_model:
-        weights = load_model(scenario.initial_model, scenario.network.grid_size).weights.copy()
+        saved = load_model(scenario.initial_model, scenario.network.grid_size).weights
+        weights = as_storage(saved, scenario.network).copy()
     else:
         weights = srnn.initial_weights()
     return srnn, weights

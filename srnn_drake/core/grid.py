@@ -8,6 +8,7 @@ import numpy as np
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.params import NetworkParams
+from srnn_drake.core.weights import BandedWeights, band_radius, stencil, storage_of
 
 
 @dataclass
@@ -70,6 +71,41 @@ class StateGrid:
             r[far] = 0.0
         return r / r.sum(axis=1, keepdims=True)
 
+    def near(self, points: np.ndarray, radius: float) -> np.ndarray:
+        """Sorted indices of the neurons in the bounding box of ``points`` grown by ``radius``.
+
+        Holds every neuron within ``radius`` of any point and each point's
+        nearest neuron.
+        """
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        lo = np.floor((points.min(axis=0) - radius + 1.0) / self.spacing)
+        hi = np.ceil((points.max(axis=0) + radius + 1.0) / self.spacing)
+        lo = np.clip(lo, 0, self.n - 1).astype(int)
+        hi = np.clip(hi, 0, self.n - 1).astype(int)
+        cols = np.arange(lo[0], hi[0] + 1)
+        rows = np.arange(lo[1], hi[1] + 1)
+        return (rows[:, None] * self.n + cols[None, :]).ravel()
+
+    def local_responsibilities(self, points: np.ndarray, width: float, truncation: float,
+                               neurons: np.ndarray) -> np.ndarray:
+        """``responsibilities(points, width, truncation)[:, neurons]``, computed on ``neurons`` only.
+
+        ``neurons`` must hold every neuron within ``truncation * width`` of
+        the points and their nearest neurons (see :meth:`near`); the result
+        then equals the full computation up to the rounding of the row sums.
+        """
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        positions = self.positions[neurons]
+        d2 = ((points[:, None, :] - positions[None, :, :]) ** 2).sum(-1)
+        logits = -d2 / (2.0 * width * width)
+        logits -= logits.max(axis=1, keepdims=True)
+        r = np.exp(logits)
+        far = d2 > (truncation * width) ** 2
+        nearest = np.searchsorted(neurons, self.nearest(points))
+        far[np.arange(len(points)), nearest] = False
+        r[far] = 0.0
+        return r / r.sum(axis=1, keepdims=True)
+
 
 def recurrent_weights(grid: StateGrid, params: NetworkParams) -> np.ndarray:
     """Initial recurrent weights w[pre, post]: local excitation, far inhibition.
@@ -80,6 +116,28 @@ def recurrent_weights(grid: StateGrid, params: NetworkParams) -> np.ndarray:
     sigma = params.recurrent_width * grid.spacing
     d2 = ((grid.positions[:, None, :] - grid.positions[None, :, :]) ** 2).sum(-1)
     return params.recurrent_gain * np.exp(-d2 / (2.0 * sigma * sigma)) + params.recurrent_offset
+
+
+def banded_recurrent_weights(grid: StateGrid, params: NetworkParams) -> BandedWeights:
+    """The same initial weights stored banded: the Gaussian on the stencil, c beyond.
+
+    The Gaussian's tail beyond the stencil (below 1e-3 nats with the
+    automatic radius, see ``weights.initial_tail``) is dropped.
+    """
+    radius = band_radius(params)
+    offsets = stencil(grid.n, radius).offsets
+    d2 = (offsets.astype(float) ** 2).sum(axis=1) * grid.spacing ** 2
+    sigma = params.recurrent_width * grid.spacing
+    row = params.recurrent_gain * np.exp(-d2 / (2.0 * sigma * sigma)) + params.recurrent_offset
+    values = np.where(stencil(grid.n, radius).valid, row[None, :], -np.inf)
+    return BandedWeights(grid.n, radius, float(params.recurrent_offset), values)
+
+
+def initial_weights(grid: StateGrid, params: NetworkParams) -> np.ndarray | BandedWeights:
+    """The initial recurrent weights in the representation ``params`` selects."""
+    if storage_of(params) == "dense":
+        return recurrent_weights(grid, params)
+    return banded_recurrent_weights(grid, params)
 
 
 def context_positions(via_point: np.ndarray, params: NetworkParams,

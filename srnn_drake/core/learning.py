@@ -20,6 +20,7 @@ import numpy as np
 from srnn_drake.core.encoding import encode, transition_pairs
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import LearnerParams, NetworkParams
+from srnn_drake.core.weights import BandedWeights, storage_of
 
 
 @dataclass
@@ -53,9 +54,18 @@ class WeightChange:
         return cls((keys // size).astype(np.intp), (keys % size).astype(np.intp),
                    sums[nonzero], size)
 
-    def apply(self, weights: np.ndarray) -> None:
-        """Add the change to ``weights`` in place (the pairs are unique)."""
+    def apply(self, weights: np.ndarray | BandedWeights) -> float:
+        """Add the change to ``weights`` in place (the pairs are unique).
+
+        Returns:
+            The summed |delta| that banded weights could not hold (pairs
+            outside their stencil, also added to ``weights.dropped``); 0 for
+            dense weights.
+        """
+        if isinstance(weights, BandedWeights):
+            return weights.add(self.pre, self.post, self.delta)
         weights[self.pre, self.post] += self.delta
+        return 0.0
 
     def dense(self) -> np.ndarray:
         """The change as a dense (K, K) array (for tests and small grids)."""
@@ -151,7 +161,8 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
     rate = params.eta * alpha
     data_rate = rate * data_step_mask(steps, stop_step, params.data_after_stop)
     if params.replay_mode == "expected":
-        change = _expected_change(mental, executed, data_rate, rate, grid, width, params)
+        change = _expected_change(mental, executed, data_rate, rate, grid, width, params,
+                                  local=storage_of(network) == "banded")
     else:
         pre, post, values = _sampled_pairs(mental, executed, data_rate, rate, grid,
                                            width, params, rng)
@@ -171,23 +182,34 @@ def _sampled_pairs(mental, executed, data_rate, model_rate, grid, width, params,
     return tuple(np.concatenate(arrays) for arrays in zip(*parts))
 
 
-def _expected_change(mental, executed, data_rate, model_rate, grid, width, params):
+def _expected_change(mental, executed, data_rate, model_rate, grid, width, params,
+                     local: bool = False):
     """R * sum_t rate_t (r_{t-1} r_t^T) for data minus model, on the support only.
 
     The responsibilities are truncated, so the product only involves the
     neurons near either trajectory; it is formed there as a small dense
-    matrix product and returned sparse.
+    matrix product and returned sparse. With ``local`` the responsibilities
+    are computed on the neurons near the trajectories only (the same values
+    up to the rounding of their normalization; for large grids).
     """
+    if local:
+        neurons = grid.near(np.concatenate([mental, executed]), params.truncation * width)
+    else:
+        neurons = np.arange(grid.size)
     terms = []
     for trajectory, rate, sign in ((executed, data_rate, 1.0), (mental, model_rate, -1.0)):
-        r = grid.responsibilities(trajectory, width, params.truncation)
         active = np.nonzero(rate)[0]
-        if active.size:
-            terms.append((sign * params.replays * rate[active, None] * r[active], r[active + 1]))
+        if not active.size:
+            continue
+        if local:
+            r = grid.local_responsibilities(trajectory, width, params.truncation, neurons)
+        else:
+            r = grid.responsibilities(trajectory, width, params.truncation)
+        terms.append((sign * params.replays * rate[active, None] * r[active], r[active + 1]))
     if not terms:
         return WeightChange.empty(grid.size)
     pre = np.unique(np.concatenate([np.nonzero(a.any(axis=0))[0] for a, _ in terms]))
     post = np.unique(np.concatenate([np.nonzero(b.any(axis=0))[0] for _, b in terms]))
     block = sum(a[:, pre].T @ b[:, post] for a, b in terms)
     rows, cols = np.nonzero(block)
-    return WeightChange(pre[rows], post[cols], block[rows, cols], grid.size)
+    return WeightChange(neurons[pre[rows]], neurons[post[cols]], block[rows, cols], grid.size)

@@ -3,6 +3,11 @@
 The file holds the recurrent weights, the grid size, the network parameters
 (as JSON) and a format version. Loading checks all of them and says what is
 wrong and what was expected.
+
+Format 2 adds ``storage``: "dense" files hold the (K, K) matrix in
+``weights``; "banded" files hold the (K, M) stencil values in ``weights``
+plus ``band_radius``, ``band_far`` and ``band_dropped`` (see
+``core/weights.py``). Format 1 files (always dense) still load.
 """
 
 from __future__ import annotations
@@ -19,37 +24,71 @@ import numpy as np
 from srnn_drake.core.errors import ModelFileError
 from srnn_drake.core.files import atomic_write
 from srnn_drake.core.params import NetworkParams
+from srnn_drake.core.weights import BandedWeights, stencil
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 _MAGIC = "srnn_drake.model"
 
 
 @dataclass
 class SavedModel:
-    """A model read back from disk."""
+    """A model read back from disk (weights in the file's representation)."""
 
-    weights: np.ndarray
+    weights: np.ndarray | BandedWeights
     network: NetworkParams
     format_version: int
 
 
-def save_model(path: str | os.PathLike, weights: np.ndarray, network: NetworkParams) -> Path:
+def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
+               network: NetworkParams) -> Path:
     """Write the model atomically (temporary file, then rename); returns the path."""
     k = network.grid_size ** 2
     if weights.shape != (k, k):
         raise ValueError(f"weights shape {weights.shape} does not match grid_size "
                          f"{network.grid_size} (expected {(k, k)})")
+    if isinstance(weights, BandedWeights):
+        fields = dict(storage=np.array("banded"), weights=weights.values,
+                      band_radius=np.array(weights.radius), band_far=np.array(weights.far),
+                      band_dropped=np.array(weights.dropped))
+    else:
+        fields = dict(storage=np.array("dense"), weights=np.asarray(weights))
 
     def write(f) -> None:
         np.savez(f, magic=np.array(_MAGIC), format_version=np.array(FORMAT_VERSION),
-                 grid_size=np.array(network.grid_size), weights=weights,
-                 network=np.array(json.dumps(dataclasses.asdict(network))))
+                 grid_size=np.array(network.grid_size),
+                 network=np.array(json.dumps(dataclasses.asdict(network))), **fields)
 
     return atomic_write(path, write)
 
 
+def _read_weights(path: Path, fields: dict, version: int,
+                  grid_size: int) -> np.ndarray | BandedWeights:
+    storage = "dense" if version == 1 else str(fields.get("storage", ""))
+    weights = fields["weights"]
+    k = grid_size ** 2
+    if storage == "dense":
+        if weights.shape != (k, k) or not np.all(np.isfinite(weights)):
+            raise ModelFileError(f"model file {path} has weights of shape {weights.shape} "
+                                 f"(expected {(k, k)}, all finite)")
+        return weights
+    if storage != "banded" or not {"band_radius", "band_far", "band_dropped"} <= fields.keys():
+        raise ModelFileError(f"model file {path} has unknown weight storage {storage!r} "
+                             "(expected 'dense' or 'banded' with band_radius/band_far)")
+    radius = int(fields["band_radius"])
+    expected = stencil(grid_size, radius).post.shape if radius >= 1 else None
+    valid = stencil(grid_size, radius).valid if radius >= 1 else None
+    if (expected is None or weights.shape != expected
+            or not np.all(np.isfinite(weights[valid]))
+            or not np.isfinite(float(fields["band_far"]))):
+        raise ModelFileError(f"model file {path} has banded weights of shape {weights.shape} "
+                             f"(expected {expected}, finite on the grid)")
+    return BandedWeights(grid_size, radius, float(fields["band_far"]), weights.copy(),
+                         float(fields["band_dropped"]))
+
+
 def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -> SavedModel:
-    """Read a model written by :func:`save_model`.
+    """Read a model written by :func:`save_model` (format 1 or 2).
 
     Raises:
         ModelFileError: missing or damaged file, wrong format version, or a
@@ -68,17 +107,14 @@ def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -
         raise ModelFileError(f"{path} is not an srnn_drake model file "
                              f"(missing fields: {sorted(missing) or 'magic'})")
     version = int(fields["format_version"])
-    if version != FORMAT_VERSION:
+    if version not in READABLE_VERSIONS:
         raise ModelFileError(f"model file {path} has format version {version}; "
-                             f"this srnn_drake reads version {FORMAT_VERSION}")
+                             f"this srnn_drake reads versions {list(READABLE_VERSIONS)}")
     grid_size = int(fields["grid_size"])
     if expected_grid_size is not None and grid_size != expected_grid_size:
         raise ModelFileError(f"model file {path} has grid size {grid_size}; "
                              f"the scenario expects network.grid_size = {expected_grid_size}")
-    weights = fields["weights"]
-    if weights.shape != (grid_size ** 2, grid_size ** 2) or not np.all(np.isfinite(weights)):
-        raise ModelFileError(f"model file {path} has weights of shape {weights.shape} "
-                             f"(expected {(grid_size ** 2,) * 2}, all finite)")
+    weights = _read_weights(path, fields, version, grid_size)
     try:
         network = NetworkParams(**json.loads(str(fields["network"])))
     except (TypeError, ValueError) as exc:

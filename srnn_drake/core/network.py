@@ -17,6 +17,11 @@ from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.rejection import average_plan, select_samples
+from srnn_drake.core.weights import BandedWeights
+
+# Context clouds up to this size get a table of the partition function of
+# every spike pattern (2^N values); larger ones compute it per draw.
+MAX_PATTERN_BITS = 12
 
 
 @dataclass
@@ -34,8 +39,17 @@ class SegmentSamples:
 
 
 def _gumbel_argmax(u: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """One categorical draw per row from softmax(u) (Gumbel-max trick)."""
-    return np.argmax(u - np.log(-np.log(rng.random(u.shape))), axis=1)
+    """One categorical draw per row from softmax(u) (Gumbel-max trick).
+
+    Computes argmax(u - log(-log(U))) in place (``u`` is overwritten);
+    bit-identical to the expression.
+    """
+    g = rng.random(u.shape)
+    np.log(g, out=g)
+    np.negative(g, out=g)
+    np.log(g, out=g)
+    np.subtract(u, g, out=u)
+    return np.argmax(u, axis=1)
 
 
 def _context_drive(theta: np.ndarray, rate: float, samples: int,
@@ -45,17 +59,159 @@ def _context_drive(theta: np.ndarray, rate: float, samples: int,
     return y.astype(float) @ theta
 
 
-def sample_segment(weights: np.ndarray, grid: StateGrid, theta: np.ndarray,
+# Context tables hold exp(drive) of every spike pattern of a group of
+# context neurons: all of them at once when that table stays this small.
+FULL_TABLE_BYTES = 2 ** 21
+CHUNK_BITS = 4
+
+
+@dataclass
+class ContextTables:
+    """exp(theta^T y) for every context spike pattern y, factored by groups of neurons.
+
+    The N context neurons are split into groups (all N at once when the
+    table stays below ``FULL_TABLE_BYTES``, else ``CHUNK_BITS`` each); a
+    group's table holds exp of the drive of each of its 2^b spike patterns
+    on every state neuron (plus a column K of zeros, for off-grid stencil
+    slots), so exp(ctx) of any pattern is the product of one row per group,
+    gathered only where needed. ``partition[p]`` = sum_k exp(ctx_k) for the
+    pattern index p = sum_j y_j 2^j (None for N > ``MAX_PATTERN_BITS``).
+    """
+
+    theta: np.ndarray
+    groups: list[tuple[int, int, np.ndarray]]  # (first neuron, bits, flat table)
+    partition: np.ndarray | None
+
+    @classmethod
+    def build(cls, theta: np.ndarray) -> ContextTables:
+        neurons, size = theta.shape
+        full = neurons <= MAX_PATTERN_BITS and 2 ** neurons * (size + 1) * 8 <= FULL_TABLE_BYTES
+        group_bits = neurons if full else CHUNK_BITS
+        groups = []
+        for lo in range(0, neurons, group_bits):
+            bits = min(group_bits, neurons - lo)
+            patterns = (np.arange(2 ** bits)[:, None] >> np.arange(bits)) & 1
+            table = np.zeros((2 ** bits, size + 1))
+            for a in range(0, 2 ** bits, 64):  # (64, K) temporaries
+                table[a:a + 64, :size] = np.exp(patterns[a:a + 64].astype(float)
+                                                @ theta[lo:lo + bits])
+            groups.append((lo, bits, table.ravel()))
+        tables = cls(theta, groups, None)
+        if neurons <= MAX_PATTERN_BITS:
+            every = np.arange(size)[None, :]
+            indices = np.arange(2 ** neurons)
+            tables.partition = np.concatenate([
+                tables.exp_drive(indices[a:a + 64], every).sum(axis=1)
+                for a in range(0, len(indices), 64)])
+        return tables
+
+    def exp_drive(self, pattern: np.ndarray, posts: np.ndarray) -> np.ndarray:
+        """exp(ctx) of pattern[s] at neurons posts[s, ...] (0 at post = K)."""
+        width = self.theta.shape[1] + 1
+        if len(self.groups) == 1:
+            shape = pattern.shape + (1,) * (posts.ndim - 1)
+            return self.groups[0][2].take(posts + (pattern * width).reshape(shape))
+        out = None
+        for lo, bits, table in self.groups:
+            key = (pattern >> lo) & ((1 << bits) - 1)
+            part = table.take(posts + (key * width).reshape(key.shape + (1,) * (posts.ndim - 1)))
+            out = part if out is None else out * part
+        return out
+
+    def total(self, pattern: np.ndarray) -> np.ndarray:
+        """sum_k exp(ctx_k) of each pattern."""
+        if self.partition is not None:
+            return self.partition[pattern]
+        every = np.arange(self.theta.shape[1])[None, :]
+        return np.array([self.exp_drive(p[None], every)[0].sum() for p in pattern])
+
+
+def _banded_wta(weights: BandedWeights, tables: ContextTables, first: np.ndarray,
+                steps: int, rate: float, rng: np.random.Generator) -> np.ndarray:
+    """WTA chains on banded weights, exactly: the stencil plus one "far" bucket.
+
+    Per draw, P(post = k) is proportional to exp(w[z, k] + ctx_k). On the
+    stencil both factors are gathered from tables (no exp per draw); every
+    other neuron has w = ``far``, so their total is
+    exp(far) * (Z(y) - sum over the stencil of exp(ctx)), with Z(y) =
+    sum_k exp(ctx_k) from the pattern table. One uniform per draw picks by
+    the inverse CDF, first the stencil row, then the column within it; a
+    draw that lands in the far bucket picks its neuron from exp(ctx) off the
+    stencil (one more uniform). The context spikes and uniforms of all
+    steps are drawn up front.
+    """
+    st = weights.stencil
+    samples, neurons = first.size, tables.theta.shape[0]
+    side = 2 * weights.radius + 1
+    size = weights.size
+    pattern = (rng.random((steps, samples, neurons)) < rate).astype(np.intp) @ (
+        1 << np.arange(neurons))
+    uniform = rng.random((steps, samples))
+    totals = tables.total(pattern.ravel()).reshape(steps, samples)
+    every = np.arange(size)[None]
+    spikes = np.empty((samples, steps + 1), dtype=np.intp)
+    spikes[:, 0] = first
+    rows = np.arange(samples)
+    block = np.kron(np.eye(side), np.ones((side, 1)))  # (M, side): sums of stencil rows
+    for t in range(1, steps + 1):
+        z = spikes[:, t - 1]
+        posts = st.post[z]
+        ectx = tables.exp_drive(pattern[t - 1], posts)  # 0 at off-grid slots (post = K)
+        q = weights.exp_values[z]
+        q *= ectx
+        row_cdf = np.cumsum(q @ block, axis=1)
+        q = q.reshape(samples, side, side)
+        local = row_cdf[:, -1]
+        far = weights.exp_far * np.maximum(totals[t - 1] - ectx.sum(axis=1), 0.0)
+        far[st.covers[z]] = 0.0
+        u = uniform[t - 1] * (local + far)
+        row = np.minimum((row_cdf <= u[:, None]).sum(axis=1), side - 1)
+        in_row = q[rows, row]
+        col_cdf = np.cumsum(in_row, axis=1)
+        rest = u - (row_cdf[rows, row] - col_cdf[:, -1])
+        col = np.minimum((col_cdf <= rest[:, None]).sum(axis=1), side - 1)
+        # Rounding can put ``col`` on a dead (zero) slot: take the row's last live one.
+        dead = in_row[rows, col] == 0.0
+        if dead.any():
+            col[dead] = side - 1 - np.argmax(in_row[dead, ::-1] > 0, axis=1)
+        spikes[:, t] = posts[rows, row * side + col]
+        for s in np.nonzero(u >= local)[0]:
+            p = tables.exp_drive(pattern[t - 1, s:s + 1], every)[0]
+            p[posts[s][st.valid[z[s]]]] = 0.0
+            c = np.cumsum(p)
+            spikes[s, t] = min(int(np.searchsorted(c, rng.random() * c[-1], side="right")),
+                               size - 1)
+    return spikes
+
+
+def _banded_input(weights: BandedWeights, v: np.ndarray) -> np.ndarray:
+    """v @ W for multi-hot spike vectors v (S, K) on banded weights."""
+    st = weights.stencil
+    u = np.zeros((v.shape[0], weights.size + 1))  # column K collects off-grid slots
+    sample, pre = np.nonzero(v)
+    contribution = np.where(st.valid[pre], weights.values[pre] - weights.far, 0.0)
+    np.add.at(u, (np.broadcast_to(sample[:, None], contribution.shape), st.post[pre]),
+              contribution)
+    return u[:, :-1] + v.sum(axis=1, keepdims=True) * weights.far
+
+
+def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: np.ndarray,
                    start: np.ndarray, network: NetworkParams, planner: PlannerParams,
-                   rng: np.random.Generator) -> SegmentSamples:
+                   rng: np.random.Generator,
+                   tables: ContextTables | None = None) -> SegmentSamples:
     """Forward-sample S segments of T steps from ``start`` under context ``theta``.
 
     Args:
-        weights: (K, K) recurrent weights w[pre, post].
+        weights: recurrent weights w[pre, post]: a dense (K, K) array (the
+            reference: Gumbel-max over all K per draw) or ``BandedWeights``
+            (the same distribution, drawn from the stencil plus a far bucket).
         grid: the state-neuron grid.
         theta: (N, K) weights of the active via point's context neurons.
         start: actual tool position (2,); the decoder history starts there too.
+        tables: ``ContextTables.build(theta)``, if the caller caches it
+            (banded weights only; built here when missing).
     """
+    banded = isinstance(weights, BandedWeights)
     start = np.asarray(start, dtype=float).reshape(2)
     samples, steps = int(planner.samples), int(planner.steps)
     history = len(causal_kernel(network.decode_width)) - 1
@@ -71,12 +227,17 @@ def sample_segment(weights: np.ndarray, grid: StateGrid, theta: np.ndarray,
     sums[:, :history + 1] = start
     counts[:, :history + 1] = 1.0
 
-    if network.spiking == "wta":
+    if network.spiking == "wta" and banded:
+        tables = tables if tables is not None else ContextTables.build(theta)
+        spikes = _banded_wta(weights, tables, first, steps, network.context_rate, rng)
+        sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
+        counts[:, history + 1:] = 1.0
+    elif network.spiking == "wta":
         spikes = np.empty((samples, steps + 1), dtype=np.intp)
         spikes[:, 0] = first
         for t in range(1, steps + 1):
-            u = weights[spikes[:, t - 1]] + _context_drive(
-                theta, network.context_rate, samples, rng)
+            u = weights[spikes[:, t - 1]]
+            u += _context_drive(theta, network.context_rate, samples, rng)
             spikes[:, t] = _gumbel_argmax(u, rng)
         sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
         counts[:, history + 1:] = 1.0
@@ -85,7 +246,8 @@ def sample_segment(weights: np.ndarray, grid: StateGrid, theta: np.ndarray,
         v = np.zeros((samples, grid.size))
         v[np.arange(samples), first] = 1.0
         for t in range(1, steps + 1):
-            u = v @ weights + _context_drive(theta, network.context_rate, samples, rng)
+            recurrent = _banded_input(weights, v) if banded else v @ weights
+            u = recurrent + _context_drive(theta, network.context_rate, samples, rng)
             v = (rng.random(u.shape) < 1.0 / (1.0 + np.exp(-u))).astype(float)
             sums[:, history + t] = v @ grid.positions
             counts[:, history + t] = v.sum(axis=1)

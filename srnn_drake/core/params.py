@@ -18,6 +18,7 @@ REPLAY_MODES = ("sampled", "expected")
 METRICS = ("squared_l2", "l2")
 DATA_AFTER_STOP = ("keep", "drop", "first")
 START_MODES = ("nearest", "responsibility")
+WEIGHT_STORAGES = ("auto", "dense", "banded")
 
 
 def _check(ok: bool, message: str) -> None:
@@ -58,6 +59,15 @@ class NetworkParams:
     spiking: str = "wta"
     # Std of the causal Gaussian decoding window, in network steps (> 0).
     decode_width: float = 2.0
+    # How the recurrent weights are stored: "banded" keeps w on a square of
+    # half-width band_radius grid spacings around each neuron and one
+    # constant (the offset c) for all farther pairs, and samples exactly from
+    # it; "dense" the full K x K matrix (the reference sampler). "auto" is
+    # "banded" when the stencil is smaller than the grid (n >= 18 by default).
+    weight_storage: str = "auto"
+    # Stencil radius of the banded weights, grid spacings; 0 = automatic (the
+    # initial Gaussian's tail beyond it is below 1e-3 nats).
+    band_radius: float = 0.0
 
     def validate(self) -> None:
         _check(int(self.grid_size) == self.grid_size and self.grid_size >= 3,
@@ -77,6 +87,9 @@ class NetworkParams:
         _check_choice("network.spiking", self.spiking, SPIKING_MODES)
         _check(self.decode_width > 0,
                f"network.decode_width must be > 0, got {self.decode_width}")
+        _check_choice("network.weight_storage", self.weight_storage, WEIGHT_STORAGES)
+        _check(self.band_radius >= 0,
+               f"network.band_radius must be >= 0, got {self.band_radius}")
 
 
 @dataclass

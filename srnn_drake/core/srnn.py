@@ -12,11 +12,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from srnn_drake.core.grid import StateGrid, context_positions, context_weights, recurrent_weights
+from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
 from srnn_drake.core.learning import LearningResult, learn
-from srnn_drake.core.network import SegmentSamples, plan_from_samples, sample_segment
+from srnn_drake.core.network import (ContextTables, SegmentSamples, plan_from_samples,
+                                     sample_segment)
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.weights import BandedWeights
 
 
 class Srnn:
@@ -39,12 +41,19 @@ class Srnn:
         self.context_positions = [context_positions(v, network, rng) for v in self.via_points]
         self.context_weights = [context_weights(c, self.grid, network)
                                 for c in self.context_positions]
+        self._tables: dict[int, ContextTables] = {}
 
-    def initial_weights(self) -> np.ndarray:
-        """Recurrent weights of the untrained network (K, K)."""
-        return recurrent_weights(self.grid, self.network)
+    def initial_weights(self) -> np.ndarray | BandedWeights:
+        """Recurrent weights of the untrained network (``network.weight_storage``)."""
+        return initial_weights(self.grid, self.network)
 
-    def plan(self, weights: np.ndarray, start: np.ndarray, via_index: int,
+    def context_tables(self, via_index: int) -> ContextTables:
+        """The (cached) context tables of one via point, for the banded sampler."""
+        if via_index not in self._tables:
+            self._tables[via_index] = ContextTables.build(self.context_weights[via_index])
+        return self._tables[via_index]
+
+    def plan(self, weights: np.ndarray | BandedWeights, start: np.ndarray, via_index: int,
              rng: np.random.Generator,
              start_time: float = 0.0) -> tuple[MentalPlan, SegmentSamples, np.ndarray]:
         """Sample a segment toward via point ``via_index`` and average the kept samples.
@@ -52,8 +61,9 @@ class Srnn:
         Returns:
             The mental plan, the raw samples and the mask of kept samples.
         """
+        tables = self.context_tables(via_index) if isinstance(weights, BandedWeights) else None
         samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
-                                 self.network, self.planner, rng)
+                                 self.network, self.planner, rng, tables)
         plan, keep = plan_from_samples(samples, self.planner, start_time)
         return plan, samples, keep
 

@@ -22,6 +22,7 @@ from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
+from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.core.timing import PlanningTimeEstimator
 from srnn_drake.kinematic.tool import Execution, execute
 from srnn_drake.network_setup import make_network, make_rngs
@@ -161,7 +162,7 @@ def run_kinematic(scenario: Scenario,
         summary["astar"] = astar_summary(method.grid, method.blocked_plans)
         return RunResult(scenario, records, None, None, None, None, summary,
                          np.asarray(leads), occupancy=method.grid)
-    incoming_change = (method.weights - method.initial_weights).mean(axis=0)
+    incoming_change = incoming_mean_change(method.weights, method.initial_weights)
     summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
         incoming_change, method.srnn.grid.positions, scenario.obstacles)
     return RunResult(scenario, records, method.initial_weights, method.weights,

@@ -35,7 +35,7 @@ def test_wrong_version(saved, monkeypatch):
     monkeypatch.setattr(model_io, "FORMAT_VERSION", 99)
     save_model(path, weights, network)
     monkeypatch.undo()
-    with pytest.raises(ModelFileError, match="format version 99.*reads version 1"):
+    with pytest.raises(ModelFileError, match="format version 99.*reads versions"):
         load_model(path)
 
 
