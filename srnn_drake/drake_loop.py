@@ -112,7 +112,8 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         occupancy = systems["planner"].Grid(planner_context)
         summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
         summary["astar"] = astar_summary(
-            occupancy, systems["planner"].BlockedPlans(planner_context))
+            occupancy, systems["planner"].ContactsMarked(planner_context),
+            systems["planner"].BlockedPlans(planner_context))
     else:
         final_weights = systems["learner"].GetOutputPort("weights").Eval(
             recorder_context).copy()

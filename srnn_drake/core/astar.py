@@ -38,10 +38,12 @@ is a scenario field read by Drake's ``yaml_load_typed``.
 import heapq
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
-from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.errors import ConfigError, ModelFileError
 from srnn_drake.core.plan import MentalPlan
 
 # Cost per unit of length through a blocked cell (free cells cost 1), times
@@ -81,6 +83,9 @@ class AstarParams:
     speed: float = SRNN_FREE_SPACE_SPEED
     # Shortcut the 8-connected grid path by line of sight (string pulling).
     smoothing: bool = True
+    # A previous run's occupancy.npz to start from (e.g. E2 after E1, as the
+    # SRNN starts from E1's model); null starts from an empty grid.
+    initial_occupancy: Optional[str] = None
 
     def validate(self) -> None:
         """Raises ConfigError naming the first field outside its allowed range."""
@@ -91,6 +96,9 @@ class AstarParams:
                 f"astar.block_radius must be in [0, 1], got {self.block_radius}")
         if not 0.0 < self.speed <= 0.5:
             raise ConfigError(f"astar.speed must be in (0, 0.5], got {self.speed}")
+        if self.initial_occupancy is not None and not Path(self.initial_occupancy).is_file():
+            raise ConfigError(
+                f"astar.initial_occupancy {self.initial_occupancy} is not a file")
 
 
 @dataclass
@@ -294,6 +302,31 @@ class OccupancyGrid:
                 "block_radius": np.array(self.params.block_radius),
                 "tool_radius": np.array(self.tool_radius),
                 "contacts": np.array(self.contacts, dtype=float).reshape(-1, 2)}
+
+
+def initial_grid(params: AstarParams, tool_radius: float) -> OccupancyGrid:
+    """An empty grid, or the one saved in ``params.initial_occupancy``.
+
+    Raises:
+        ModelFileError: the file is unreadable or its grid has another size.
+    """
+    grid = OccupancyGrid(params, tool_radius)
+    if params.initial_occupancy is None:
+        return grid
+    try:
+        with np.load(params.initial_occupancy) as data:
+            depth, contacts = data["depth"], data["contacts"]
+    except (OSError, KeyError, ValueError) as exc:
+        raise ModelFileError(f"cannot read occupancy grid {params.initial_occupancy}: "
+                             f"{exc}") from None
+    if depth.shape != (grid.n, grid.n):
+        raise ModelFileError(
+            f"occupancy grid {params.initial_occupancy} is {depth.shape[0]} x "
+            f"{depth.shape[-1]} cells; astar.cell_size {params.cell_size} needs "
+            f"{grid.n} x {grid.n}")
+    grid = OccupancyGrid(params, tool_radius, depth)
+    grid.contacts = [c.copy() for c in np.asarray(contacts, float).reshape(-1, 2)]
+    return grid
 
 
 def walk(points: np.ndarray, speed: float, steps: int) -> np.ndarray:

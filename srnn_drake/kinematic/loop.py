@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from srnn_drake.core.astar import OccupancyGrid
+from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.plan import MentalPlan
@@ -58,13 +58,14 @@ class AstarMethod:
     """The baseline: A* on an occupancy grid that blocks cells around each contact."""
 
     def __init__(self, scenario: Scenario) -> None:
-        self.grid = OccupancyGrid(scenario.astar, scenario.tool_radius)
+        self.grid = initial_grid(scenario.astar, scenario.tool_radius)
         self._via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
         self._steps = scenario.planner.steps
         self._step = scenario.planner.step_duration
         self._learner = scenario.learner
-        # Plans that found no free route and cross blocked cells.
+        # Plans that found no free route and cross blocked cells; contacts marked.
         self.blocked_plans = 0
+        self.contacts_marked = 0
 
     def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
         plan, path = self.grid.plan(position, self._via_points[via], self._steps, self._step,
@@ -76,6 +77,7 @@ class AstarMethod:
         """Marks the contact of a stopped segment, moving along the attempted step."""
         k = execution.stop_step
         if k is not None:
+            self.contacts_marked += 1
             self.grid.mark_contact(execution.executed[k],
                                    plan.positions[k] - execution.executed[k - 1])
 
@@ -159,7 +161,8 @@ def run_kinematic(scenario: Scenario,
     summary["random_seed"] = scenario.random_seed
     if isinstance(method, AstarMethod):
         summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
-        summary["astar"] = astar_summary(method.grid, method.blocked_plans)
+        summary["astar"] = astar_summary(method.grid, method.contacts_marked,
+                                           method.blocked_plans)
         return RunResult(scenario, records, None, None, None, None, summary,
                          np.asarray(leads), occupancy=method.grid)
     incoming_change = incoming_mean_change(method.weights, method.initial_weights)
@@ -169,7 +172,13 @@ def run_kinematic(scenario: Scenario,
                      incoming_change, method.srnn, summary, np.asarray(leads))
 
 
-def astar_summary(grid: OccupancyGrid, blocked_plans: int) -> dict:
-    """The baseline's own numbers for ``summary.json``."""
-    return {"contacts_marked": len(grid.contacts), "blocked_cells": int(grid.blocked.sum()),
-            "cells": int(grid.blocked.size), "blocked_plans": int(blocked_plans)}
+def astar_summary(grid: OccupancyGrid, contacts_marked: int, blocked_plans: int) -> dict:
+    """The baseline's own numbers for ``summary.json``.
+
+    ``contacts_marked`` counts this run's safety stops, ``contacts_total``
+    includes those of a grid the run started from; ``blocked_plans`` the plans
+    that found no free route.
+    """
+    return {"contacts_marked": int(contacts_marked), "contacts_total": len(grid.contacts),
+            "blocked_cells": int(grid.blocked.sum()), "cells": int(grid.blocked.size),
+            "blocked_plans": int(blocked_plans)}

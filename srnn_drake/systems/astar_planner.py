@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from srnn_drake.core.astar import AstarParams, OccupancyGrid
+from srnn_drake.core.astar import AstarParams, OccupancyGrid, initial_grid
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.systems.srnn_learner import Experience
 from srnn_drake.systems.srnn_planner import plan_from_vector, plan_to_vector
@@ -65,7 +65,7 @@ class AstarPlanner(LeafSystem):
         self._steps, self._dt = int(steps), float(step_duration)
         self._duration = self._steps * self._dt
         self._max_contacts = int(max_contacts)
-        cells = OccupancyGrid(params, tool_radius).depth.size
+        start = initial_grid(params, tool_radius)  # empty, or params.initial_occupancy
         self._request = self.DeclareVectorInputPort("plan_request", 1)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._task = self.DeclareVectorInputPort("task", 4)
@@ -73,10 +73,12 @@ class AstarPlanner(LeafSystem):
         empty = MentalPlan(np.zeros((self._steps + 1, 2)), 0.0, self._dt)
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
-        self._depth = self.DeclareDiscreteState(cells)
-        # [stop time last marked (NaN: none), contacts marked, plans through
-        # blocked cells (no free route found)]
+        self._depth = self.DeclareDiscreteState(start.depth)
+        # [stop time last marked (NaN: none), contacts marked in this run, plans
+        # through blocked cells (no free route found)]
         self._marked = self.DeclareDiscreteState([np.nan, 0.0, 0.0])
+        # The touched points marked in this run; those of the initial grid are kept here.
+        self._initial_contacts = [c.copy() for c in start.contacts]
         self._contacts = self.DeclareDiscreteState(np.full(2 * self._max_contacts, np.nan))
         # The executing plan (latched just after its segment starts) and its rows.
         self._current = self.DeclareDiscreteState(plan_to_vector(empty))
@@ -103,6 +105,10 @@ class AstarPlanner(LeafSystem):
         """Plans so far that found no free route (they cross blocked cells)."""
         return int(context.get_discrete_state(self._marked).GetAtIndex(2))
 
+    def ContactsMarked(self, context: Context) -> int:
+        """Safety stops marked in this run (the initial grid's not counted)."""
+        return int(context.get_discrete_state(self._marked).GetAtIndex(1))
+
     def Grid(self, context: Context) -> OccupancyGrid:
         """The occupancy grid held in ``context``, with its marked contacts."""
         grid = OccupancyGrid(self._params, self._tool_radius,
@@ -110,7 +116,8 @@ class AstarPlanner(LeafSystem):
         count = min(int(context.get_discrete_state(self._marked).GetAtIndex(1)),
                     self._max_contacts)
         contacts = context.get_discrete_state(self._contacts).get_value()
-        grid.contacts = [contacts[2 * i:2 * i + 2].copy() for i in range(count)]
+        grid.contacts = self._initial_contacts + [contacts[2 * i:2 * i + 2].copy()
+                                                  for i in range(count)]
         return grid
 
     def _CalcPlan(self, context: Context, output: AbstractValue) -> None:
@@ -128,7 +135,9 @@ class AstarPlanner(LeafSystem):
             stop_time=None if stop_step < 0 else stop_time))
 
     def _Initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
-        self._Plan(context, discrete_state, OccupancyGrid(self._params, self._tool_radius), 0)
+        grid = OccupancyGrid(self._params, self._tool_radius,
+                             context.get_discrete_state(self._depth).get_value())
+        self._Plan(context, discrete_state, grid, 0)
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
         grid = None

@@ -3,8 +3,10 @@
 import json
 
 import numpy as np
+import pytest
 
 from srnn_drake.core.astar import OccupancyGrid
+from srnn_drake.core.errors import ModelFileError
 from srnn_drake.core.metrics import planned_hits
 from srnn_drake.kinematic.loop import run_kinematic
 from srnn_drake.run_folder import write_run_folder
@@ -59,3 +61,19 @@ def test_astar_runs_are_deterministic_and_seed_only_moves_the_noise():
     other.random_seed = 1
     c = run_kinematic(other)
     assert not np.array_equal(a.records[2].executed, c.records[2].executed)
+
+
+def test_astar_starts_from_a_saved_occupancy_grid(tmp_path):
+    first = run_kinematic(astar_scenario(40.0, "{method: astar, visualization: {figures: false}}"))
+    assert first.summary["collisions"] >= 1
+    folder = write_run_folder(first, tmp_path / "e1")
+    text = f"{{method: astar, astar: {{initial_occupancy: {folder / 'occupancy.npz'}}}}}"
+    second = run_kinematic(astar_scenario(40.0, text))
+    assert second.summary["collisions"] == 0  # the obstacle is avoided from the start
+    assert second.summary["astar"]["contacts_marked"] == 0
+    assert second.summary["astar"]["contacts_total"] == first.summary["collisions"]
+    np.testing.assert_array_equal(second.occupancy.depth, first.occupancy.depth)
+    coarse = f"{{method: astar, astar: {{cell_size: 0.1, initial_occupancy: " \
+             f"{folder / 'occupancy.npz'}}}}}"
+    with pytest.raises(ModelFileError, match="needs 20 x 20"):
+        run_kinematic(astar_scenario(8.0, coarse))

@@ -5,7 +5,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from srnn_drake.builder import BuildOnlineLoop
-from srnn_drake.core.astar import AstarParams
+from srnn_drake.core.astar import AstarParams, OccupancyGrid
 from srnn_drake.drake_loop import run_drake
 from srnn_drake.scenario import load_scenario
 from srnn_drake.systems.astar_planner import AstarPlanner
@@ -94,3 +94,15 @@ def test_astar_diagram_has_no_learner_and_runs_the_closed_loop():
     assert result.weights is None and result.occupancy is not None
     for record in result.records:  # the tool tracked the A* plan within a few mm
         assert np.abs(record.plan[1:] - record.executed[1:]).max() < 0.03
+
+
+def test_starts_from_a_saved_occupancy_grid(tmp_path):
+    grid = OccupancyGrid(AstarParams(), 0.03)
+    grid.mark_contact([0.0, -0.6], [1.0, 0.0])
+    np.savez(tmp_path / "occupancy.npz", **grid.arrays())
+    params = AstarParams(initial_occupancy=str(tmp_path / "occupancy.npz"))
+    planner = AstarPlanner(params, VIA, tool_radius=0.03, steps=STEPS, step_duration=STEP,
+                           tick=TICK, max_contacts=4)
+    context = planner.CreateDefaultContext()
+    np.testing.assert_array_equal(planner.GetOutputPort("occupancy").Eval(context), grid.depth)
+    assert len(planner.Grid(context).contacts) == 1 and planner.ContactsMarked(context) == 0
