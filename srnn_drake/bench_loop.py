@@ -15,6 +15,9 @@ In one process and one go:
 Loop and baseline runs alternate ``repeats`` times and the fastest of each
 counts (other processes only ever add time; alternating keeps a load change
 from landing on one side only).  ``loop_over_baseline`` is their ratio.
+The same runs also report this process's CPU time (``loop_over_baseline_cpu``):
+with other jobs on the machine, wall time includes waiting for a core and
+CPU time does not, so it is the steadier estimate of the unloaded ratio.
 
 With ``profile``, one more loop run under cProfile reports the top entries by
 cumulative time.  cProfile inflates every Python call, so its shares overstate
@@ -49,11 +52,23 @@ def e1_scenario(duration: float, seed: int = 0) -> Scenario:
 
 
 def run_loop(scenario: Scenario):
-    """One closed-loop run; returns (RunResult, wall seconds)."""
+    """One closed-loop run; returns (RunResult, wall seconds, CPU seconds).
+
+    Wall seconds are ``run_drake``'s own.  CPU seconds (this process) are
+    measured between the ends of the first and the last segment and scaled
+    to all segments (None for a single segment): on a loaded machine they
+    estimate the unloaded wall time better than the wall time does.
+    """
     from srnn_drake.drake_loop import run_drake
 
-    result = run_drake(scenario)
-    return result, float(result.summary["wall_time_s"])
+    marks = []
+    result = run_drake(scenario, progress=lambda done, total: marks.append(
+        (done, time.process_time())))
+    cpu = None
+    if len(marks) >= 2:
+        (d0, c0), (d1, c1) = marks[0], marks[-1]
+        cpu = (c1 - c0) * d1 / (d1 - d0)
+    return result, float(result.summary["wall_time_s"]), cpu
 
 
 def build_baseline(scenario: Scenario, result) -> tuple[object, dict]:
@@ -70,6 +85,11 @@ def build_baseline(scenario: Scenario, result) -> tuple[object, dict]:
     ik_seconds = time.perf_counter() - tic
     diagram = BuildBaselineDiagram(config, times, knots, scenario.obstacles)
     return diagram, {"path_samples": int(len(times)), "path_ik_s": ik_seconds}
+
+
+def _min(values):
+    values = [v for v in values if v is not None]
+    return min(values) if values else None
 
 
 def _profile_loop(scenario: Scenario, top: int) -> tuple[list[dict], float]:
@@ -97,24 +117,31 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
                top: int = 25, seed: int = 0) -> dict:
     """Loop vs C++ baseline; returns a JSON-ready dict."""
     start = time.perf_counter()
-    loop_walls, base_walls = [], []
+    loop_walls, base_walls, loop_cpus, base_cpus = [], [], [], []
     first, info, baseline, sim = None, {}, None, float(duration)
     for _ in range(repeats):
-        result, wall = run_loop(e1_scenario(duration, seed))
+        result, wall, cpu = run_loop(e1_scenario(duration, seed))
         loop_walls.append(wall)
+        loop_cpus.append(cpu)
         if baseline is None:
             # Whole segments only: the loop simulates floor(duration / 0.8 s) of them.
             first, sim = result, float(result.summary["sim_time_s"])
             baseline, info = build_baseline(e1_scenario(duration, seed), result)
+        cpu0 = time.process_time()
         base_walls.append(time_baseline(baseline, sim))
+        base_cpus.append(time.process_time() - cpu0)
     loop_wall, base_wall = min(loop_walls), min(base_walls)
+    loop_cpu, base_cpu = _min(loop_cpus), min(base_cpus)
     out = {
         "sim_s": sim,
         "loop_wall_s": loop_wall, "baseline_wall_s": base_wall,
         "realtime_factor": sim / loop_wall,
         "baseline_realtime_factor": sim / base_wall,
         "loop_over_baseline": loop_wall / base_wall,
+        "loop_cpu_s": loop_cpu, "baseline_cpu_s": base_cpu,
+        "loop_over_baseline_cpu": None if loop_cpu is None else loop_cpu / base_cpu,
         "loop_wall_runs_s": loop_walls, "baseline_wall_runs_s": base_walls,
+        "loop_cpu_runs_s": loop_cpus, "baseline_cpu_runs_s": base_cpus,
         "repeats": repeats, "seed": seed,
         "loop_summary": {k: first.summary.get(k) for k in (
             "segments", "collisions", "via_points_reached", "laps", "max_penetration_mm")},
@@ -144,7 +171,9 @@ def format_loop_table(result: dict) -> str:
         f"  baseline  {result['baseline_wall_s']:7.2f} s wall  baseline_realtime_factor "
         f"{result['baseline_realtime_factor']:6.2f}",
         f"  loop_over_baseline {result['loop_over_baseline']:.3f}  "
-        f"(target {result['targets']['loop_over_baseline']})",
+        f"(target {result['targets']['loop_over_baseline']}); CPU time: loop "
+        f"{result['loop_cpu_s'] or float('nan'):.2f} s, baseline {result['baseline_cpu_s']:.2f} s, "
+        f"ratio {result['loop_over_baseline_cpu'] or float('nan'):.3f}",
         f"  load average {result['environment']['load_average_1min']:.2f} on "
         f"{result['environment']['cpus']} CPUs"]
     profile = result.get("profile")

@@ -22,7 +22,6 @@ import time
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
@@ -30,7 +29,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.station import (AddLwr, AddScene, AddSimulationPlant, FilterWristCollisions,
-                                MakeControlPlant, MakeIk, StationConfig)
+                                MakeControlPlant, MakeController, MakeIk, StationConfig)
 from srnn_drake.station_run import BuildPlanDiagram, ReadLogs
 from srnn_drake.systems.plan_source import loop_path, plans_along
 
@@ -316,7 +315,7 @@ def joint_path(config: StationConfig, path: np.ndarray) -> np.ndarray:
 def BuildBaselineDiagram(config: StationConfig, times: np.ndarray, knots: np.ndarray,
                          obstacles=()):
     """The C++-only reference: the station's plant and scene (with ``obstacles``)
-    + its InverseDynamicsController, driven by C++ TrajectorySources of a C2
+    + its inverse-dynamics controller (``MakeController``), driven by C++ TrajectorySources of a C2
     cubic through the joint ``knots`` (rows) at ``times``.  No Python system."""
     traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
         np.asarray(times, float), np.asarray(knots, float).T, np.zeros(7), np.zeros(7))
@@ -329,18 +328,14 @@ def BuildBaselineDiagram(config: StationConfig, times: np.ndarray, knots: np.nda
     FilterWristCollisions(plant, scene_graph, arm,
                           whole_arm=not config.scene.arm_self_collision)
     plant.SetDefaultPositions(arm, knots[0])
-    gains = config.controller
-    controller = builder.AddSystem(InverseDynamicsController(
-        control_plant, np.asarray(gains.kp), np.asarray(gains.ki), np.asarray(gains.kd),
-        has_reference_acceleration=True))
+    controller = builder.AddSystem(MakeController(control_plant, config.controller))
     state_source = builder.AddSystem(TrajectorySource(traj, output_derivative_order=1))
     accel_source = builder.AddSystem(TrajectorySource(traj.derivative(2)))
-    builder.Connect(state_source.get_output_port(), controller.get_input_port_desired_state())
+    builder.Connect(state_source.get_output_port(), controller.GetInputPort("desired_state"))
     builder.Connect(accel_source.get_output_port(),
-                    controller.get_input_port_desired_acceleration())
-    builder.Connect(plant.get_state_output_port(arm),
-                    controller.get_input_port_estimated_state())
-    builder.Connect(controller.get_output_port_control(), plant.get_actuation_input_port(arm))
+                    controller.GetInputPort("desired_acceleration"))
+    builder.Connect(plant.get_state_output_port(arm), controller.GetInputPort("estimated_state"))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
     return builder.Build()
 
 

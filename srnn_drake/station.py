@@ -24,9 +24,9 @@ from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, ContactModel,
                                      CoulombFriction, MultibodyPlant)
 from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex,
                                     SpatialInertia)
-from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.controllers import InverseDynamics, InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Gain, MatrixGain
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
@@ -333,6 +333,65 @@ def MakeControlPlant(config: StationConfig) -> MultibodyPlant:
     return plant
 
 
+class PdInverseDynamicsController(Diagram):
+    """Drake's InverseDynamicsController without its PID integrator (ki = 0).
+
+    tau = ID(q, v, a_d + kp (q_d - q) + kd (v_d - v)), from C++ primitives
+    (Gain, Adder, MatrixGain, InverseDynamics): no continuous state.  Ports
+    as the InverseDynamicsController's: ``estimated_state``,
+    ``desired_state``, ``desired_acceleration`` in, ``actuation`` out (for
+    a plant whose actuation matrix is the identity).  Holds the control
+    plant, which InverseDynamics only points to.
+    """
+
+    def __init__(self, control_plant: MultibodyPlant, kp, kd) -> None:
+        super().__init__()
+        self._control_plant = control_plant  # keeps the plant alive
+        n = control_plant.num_positions()
+        kp, kd = np.asarray(kp, float), np.asarray(kd, float)
+        builder = DiagramBuilder()
+        negate = builder.AddNamedSystem("negate_state", Gain(-1.0, 2 * n))
+        error = builder.AddNamedSystem("state_error", Adder(2, 2 * n))
+        pd = builder.AddNamedSystem("pd", MatrixGain(np.hstack([np.diag(kp), np.diag(kd)])))
+        command = builder.AddNamedSystem("commanded_acceleration", Adder(2, n))
+        dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(control_plant))
+        builder.Connect(negate.get_output_port(), error.get_input_port(1))
+        builder.Connect(error.get_output_port(), pd.get_input_port())
+        builder.Connect(pd.get_output_port(), command.get_input_port(0))
+        builder.Connect(command.get_output_port(),
+                        dynamics.get_input_port_desired_acceleration())
+        builder.ExportInput(negate.get_input_port(), "estimated_state")
+        builder.ConnectToSame(negate.get_input_port(),
+                              dynamics.get_input_port_estimated_state())
+        builder.ExportInput(error.get_input_port(0), "desired_state")
+        builder.ExportInput(command.get_input_port(1), "desired_acceleration")
+        builder.ExportOutput(dynamics.get_output_port_generalized_force(), "actuation")
+        builder.BuildInto(self)
+
+
+def MakeController(control_plant: MultibodyPlant, gains: ControllerGains) -> Diagram:
+    """The station's inverse-dynamics controller, named ``controller``.
+
+    With ki = 0 (the default) a ``PdInverseDynamicsController``: the same
+    torques as Drake's InverseDynamicsController (bit-identical runs,
+    measured), but no continuous state.  The PID integrator's state is
+    multiplied by ki = 0 and never changes the torque, yet integrating it
+    made the Simulator run its error-controlled RK3 between the 1 ms plant
+    steps, evaluating every subsystem's time derivatives -- through pybind
+    for each Python LeafSystem -- several times per step (docs/speed.md).
+    With any ki != 0, Drake's InverseDynamicsController itself.
+    """
+    kp, ki, kd = (np.asarray(g, float) for g in (gains.kp, gains.ki, gains.kd))
+    n = control_plant.num_positions()
+    if np.any(ki != 0.0) or not np.array_equal(control_plant.MakeActuationMatrix(), np.eye(n)):
+        controller = InverseDynamicsController(control_plant, kp, ki, kd,
+                                               has_reference_acceleration=True)
+    else:
+        controller = PdInverseDynamicsController(control_plant, kp, kd)
+    controller.set_name("controller")
+    return controller
+
+
 # --------------------------------------------------------------- start pose
 #: A seed for the start-pose search (elbow-up, tool along +x for the default
 #: plane); the elbow-swivel objective then moves it to the nominal family.
@@ -396,10 +455,7 @@ def MakeStation(config: StationConfig | None = None,
         raise ConfigError(f"initial_position {config.initial_position} is not reachable")
     plant.SetDefaultPositions(arm, start.q)
 
-    gains = config.controller
-    controller = builder.AddNamedSystem("controller", InverseDynamicsController(
-        control_plant, np.asarray(gains.kp), np.asarray(gains.ki), np.asarray(gains.kd),
-        has_reference_acceleration=True))
+    controller = builder.AddSystem(MakeController(control_plant, config.controller))
     tool_frame = control_plant.GetFrameByName(TOOL_TIP_FRAME)
     tracker = builder.AddNamedSystem("tracker", CartesianTracker(
         ik, ws, control_plant.num_positions(),
@@ -414,14 +470,14 @@ def MakeStation(config: StationConfig | None = None,
     tool = builder.AddNamedSystem("tool_position", ToolPosition(control_plant, tool_frame, ws))
 
     state = plant.get_state_output_port(arm)
-    builder.Connect(state, controller.get_input_port_estimated_state())
+    builder.Connect(state, controller.GetInputPort("estimated_state"))
     builder.Connect(state, tracker.GetInputPort("measured_state"))
     builder.Connect(state, tool.GetInputPort("arm_state"))
     builder.Connect(tracker.GetOutputPort("desired_state"),
-                    controller.get_input_port_desired_state())
+                    controller.GetInputPort("desired_state"))
     builder.Connect(tracker.GetOutputPort("desired_acceleration"),
-                    controller.get_input_port_desired_acceleration())
-    builder.Connect(controller.get_output_port_control(), plant.get_actuation_input_port(arm))
+                    controller.GetInputPort("desired_acceleration"))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
     builder.Connect(scene_graph.get_query_output_port(), safety.GetInputPort("query_object"))
     if config.safety.enabled:
         builder.Connect(safety.GetOutputPort("stop"), tracker.GetInputPort("stop"))
@@ -437,7 +493,7 @@ def MakeStation(config: StationConfig | None = None,
         builder.ExportOutput(safety.GetOutputPort(port), port)
     builder.ExportOutput(safety.GetOutputPort("distance"), "obstacle_distance")
     builder.ExportOutput(state, "arm_state")
-    builder.ExportOutput(controller.get_output_port_control(), "arm_torque")
+    builder.ExportOutput(controller.GetOutputPort("actuation"), "arm_torque")
     builder.ExportOutput(tracker.GetOutputPort("desired_state"), "desired_state")
     builder.ExportOutput(tracker.GetOutputPort("desired_acceleration"),
                          "desired_acceleration")

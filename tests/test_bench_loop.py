@@ -11,7 +11,8 @@ from srnn_drake.cli import main
 def test_bench_loop_keys_and_ratios():
     result = bench_loop(2.0, repeats=1, profile=True, top=5)
     for key in ("loop_wall_s", "baseline_wall_s", "sim_s", "realtime_factor",
-                "baseline_realtime_factor", "loop_over_baseline"):
+                "baseline_realtime_factor", "loop_over_baseline", "loop_cpu_s",
+                "baseline_cpu_s", "loop_over_baseline_cpu"):
         assert np.isfinite(result[key]) and result[key] > 0, key
     assert result["sim_s"] == 1.6  # two whole 0.8 s segments
     top = result["profile"]["top_cumulative"]
@@ -25,12 +26,11 @@ def test_bench_loop_keys_and_ratios():
 def test_baseline_follows_the_recorded_tool_path():
     """The C++ reference runs the loop's recorded tool path through IK: its
     joint knots put the tool back on the recorded path."""
-    from srnn_drake.run_result import RunResult  # noqa: F401  (type of run_loop's result)
     from srnn_drake.bench_loop import run_loop
 
     scenario = e1_scenario(1.6)
-    result, wall = run_loop(scenario)
-    assert wall > 0
+    result, wall, cpu = run_loop(scenario)
+    assert wall > 0 and cpu > 0
     diagram, info = build_baseline(e1_scenario(1.6), result)
     assert info["path_samples"] == len(np.unique(np.round(result.extra_logs["time"], 9)))
     assert diagram.num_input_ports() == 0
