@@ -203,3 +203,60 @@ def format_core_table(result: dict) -> str:
                ("weights_MB", "weights_mb", 11, ".2f"), ("network_MB", "network_mb", 11, ".2f"),
                ("peak_MB", "plan_learn_peak_mb", 8, ".2f")]
     return "\n".join([head, *format_columns(columns, rows)])
+
+
+def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16) -> dict:
+    """How much the band and a local window would change the model, for given weights.
+
+    For every pre neuron and every context spike pattern of one via point:
+    ``far_mass``, the probability of a WTA draw leaving the stencil (what a
+    sampler restricted to the stencil would drop; the banded sampler keeps it
+    exactly in its far bucket) - its maximum, and its maximum over pre
+    neurons of the mean over patterns (weighted by their probability). With
+    dense ``weights``, also ``max_tv``: the largest total-variation distance
+    between the dense and the banded model's transition distributions.
+    """
+    banded = weights if isinstance(weights, BandedWeights) else \
+        BandedWeights.from_dense(weights, srnn.grid.n, band_radius_of(srnn))
+    tables = srnn.context_tables(via_index)
+    neurons = tables.theta.shape[0]
+    rate = srnn.network.context_rate
+    st = banded.stencil
+    patterns = np.arange(2 ** neurons)
+    bits = (patterns[:, None] >> np.arange(neurons)) & 1
+    prob = np.prod(np.where(bits == 1, rate, 1.0 - rate), axis=1)
+    size = banded.size
+    worst, mean = 0.0, np.zeros(size)
+    max_tv = None
+    dense = None if isinstance(weights, BandedWeights) else np.asarray(weights)
+    if dense is not None:
+        max_tv = 0.0
+    for lo in range(0, len(patterns), chunk):
+        block = patterns[lo:lo + chunk]
+        for p, weight in zip(block, prob[lo:lo + chunk]):
+            ectx = tables.exp_drive(np.full(size, p), st.post)
+            local = (banded.exp_values * ectx).sum(axis=1)
+            far_ctx = np.maximum(tables.total(np.array([p]))[0] - ectx.sum(axis=1), 0.0)
+            far_ctx[st.covers] = 0.0
+            far = banded.exp_far * far_ctx
+            share = far / (local + far)
+            worst = max(worst, float(share.max()))
+            mean += weight * share
+            if dense is not None:
+                drive = np.log(tables.exp_drive(np.array([p]), np.arange(size)[None])[0])
+                u_dense = dense + drive
+                u_band = banded.dense() + drive
+                for u in (u_dense, u_band):
+                    u -= u.max(axis=1, keepdims=True)
+                pd = np.exp(u_dense)
+                pd /= pd.sum(axis=1, keepdims=True)
+                pb = np.exp(u_band)
+                pb /= pb.sum(axis=1, keepdims=True)
+                max_tv = max(max_tv, float(0.5 * np.abs(pd - pb).sum(axis=1).max()))
+    return {"far_mass_max": worst, "far_mass_mean_max": float(mean.max()),
+            "max_tv": max_tv, "band_dropped_abs": banded.dropped}
+
+
+def band_radius_of(srnn: Srnn) -> int:
+    from srnn_drake.core.weights import band_radius
+    return band_radius(srnn.network)

@@ -1,0 +1,167 @@
+"""Resolution study (issue 7): E1 on the kinematic backend at n = 15, 30, 60.
+
+Does the loop still adapt at finer grids, and does the inhibited area shrink
+toward the obstacle? Regenerate the table with
+
+    python -m srnn_drake.resolution --grids 15,30,60 --seeds 0-4
+
+Definitions (the same for every n):
+
+- **inhibited area**: the workspace area of the neurons whose mean incoming
+  weight change (the weight-change figure's field) is at or below
+  ``fraction`` (default 0.5) of its most negative value, each neuron counting
+  for one grid cell (spacing^2, normalized units^2). Reported relative to the
+  obstacles' area (pi r^2) and to the area the tool's centre cannot enter
+  (pi (r + tool radius)^2).
+- **kernel scaling**: ``network.recurrent_width`` is in grid spacings.
+  "workspace" keeps the transition kernel's width in the workspace (2
+  spacings of the 15-grid: 2 (n - 1) / 14 spacings), so plans move as fast
+  as at n = 15; "spacings" keeps 2 spacings (plans move (n - 1) / 14 times
+  slower). ``learner.responsibility_width`` (1.5 spacings) is not scaled in
+  either: the learning resolution is what the grid refines. Everything else
+  is in workspace units or steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+KERNELS = ("workspace", "spacings")
+
+
+def inhibited_area(incoming_change: np.ndarray, n: int, fraction: float = 0.5) -> float:
+    """Area (normalized units^2) of the neurons at or below ``fraction`` x the minimum change."""
+    lowest = float(np.min(incoming_change))
+    if lowest >= 0.0:
+        return 0.0
+    spacing = 2.0 / (n - 1)
+    return float(np.count_nonzero(incoming_change <= fraction * lowest)) * spacing ** 2
+
+
+def scenario_text(n: int, kernel: str) -> str:
+    """The YAML override of one grid size under one kernel scaling."""
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
+    width = 2.0 * (n - 1) / 14.0 if kernel == "workspace" else 2.0
+    return f"{{network: {{grid_size: {n}, recurrent_width: {width:.6g}}}}}"
+
+
+@dataclass
+class ResolutionSpec:
+    n: int
+    seed: int
+    kernel: str
+    duration: float
+    fraction: float = 0.5
+    band: bool = False  # also report the band's far mass / TV (slow on big grids)
+
+
+def run_one(spec: ResolutionSpec) -> dict:
+    """One kinematic E1 run: acceptance metrics, inhibited area, costs."""
+    from srnn_drake.evaluation import acceptance_metrics
+    from srnn_drake.kinematic.loop import run_kinematic
+    from srnn_drake.scenario import load_scenario
+    from srnn_drake.core.weights import storage_of
+
+    scenario = load_scenario(scenario_name="e1", scenario_text=scenario_text(spec.n, spec.kernel))
+    scenario.random_seed = spec.seed
+    scenario.simulation_duration = spec.duration
+    scenario.visualization.figures = False
+    result = run_kinematic(scenario)
+    area = inhibited_area(result.incoming_change, spec.n, spec.fraction)
+    obstacle = sum(math.pi * o.radius ** 2 for o in scenario.obstacles)
+    blocked = sum(math.pi * (o.radius + scenario.tool_radius) ** 2 for o in scenario.obstacles)
+    row = {"n": spec.n, "seed": spec.seed, "kernel": spec.kernel,
+           "recurrent_width": scenario.network.recurrent_width,
+           "storage": storage_of(scenario.network)}
+    row.update(acceptance_metrics(result.summary))
+    row.update({"inhibited_area": area, "obstacle_area": obstacle, "blocked_area": blocked,
+                "inhibited_over_obstacle": area / obstacle if obstacle else None,
+                "inhibited_over_blocked": area / blocked if blocked else None,
+                "plan_ms_median": result.summary["plan_ms_median"],
+                "learn_ms_median": result.summary["learn_ms_median"]})
+    if spec.band:
+        from srnn_drake.bench import band_report
+        row["band_untrained"] = band_report(result.srnn, result.initial_weights)
+        row["band_trained"] = band_report(result.srnn, result.weights)
+    return row
+
+
+def run_study(grid_sizes, seeds, kernel: str = "workspace", duration: float = 400.0,
+              workers: int = 2, fraction: float = 0.5, band: bool = False) -> list[dict]:
+    specs = [ResolutionSpec(n, s, kernel, duration, fraction, band=band and s == seeds[0])
+             for n in grid_sizes for s in seeds]
+    if workers <= 1:
+        return [run_one(s) for s in specs]
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(run_one, specs))
+
+
+def _median(values) -> float:
+    values = [v for v in values if v is not None]
+    return float(np.median(values)) if values else float("nan")
+
+
+def format_table(rows: list[dict]) -> str:
+    """One Markdown line per (kernel, n): medians over seeds."""
+    lines = ["| kernel | n | storage | seeds | collision-free last 300 s | collisions (median) "
+             "| adaptation s (median) | via points (median) | inhibited / obstacle "
+             "| inhibited / blocked | plan ms | learn ms |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    keys = sorted({(r["kernel"], r["n"]) for r in rows})
+    for kernel, n in keys:
+        group = [r for r in rows if r["kernel"] == kernel and r["n"] == n]
+        lines.append(
+            f"| {kernel} | {n} | {group[0]['storage']} | {len(group)} "
+            f"| {sum(r['stopped_for_good'] for r in group)}/{len(group)} "
+            f"| {_median(r['collisions'] for r in group):.1f} "
+            f"| {_median(r['adaptation_time_s'] for r in group):.1f} "
+            f"| {_median(r['via_points_reached'] for r in group):.0f} "
+            f"| {_median(r['inhibited_over_obstacle'] for r in group):.2f} "
+            f"| {_median(r['inhibited_over_blocked'] for r in group):.2f} "
+            f"| {_median(r['plan_ms_median'] for r in group):.2f} "
+            f"| {_median(r['learn_ms_median'] for r in group):.2f} |")
+    return "\n".join(lines)
+
+
+def _seeds(text: str) -> list[int]:
+    if "-" in text:
+        a, b = text.split("-")
+        return list(range(int(a), int(b) + 1))
+    return [int(s) for s in text.split(",")]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m srnn_drake.resolution", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--grids", default="15,30,60")
+    p.add_argument("--seeds", default="0-4")
+    p.add_argument("--kernel", default="workspace", help="workspace, spacings or both")
+    p.add_argument("--duration", type=float, default=400.0)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--fraction", type=float, default=0.5)
+    p.add_argument("--band", action="store_true",
+                   help="also report the band's far mass and TV for the first seed")
+    p.add_argument("--json", help="also write the rows to this JSON file")
+    args = p.parse_args(argv)
+    kernels = KERNELS if args.kernel == "both" else (args.kernel,)
+    grids = [int(g) for g in args.grids.split(",")]
+    rows = []
+    for kernel in kernels:
+        rows += run_study(grids, _seeds(args.seeds), kernel, args.duration, args.workers,
+                          args.fraction, args.band)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=1)
+    print(format_table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
