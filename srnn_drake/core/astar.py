@@ -59,8 +59,9 @@ BLOCKED_COST = 1000.0
 # measured 0.02147 (0.0212-0.0216 per seed). So both planners command the same
 # mean speed; the SRNN travels at 0.0246 per step away from via points
 # (rows > 0.2 from every via point) and slows near them, the baseline keeps
-# its speed (in E1 free space it never holds still: a via point counts as
-# reached 0.1 before the plan gets there, and the next plan aims at the next).
+# its speed and holds at a reached via point until the segment ends. In free
+# space the two then reach 18.6 (baseline) and 19.5 (SRNN) via points per
+# minute (docs/baseline.md).
 SRNN_FREE_SPACE_SPEED = 0.0215
 
 
