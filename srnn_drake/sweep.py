@@ -183,7 +183,9 @@ def run_one(run: SweepRun, settings: SweepSettings, out: str) -> dict:
             scenario.simulation_duration = settings.duration
         if settings.model_from:
             model = source_model(run, Path(settings.model_from))
-            if model is not None:
+            if model is not None and model.name == "occupancy.npz":
+                scenario.astar.initial_occupancy = str(model)
+            elif model is not None:
                 scenario.initial_model = str(model)
         scenario.validate()
         result = run_backend(scenario, settings.backend)
@@ -203,15 +205,17 @@ def run_one(run: SweepRun, settings: SweepSettings, out: str) -> dict:
 
 
 def source_model(run: SweepRun, model_from: Path) -> Path | None:
-    """The model a run starts from: the same run's model.npz in an earlier sweep.
+    """What a run starts from: the same run's model in an earlier sweep.
 
-    Runs without a network model (the A* baseline) start from scratch.
+    The network's ``model.npz``, or the A* baseline's ``occupancy.npz``.
     """
     folder = run.folder(model_from)
     if not is_complete(folder):
         raise ConfigError(f"--model-from: no complete run {folder}")
-    model = folder / "model.npz"
-    return model if model.exists() else None
+    for name in ("model.npz", "occupancy.npz"):
+        if (folder / name).exists():
+            return folder / name
+    return None
 
 
 def make_client(scheduler: str | None, workers: int):

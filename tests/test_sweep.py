@@ -141,3 +141,14 @@ def test_cli_reports_a_bad_vary_key_on_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("srnn-drake: error: --vary key 'learner.nope'") and "\n" not in err
     assert not (tmp_path / "x").exists()
+
+
+def test_model_from_chains_the_network_model_and_the_baseline_map(tmp_path, fake_run):
+    network = fake_run(tmp_path, SweepRun("full", (), 0), 2, 1.0, 14.0)
+    (network / "model.npz").write_bytes(b"x")
+    baseline = fake_run(tmp_path, SweepRun("astar", (), 0), 3, 4.0, 17.0)
+    (baseline / "occupancy.npz").write_bytes(b"x")
+    assert sweep.source_model(SweepRun("full", (), 0), tmp_path) == network / "model.npz"
+    assert sweep.source_model(SweepRun("astar", (), 0), tmp_path) == baseline / "occupancy.npz"
+    with pytest.raises(ConfigError, match="no complete run"):
+        sweep.source_model(SweepRun("full", (), 1), tmp_path)
