@@ -55,19 +55,29 @@ class SegmentScheduler(LeafSystem):
         return max(self._min_lead, ticks * self._tick)
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
+        # ``discrete_state`` starts as a copy of the current state: write only
+        # the groups that change (each pydrake read or write costs a few us,
+        # at 100 Hz).  The lead depends only on the estimator, so it is
+        # recomputed only when a new planning time is recorded (or before the
+        # first one, when the stored value is still the initial min_lead).
         t = context.get_time()
         made, seconds, _ = self._planning.Eval(context)
-        recorded, _ = context.get_discrete_state(self._book).get_value()
-        estimator = PlanningTimeEstimator.from_moments(
-            *context.get_discrete_state(self._estimate).get_value())
-        if made > recorded:
-            estimator.record(float(seconds))
-        lead = self.lead_from(estimator)
+        recorded, lead = context.get_discrete_state(self._book).get_value()
+        if made > recorded or recorded == 0:
+            estimator = PlanningTimeEstimator.from_moments(
+                *context.get_discrete_state(self._estimate).get_value())
+            if made > recorded:
+                estimator.record(float(seconds))
+                discrete_state.set_value(self._estimate, estimator.moments())
+            lead = self.lead_from(estimator)
+            discrete_state.set_value(self._book, [max(made, recorded), lead])
         segment = math.floor(t / self._duration + 1e-9)
-        request = int(context.get_discrete_state(self._request).GetAtIndex(0))
+        old_segment = context.get_discrete_state(self._segment).GetAtIndex(0)
+        old_request = context.get_discrete_state(self._request).GetAtIndex(0)
+        request = int(old_request)
         if t >= (segment + 1) * self._duration - lead - 1e-9:
             request = max(request, segment + 1)
-        discrete_state.set_value(self._segment, [float(segment)])
-        discrete_state.set_value(self._request, [float(request)])
-        discrete_state.set_value(self._book, [max(made, recorded), lead])
-        discrete_state.set_value(self._estimate, estimator.moments())
+        if segment != old_segment:
+            discrete_state.set_value(self._segment, [float(segment)])
+        if request != old_request:
+            discrete_state.set_value(self._request, [float(request)])

@@ -36,6 +36,11 @@ class ToolPosition(LeafSystem):
         self._plant_context = plant.CreateDefaultContext()
         self._frame = tool_frame
         self._workspace = workspace
+        # Workspace.to_normalized, with its constants computed once (the
+        # same operations in the same order: bit-identical, ~3x cheaper).
+        self._center = np.asarray(workspace.center, float)
+        self._basis = workspace.basis()
+        self._half_size = workspace.half_size
         n = plant.num_positions()
         self._n = n
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * n)
@@ -51,7 +56,8 @@ class ToolPosition(LeafSystem):
         return self._frame.CalcPoseInWorld(self._plant_context).translation()
 
     def CalcToolPosition(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(self._workspace.to_normalized(self._TipW(context)))
+        output.SetFromVector((self._TipW(context) - self._center) @ self._basis
+                             / self._half_size)
 
     def CalcToolPositionW(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._TipW(context))
