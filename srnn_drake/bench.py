@@ -86,8 +86,9 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
     ``learn_default_ms`` the default preset (expected update), split into
     ``learn_split_ms``. Weights use the default (automatic) storage; with
     ``reference``, ``*_dense_ms`` time the dense reference representation in
-    the same run (fewer repetitions on large grids), and ``plan_speedup`` is
-    their ratio.
+    the same run (fewer repetitions on large grids): ``plan_dense_ms`` and
+    ``learn_apply_dense_ms`` (default learner + applying its change) against
+    ``plan_ms`` and ``learn_apply_ms``; ``*_speedup`` are the ratios.
     """
     rng = np.random.default_rng(seed)
     planner = PlannerParams()
@@ -132,6 +133,14 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
             lambda: reference_net.plan(dense_weights, start, 0, rng), reps)
         row["dense_weights_mb"] = dense_weights.nbytes / 2 ** 20
         row["plan_speedup"] = row["plan_dense_ms"] / plan_ms
+        dense_default = Srnn(dense, planner, LearnerParams(preset="default"), [[0.6, 0.6]], rng)
+        target = dense_weights.copy()
+        row["learn_apply_dense_ms"] = _median_ms(
+            lambda: dense_default.learn(plan, executed, rng, stop).change.apply(target), reps)
+        banded_target = weights.copy()
+        row["learn_apply_ms"] = _median_ms(
+            lambda: default.learn(plan, executed, rng, stop).change.apply(banded_target), reps)
+        row["learn_speedup"] = row["learn_apply_dense_ms"] / row["learn_apply_ms"]
     tracemalloc.start()
     srnn.plan(weights, start, 0, rng)
     srnn.learn(plan, executed, rng, stop)
