@@ -4,6 +4,12 @@ u_t = w^T v_{t-1} + theta^T y_t. Under winner-take-all spiking exactly one
 state neuron spikes per step, drawn from softmax(u_t); under Bernoulli
 spiking each neuron spikes with sigmoid(u_t). Everything is vectorized over
 the S samples; randomness comes only from the given Generator.
+
+Dense (K, K) weights use the reference sampler: v @ W is the row gather
+W[z_prev] and each draw is a Gumbel-max over all K neurons. Banded weights
+(``core/weights.py``) draw from the same distribution by the inverse CDF on
+the stencil around z_prev plus one exact "far" bucket for every other
+neuron, so a draw costs O(stencil) instead of O(K).
 """
 
 from __future__ import annotations

@@ -13,6 +13,7 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem, State
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.weights import BandedWeights
 
 
 @dataclass
@@ -49,13 +50,15 @@ class SrnnLearner(LeafSystem):
     compares the plan (latched just after the segment started) with the
     executed rows (the stop step comes from the safety stop's
     ``stop_time``) and updates the weights (abstract state, on the
-    ``weights`` port for the planner). With
+    ``weights`` port for the planner: a dense array or ``BandedWeights``,
+    as ``network.weight_storage`` selects; each update replaces the value
+    by an updated copy). With
     learning disabled the dissonance is still computed and logged.
     """
 
     _LATCH_DELAY = 0.001
 
-    def __init__(self, srnn: Srnn, initial_weights: np.ndarray,
+    def __init__(self, srnn: Srnn, initial_weights: np.ndarray | BandedWeights,
                  seed: np.random.SeedSequence) -> None:
         super().__init__()
         self._srnn = srnn

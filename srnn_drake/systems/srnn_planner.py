@@ -55,6 +55,7 @@ class SrnnPlanner(LeafSystem):
         self._request = self.DeclareVectorInputPort("plan_request", 1)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._task = self.DeclareVectorInputPort("task", 4)
+        # Dense (K, K) array or BandedWeights: both are Python objects here.
         self._weights = self.DeclareAbstractInputPort(
             "weights", AbstractValue.Make(np.zeros((1, 1))))
         empty = MentalPlan(np.zeros((srnn.planner.steps + 1, 2)), 0.0,
