@@ -122,8 +122,9 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
         **_network_bytes(srnn, weights),
     }
     if isinstance(weights, BandedWeights):
-        row["band_dropped_paper"] = _outside_share(weights, result.change)
-        row["band_dropped_default"] = _outside_share(weights, default_change)
+        # Share of one experience's |change| outside the stencil (kept as extra pairs).
+        row["band_outside_paper"] = _outside_share(weights, result.change)
+        row["band_outside_default"] = _outside_share(weights, default_change)
     if reference:
         dense = NetworkParams(grid_size=n, weight_storage="dense")
         reference_net = Srnn(dense, planner, LearnerParams(preset="paper"), [[0.6, 0.6]], rng)
@@ -247,7 +248,12 @@ def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16) -> dic
             local = (banded.exp_values * ectx).sum(axis=1)
             far_ctx = np.maximum(tables.total(np.array([p]))[0] - ectx.sum(axis=1), 0.0)
             far_ctx[st.covers] = 0.0
-            far = banded.exp_far * far_ctx
+            if banded.extra_delta.size:
+                far_ctx = far_ctx + np.bincount(
+                    banded.extra_pre, minlength=size,
+                    weights=banded.extra_factor * tables.exp_drive(
+                        np.full(banded.extra_post.size, p), banded.extra_post[:, None])[:, 0])
+            far = banded.exp_far * np.maximum(far_ctx, 0.0)
             share = far / (local + far)
             worst = max(worst, float(share.max()))
             mean += weight * share
@@ -263,7 +269,8 @@ def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16) -> dic
                 pb /= pb.sum(axis=1, keepdims=True)
                 max_tv = max(max_tv, float(0.5 * np.abs(pd - pb).sum(axis=1).max()))
     return {"far_mass_max": worst, "far_mass_mean_max": float(mean.max()),
-            "max_tv": max_tv, "band_dropped_abs": banded.dropped}
+            "max_tv": max_tv, "band_dropped_abs": banded.dropped,
+            "extra_pairs": int(banded.extra_delta.size)}
 
 
 def band_radius_of(srnn: Srnn) -> int:

@@ -58,9 +58,8 @@ class WeightChange:
         """Add the change to ``weights`` in place (the pairs are unique).
 
         Returns:
-            The summed |delta| that banded weights could not hold (pairs
-            outside their stencil, also added to ``weights.dropped``); 0 for
-            dense weights.
+            The summed |delta| that banded weights store as extra pairs
+            (outside their stencil; nothing is dropped); 0 for dense weights.
         """
         if isinstance(weights, BandedWeights):
             return weights.add(self.pre, self.post, self.delta)

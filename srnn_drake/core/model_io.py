@@ -6,7 +6,8 @@ wrong and what was expected.
 
 Format 2 adds ``storage``: "dense" files hold the (K, K) matrix in
 ``weights``; "banded" files hold the (K, M) stencil values in ``weights``
-plus ``band_radius``, ``band_far`` and ``band_dropped`` (see
+plus ``band_radius``, ``band_far``, ``band_dropped`` and the extra pairs
+``band_extra_pre``, ``band_extra_post``, ``band_extra_delta`` (see
 ``core/weights.py``). Format 1 files (always dense) still load.
 """
 
@@ -50,7 +51,9 @@ def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
     if isinstance(weights, BandedWeights):
         fields = dict(storage=np.array("banded"), weights=weights.values,
                       band_radius=np.array(weights.radius), band_far=np.array(weights.far),
-                      band_dropped=np.array(weights.dropped))
+                      band_dropped=np.array(weights.dropped),
+                      band_extra_pre=weights.extra_pre, band_extra_post=weights.extra_post,
+                      band_extra_delta=weights.extra_delta)
     else:
         fields = dict(storage=np.array("dense"), weights=np.asarray(weights))
 
@@ -72,7 +75,9 @@ def _read_weights(path: Path, fields: dict, version: int,
             raise ModelFileError(f"model file {path} has weights of shape {weights.shape} "
                                  f"(expected {(k, k)}, all finite)")
         return weights
-    if storage != "banded" or not {"band_radius", "band_far", "band_dropped"} <= fields.keys():
+    band_fields = {"band_radius", "band_far", "band_dropped", "band_extra_pre",
+                   "band_extra_post", "band_extra_delta"}
+    if storage != "banded" or not band_fields <= fields.keys():
         raise ModelFileError(f"model file {path} has unknown weight storage {storage!r} "
                              "(expected 'dense' or 'banded' with band_radius/band_far)")
     radius = int(fields["band_radius"])
@@ -83,8 +88,14 @@ def _read_weights(path: Path, fields: dict, version: int,
             or not np.isfinite(float(fields["band_far"]))):
         raise ModelFileError(f"model file {path} has banded weights of shape {weights.shape} "
                              f"(expected {expected}, finite on the grid)")
+    pre, post = fields["band_extra_pre"], fields["band_extra_post"]
+    delta = fields["band_extra_delta"]
+    if (not pre.shape == post.shape == delta.shape or pre.ndim != 1
+            or (pre.size and (min(pre.min(), post.min()) < 0 or max(pre.max(), post.max()) >= k))
+            or not np.all(np.isfinite(delta))):
+        raise ModelFileError(f"model file {path} has damaged extra pairs of banded weights")
     return BandedWeights(grid_size, radius, float(fields["band_far"]), weights.copy(),
-                         float(fields["band_dropped"]))
+                         float(fields["band_dropped"]), pre, post, delta)
 
 
 def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -> SavedModel:

@@ -138,8 +138,9 @@ def _banded_wta(weights: BandedWeights, tables: ContextTables, first: np.ndarray
 
     Per draw, P(post = k) is proportional to exp(w[z, k] + ctx_k). On the
     stencil both factors are gathered from tables (no exp per draw); every
-    other neuron has w = ``far``, so their total is
-    exp(far) * (Z(y) - sum over the stencil of exp(ctx)), with Z(y) =
+    other neuron has w = ``far`` (plus the row's few extra pairs), so their
+    total is exp(far) * (Z(y) - sum over the stencil of exp(ctx) + sum over
+    the extra pairs of (exp(delta) - 1) exp(ctx)), with Z(y) =
     sum_k exp(ctx_k) from the pattern table. One uniform per draw picks by
     the inverse CDF, first the stencil row, then the column within it; a
     draw that lands in the far bucket picks its neuron from exp(ctx) off the
@@ -168,8 +169,16 @@ def _banded_wta(weights: BandedWeights, tables: ContextTables, first: np.ndarray
         row_cdf = np.cumsum(q @ block, axis=1)
         q = q.reshape(samples, side, side)
         local = row_cdf[:, -1]
-        far = weights.exp_far * np.maximum(totals[t - 1] - ectx.sum(axis=1), 0.0)
+        far = np.maximum(totals[t - 1] - ectx.sum(axis=1), 0.0)
         far[st.covers[z]] = 0.0
+        if weights.extra_delta.size:  # off-stencil pairs with w != far
+            owner, index = weights.extra_rows(z)
+            if owner.size:
+                e = tables.exp_drive(pattern[t - 1][owner], weights.extra_post[index][:, None])
+                far += np.bincount(owner, weights=weights.extra_factor[index] * e[:, 0],
+                                   minlength=samples)
+                far = np.maximum(far, 0.0)
+        far *= weights.exp_far
         u = uniform[t - 1] * (local + far)
         row = np.minimum((row_cdf <= u[:, None]).sum(axis=1), side - 1)
         in_row = q[rows, row]
@@ -184,6 +193,8 @@ def _banded_wta(weights: BandedWeights, tables: ContextTables, first: np.ndarray
         for s in np.nonzero(u >= local)[0]:
             p = tables.exp_drive(pattern[t - 1, s:s + 1], every)[0]
             p[posts[s][st.valid[z[s]]]] = 0.0
+            extra = slice(weights.extra_offsets[z[s]], weights.extra_offsets[z[s] + 1])
+            p[weights.extra_post[extra]] *= np.exp(weights.extra_delta[extra])
             c = np.cumsum(p)
             spikes[s, t] = min(int(np.searchsorted(c, rng.random() * c[-1], side="right")),
                                size - 1)
@@ -198,6 +209,8 @@ def _banded_input(weights: BandedWeights, v: np.ndarray) -> np.ndarray:
     contribution = np.where(st.valid[pre], weights.values[pre] - weights.far, 0.0)
     np.add.at(u, (np.broadcast_to(sample[:, None], contribution.shape), st.post[pre]),
               contribution)
+    owner, index = weights.extra_rows(pre)
+    np.add.at(u, (sample[owner], weights.extra_post[index]), weights.extra_delta[index])
     return u[:, :-1] + v.sum(axis=1, keepdims=True) * weights.far
 
 

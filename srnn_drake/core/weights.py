@@ -4,11 +4,13 @@ The initial weights are a Gaussian of distance plus an offset c, and every
 learned change pairs neurons a few grid spacings apart, so w[pre, post]
 equals c for every pair farther apart than a few spacings. ``BandedWeights``
 stores w only on a square stencil of half-width ``radius`` grid spacings
-around each pre-synaptic neuron (a (K, M) array) and the constant ``far`` (= c) for
-all other pairs. Nothing is truncated in the sampler: the far pairs are one
-exact "far" bucket (see ``network.py``). What the band drops is reported:
-the Gaussian tail beyond the radius (``initial_tail``) and the summed
-absolute learned change that fell outside it (``dropped``).
+around each pre-synaptic neuron (a (K, M) array), the constant ``far``
+(= c) for all other pairs, and, sparsely, the few learned changes that land
+outside the stencil (``extra_*``: e.g. the model's far jumps being
+unlearned). Nothing is truncated in the sampler: the far pairs are one exact
+"far" bucket (see ``network.py``). The only approximation is the initial
+Gaussian's tail beyond the radius (``initial_tail``, <= 1e-3 nats by
+default); converting a dense matrix reports what it drops (``dropped``).
 """
 
 from __future__ import annotations
@@ -130,8 +132,10 @@ class BandedWeights:
     Attributes:
         values: (K, M) weights of the stencil's slots; -inf where off-grid
             (those pairs do not exist), so a row is directly a log-weight.
-        far: the weight of every on-grid pair outside the stencil.
-        dropped: summed |delta| of learned changes outside the stencil.
+        far: the weight of every on-grid pair outside the stencil, except...
+        extra_pre, extra_post, extra_delta: ...the unique pairs outside the
+            stencil whose weight is far + extra_delta (sorted by pre, post).
+        dropped: summed |w - far| that ``from_dense`` left out (below 1e-3 each).
         exp_values: exp(values - reference), kept in step with ``values``
             for the sampler (0 off-grid); ``exp_far`` = exp(far - reference).
     """
@@ -141,6 +145,9 @@ class BandedWeights:
     far: float
     values: np.ndarray
     dropped: float = 0.0
+    extra_pre: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    extra_post: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    extra_delta: np.ndarray = field(default_factory=lambda: np.zeros(0))
     _stencil: Stencil = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -148,13 +155,23 @@ class BandedWeights:
         if self.values.shape != self._stencil.post.shape:
             raise ValueError(f"banded values of shape {self.values.shape}, expected "
                              f"{self._stencil.post.shape} for n={self.n}, radius={self.radius}")
+        self.extra_pre = np.asarray(self.extra_pre, dtype=np.intp)
+        self.extra_post = np.asarray(self.extra_post, dtype=np.intp)
+        self.extra_delta = np.asarray(self.extra_delta, dtype=float)
         self._refresh_exp()
+        self._index_extras()
 
     def _refresh_exp(self) -> None:
         finite = self.values[self._stencil.valid]
         self.reference = float(max(finite.max(initial=self.far), self.far))
         self.exp_values = np.exp(self.values - self.reference)
         self.exp_far = float(np.exp(self.far - self.reference))
+
+    def _index_extras(self) -> None:
+        """Row offsets of the extra pairs: row k holds entries offsets[k]:offsets[k + 1]."""
+        counts = np.bincount(self.extra_pre, minlength=self.size)
+        self.extra_offsets = np.concatenate([[0], np.cumsum(counts)])
+        self.extra_factor = np.expm1(self.extra_delta)  # exp(w - far) - 1
 
     @property
     def stencil(self) -> Stencil:
@@ -172,10 +189,14 @@ class BandedWeights:
     @property
     def nbytes(self) -> int:
         """Bytes of this copy (the shared stencil is counted in ``stencil.nbytes``)."""
-        return self.values.nbytes + self.exp_values.nbytes
+        return (self.values.nbytes + self.exp_values.nbytes + self.extra_pre.nbytes
+                + self.extra_post.nbytes + 2 * self.extra_delta.nbytes
+                + self.extra_offsets.nbytes)
 
     def copy(self) -> BandedWeights:
-        return BandedWeights(self.n, self.radius, self.far, self.values.copy(), self.dropped)
+        return BandedWeights(self.n, self.radius, self.far, self.values.copy(), self.dropped,
+                             self.extra_pre.copy(), self.extra_post.copy(),
+                             self.extra_delta.copy())
 
     def __copy__(self) -> BandedWeights:
         return self.copy()
@@ -186,25 +207,31 @@ class BandedWeights:
     def __eq__(self, other: object) -> bool:
         return (isinstance(other, BandedWeights) and self.n == other.n
                 and self.radius == other.radius and self.far == other.far
-                and np.array_equal(self.values, other.values))
+                and np.array_equal(self.values, other.values)
+                and np.array_equal(self.extra_pre, other.extra_pre)
+                and np.array_equal(self.extra_post, other.extra_post)
+                and np.array_equal(self.extra_delta, other.extra_delta))
 
     @classmethod
-    def from_dense(cls, dense: np.ndarray, n: int, radius: int) -> BandedWeights:
+    def from_dense(cls, dense: np.ndarray, n: int, radius: int,
+                   tolerance: float = TAIL_TOLERANCE) -> BandedWeights:
         """The band of a dense (K, K) matrix; ``far`` is the median outside the band.
 
-        ``dropped`` is the summed |w - far| outside the band (0 when the dense
-        matrix is exactly constant there).
+        Pairs outside the band with |w - far| > ``tolerance`` become extra
+        pairs; ``dropped`` is the summed |w - far| of the rest.
         """
         s = stencil(n, radius)
         rows = np.broadcast_to(np.arange(n * n)[:, None], s.post.shape)
         values = np.full(s.post.shape, -np.inf)
         values[s.valid] = dense[rows[s.valid], s.post[s.valid]]
-        inside = np.zeros(dense.shape, dtype=bool)
-        inside[rows[s.valid], s.post[s.valid]] = True
-        outside = dense[~inside]
-        far = float(np.median(outside)) if outside.size else 0.0
-        dropped = float(np.abs(outside - far).sum()) if outside.size else 0.0
-        return cls(n, radius, far, values, dropped)
+        outside = np.ones(dense.shape, dtype=bool)
+        outside[rows[s.valid], s.post[s.valid]] = False
+        rest = dense[outside]
+        far = float(np.median(rest)) if rest.size else 0.0
+        big = outside & (np.abs(dense - far) > tolerance)
+        dropped = float(np.abs(rest - far).sum() - np.abs(dense[big] - far).sum())
+        pre, post = np.nonzero(big)
+        return cls(n, radius, far, values, max(dropped, 0.0), pre, post, dense[pre, post] - far)
 
     def dense(self) -> np.ndarray:
         """The (K, K) matrix (for tests and small grids)."""
@@ -212,6 +239,7 @@ class BandedWeights:
         rows = np.broadcast_to(np.arange(self.size)[:, None], self.values.shape)
         valid = self._stencil.valid
         out[rows[valid], self._stencil.post[valid]] = self.values[valid]
+        out[self.extra_pre, self.extra_post] += self.extra_delta
         return out
 
     def slots(self, pre: np.ndarray, post: np.ndarray) -> np.ndarray:
@@ -225,7 +253,7 @@ class BandedWeights:
         return out
 
     def add(self, pre: np.ndarray, post: np.ndarray, delta: np.ndarray) -> float:
-        """Add unique (pre, post) deltas in place; returns the |delta| outside the band."""
+        """Add unique (pre, post) deltas in place; returns the |delta| stored as extra pairs."""
         slot = self.slots(pre, post)
         inside = slot >= 0
         rows, cols = pre[inside], slot[inside]
@@ -234,19 +262,38 @@ class BandedWeights:
             self._refresh_exp()
         else:
             self.exp_values[rows, cols] = np.exp(self.values[rows, cols] - self.reference)
-        outside = float(np.abs(delta[~inside]).sum())
-        self.dropped += outside
-        return outside
+        if inside.all():
+            return 0.0
+        outside = ~inside
+        keys = np.concatenate([self.extra_pre * self.size + self.extra_post,
+                               pre[outside].astype(np.intp) * self.size + post[outside]])
+        unique, inverse = np.unique(keys, return_inverse=True)
+        sums = np.bincount(inverse, weights=np.concatenate([self.extra_delta, delta[outside]]))
+        self.extra_pre, self.extra_post = np.divmod(unique, self.size)
+        self.extra_delta = sums
+        self._index_extras()
+        return float(np.abs(delta[outside]).sum())
+
+    def extra_rows(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(which entry of ``z``, index into the extra arrays) of every extra pair of rows z."""
+        starts, ends = self.extra_offsets[z], self.extra_offsets[z + 1]
+        counts = ends - starts
+        owner = np.repeat(np.arange(z.size), counts)
+        index = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts) \
+            + np.repeat(starts, counts)
+        return owner, index
 
     def incoming_sum(self) -> np.ndarray:
         """Sum over pre of w[pre, k] - far for each post neuron k, (K,)."""
         valid = self._stencil.valid
-        return np.bincount(self._stencil.post[valid], weights=self.values[valid] - self.far,
-                           minlength=self.size)
+        return (np.bincount(self._stencil.post[valid], weights=self.values[valid] - self.far,
+                            minlength=self.size)
+                + np.bincount(self.extra_post, weights=self.extra_delta, minlength=self.size))
 
     def finite(self) -> bool:
         """True when every on-grid weight (and ``far``) is finite."""
-        return bool(np.isfinite(self.far) and np.all(np.isfinite(self.values[self._stencil.valid])))
+        return bool(np.isfinite(self.far) and np.all(np.isfinite(self.values[self._stencil.valid]))
+                    and np.all(np.isfinite(self.extra_delta)))
 
 
 def initial_tail(params: NetworkParams, radius: int) -> float:

@@ -74,11 +74,16 @@ def test_changes_incoming_means_and_round_trip_match_dense():
     np.testing.assert_allclose(banded.dense(), dense)
     np.testing.assert_allclose(incoming_mean_change(banded, initial_banded),
                                incoming_mean_change(dense, initial_dense), atol=1e-12)
-    assert banded.add(*far_pair) == 0.5 and banded.dropped == 0.5
+    assert banded.add(*far_pair) == 0.5 and banded.dropped == 0.0  # kept as an extra pair
+    dense[0, grid.size - 1] += 0.5
+    np.testing.assert_allclose(banded.dense(), dense)
+    assert banded.add(*far_pair) == 0.5 and banded.extra_delta.tolist() == [1.0]
+    dense[0, grid.size - 1] += 0.5
+    np.testing.assert_allclose(incoming_mean_change(banded, initial_banded),
+                               incoming_mean_change(dense, initial_dense), atol=1e-12)
     np.testing.assert_allclose(np.exp(banded.values - banded.reference), banded.exp_values)
     again = BandedWeights.from_dense(banded.dense(), 20, banded.radius)
-    np.testing.assert_array_equal(again.values, banded.values)
-    assert again.far == banded.far and again.dropped == 0.0
+    assert again == banded and again.dropped == 0.0
     assert as_storage(dense, NetworkParams(grid_size=20, weight_storage="dense")) is dense
 
 
@@ -86,6 +91,7 @@ def test_model_files_banded_round_trip_and_dense_v1_files_still_load(tmp_path):
     params = NetworkParams(grid_size=20, weight_storage="banded")
     weights = banded_recurrent_weights(StateGrid(20), params)
     weights.values[3, 144] = -7.25  # slot 144: offset (0, 0)
+    weights.add(np.array([0]), np.array([399]), np.array([-3.0]))  # an extra pair
     path = save_model(tmp_path / "b.npz", weights, params)
     loaded = load_model(path, 20).weights
     assert isinstance(loaded, BandedWeights) and loaded == weights
@@ -102,6 +108,8 @@ def test_model_files_banded_round_trip_and_dense_v1_files_still_load(tmp_path):
     np.savez(bad, magic=np.array("srnn_drake.model"), format_version=np.array(2),
              grid_size=np.array(20), weights=weights.values[:, :5], storage=np.array("banded"),
              band_radius=np.array(8), band_far=np.array(-2.0), band_dropped=np.array(0.0),
+             band_extra_pre=np.zeros(0, int), band_extra_post=np.zeros(0, int),
+             band_extra_delta=np.zeros(0),
              network=np.array('{"grid_size": 20}'))
     with pytest.raises(ModelFileError, match="banded weights of shape"):
         load_model(bad, 20)
@@ -137,6 +145,10 @@ def test_banded_sampler_draws_the_exact_transition_distribution(gain, radius):
         0, 0.5, (weights.values > 0).sum())  # a "learned" band, not just the Gaussian
     weights.exp_values[:] = np.exp(weights.values - weights.reference)
     pre = grid.nearest(START)
+    if radius:  # learned pairs outside the stencil: one suppressed, one boosted
+        weights.add(np.full(4, pre), np.array([44, 62, 71, 80]),
+                    np.array([3.0, 3.0, 3.0, -4.0]))
+        assert weights.extra_delta.size == 4
     theta = srnn.context_weights[0]
     samples = sample_segment(weights, grid, theta, START, params,
                              PlannerParams(samples=20000, steps=2), np.random.default_rng(2))
