@@ -253,3 +253,13 @@ def test_context_tables_partition_and_drive():
     drive = np.concatenate([np.exp(y @ theta), np.zeros((7, 1))], axis=1)
     np.testing.assert_allclose(tables.exp_drive(pattern, posts),
                                np.take_along_axis(drive, posts, axis=1))
+
+
+def test_bernoulli_input_on_banded_weights_equals_the_dense_product():
+    from srnn_drake.core.network import _banded_input
+    params = NetworkParams(grid_size=20, weight_storage="banded")
+    weights = banded_recurrent_weights(StateGrid(20), params)
+    weights.add(np.array([5, 5]), np.array([399, 390]), np.array([-2.0, 1.0]))
+    v = (np.random.default_rng(4).random((6, 400)) < 0.05).astype(float)
+    v[0, 5] = 1.0
+    np.testing.assert_allclose(_banded_input(weights, v), v @ weights.dense(), atol=1e-9)
