@@ -304,6 +304,8 @@ def collect(out: Path) -> list[dict]:
                "error": "", "folder": str(folder.relative_to(out))}
         row.update(acceptance_metrics(summary))
         row.update({k: v for k, v in flatten(summary).items() if k not in row})
+        if row.get("realtime_factor") is None and summary["wall_time_s"] > 0:
+            row["realtime_factor"] = summary["sim_time_s"] / summary["wall_time_s"]
         rows.append(row)
     for error_file in sorted(base.glob("*/seed*.error.json")):
         if is_complete(error_file.with_name(error_file.name[:-len(".error.json")])):
@@ -334,11 +336,23 @@ def format_quartiles(stats: tuple[float, float, float] | None, digits: int) -> s
     return f"{median:.{digits}f} [{q1:.{digits}f}, {q3:.{digits}f}]"
 
 
+#: Conditions come first in this order in tables and figures; others follow by name.
+CONDITION_ORDER = ("full", "no_learning", "astar", "paper", "no_replay", "constant_lr",
+                   "no_rejection", "grid30")
+
+
 def group_rows(rows: Sequence[dict]) -> dict[str, list[dict]]:
+    """Rows by label, the labels in CONDITION_ORDER of their condition."""
     groups: dict[str, list[dict]] = {}
     for row in rows:
         groups.setdefault(row["label"], []).append(row)
-    return groups
+    rank = {c: i for i, c in enumerate(CONDITION_ORDER)}
+
+    def key(label: str):
+        condition = groups[label][0]["condition"]
+        return rank.get(condition, len(rank)), condition, label
+
+    return {label: groups[label] for label in sorted(groups, key=key)}
 
 
 def markdown_table(rows: Sequence[dict]) -> str:

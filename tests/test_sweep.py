@@ -76,6 +76,11 @@ def test_aggregation_of_fake_run_folders(tmp_path, fake_run):
     assert "4 [3, 4]" in full  # rounded to whole segments
     assert "2.00 [1.50, 2.50]" in full
     assert "| astar | 0 / 1 |" in text
+    order = [line.split("|")[1].strip() for line in text.splitlines()
+             if line.startswith("| ") and " / " in line.split("|")[2]
+             and "runs ok" not in line]
+    assert order == ["full", "no_learning", "astar"]
+    assert "40.0 [40.0, 40.0]" in full  # real-time factor = sim / wall time
     assert "srnn-drake sweep ..." in text
 
 
