@@ -21,12 +21,18 @@ from srnn_drake.core.weights import BandedWeights, memory_bytes, storage_of
 GRID_SIZES = (15, 30, 60)
 
 
+# The clock of every timing: wall time, or this process's CPU time (all its
+# threads) for a machine busy with other work. Set by ``bench_core``.
+_CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+_clock = time.perf_counter
+
+
 def _median_ms(fn: Callable[[], object], repetitions: int) -> float:
     times = np.empty(repetitions)
     for i in range(repetitions):
-        tic = time.perf_counter()
+        tic = _clock()
         fn()
-        times[i] = time.perf_counter() - tic
+        times[i] = _clock() - tic
     return float(1e3 * np.median(times))
 
 
@@ -57,24 +63,34 @@ def learn_split(srnn: Srnn, plan: np.ndarray, executed: np.ndarray, stop: int,
     """Median ms of each part of one expected-update experience (the default learner).
 
     ``dissonance``: alpha_t; ``encoding``: the truncated responsibilities of
-    both trajectories; ``update``: the block product on their support and
-    its sparse pairs; ``apply``: adding them to the weights.
+    both trajectories (on the neurons near them, for banded storage, as
+    ``learn`` does); ``update``: the whole expected update (encoding, block
+    product on the support, sparse pairs); ``apply``: adding it to the weights.
     """
     params, grid, network = srnn.learner, srnn.grid, srnn.network
+    local = storage_of(network) == "banded"
     width = (params.responsibility_width or network.recurrent_width) * grid.spacing
     alpha = dissonance(plan, executed, params)
     rate = params.eta * alpha
     data_rate = rate * data_step_mask(alpha.size, stop, params.data_after_stop)
-    change = _expected_change(plan, executed, data_rate, rate, grid, width, params)
+    change = _expected_change(plan, executed, data_rate, rate, grid, width, params, local)
     target = weights.copy()
+    truncation = params.truncation
+
+    def encoding() -> None:
+        if local:
+            near = grid.near(np.concatenate([plan, executed]), truncation * width)
+            grid.local_responsibilities(plan, width, truncation, near)
+            grid.local_responsibilities(executed, width, truncation, near)
+        else:
+            grid.responsibilities(plan, width, truncation)
+            grid.responsibilities(executed, width, truncation)
+
     return {
         "dissonance": _median_ms(lambda: dissonance(plan, executed, params), repetitions),
-        "encoding": _median_ms(lambda: (grid.responsibilities(plan, width, params.truncation),
-                                        grid.responsibilities(executed, width,
-                                                              params.truncation)),
-                               repetitions),
+        "encoding": _median_ms(encoding, repetitions),
         "update": _median_ms(lambda: _expected_change(plan, executed, data_rate, rate, grid,
-                                                      width, params), repetitions),
+                                                      width, params, local), repetitions),
         "apply": _median_ms(lambda: change.apply(target), repetitions),
     }
 
@@ -162,10 +178,17 @@ def _outside_share(weights: BandedWeights, change) -> float:
 
 
 def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
-               reference: bool = True) -> dict:
-    """Benchmark every grid size (and the dense reference, with ``reference``)."""
+               reference: bool = True, clock: str = "wall") -> dict:
+    """Benchmark every grid size (and the dense reference, with ``reference``).
+
+    ``clock``: "wall" (perf_counter) or "cpu" (process CPU time, which also
+    counts BLAS threads but not time spent waiting for a busy machine).
+    """
+    global _clock
+    _clock = _CLOCKS[clock]
     planner = PlannerParams()
     return {
+        "clock": clock,
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
         "repetitions": repetitions,
         "samples": planner.samples,
@@ -190,11 +213,12 @@ def format_columns(columns: list[tuple[str, str, int, str]], rows: list[dict]) -
 def format_core_table(result: dict) -> str:
     """A plain-text table of :func:`bench_core`'s result."""
     head = ("learn_ms: paper learner (sampled replays); learn_def: default preset "
-            "(expected update), split into dissonance/encoding/update/apply; "
+            "(expected update), split into dissonance/encoding/update (incl. "
+            "encoding)/apply; "
             "network_MB: two weight copies + shared stencil + context tables\n"
             f"core benchmark: S={result['samples']} samples, T={result['steps']} steps, "
             f"R={result['replays']} replays, "
-            f"median of {result['repetitions']}")
+            f"median of {result['repetitions']}, {result.get('clock', 'wall')} time")
     rows = []
     for grid in result["grids"]:
         row = dict(grid)

@@ -55,6 +55,8 @@ def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--repetitions", type=int, default=200,
                    help="repetitions per measurement (core; default 200)")
+    p.add_argument("--cpu-time", action="store_true",
+                   help="core: time by process CPU time instead of wall time (a busy machine)")
     p.add_argument("--segments", type=int, default=20_000,
                    help="segments to run (soak; default 20000)")
     p.add_argument("--duration", type=float, default=60.0,
@@ -184,7 +186,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         if args.repetitions < 1:
             raise UsageError(f"--repetitions must be >= 1, got {args.repetitions}")
-        result = bench_core(repetitions=args.repetitions)
+        result = bench_core(repetitions=args.repetitions,
+                            clock="cpu" if args.cpu_time else "wall")
         print(json.dumps(result, indent=2) if args.json else format_core_table(result))
         return 0
     if args.target == "soak":
