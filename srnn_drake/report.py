@@ -32,7 +32,7 @@ PAPER_NUMBERS = {
     "e1": [
         ("colliding experiences before adaptation", "7-9", "collisions"),
         ("adaptation time after the first collision (s)", "4-5", "adaptation_time_s"),
-        ("no planned segment hits the obstacle after", "segment 15",
+        ("last segment whose plan hits the obstacle", "15",
          "last_planned_hit_segment"),
     ],
     "e2": [
@@ -43,7 +43,8 @@ PAPER_NUMBERS = {
     ],
 }
 #: The conditions of the headline table, in this order, when a sweep has them.
-HEADLINE = ("full", "no_learning", "astar", "paper")
+HEADLINE = {"full": "full method", "no_learning": "no learning", "astar": "A* baseline",
+            "paper": "paper-literal learner"}
 BOX_METRICS = (("adaptation_time_s", "adaptation time (s)"),
                ("collisions", "colliding segments"),
                ("throughput_per_min", "via points / min"))
@@ -158,7 +159,7 @@ def headline_table(sweeps: Sequence[tuple[Path, dict, list[dict]]]) -> str:
         shown = [c for c in HEADLINE if c in groups]
         lines += [f"**{scenario}, {manifest.get('backend')} backend** (`{folder.name}`; "
                   "median [IQR] over seeds)", "",
-                  "| metric | paper | " + " | ".join(shown) + " |",
+                  "| metric | the paper | " + " | ".join(HEADLINE[c] for c in shown) + " |",
                   "|" + "---|" * (len(shown) + 2)]
         for name, paper, key in numbers:
             cells = [format_quartiles(quartiles(_values(groups[c], key)),

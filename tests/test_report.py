@@ -24,7 +24,7 @@ def test_report_has_tables_figures_paper_numbers_and_the_command(tmp_path, fake_
     assert f"srnn-drake report {e1} {e2} --out {out}" in text
     assert f"srnn-drake sweep --scenario e1 --out {e1}" in text
     # The headline puts the paper's E1 numbers beside ours, in HEADLINE order.
-    assert "| metric | paper | full | no_learning | astar |" in text
+    assert "| metric | the paper | full method | no learning | A* baseline |" in text
     assert "| colliding experiences before adaptation | 7-9 | 3 [2, 4] | 301 [300, 302] | 5 [5, 5] |" in text
     assert "adaptation time for the new obstacle (s) | 4-5 |" in text
     assert "Per obstacle:" in text  # E2 has two obstacles
