@@ -82,8 +82,8 @@ def plot_boxes(rows: Sequence[dict], path: Path, title: str) -> None:
                        showfliers=True)
         ax.set_title(name)
         ax.tick_params(axis="x", rotation=40, labelsize=8)
-        if key != "throughput_per_min":
-            ax.set_yscale("symlog", linthresh=1.0)
+        if key != "throughput_per_min":  # spans orders of magnitude; may be 0
+            ax.set_yscale("symlog", linthresh=0.1 if key == "adaptation_time_s" else 1.0)
         ax.grid(axis="y", alpha=0.3)
     fig.suptitle(title)
     _savefig(fig, path)
@@ -106,24 +106,28 @@ def plot_curves(out: Path, rows: Sequence[dict], path: Path, title: str,
     groups = group_rows(rows)
     horizon = max((float(r["sim_time_s"]) for r in rows if r["status"] == "ok"), default=1.0)
     times = np.linspace(0.0, horizon, 801)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4), constrained_layout=True)
+    window = times <= early
+    early_top = 1.0
     for label, group in groups.items():
         curves = [collision_curve(out / r["folder"], times) for r in group if r["status"] == "ok"]
         curves = np.array([c for c in curves if c is not None])
         if not len(curves):
             continue
         q1, median, q3 = np.percentile(curves, [25, 50, 75], axis=0)
+        early_top = max(early_top, float(q3[window].max()))
         for ax in axes:
             (line,) = ax.plot(times, median, label=f"{label} ({len(curves)})")
             ax.fill_between(times, q1, q3, color=line.get_color(), alpha=0.2)
     axes[0].set_yscale("symlog", linthresh=10.0)
     axes[1].set_xlim(0.0, min(early, horizon))
+    axes[1].set_ylim(0.0, 1.05 * early_top)
     for ax in axes:
         ax.set_xlabel("time (s)")
         ax.set_ylabel("colliding segments so far")
         ax.grid(alpha=0.3)
     axes[1].set_title(f"first {min(early, horizon):g} s (linear)")
-    axes[0].legend(fontsize=8)
+    axes[1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.suptitle(title + ": median and IQR over seeds")
     _savefig(fig, path)
 
