@@ -64,10 +64,10 @@ class ResolutionSpec:
 
 def run_one(spec: ResolutionSpec) -> dict:
     """One kinematic E1 run: acceptance metrics, inhibited area, costs."""
+    from srnn_drake.core.weights import storage_of
     from srnn_drake.evaluation import acceptance_metrics
     from srnn_drake.kinematic.loop import run_kinematic
     from srnn_drake.scenario import load_scenario
-    from srnn_drake.core.weights import storage_of
 
     scenario = load_scenario(scenario_name="e1", scenario_text=scenario_text(spec.n, spec.kernel))
     scenario.random_seed = spec.seed
@@ -110,9 +110,9 @@ def _median(values) -> float:
 
 def format_table(rows: list[dict]) -> str:
     """One Markdown line per (kernel, n): medians over seeds."""
-    lines = ["| kernel | n | storage | seeds | collision-free last 300 s | collisions (median) "
-             "| adaptation s (median) | via points (median) | inhibited / obstacle "
-             "| inhibited / blocked | plan ms | learn ms |",
+    lines = [("| kernel | n | storage | seeds | collision-free last 300 s | collisions (median) "
+              "| adaptation s (median) | via points (median) | inhibited / obstacle "
+              "| inhibited / blocked | plan ms | learn ms |"),
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r["kernel"], r["n"]) for r in rows})
     for kernel, n in keys:

@@ -49,13 +49,13 @@ def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
         raise ValueError(f"weights shape {weights.shape} does not match grid_size "
                          f"{network.grid_size} (expected {(k, k)})")
     if isinstance(weights, BandedWeights):
-        fields = dict(storage=np.array("banded"), weights=weights.values,
-                      band_radius=np.array(weights.radius), band_far=np.array(weights.far),
-                      band_dropped=np.array(weights.dropped),
-                      band_extra_pre=weights.extra_pre, band_extra_post=weights.extra_post,
-                      band_extra_delta=weights.extra_delta)
+        fields = {"storage": np.array("banded"), "weights": weights.values,
+                  "band_radius": np.array(weights.radius), "band_far": np.array(weights.far),
+                  "band_dropped": np.array(weights.dropped),
+                  "band_extra_pre": weights.extra_pre, "band_extra_post": weights.extra_post,
+                  "band_extra_delta": weights.extra_delta}
     else:
-        fields = dict(storage=np.array("dense"), weights=np.asarray(weights))
+        fields = {"storage": np.array("dense"), "weights": np.asarray(weights)}
 
     def write(f) -> None:
         np.savez(f, magic=np.array(_MAGIC), format_version=np.array(FORMAT_VERSION),

@@ -36,12 +36,12 @@ def band_radius(params: NetworkParams) -> int:
     every pair outside the (2R + 1)^2 square is at least R + 1 spacings apart.
     """
     if params.band_radius > 0:
-        return int(math.ceil(params.band_radius))
+        return math.ceil(params.band_radius)
     gain = abs(params.recurrent_gain)
     if gain <= TAIL_TOLERANCE:
         return 1
     reach = params.recurrent_width * math.sqrt(2.0 * math.log(gain / TAIL_TOLERANCE))
-    return max(1, int(math.ceil(reach)) - 1)
+    return max(1, math.ceil(reach) - 1)
 
 
 def storage_of(params: NetworkParams) -> str:

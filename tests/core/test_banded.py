@@ -17,8 +17,14 @@ from srnn_drake.core.model_io import load_model, save_model
 from srnn_drake.core.network import ContextTables, sample_segment
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.srnn import Srnn
-from srnn_drake.core.weights import (BandedWeights, as_storage, band_radius,
-                                     incoming_mean_change, initial_tail, storage_of)
+from srnn_drake.core.weights import (
+    BandedWeights,
+    as_storage,
+    band_radius,
+    incoming_mean_change,
+    initial_tail,
+    storage_of,
+)
 
 START = np.array([-0.6, -0.6])
 TARGET = np.array([0.6, 0.6])
