@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 from srnn_drake.core.errors import ConfigError  # noqa: E402
 from srnn_drake.core.files import atomic_write_text  # noqa: E402
 from srnn_drake.sweep import (  # noqa: E402
-    format_quartiles, group_rows, markdown_table, quartiles, read_manifest,
+    format_quartiles, group_rows, manifest_commands, markdown_table, quartiles, read_manifest,
     write_results)
 
 PAPER = ("Efficient Online Adaptation with Stochastic Recurrent Neural Networks "
@@ -204,7 +204,7 @@ def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
         plot_boxes(rows, out / "figures" / f"{name}_boxes.png", label)
         plot_curves(folder, rows, out / "figures" / f"{name}_curves.png", label)
         parts += [f"## {label} (`{name}`)", "", "Made with:", "",
-                  f"    {manifest.get('command', '?')}", "",
+                  *(f"    {c}" for c in manifest_commands(manifest)), "",
                   "Median [first quartile, third quartile] over the runs of each condition; "
                   "times about collisions are over the runs that collided.", "",
                   markdown_table(rows), ""]

@@ -371,7 +371,12 @@ def markdown_table(rows: Sequence[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_results(out: Path, command: str | None = None) -> list[dict]:
+def manifest_commands(manifest: dict) -> list[str]:
+    """Every command that added runs to a sweep folder, oldest first."""
+    return manifest.get("commands") or ([manifest["command"]] if "command" in manifest else [])
+
+
+def write_results(out: Path) -> list[dict]:
     """Rebuild ``results.csv`` and ``table.md`` from the run folders under ``out``."""
     rows = collect(out)
     columns = list(dict.fromkeys(key for row in rows for key in row))
@@ -381,12 +386,12 @@ def write_results(out: Path, command: str | None = None) -> list[dict]:
     writer.writerows(rows)
     atomic_write_text(out / "results.csv", buffer.getvalue())
     manifest = read_manifest(out)
-    command = command or manifest.get("command", "")
+    commands = "".join(f"    {c}\n" for c in manifest_commands(manifest))
     text = (f"# Sweep {out.name}\n\nScenario `{manifest.get('scenario', '?')}`, backend "
             f"`{manifest.get('backend', '?')}`. Cells are median [first quartile, third "
             "quartile] over the runs of a condition (times about collisions over the runs "
             "that collided). Regenerate with:\n\n"
-            f"    {command}\n\n{markdown_table(rows)}\n")
+            f"{commands}\n{markdown_table(rows)}\n")
     atomic_write_text(out / "table.md", text)
     return rows
 
@@ -406,8 +411,12 @@ def write_manifest(out: Path, settings: SweepSettings, command: str) -> None:
     if clash:
         details = "; ".join(f"{k}: {a!r} there, {b!r} now" for k, (a, b) in clash.items())
         raise ConfigError(f"--out {out} holds another sweep ({details}); use another --out")
+    commands = manifest_commands(previous)
+    if command not in commands:
+        commands.append(command)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / MANIFEST, json.dumps({**mine, "command": command}, indent=2) + "\n")
+    atomic_write_text(out / MANIFEST, json.dumps({**mine, "commands": commands}, indent=2)
+                      + "\n")
 
 
 def sweep_command(*, settings: SweepSettings, conditions: Sequence[str], vary_items: Sequence[str],
@@ -431,7 +440,7 @@ def sweep_command(*, settings: SweepSettings, conditions: Sequence[str], vary_it
     with tqdm(total=len(runs), unit="run", file=sys.stderr, desc="sweep") as bar:
         statuses = run_sweep(runs, settings, out, scheduler=scheduler, workers=workers,
                              progress=lambda done, total: bar.update(done - bar.n))
-    rows = write_results(out, command)
+    rows = write_results(out)
     print(markdown_table(rows))
     failed = [s for s in statuses if s["status"] != "ok"]
     for status in failed:

@@ -59,7 +59,9 @@ def test_aggregation_of_fake_run_folders(tmp_path, fake_run):
     failed.error_file(tmp_path).write_text(json.dumps(
         {"label": "astar", "seed": 0, "error": "RuntimeError: boom"}))
 
-    rows = sweep.write_results(tmp_path, "srnn-drake sweep ...")
+    sweep.write_manifest(tmp_path, SweepSettings("e1", None, "kinematic", None, None),
+                         "srnn-drake sweep ...")
+    rows = sweep.write_results(tmp_path)
     assert [(r["label"], r["seed"], r["status"]) for r in rows] == [
         ("astar", 0, "failed"), ("full", 0, "ok"), ("full", 1, "ok"), ("full", 2, "ok"),
         ("full", 3, "ok"), ("no_learning", 0, "ok")]
@@ -110,9 +112,11 @@ def test_complete_runs_are_skipped_without_starting_a_cluster(tmp_path, fake_run
     assert seen == [(1, 1)]
 
 
-def test_a_folder_holds_one_sweep(tmp_path):
+def test_a_folder_holds_one_sweep_and_every_command_that_added_to_it(tmp_path):
     sweep.write_manifest(tmp_path, SweepSettings("e1", None, "kinematic", None, None), "a")
     sweep.write_manifest(tmp_path, SweepSettings("e1", None, "kinematic", None, None), "b")
+    sweep.write_manifest(tmp_path, SweepSettings("e1", None, "kinematic", None, None), "a")
+    assert sweep.manifest_commands(sweep.read_manifest(tmp_path)) == ["a", "b"]
     with pytest.raises(ConfigError, match="holds another sweep .*backend"):
         sweep.write_manifest(tmp_path, SweepSettings("e1", None, "drake", None, None), "c")
 
