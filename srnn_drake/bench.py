@@ -239,7 +239,8 @@ def format_core_table(result: dict) -> str:
     return "\n".join([head, *format_columns(columns, rows)])
 
 
-def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16) -> dict:
+def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16,
+                max_tv_neurons: int = 900) -> dict:
     """How much the band and a local window would change the model, for given weights.
 
     For every pre neuron and every context spike pattern of one via point:
@@ -247,8 +248,9 @@ def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16) -> dic
     sampler restricted to the stencil would drop; the banded sampler keeps it
     exactly in its far bucket) - its maximum, and its maximum over pre
     neurons of the mean over patterns (weighted by their probability). With
-    dense ``weights``, also ``max_tv``: the largest total-variation distance
-    between the dense and the banded model's transition distributions.
+    dense ``weights`` (up to ``max_tv_neurons`` neurons), also ``max_tv``:
+    the largest total-variation distance between the dense and the banded
+    model's transition distributions.
     """
     banded = weights if isinstance(weights, BandedWeights) else \
         BandedWeights.from_dense(weights, srnn.grid.n, band_radius_of(srnn))
@@ -263,8 +265,11 @@ def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16) -> dic
     worst, mean = 0.0, np.zeros(size)
     max_tv = None
     dense = None if isinstance(weights, BandedWeights) else np.asarray(weights)
+    if dense is not None and size > max_tv_neurons:
+        dense = None  # K x K softmaxes per pattern: too slow on big grids
     if dense is not None:
         max_tv = 0.0
+        band_dense = banded.dense()
     for lo in range(0, len(patterns), chunk):
         block = patterns[lo:lo + chunk]
         for p, weight in zip(block, prob[lo:lo + chunk]):
@@ -284,7 +289,7 @@ def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16) -> dic
             if dense is not None:
                 drive = np.log(tables.exp_drive(np.array([p]), np.arange(size)[None])[0])
                 u_dense = dense + drive
-                u_band = banded.dense() + drive
+                u_band = band_dense + drive
                 for u in (u_dense, u_band):
                     u -= u.max(axis=1, keepdims=True)
                 pd = np.exp(u_dense)
