@@ -46,9 +46,11 @@ CONDITIONS: dict[str, str] = {
     "constant_lr": "{learner: {gating: constant, constant_alpha: 0.00043}}",
     # Keep every sample: within 180 degrees of the reference is always true.
     "no_rejection": "{planner: {rejection_angle_deg: 180.0}}",
-    # 30 x 30 neurons; the transition kernel keeps its width in the workspace
-    # (2 spacings of 2/14 = 4.14 spacings of 2/29), so a step moves as far.
-    "grid30": "{network: {grid_size: 30, recurrent_width: 4.14}}",
+    # 30 x 30 neurons: the default network sampled twice as finely. Widths in
+    # grid spacings keep their workspace size (x 29/14) and eta grows by
+    # (29/14)^4 (srnn_drake.resolution.scaled_network(30), docs/speed.md).
+    "grid30": ("{network: {grid_size: 30, recurrent_width: 4.14286}, "
+               "learner: {responsibility_width: 3.10714, eta: 1288.78}}"),
     "astar": "{method: astar}",
 }
 # Collisions must have stopped this long before the end of the run.

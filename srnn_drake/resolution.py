@@ -18,8 +18,10 @@ Definitions (the same for every n):
   spacings of the 15-grid: 2 (n - 1) / 14 spacings), so plans move as fast
   as at n = 15; "spacings" keeps 2 spacings (plans move (n - 1) / 14 times
   slower). ``learner.responsibility_width`` (1.5 spacings) is not scaled in
-  either: the learning resolution is what the grid refines. Everything else
-  is in workspace units or steps.
+  either: the learning resolution is what the grid refines. "scaled" keeps
+  both widths in the workspace and multiplies eta by s^4, s = (n - 1) / 14
+  (see :func:`scaled_network`): the n = 15 network, sampled more finely.
+  Everything else is in workspace units or steps.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-KERNELS = ("workspace", "spacings")
+KERNELS = ("workspace", "spacings", "scaled")
 
 
 def inhibited_area(incoming_change: np.ndarray, n: int, fraction: float = 0.5) -> float:
@@ -48,8 +50,28 @@ def scenario_text(n: int, kernel: str) -> str:
     """The YAML override of one grid size under one kernel scaling."""
     if kernel not in KERNELS:
         raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
+    if kernel == "scaled":
+        return scaled_network(n)
     width = 2.0 * (n - 1) / 14.0 if kernel == "workspace" else 2.0
     return f"{{network: {{grid_size: {n}, recurrent_width: {width:.6g}}}}}"
+
+
+def scaled_network(n: int, base: int = 15) -> str:
+    """The n x n network that behaves like the default ``base`` one in the workspace.
+
+    Both widths given in grid spacings (the transition kernel's and the
+    learning responsibilities') keep their workspace size, and eta grows as
+    s^4 with s = (n - 1) / (base - 1): responsibilities spread over s^2 times
+    more neurons, so each is s^2 times smaller and a pair's product s^4 times.
+    """
+    from srnn_drake.core.params import LearnerParams, NetworkParams, PRESETS
+
+    s = (n - 1) / (base - 1)
+    network, learner = NetworkParams(), LearnerParams()
+    preset = PRESETS[learner.preset]
+    return (f"{{network: {{grid_size: {n}, recurrent_width: {network.recurrent_width * s:.6g}}}, "
+            f"learner: {{responsibility_width: {preset['responsibility_width'] * s:.6g}, "
+            f"eta: {preset['eta'] * s ** 4:.6g}}}}}")
 
 
 @dataclass
