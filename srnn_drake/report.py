@@ -38,7 +38,8 @@ PAPER_NUMBERS = {
     "e2": [
         ("collisions with the obstacle learned in E1", "0 (avoided from the start)",
          "per_obstacle.0.collisions"),
-        ("first collision with the new obstacle (s)", "about 20", "per_obstacle.1.first_collision_time_s"),
+        ("first collision with the new obstacle (s)", "about 20",
+         "per_obstacle.1.first_collision_time_s"),
         ("adaptation time for the new obstacle (s)", "4-5", "per_obstacle.1.adaptation_time_s"),
     ],
 }

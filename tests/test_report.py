@@ -25,7 +25,8 @@ def test_report_has_tables_figures_paper_numbers_and_the_command(tmp_path, fake_
     assert f"srnn-drake sweep --scenario e1 --out {e1}" in text
     # The headline puts the paper's E1 numbers beside ours, in HEADLINE order.
     assert "| metric | the paper | full method | no learning | A* baseline |" in text
-    assert "| colliding experiences before adaptation | 7-9 | 3 [2, 4] | 301 [300, 302] | 5 [5, 5] |" in text
+    assert ("| colliding experiences before adaptation | 7-9 | 3 [2, 4] | 301 [300, 302] "
+            "| 5 [5, 5] |") in text
     assert "adaptation time for the new obstacle (s) | 4-5 |" in text
     assert "Per obstacle:" in text  # E2 has two obstacles
     for name in ("e1_boxes.png", "e1_curves.png", "e2_boxes.png", "e2_curves.png"):

@@ -1,6 +1,5 @@
 import csv
 import json
-from pathlib import Path
 
 import pytest
 
@@ -28,7 +27,8 @@ def test_varied_values_reach_the_scenario():
     assert scenario.learner.replays == 5  # the varied value wins over the condition's 1
     assert scenario.learner.replay_mode == "sampled"
     assert scenario.network.grid_size == 20
-    assert scenario.network.recurrent_gain == load_scenario(scenario_name="e1").network.recurrent_gain
+    default = load_scenario(scenario_name="e1")
+    assert scenario.network.recurrent_gain == default.network.recurrent_gain
 
 
 @pytest.mark.parametrize("item, message", [
