@@ -43,6 +43,13 @@ PAPER_NUMBERS = {
         ("adaptation time for the new obstacle (s)", "4-5", "per_obstacle.1.adaptation_time_s"),
     ],
 }
+#: Where our scenario differs from the paper's in a way that shows in the headline.
+SCENARIO_NOTES = {
+    "e2": ("Our E2 starts at the last via point of the loop, so the new obstacle is on the "
+           "first leg and is met after about 1 s; the paper met its second obstacle after "
+           "about 20 s. Each condition starts from its own E1 result (the network's weights, "
+           "or the baseline's occupancy grid)."),
+}
 #: The conditions of the headline table, in this order, when a sweep has them.
 HEADLINE = {"full": "full method", "no_learning": "no learning", "astar": "A* baseline",
             "paper": "paper-literal learner"}
@@ -171,11 +178,19 @@ def headline_table(sweeps: Sequence[tuple[Path, dict, list[dict]]]) -> str:
                                       0 if "collisions" in key or "segment" in key else 2)
                      for c in shown]
             lines.append(f"| {name} | {paper} | " + " | ".join(cells) + " |")
-        free = [f"{sum(bool(r['stopped_for_good']) for r in groups[c] if r['status'] == 'ok')}"
-                f"/{len(_values(groups[c], 'collisions'))}" for c in shown]
-        lines.append("| runs collision-free in the last 300 s | all (one run shown) | "
-                     + " | ".join(free) + " |")
+        throughput = [format_quartiles(quartiles(_values(groups[c], "throughput_per_min")), 1)
+                      for c in shown]
+        lines.append("| via points per minute | – | " + " | ".join(throughput) + " |")
+        for key, name, paper in (("stopped_for_good", "runs collision-free in the last 300 s",
+                                  "yes (its one run)"),
+                                 ("stuck", "runs stuck at the end (no via point in 60 s)",
+                                  "no (its one run)")):
+            counts = [f"{sum(bool(r[key]) for r in groups[c] if r['status'] == 'ok')}"
+                      f"/{len(_values(groups[c], 'collisions'))}" for c in shown]
+            lines.append(f"| {name} | {paper} | " + " | ".join(counts) + " |")
         lines.append("")
+        if scenario in SCENARIO_NOTES:
+            lines += [SCENARIO_NOTES[scenario], ""]
     return "\n".join(lines)
 
 

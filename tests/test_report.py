@@ -28,6 +28,9 @@ def test_report_has_tables_figures_paper_numbers_and_the_command(tmp_path, fake_
     assert ("| colliding experiences before adaptation | 7-9 | 3 [2, 4] | 301 [300, 302] "
             "| 5 [5, 5] |") in text
     assert "adaptation time for the new obstacle (s) | 4-5 |" in text
+    assert "| via points per minute | – | 14.0 [14.0, 14.0] | 3.0 [3.0, 3.0] |" in text
+    assert "| runs stuck at the end (no via point in 60 s) | no (its one run) | 0/3 |" in text
+    assert "met after about 1 s" in text  # the E2 layout note
     assert "Per obstacle:" in text  # E2 has two obstacles
     for name in ("e1_boxes.png", "e1_curves.png", "e2_boxes.png", "e2_curves.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
