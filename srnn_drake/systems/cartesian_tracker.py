@@ -122,7 +122,8 @@ class CartesianTracker(LeafSystem):
     - ``stop`` (1): > 0.5 means stop.  The reference sampled at the next
       1 kHz update holds the measured position with zero velocity (one
       period of delay); the next slower update latches that position, which
-      is then held until a *new* plan arrives after the stop has cleared.
+      is then held until a *new* plan arrives after the stop has cleared (a
+      plan taken up before the stop but due after it counts as new).
     - ``measured_state`` (2n): the arm's [q; v].
     - ``desired_state`` (2n): [q_d; v_d] for the InverseDynamicsController.
     - ``desired_acceleration`` (n): the feed-forward acceleration.
@@ -201,8 +202,14 @@ class CartesianTracker(LeafSystem):
         if stop:
             if not memory.stopped:
                 q = self._measured.Eval(context)[:self._n]
+                # A plan already taken up for a later segment (the next one,
+                # planned ahead) has not run yet: forget it, so that it runs
+                # once the stop clears instead of the arm holding through it.
+                key = memory.plan_key
+                if key is not None and key[0] > t + 1e-9:
+                    key = None
                 self._Set(state, TrackerMemory(hold_q=_frozen(q), segments=(),
-                                               stopped=True, plan_key=memory.plan_key,
+                                               stopped=True, plan_key=key,
                                                ik_max_error=memory.ik_max_error))
             return
         if memory.stopped:

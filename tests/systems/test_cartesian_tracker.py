@@ -129,3 +129,33 @@ def test_stop_holds_measured_position_until_a_new_plan(setup):
     assert memory.hold_q is None and not memory.stopped
     x, _ = sample(tracker, ctx, 0.4)
     np.testing.assert_allclose(x[:7], q_meas, atol=1e-9)
+
+
+def test_plan_taken_up_before_a_stop_runs_after_it_clears(setup):
+    """A plan for the next segment, taken up before a late stop, runs once the stop clears."""
+    _, _, ik, tracker = setup
+    q0 = ik.q_nominal
+    rows = np.column_stack([np.linspace(0, 0.3, 9), np.zeros(9)])
+    current = MentalPlan(rows, start_time=0.0, step_duration=0.05)
+    ctx = make_context(tracker, q0, current)
+    tracker.ExecuteForcedEvents(ctx)
+    nxt = MentalPlan(rows[::-1], start_time=0.4, step_duration=0.05)
+    tracker.GetInputPort("mental_plan").FixValue(ctx, AbstractValue.Make(nxt))
+    ctx.SetTime(0.36)
+    tracker.ExecuteForcedEvents(ctx)          # the next plan is taken up (due at 0.4)
+    assert tracker.get_memory(ctx).plan_key[0] == 0.4
+    q_meas = q0 + 0.01
+    tracker.GetInputPort("measured_state").FixValue(ctx, np.concatenate([q_meas, np.zeros(7)]))
+    tracker.GetInputPort("stop").FixValue(ctx, [1.0])
+    ctx.SetTime(0.38)                          # the stop comes 20 ms before the segment end
+    tracker.ExecuteForcedEvents(ctx)
+    assert tracker.get_memory(ctx).stopped
+    tracker.GetInputPort("stop").FixValue(ctx, [0.0])   # the segment starts: stop reset
+    ctx.SetTime(0.4)
+    tracker.ExecuteForcedEvents(ctx)
+    memory = tracker.get_memory(ctx)
+    assert memory.hold_q is None and not memory.stopped  # held through it before the fix
+    x, _ = sample(tracker, ctx, 0.4)
+    np.testing.assert_allclose(x[:7], q_meas, atol=1e-9)  # resumes from the held position
+    x, _ = sample(tracker, ctx, 0.6)
+    assert np.linalg.norm(x[7:]) > 0.05                   # and moves
