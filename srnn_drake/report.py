@@ -219,7 +219,11 @@ def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
         label = f"{manifest.get('scenario')}, {manifest.get('backend')} backend"
         plot_boxes(rows, out / "figures" / f"{name}_boxes.png", label)
         plot_curves(folder, rows, out / "figures" / f"{name}_curves.png", label)
-        parts += [f"## {label} (`{name}`)", "", "Made with:", "",
+        notes = folder / "NOTES.md"
+        parts += [f"## {label} (`{name}`)", ""]
+        if notes.exists():  # what the runs' numbers alone do not say
+            parts += [notes.read_text().strip(), ""]
+        parts += ["Made with:", "",
                   *(f"    {c}" for c in manifest_commands(manifest)), "",
                   "Median [first quartile, third quartile] over the runs of each condition; "
                   "times about collisions are over the runs that collided.", "",

@@ -19,6 +19,7 @@ def test_report_has_tables_figures_paper_numbers_and_the_command(tmp_path, fake_
     e1, e2, out = tmp_path / "e1", tmp_path / "e2", tmp_path / "report"
     make_sweep(e1, "e1", fake_run)
     make_sweep(e2, "e2", fake_run, obstacles=2)
+    (e2 / "NOTES.md").write_text("Run before the tracker fix.\n")
     assert main(["report", str(e1), str(e2), "--out", str(out)]) == 0
     text = (out / "report.md").read_text()
     assert f"srnn-drake report {e1} {e2} --out {out}" in text
@@ -32,6 +33,7 @@ def test_report_has_tables_figures_paper_numbers_and_the_command(tmp_path, fake_
     assert "| runs stuck at the end (no via point in 60 s) | no (its one run) | 0/3 |" in text
     assert "met after about 1 s" in text  # the E2 layout note
     assert "Per obstacle:" in text  # E2 has two obstacles
+    assert "Run before the tracker fix." in text  # a sweep's NOTES.md
     for name in ("e1_boxes.png", "e1_curves.png", "e2_boxes.png", "e2_curves.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
         assert f"figures/{name}" in text
