@@ -88,7 +88,7 @@ class StateGrid:
 
     def local_responsibilities(self, points: np.ndarray, width: float, truncation: float,
                                neurons: np.ndarray) -> np.ndarray:
-        """``responsibilities(points, width, truncation)[:, neurons]``, computed on ``neurons`` only.
+        """``responsibilities(points, width, truncation)[:, neurons]``, on ``neurons`` only.
 
         ``neurons`` must hold every neuron within ``truncation * width`` of
         the points and their nearest neurons (see :meth:`near`); the result
