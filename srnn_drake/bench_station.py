@@ -28,8 +28,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
+from srnn_drake.controller import MakeController
 from srnn_drake.station import (AddLwr, AddScene, AddSimulationPlant, FilterWristCollisions,
-                                MakeControlPlant, MakeController, MakeIk, StationConfig)
+                                MakeControlPlant, MakeIk, StationConfig)
 from srnn_drake.station_run import BuildPlanDiagram, ReadLogs
 from srnn_drake.systems.plan_source import loop_path, plans_along
 

@@ -6,13 +6,13 @@ Drake's hardware_sim / manipulation ``MakeHardwareStation``: a discrete
 behind the workspace plane and cylinders crossing it (the obstacles); a C++
 InverseDynamicsController on a control-only plant with acceleration
 feed-forward; the CartesianTracker, the ContactSafetyStop and the
-ToolPosition systems; and exported ports (see ``MakeStation``).
+ToolPosition systems; and exported ports (see ``MakeStation``). The
+configuration is in ``station_config``, the controller in ``controller``.
 """
 
 import contextlib
 import os
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
 from importlib import resources
 
 import numpy as np
@@ -24,13 +24,13 @@ from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, ContactModel,
                                      CoulombFriction, MultibodyPlant)
 from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex,
                                     SpatialInertia)
-from pydrake.systems.controllers import InverseDynamics, InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource, Gain, MatrixGain
+from pydrake.systems.primitives import ConstantVectorSource
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
-from srnn_drake.core.workspace import Workspace
+from srnn_drake.controller import MakeController
+from srnn_drake.station_config import SceneConfig, StationConfig
 from srnn_drake.systems.cartesian_tracker import CartesianTracker
 from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
 from srnn_drake.systems.ik import ToolIk
@@ -45,144 +45,6 @@ TOOL_BODY = "tool"
 TOOL_TIP_FRAME = "tool_tip"
 WRIST_BODIES = ("link_5", "link_6", "link_7", TOOL_BODY)
 ELBOW_FRAME = "link_4"
-
-
-# ------------------------------------------------------------------ config
-@dataclass
-class ControllerGains:
-    """Gains of the InverseDynamicsController (per joint, acceleration units).
-
-    The controller computes tau = M (a_d + kp e + kd de + ki int e) + c, so
-    these are 1/s^2, 1/s and 1/s^3.  kp = 900 (kd = 2 sqrt(kp) = 60, critical
-    damping) keeps free-space tracking well under a millimetre and the
-    overshoot after a stop at v / (e sqrt(kp)) = 3 mm at 0.25 m/s.
-    """
-
-    kp: list[float] = field(default_factory=lambda: [900.0] * 7)
-    ki: list[float] = field(default_factory=lambda: [0.0] * 7)
-    kd: list[float] = field(default_factory=lambda: [60.0] * 7)
-
-
-@dataclass
-class SafetyConfig:
-    """The contact safety stop."""
-
-    # Stop when any robot geometry is closer than this to an obstacle (m).
-    # Must cover v_max * (period + 1 / (e sqrt(kp))): 1 cm is enough at 0.25 m/s.
-    margin: float = 0.01
-    # Period of the SceneGraph distance check (s); 0.005 s = 200 Hz.  Covers
-    # 0.25 m/s with the 1 cm margin: 1.25 mm travel per period + up to one
-    # reference period of reaction + ~3 mm overshoot at kp = 900 (measured:
-    # the tool stops 5.3 mm short of the surface).
-    period: float = 0.005
-    # True: the tool is checked against the margin by cheap pair queries and
-    # the rest of the arm stops on actual contact (it cannot reach the
-    # obstacles by construction, see SceneConfig.obstacle_front).  False: one
-    # all-pairs signed-distance query applies the margin to every geometry
-    # (~70 us per check instead of ~15 us).
-    watch_tool_only: bool = True
-    # After a reset inside the margin, a further approach by this much (m)
-    # stops again (see ContactSafetyStop).
-    rearm_slack: float = 0.001
-    # False: the stop is still computed and reported but does not reach the
-    # tracker (for measuring what would happen without it).
-    enabled: bool = True
-
-
-@dataclass
-class TrackerConfig:
-    """The CartesianTracker."""
-
-    # Period of the tracker's event (s): takes up new plans, latches stops.
-    # A plan must arrive at least this long before its start time.  (The
-    # reference update below already reacts to a stop.)
-    update_period: float = 0.01
-    # Period at which the reference [q; v; a] is sampled from the stored
-    # joint trajectory into discrete state (s).  Equal to the plant step is
-    # exact; 5 ms holds each sample for five steps (error +-2 ms * speed,
-    # 0.3 mm at 0.144 m/s between samples) and cuts the Python cost of this
-    # path ~5x.
-    reference_period: float = 0.005
-    # Damping of the damped least-squares IK step.
-    ik_damping: float = 1e-4
-    # Null-space objective: swivel the elbow (link_4 origin) towards this
-    # world direction.  Down and to the robot's left keeps the wrist (q6) at
-    # least ~27 deg from its singularity over the whole default square; the
-    # elbow-up posture crosses q6 = 0 inside it and then q5 must spin through
-    # ~90 deg within millimetres of tool motion (docs/station.md).
-    elbow_direction: list[float] = field(default_factory=lambda: [0.0, 0.866, -0.5])
-    elbow_gain: float = 2.0
-    # Weak pull of every joint towards the nominal pose (roll and regularity).
-    centring_gain: float = 0.05
-
-
-@dataclass
-class SceneConfig:
-    """Board and obstacle cylinders around the workspace plane (m)."""
-
-    # Gap between the workspace plane (tool tip) and the board's front face.
-    board_gap: float = 0.05
-    board_thickness: float = 0.02
-    # Extra board size beyond the square on each side.
-    board_border: float = 0.10
-    # How far obstacle cylinders stand out in front of the plane (towards the
-    # robot).  Less than the tool length minus the margin, so only the tool
-    # stick (never the flange) can touch an obstacle.
-    obstacle_front: float = 0.02
-    # False: ignore contact between any two arm links (not only the wrist
-    # group).  Saves ~13 % of a plant step (measured); the arm then passes
-    # through itself and the safety stop no longer sees self-contact.
-    arm_self_collision: bool = True
-    # Point-contact material of the scene and the arm.
-    point_stiffness: float = 1e5
-    dissipation: float = 1.0
-    friction: float = 0.5
-
-
-@dataclass
-class StationConfig:
-    """Everything ``MakeStation`` needs besides the obstacles.
-
-    A plain dataclass with list fields: loadable with
-    ``pydrake.common.yaml.yaml_load_typed`` as part of a scenario.
-    """
-
-    # The workspace plane and the normalized <-> metres mapping.
-    workspace: Workspace = field(default_factory=Workspace)
-    # MultibodyPlant time step (s).
-    time_step: float = 0.001
-    # The tool stick on the flange, along the flange z axis (m, kg).
-    tool_length: float = 0.045
-    tool_radius: float = 0.01
-    tool_mass: float = 0.05
-    # Tool start position, normalized units.
-    initial_position: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    controller: ControllerGains = field(default_factory=ControllerGains)
-    safety: SafetyConfig = field(default_factory=SafetyConfig)
-    tracker: TrackerConfig = field(default_factory=TrackerConfig)
-    scene: SceneConfig = field(default_factory=SceneConfig)
-
-    def validate(self) -> None:
-        """Raises ConfigError for values the station cannot use."""
-        self.workspace.validate()
-        if not self.time_step > 0:
-            raise ConfigError(f"time_step must be > 0, got {self.time_step}")
-        for name in ("kp", "ki", "kd"):
-            gains = getattr(self.controller, name)
-            if len(gains) != 7 or min(gains) < 0:
-                raise ConfigError(f"controller.{name} must be 7 numbers >= 0, got {gains}")
-        if not (self.tool_length > 0 and self.tool_radius > 0 and self.tool_mass > 0):
-            raise ConfigError("tool_length, tool_radius and tool_mass must be > 0")
-        if not (self.safety.margin > 0 and self.safety.period > 0
-                and self.tracker.update_period > 0):
-            raise ConfigError("safety.margin, safety.period and tracker.update_period "
-                              "must be > 0")
-        if len(self.initial_position) != 2:
-            raise ConfigError("initial_position must be [x, y] in normalized units")
-        if self.scene.obstacle_front >= self.tool_length - self.safety.margin:
-            raise ConfigError(
-                "scene.obstacle_front must be < tool_length - safety.margin, so that "
-                "only the tool stick can reach an obstacle")
 
 
 # ------------------------------------------------------------------ models
@@ -331,65 +193,6 @@ def MakeControlPlant(config: StationConfig) -> MultibodyPlant:
     AddLwr(plant, config)
     plant.Finalize()
     return plant
-
-
-class PdInverseDynamicsController(Diagram):
-    """Drake's InverseDynamicsController without its PID integrator (ki = 0).
-
-    tau = ID(q, v, a_d + kp (q_d - q) + kd (v_d - v)), from C++ primitives
-    (Gain, Adder, MatrixGain, InverseDynamics): no continuous state.  Ports
-    as the InverseDynamicsController's: ``estimated_state``,
-    ``desired_state``, ``desired_acceleration`` in, ``actuation`` out (for
-    a plant whose actuation matrix is the identity).  Holds the control
-    plant, which InverseDynamics only points to.
-    """
-
-    def __init__(self, control_plant: MultibodyPlant, kp, kd) -> None:
-        super().__init__()
-        self._control_plant = control_plant  # keeps the plant alive
-        n = control_plant.num_positions()
-        kp, kd = np.asarray(kp, float), np.asarray(kd, float)
-        builder = DiagramBuilder()
-        negate = builder.AddNamedSystem("negate_state", Gain(-1.0, 2 * n))
-        error = builder.AddNamedSystem("state_error", Adder(2, 2 * n))
-        pd = builder.AddNamedSystem("pd", MatrixGain(np.hstack([np.diag(kp), np.diag(kd)])))
-        command = builder.AddNamedSystem("commanded_acceleration", Adder(2, n))
-        dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(control_plant))
-        builder.Connect(negate.get_output_port(), error.get_input_port(1))
-        builder.Connect(error.get_output_port(), pd.get_input_port())
-        builder.Connect(pd.get_output_port(), command.get_input_port(0))
-        builder.Connect(command.get_output_port(),
-                        dynamics.get_input_port_desired_acceleration())
-        builder.ExportInput(negate.get_input_port(), "estimated_state")
-        builder.ConnectToSame(negate.get_input_port(),
-                              dynamics.get_input_port_estimated_state())
-        builder.ExportInput(error.get_input_port(0), "desired_state")
-        builder.ExportInput(command.get_input_port(1), "desired_acceleration")
-        builder.ExportOutput(dynamics.get_output_port_generalized_force(), "actuation")
-        builder.BuildInto(self)
-
-
-def MakeController(control_plant: MultibodyPlant, gains: ControllerGains) -> Diagram:
-    """The station's inverse-dynamics controller, named ``controller``.
-
-    With ki = 0 (the default) a ``PdInverseDynamicsController``: the same
-    torques as Drake's InverseDynamicsController (bit-identical runs,
-    measured), but no continuous state.  The PID integrator's state is
-    multiplied by ki = 0 and never changes the torque, yet integrating it
-    made the Simulator run its error-controlled RK3 between the 1 ms plant
-    steps, evaluating every subsystem's time derivatives -- through pybind
-    for each Python LeafSystem -- several times per step (docs/speed.md).
-    With any ki != 0, Drake's InverseDynamicsController itself.
-    """
-    kp, ki, kd = (np.asarray(g, float) for g in (gains.kp, gains.ki, gains.kd))
-    n = control_plant.num_positions()
-    if np.any(ki != 0.0) or not np.array_equal(control_plant.MakeActuationMatrix(), np.eye(n)):
-        controller = InverseDynamicsController(control_plant, kp, ki, kd,
-                                               has_reference_acceleration=True)
-    else:
-        controller = PdInverseDynamicsController(control_plant, kp, kd)
-    controller.set_name("controller")
-    return controller
 
 
 # --------------------------------------------------------------- start pose
