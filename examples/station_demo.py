@@ -27,8 +27,8 @@ from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, Leaf
 
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.station import MakeStation, StationConfig
-from srnn_drake.station_run import (AddMeshcatReplay, AddStationLoggers, ReadLogs, StartMeshcat,
+from srnn_drake.station.station import MakeStation, StationConfig
+from srnn_drake.station.harness import (AddMeshcatReplay, AddStationLoggers, ReadLogs, StartMeshcat,
                                     WriteGraphviz)
 
 VIA_POINTS = [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]

@@ -17,7 +17,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.scenario import Scenario
-from srnn_drake.station import MakeStation
+from srnn_drake.station.station import MakeStation
 from srnn_drake.systems.astar_planner import AstarPlanner
 from srnn_drake.systems.segment_scheduler import SegmentScheduler
 from srnn_drake.systems.srnn_learner import SrnnLearner
@@ -102,7 +102,7 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn | None, initial_weights: np.n
                "planner": planner, "learner": learner,
                "recorder": planner if learner is None else learner}
     if meshcat is not None:
-        from srnn_drake.station_run import AddMeshcatReplay
+        from srnn_drake.station.harness import AddMeshcatReplay
 
         systems["visualizer"], systems["plan_drawer"] = AddMeshcatReplay(
             builder, meshcat, station, planner.GetOutputPort("mental_plan"),

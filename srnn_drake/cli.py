@@ -66,7 +66,7 @@ def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
-    from srnn_drake.evaluation import CONDITIONS, LAYOUTS
+    from srnn_drake.study.evaluation import CONDITIONS, LAYOUTS
 
     p = subparsers.add_parser(
         "ablate", help="seeded comparison of learner variants (docs/learning.md tables)",
@@ -98,7 +98,7 @@ def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _add_sweep_parser(subparsers: argparse._SubParsersAction) -> None:
-    from srnn_drake.evaluation import CONDITIONS
+    from srnn_drake.study.evaluation import CONDITIONS
 
     p = subparsers.add_parser(
         "sweep", help="conditions x settings x seeds as independent runs on Dask",
@@ -182,7 +182,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     if args.target == "core":
-        from srnn_drake.bench import bench_core, format_core_table
+        from srnn_drake.bench.core import bench_core, format_core_table
 
         if args.repetitions < 1:
             raise UsageError(f"--repetitions must be >= 1, got {args.repetitions}")
@@ -191,20 +191,20 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(json.dumps(result, indent=2) if args.json else format_core_table(result))
         return 0
     if args.target == "soak":
-        from srnn_drake.bench_soak import soak_command
+        from srnn_drake.bench.soak import soak_command
 
         if args.segments < 1:
             raise UsageError(f"--segments must be >= 1, got {args.segments}")
         return soak_command(args.segments, args.json)
     if args.target == "loop":
-        from srnn_drake.bench_loop import bench_loop, format_loop_table
+        from srnn_drake.bench.loop import bench_loop, format_loop_table
 
         if not args.duration > 0:
             raise UsageError(f"--duration must be > 0, got {args.duration}")
         result = bench_loop(args.duration, profile=args.profile)
         print(json.dumps(result, indent=2) if args.json else format_loop_table(result))
         return 0
-    from srnn_drake.bench_station import bench_station, format_station_table
+    from srnn_drake.bench.station import bench_station, format_station_table
 
     result = bench_station()
     print(json.dumps(result, indent=2) if args.json else format_station_table(result))
@@ -212,7 +212,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_ablate(args: argparse.Namespace) -> int:
-    from srnn_drake.evaluation import ablate_command
+    from srnn_drake.study.evaluation import ablate_command
 
     if args.duration <= 0:
         raise UsageError(f"--duration must be > 0, got {args.duration}")
@@ -226,7 +226,7 @@ def _cmd_ablate(args: argparse.Namespace) -> int:
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from srnn_drake.experiments import experiment_e1, experiment_e2
+    from srnn_drake.study.experiments import experiment_e1, experiment_e2
 
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
@@ -241,7 +241,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from srnn_drake.sweep import SweepSettings, sweep_command
+    from srnn_drake.study.sweep import SweepSettings, sweep_command
 
     if args.duration is not None and args.duration <= 0:
         raise UsageError(f"--duration must be > 0, got {args.duration}")
@@ -258,7 +258,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_report(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from srnn_drake.report import report_command
+    from srnn_drake.study.report import report_command
 
     return report_command([Path(s) for s in args.sweeps],
                           Path(args.out) if args.out else None, args.title)

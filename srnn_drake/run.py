@@ -13,9 +13,9 @@ from tqdm import tqdm
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.model_io import load_model
-from srnn_drake.kinematic.loop import run_kinematic
+from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.run_folder import check_output_folder, write_run_folder
-from srnn_drake.run_result import RunResult
+from srnn_drake.backends.result import RunResult
 from srnn_drake.scenario import Scenario, load_scenario
 
 # Exit code of a run ended by Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
@@ -62,7 +62,7 @@ def run_backend(scenario: Scenario, backend: str, *, html: bool = False,
             bar.update(done * duration - bar.n)
 
         if backend == "drake":
-            from srnn_drake.drake_loop import run_drake
+            from srnn_drake.backends.drake import run_drake
 
             return run_drake(scenario, progress=progress, html=html)
         return run_kinematic(scenario, progress=progress)

@@ -19,7 +19,7 @@ from srnn_drake import figures
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import make_private_dir_public
 from srnn_drake.core.model_io import save_model
-from srnn_drake.run_result import RunResult
+from srnn_drake.backends.result import RunResult
 from srnn_drake.scenario import Scenario
 
 

@@ -18,7 +18,7 @@ from srnn_drake.core.astar import AstarParams
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams, SafetyParams
-from srnn_drake.station_config import StationConfig
+from srnn_drake.station.config import StationConfig
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 # Planners a scenario can select with ``method`` (docs/baseline.md).

@@ -18,7 +18,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.workspace import Workspace
-from srnn_drake.systems.ik import ToolIk
+from srnn_drake.station.ik import ToolIk
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

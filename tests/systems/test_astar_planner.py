@@ -6,7 +6,7 @@ from pydrake.systems.analysis import Simulator
 
 from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.astar import AstarParams, OccupancyGrid
-from srnn_drake.drake_loop import run_drake
+from srnn_drake.backends.drake import run_drake
 from srnn_drake.scenario import load_scenario
 from srnn_drake.systems.astar_planner import AstarPlanner
 

@@ -5,7 +5,7 @@ import pytest
 from pydrake.common.value import AbstractValue
 
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.station import MakeControlPlant, MakeIk, StationConfig, TOOL_TIP_FRAME
+from srnn_drake.station.station import MakeControlPlant, MakeIk, StationConfig, TOOL_TIP_FRAME
 from srnn_drake.systems.cartesian_tracker import CartesianTracker
 
 

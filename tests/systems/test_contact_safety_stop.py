@@ -6,7 +6,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from srnn_drake.core.geometry import Obstacle
-from srnn_drake.station import (AddLwr, AddScene, FilterWristCollisions, MakeIk,
+from srnn_drake.station.station import (AddLwr, AddScene, FilterWristCollisions, MakeIk,
                                 StationConfig, TOOL_BODY)
 from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
 

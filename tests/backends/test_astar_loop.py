@@ -8,7 +8,7 @@ import pytest
 from srnn_drake.core.astar import OccupancyGrid
 from srnn_drake.core.errors import ModelFileError
 from srnn_drake.core.metrics import planned_hits
-from srnn_drake.kinematic.loop import run_kinematic
+from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.run_folder import write_run_folder
 from srnn_drake.scenario import load_scenario
 

@@ -10,7 +10,7 @@ import pytest
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import RevoluteJoint
 
-from srnn_drake.station import LWR_URL, MakeParser, StationConfig, MakeControlPlant
+from srnn_drake.station.station import LWR_URL, MakeParser, StationConfig, MakeControlPlant
 
 DEG = np.pi / 180
 
@@ -108,7 +108,7 @@ def test_tool_stick_and_no_self_contact_at_rest():
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.systems.framework import DiagramBuilder
 
-    from srnn_drake.station import AddLwr, FilterWristCollisions
+    from srnn_drake.station.station import AddLwr, FilterWristCollisions
 
     config = StationConfig()
     for q in (np.zeros(7), np.array([0.8, -1.5, -2.1, 1.8, -0.5, 1.2, 0.0])):

@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from srnn_drake import bench_soak
+from srnn_drake.bench import soak as bench_soak
 from srnn_drake.cli import main
 from srnn_drake.core.srnn import Srnn
 

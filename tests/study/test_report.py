@@ -1,9 +1,9 @@
 import pytest
 
-from srnn_drake import sweep
+from srnn_drake.study import sweep
 from srnn_drake.cli import main
-from srnn_drake.report import collision_curve
-from srnn_drake.sweep import SweepRun, SweepSettings
+from srnn_drake.study.report import collision_curve
+from srnn_drake.study.sweep import SweepRun, SweepSettings
 
 
 def make_sweep(out, scenario, fake_run, obstacles=1):

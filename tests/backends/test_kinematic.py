@@ -4,7 +4,7 @@ import numpy as np
 
 from srnn_drake.core.metrics import record_via_at
 from srnn_drake.core.model_io import load_model, save_model
-from srnn_drake.kinematic.loop import run_kinematic
+from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.scenario import load_scenario
 
 WALL = "{obstacles: [{center: [0.6, 0.0], radius: 0.2}]}"

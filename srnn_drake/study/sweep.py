@@ -26,7 +26,7 @@ import numpy as np
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import atomic_write_text
-from srnn_drake.evaluation import CONDITIONS, acceptance_metrics
+from srnn_drake.study.evaluation import CONDITIONS, acceptance_metrics
 
 #: Columns of ``table.md`` (derived acceptance metrics, then summary metrics).
 TABLE_METRICS = (

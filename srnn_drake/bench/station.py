@@ -28,10 +28,10 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.controller import MakeController
-from srnn_drake.station import (AddLwr, AddScene, AddSimulationPlant, FilterWristCollisions,
+from srnn_drake.station.controller import MakeController
+from srnn_drake.station.station import (AddLwr, AddScene, AddSimulationPlant, FilterWristCollisions,
                                 MakeControlPlant, MakeIk, StationConfig)
-from srnn_drake.station_run import BuildPlanDiagram, ReadLogs
+from srnn_drake.station.harness import BuildPlanDiagram, ReadLogs
 from srnn_drake.systems.plan_source import loop_path, plans_along
 
 #: Targets from issue 4.

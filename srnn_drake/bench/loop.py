@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 
-from srnn_drake.bench_station import BuildBaselineDiagram, joint_path, time_baseline
+from srnn_drake.bench.station import BuildBaselineDiagram, joint_path, time_baseline
 from srnn_drake.scenario import Scenario, load_scenario
 
 #: Targets from issue 7.
@@ -59,7 +59,7 @@ def run_loop(scenario: Scenario):
     to all segments (None for a single segment): on a loaded machine they
     estimate the unloaded wall time better than the wall time does.
     """
-    from srnn_drake.drake_loop import run_drake
+    from srnn_drake.backends.drake import run_drake
 
     marks = []
     result = run_drake(scenario, progress=lambda done, total: marks.append(

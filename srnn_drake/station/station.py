@@ -29,11 +29,11 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
-from srnn_drake.controller import MakeController
-from srnn_drake.station_config import SceneConfig, StationConfig
+from srnn_drake.station.controller import MakeController
+from srnn_drake.station.config import SceneConfig, StationConfig
 from srnn_drake.systems.cartesian_tracker import CartesianTracker
 from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
-from srnn_drake.systems.ik import ToolIk
+from srnn_drake.station.ik import ToolIk
 from srnn_drake.systems.tool_position import ToolPosition
 
 #: URL of the arm model inside the installed package (models/package.xml).

@@ -3,7 +3,7 @@
 Does the loop still adapt at finer grids, and does the inhibited area shrink
 toward the obstacle? Regenerate the table with
 
-    python -m srnn_drake.resolution --grids 15,30,60 --seeds 0-4
+    python -m srnn_drake.study.resolution --grids 15,30,60 --seeds 0-4
 
 Definitions (the same for every n):
 
@@ -87,8 +87,8 @@ class ResolutionSpec:
 def run_one(spec: ResolutionSpec) -> dict:
     """One kinematic E1 run: acceptance metrics, inhibited area, costs."""
     from srnn_drake.core.weights import storage_of
-    from srnn_drake.evaluation import acceptance_metrics
-    from srnn_drake.kinematic.loop import run_kinematic
+    from srnn_drake.study.evaluation import acceptance_metrics
+    from srnn_drake.backends.kinematic import run_kinematic
     from srnn_drake.scenario import load_scenario
 
     scenario = load_scenario(scenario_name="e1", scenario_text=scenario_text(spec.n, spec.kernel))
@@ -109,7 +109,7 @@ def run_one(spec: ResolutionSpec) -> dict:
                 "plan_ms_median": result.summary["plan_ms_median"],
                 "learn_ms_median": result.summary["learn_ms_median"]})
     if spec.band:
-        from srnn_drake.bench import band_report
+        from srnn_drake.bench.core import band_report
         row["band_untrained"] = band_report(result.srnn, result.initial_weights)
         row["band_trained"] = band_report(result.srnn, result.weights)
     return row
@@ -160,7 +160,7 @@ def _seeds(text: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m srnn_drake.resolution", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m srnn_drake.study.resolution", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--grids", default="15,30,60")
     p.add_argument("--seeds", default="0-4")

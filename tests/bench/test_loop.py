@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from srnn_drake.bench_loop import bench_loop, build_baseline, e1_scenario, format_loop_table
+from srnn_drake.bench.loop import bench_loop, build_baseline, e1_scenario, format_loop_table
 from srnn_drake.cli import main
 
 
@@ -26,7 +26,7 @@ def test_bench_loop_keys_and_ratios():
 def test_baseline_follows_the_recorded_tool_path():
     """The C++ reference runs the loop's recorded tool path through IK: its
     joint knots put the tool back on the recorded path."""
-    from srnn_drake.bench_loop import run_loop
+    from srnn_drake.bench.loop import run_loop
 
     scenario = e1_scenario(1.6)
     result, wall, cpu = run_loop(scenario)

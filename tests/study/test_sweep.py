@@ -3,11 +3,11 @@ import json
 
 import pytest
 
-from srnn_drake import sweep
+from srnn_drake.study import sweep
 from srnn_drake.cli import main
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.scenario import apply_overrides, load_scenario
-from srnn_drake.sweep import SweepRun, SweepSettings
+from srnn_drake.study.sweep import SweepRun, SweepSettings
 
 
 def test_vary_expands_to_the_cross_product_with_dotted_keys():

@@ -10,8 +10,8 @@ from pydrake.systems.analysis import Simulator
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.station import MakeControlPlant, MakeIk, MakeStation, StationConfig
-from srnn_drake.station_run import BuildPlanDiagram, ReadLogs, WriteGraphviz
+from srnn_drake.station.station import MakeControlPlant, MakeIk, MakeStation, StationConfig
+from srnn_drake.station.harness import BuildPlanDiagram, ReadLogs, WriteGraphviz
 from srnn_drake.systems.plan_source import loop_path, plans_along
 
 DEG = np.pi / 180

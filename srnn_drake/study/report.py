@@ -21,7 +21,7 @@ import numpy as np  # noqa: E402
 
 from srnn_drake.core.errors import ConfigError  # noqa: E402
 from srnn_drake.core.files import atomic_write_text  # noqa: E402
-from srnn_drake.sweep import (  # noqa: E402
+from srnn_drake.study.sweep import (  # noqa: E402
     format_quartiles, group_rows, manifest_commands, markdown_table, quartiles, read_manifest,
     write_results)
 

@@ -7,7 +7,7 @@ deepest SceneGraph signed distance (robot vs obstacle) over every 1 ms step.
 
 Speeds: 0.25 m/s (issue 4), the fastest mental plans (99.9th percentile of
 the per-step length of sampled SRNN plans, see PLAN_STEP_P999_* in
-srnn_drake.bench_station; 0.0719 units / 50 ms = 0.43 m/s), and one grid
+srnn_drake.bench.station; 0.0719 units / 50 ms = 0.43 m/s), and one grid
 spacing per step (0.86 m/s, how far a single decoded chain can move; the
 averaged plan almost never does).  Run with ``-s`` for the table.
 """
@@ -15,7 +15,7 @@ averaged plan almost never does).  Run with ``-s`` for the table.
 import numpy as np
 import pytest
 
-from srnn_drake.bench_station import (PLAN_STEP_P999_TRAINED, PLAN_STEP_P999_UNTRAINED,
+from srnn_drake.bench.station import (PLAN_STEP_P999_TRAINED, PLAN_STEP_P999_UNTRAINED,
                                       STEP, format_stress_table, measure_stop_stress)
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.srnn import Srnn

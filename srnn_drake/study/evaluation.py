@@ -48,7 +48,7 @@ CONDITIONS: dict[str, str] = {
     "no_rejection": "{planner: {rejection_angle_deg: 180.0}}",
     # 30 x 30 neurons: the default network sampled twice as finely. Widths in
     # grid spacings keep their workspace size (x 29/14) and eta grows by
-    # (29/14)^4 (srnn_drake.resolution.scaled_network(30), docs/speed.md).
+    # (29/14)^4 (srnn_drake.study.resolution.scaled_network(30), docs/speed.md).
     "grid30": ("{network: {grid_size: 30, recurrent_width: 4.14286}, "
                "learner: {responsibility_width: 3.10714, eta: 1288.78}}"),
     "astar": "{method: astar}",
@@ -71,7 +71,7 @@ class RunSpec:
 
 def _run(spec: RunSpec) -> dict:
     # Imported here so that worker processes pay for it once each.
-    from srnn_drake.kinematic.loop import run_kinematic
+    from srnn_drake.backends.kinematic import run_kinematic
     from srnn_drake.scenario import load_scenario
 
     scenario = load_scenario(scenario_name=spec.layout,

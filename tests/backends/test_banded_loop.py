@@ -4,7 +4,7 @@ import numpy as np
 
 from srnn_drake.core.model_io import load_model
 from srnn_drake.core.weights import BandedWeights
-from srnn_drake.kinematic.loop import run_kinematic
+from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.run_folder import write_run_folder
 from srnn_drake.scenario import load_scenario
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from srnn_drake.drake_loop import run_drake
+from srnn_drake.backends.drake import run_drake
 from srnn_drake.scenario import load_scenario
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 
-from srnn_drake.evaluation import CONDITIONS
-from srnn_drake.resolution import inhibited_area, scaled_network, scenario_text
+from srnn_drake.study.evaluation import CONDITIONS
+from srnn_drake.study.resolution import inhibited_area, scaled_network, scenario_text
 from srnn_drake.scenario import load_scenario
 
 

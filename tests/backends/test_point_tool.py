@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from srnn_drake.core.geometry import Obstacle
-from srnn_drake.kinematic.tool import execute
+from srnn_drake.backends.point_tool import execute
 
 PLAN = np.column_stack([np.linspace(-0.6, 0.6, 13), np.zeros(13)])
 OBSTACLE = Obstacle(center=[0.0, 0.0], radius=0.2)

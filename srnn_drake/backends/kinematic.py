@@ -24,9 +24,9 @@ from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.core.timing import PlanningTimeEstimator
-from srnn_drake.kinematic.tool import Execution, execute
-from srnn_drake.network_setup import make_network, make_rngs
-from srnn_drake.run_result import Interruption, RunResult
+from srnn_drake.backends.point_tool import Execution, execute
+from srnn_drake.backends.network_setup import make_network, make_rngs
+from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
 
 

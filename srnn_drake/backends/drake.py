@@ -13,9 +13,9 @@ from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.weights import incoming_mean_change
-from srnn_drake.kinematic.loop import astar_summary
-from srnn_drake.network_setup import make_network, seed_sequences
-from srnn_drake.run_result import Interruption, RunResult
+from srnn_drake.backends.kinematic import astar_summary
+from srnn_drake.backends.network_setup import make_network, seed_sequences
+from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.scenario import Scenario
 
 # Logs are read this long after a segment boundary, once its events have run.
@@ -35,7 +35,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     srnn, weights = (None, None) if astar else make_network(scenario)
     meshcat = None
     if html:
-        from srnn_drake.station_run import StartMeshcat
+        from srnn_drake.station.harness import StartMeshcat
 
         meshcat = StartMeshcat()
     loop = BuildOnlineLoop(scenario, srnn, weights, seeds, meshcat)

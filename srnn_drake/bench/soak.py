@@ -1,7 +1,7 @@
 """``srnn-drake bench soak``: a long kinematic run that checks numerical health.
 
 Runs the kinematic online loop (plan, execute, update the task, learn, as in
-``srnn_drake/kinematic/loop.py``) for many segments with learning on and
+``srnn_drake/backends/kinematic.py``) for many segments with learning on and
 obstacles present, without keeping per-segment records, and reports every
 ``every`` segments: the largest absolute weight, the process's resident
 memory, and what happened in the window. Every plan, executed path,
@@ -19,11 +19,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from srnn_drake.bench import format_columns
+from srnn_drake.bench.core import format_columns
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.task import TaskState, update_task
-from srnn_drake.network_setup import make_rngs
-from srnn_drake.kinematic.tool import execute
+from srnn_drake.backends.network_setup import make_rngs
+from srnn_drake.backends.point_tool import execute
 from srnn_drake.scenario import Scenario, load_scenario
 
 # Two obstacles, 3 mm execution noise (so dissonance keeps occurring after

@@ -6,7 +6,7 @@ from pydrake.systems.controllers import InverseDynamics, InverseDynamicsControll
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, Gain, MatrixGain
 
-from srnn_drake.station_config import ControllerGains
+from srnn_drake.station.config import ControllerGains
 
 
 class PdInverseDynamicsController(Diagram):

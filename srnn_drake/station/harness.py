@@ -25,7 +25,7 @@ from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.workspace import Workspace
-from srnn_drake.station import MakeStation, StationConfig
+from srnn_drake.station.station import MakeStation, StationConfig
 from srnn_drake.systems.plan_source import PlanSchedule
 
 #: Station output ports logged by ``AddStationLoggers`` (name -> log name).

@@ -1,0 +1,1 @@
+"""Benchmarks: the numpy core, the station, the closed loop, the soak."""

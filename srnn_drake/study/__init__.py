@@ -1,0 +1,1 @@
+"""Studies over many runs: sweeps, ablations, the paper's experiments, the resolution study, reports."""
