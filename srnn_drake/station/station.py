@@ -24,7 +24,7 @@ from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, ContactModel,
                                      CoulombFriction, MultibodyPlant)
 from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex,
                                     SpatialInertia)
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
 from srnn_drake.core.errors import ConfigError
@@ -288,6 +288,16 @@ def MakeStation(config: StationConfig | None = None,
         never = builder.AddNamedSystem("no_stop", ConstantVectorSource([0.0]))
         builder.Connect(never.get_output_port(), tracker.GetInputPort("stop"))
 
+    _ExportPorts(builder, plant, scene_graph, tracker, safety, tool, controller, state)
+    diagram = builder.Build()
+    diagram.set_name(name)
+    return diagram
+
+
+def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
+                 tracker: CartesianTracker, safety: ContactSafetyStop, tool: ToolPosition,
+                 controller: Diagram, state: OutputPort) -> None:
+    """The station's exported ports (listed in ``MakeStation``'s docstring)."""
     builder.ExportInput(tracker.GetInputPort("mental_plan"), "mental_plan")
     builder.ExportInput(safety.GetInputPort("reset"), "reset")
     builder.ExportOutput(tool.GetOutputPort("tool_position"), "tool_position")
@@ -302,6 +312,3 @@ def MakeStation(config: StationConfig | None = None,
                          "desired_acceleration")
     builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
-    diagram = builder.Build()
-    diagram.set_name(name)
-    return diagram
