@@ -55,8 +55,7 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn | None, initial_weights: np.n
     segment = planner_params.steps * step
     builder = DiagramBuilder()
 
-    station_config = dataclasses.replace(scenario.station,
-                                         initial_position=list(scenario.start()))
+    station_config = scenario.station_config()
     station = builder.AddNamedSystem("station", MakeStation(station_config, scenario.obstacles))
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
         np.asarray(scenario.via_points), scenario.via_tolerance, step, scenario.via_timeout))

@@ -54,6 +54,7 @@ def run_backend(scenario: Scenario, backend: str, *, html: bool = False,
     """Run ``scenario`` on a backend, with a progress bar of simulated time."""
     if html and backend != "drake":
         raise ConfigError("--html needs the drake backend (the kinematic backend has no 3-D scene)")
+    scenario.check_backend(backend)
     duration = scenario.planner.steps * scenario.planner.step_duration
     with tqdm(total=round(scenario.simulation_duration, 3), unit="sim s", disable=quiet,
               file=sys.stderr, desc=f"{backend} {label}".strip(),

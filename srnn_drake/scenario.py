@@ -12,17 +12,23 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
-from pydrake.common.yaml import yaml_load_file, yaml_load_typed
+from pydrake.common.yaml import yaml_load_data, yaml_load_file, yaml_load_typed
 
 from srnn_drake.core.astar import AstarParams
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
-from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams, SafetyParams
+from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.station.config import StationConfig
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 # Planners a scenario can select with ``method`` (docs/baseline.md).
 METHODS = ("srnn", "astar")
+# Top-level keys of older scenario files and the one field that replaced each.
+MOVED_KEYS = {
+    "tool_radius": "station.tool_radius (metres; normalized units are derived from it)",
+    "start_position": "station.initial_position (normalized units)",
+    "safety": "station.safety (post_stop; retract_distance and retract_speed now in m, m/s)",
+}
 
 
 def _e1_via_points() -> list[list[float]]:
@@ -31,6 +37,11 @@ def _e1_via_points() -> list[list[float]]:
 
 def _e1_obstacles() -> list[Obstacle]:
     return [Obstacle(center=[0.6, 0.0], radius=0.2)]
+
+
+def _scenario_station() -> StationConfig:
+    # In a scenario the start defaults to the last via point (Scenario.start).
+    return StationConfig(initial_position=None)
 
 
 @dc.dataclass
@@ -86,33 +97,57 @@ class Scenario:
     via_timeout: Optional[float] = 30.0
     # Obstacles unknown to the planner (E1: one on the right edge).
     obstacles: list[Obstacle] = dc.field(default_factory=_e1_obstacles)
-    # Radius of the tool in the workspace plane: obstacles stop it this early.
-    tool_radius: float = 0.03
-    # Where the tool starts; null starts at the last via point of the loop.
-    start_position: Optional[list[float]] = None
     # The planner: "srnn" (the spiking network and its learner) or "astar"
     # (the classical baseline: occupancy grid from contacts + A*).
     method: str = "srnn"
     network: NetworkParams = dc.field(default_factory=NetworkParams)
     planner: PlannerParams = dc.field(default_factory=PlannerParams)
     learner: LearnerParams = dc.field(default_factory=LearnerParams)
-    safety: SafetyParams = dc.field(default_factory=SafetyParams)
     # The baseline planner's parameters (used when method is "astar").
     astar: AstarParams = dc.field(default_factory=AstarParams)
     kinematic: KinematicConfig = dc.field(default_factory=KinematicConfig)
-    # The Drake station: arm, controller, tracker, safety stop, workspace plane.
-    # Its initial_position is replaced by start_position (or the last via point).
-    station: StationConfig = dc.field(default_factory=StationConfig)
+    # The robot: workspace plane, tool (its radius and start position, used
+    # by both backends), safety stop and what follows a stop (both backends),
+    # controller, tracker and scene (Drake backend).
+    station: StationConfig = dc.field(default_factory=_scenario_station)
     scheduler: SchedulerConfig = dc.field(default_factory=SchedulerConfig)
     # A saved model (.npz) to start from instead of the initial weights.
     initial_model: Optional[str] = None
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
 
+    @property
+    def tool_radius(self) -> float:
+        """The tool radius in normalized units, derived from ``station.tool_radius`` (m)."""
+        return self.station.tool_radius / self.station.workspace.half_size
+
     def start(self) -> np.ndarray:
-        """The tool's start position."""
-        if self.start_position is not None:
-            return np.asarray(self.start_position, dtype=float)
+        """The tool's start position: ``station.initial_position``, else the last via point."""
+        if self.station.initial_position is not None:
+            return np.asarray(self.station.initial_position, dtype=float)
         return np.asarray(self.via_points[-1], dtype=float)
+
+    def station_config(self) -> StationConfig:
+        """The station's config with the start position filled in (for ``MakeStation``)."""
+        return dc.replace(self.station, initial_position=[float(v) for v in self.start()])
+
+    def retract(self) -> tuple[float, float]:
+        """(distance, speed) of the post-stop retract in normalized units; distance 0: hold."""
+        safety, metres = self.station.safety, self.station.workspace.half_size
+        distance = safety.retract_distance if safety.post_stop == "retract" else 0.0
+        return distance / metres, safety.retract_speed / metres
+
+    def check_backend(self, backend: str) -> None:
+        """Raise ConfigError for an option that ``backend`` cannot honour."""
+        safety = self.station.safety
+        if backend == "drake" and safety.post_stop != "hold":
+            raise ConfigError(f"station.safety.post_stop = {safety.post_stop!r} needs the "
+                              "kinematic backend; the drake backend allows only 'hold'")
+        if backend == "kinematic" and not safety.enabled:
+            raise ConfigError("station.safety.enabled = false needs the drake backend; the "
+                              "kinematic tool always stops at obstacles (allowed: true)")
+        if backend == "kinematic" and self.visualization.meshcat:
+            raise ConfigError("visualization.meshcat = true needs the drake backend (the "
+                              "kinematic backend has no 3-D scene; allowed: false)")
 
     def validate(self) -> None:
         """Raise ConfigError naming the first field outside its allowed range."""
@@ -132,14 +167,16 @@ class Scenario:
             _check_point(f"obstacles[{i}].center", obstacle.center)
             if not 0 < obstacle.radius < np.inf:
                 raise ConfigError(f"obstacles[{i}].radius must be > 0, got {obstacle.radius}")
-        if not 0 <= self.tool_radius < np.inf:
-            raise ConfigError(f"tool_radius must be >= 0, got {self.tool_radius}")
+        self.station.workspace.validate()
+        if not 0 < self.station.tool_radius < np.inf:
+            raise ConfigError(
+                f"station.tool_radius must be > 0 m, got {self.station.tool_radius}")
         for i, via in enumerate(self.via_points):
             _check_free(f"via_points[{i}]", via, self.obstacles, self.tool_radius)
-        if self.start_position is not None:
-            _check_point("start_position", self.start_position)
-            _check_free("start_position", self.start_position, self.obstacles,
-                        self.tool_radius)
+        start = self.station.initial_position
+        if start is not None:
+            _check_point("station.initial_position", start)
+            _check_free("station.initial_position", start, self.obstacles, self.tool_radius)
         for name in ("lag", "noise"):
             value = getattr(self.kinematic, name)
             if not 0 <= value < np.inf:
@@ -147,11 +184,10 @@ class Scenario:
         if not (self.scheduler.tick > 0 and self.scheduler.min_lead >= self.scheduler.tick):
             raise ConfigError("scheduler.tick must be > 0 and scheduler.min_lead >= tick, got "
                               f"{self.scheduler.tick} and {self.scheduler.min_lead}")
-        self.station.validate()
+        self.station_config().validate()
         self.network.validate()
         self.planner.validate()
         self.learner.validate()
-        self.safety.validate()
         if self.method not in METHODS:
             raise ConfigError(f"method must be one of {list(METHODS)}, got {self.method!r}")
         self.astar.validate()
@@ -176,7 +212,7 @@ def _check_free(name: str, point: list[float], obstacles: list[Obstacle],
         if np.hypot(*np.subtract(point, obstacle.center)) < clearance:
             raise ConfigError(
                 f"{name} = {point} lies inside obstacles[{j}]: it must be at least "
-                f"radius + tool_radius = {clearance:g} from its center {obstacle.center}")
+                f"radius + tool_radius = {clearance:.4g} from its center {obstacle.center}")
 
 
 def _one_line(exc: Exception) -> str:
@@ -188,20 +224,73 @@ def _one_line(exc: Exception) -> str:
     return " ".join(str(exc).split()) or type(exc).__name__
 
 
+def _check_moved_keys(data: object, where: str) -> None:
+    """Name the new field when a scenario mapping uses a key that has moved."""
+    if isinstance(data, dict):
+        for key, new in MOVED_KEYS.items():
+            if key in data:
+                raise ConfigError(f"{where}: {key} was replaced by {new}")
+
+
 def default_scenario_file() -> Path:
     """The scenario file shipped with the package."""
     return Path(str(importlib.resources.files("srnn_drake.diagrams") / DEFAULT_SCENARIO_FILE))
 
 
-def scenario_names(path: Path) -> list[str]:
-    """The named scenarios (top-level keys) of a scenario file."""
+def _read_mapping(path: Path) -> dict:
+    """The top-level mapping of a scenario file (ConfigError if unreadable or not one)."""
+    if not path.exists():
+        raise ConfigError(f"scenario file {path} does not exist")
+    if not path.is_file():
+        raise ConfigError(f"scenario file {path} is not a file")
     try:
         data = yaml_load_file(str(path))
     except Exception as exc:  # the YAML parser raises several types
         raise ConfigError(f"cannot read scenario file {path}: {_one_line(exc)}") from None
     if not isinstance(data, dict):
-        raise ConfigError(f"scenario file {path} must be a mapping of named scenarios")
-    return list(data)
+        raise ConfigError(f"scenario file {path} must be a mapping of named scenarios "
+                          "or one scenario")
+    return data
+
+
+def _is_one_scenario(data: dict) -> bool:
+    """True for a file holding one scenario (as a run folder's scenario.yaml does)."""
+    fields = {f.name for f in dc.fields(Scenario)} | set(MOVED_KEYS)
+    return bool(data) and set(data) <= fields
+
+
+def scenario_names(path: Path) -> list[str]:
+    """The named scenarios (top-level keys) of a scenario file; [] for a one-scenario file."""
+    data = _read_mapping(Path(path))
+    return [] if _is_one_scenario(data) else list(data)
+
+
+def scenario_descriptions(path: Path) -> dict[str, str]:
+    """Each named scenario's ``description`` (empty where it has none)."""
+    data = _read_mapping(Path(path))
+    return {name: " ".join(str(body.get("description") or "").split())
+            for name, body in data.items() if isinstance(body, dict)}
+
+
+def pick_scenario(filename: Optional[str], name: Optional[str]) -> Optional[str]:
+    """The scenario to load from ``filename``: ``name``, or None for a one-scenario file.
+
+    Without a name, the packaged file gives ``e1``; another file of named
+    scenarios is a ConfigError listing them.
+    """
+    path = Path(filename) if filename else default_scenario_file()
+    names = scenario_names(path)
+    if name:
+        if not names:
+            raise ConfigError(f"--scenario {name!r}: {path} holds one scenario, not named "
+                              "ones; leave --scenario out")
+        return name
+    if not names:
+        return None
+    if not filename:
+        return "e1"
+    raise ConfigError(f"{path} holds several scenarios: choose one with --scenario "
+                      f"(available: {', '.join(names)})")
 
 
 def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str] = None,
@@ -211,28 +300,27 @@ def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str
     Args:
         filename: scenario file; the packaged ``online_adaptation.yaml`` when None.
         scenario_name: top-level key in the file; when None, the file is read
-            as one scenario.
+            as one scenario (a run folder's ``scenario.yaml``).
         scenario_text: YAML mapping applied on top (e.g. from the command line).
 
     Raises:
         ConfigError: unreadable file, unknown scenario or field, or a bad value.
     """
     path = Path(filename) if filename else default_scenario_file()
-    if not path.exists():
-        raise ConfigError(f"scenario file {path} does not exist")
-    if not path.is_file():
-        raise ConfigError(f"scenario file {path} is not a file")
+    data = _read_mapping(path)
     if scenario_name is not None:
-        names = scenario_names(path)
-        if scenario_name not in names:
-            raise ConfigError(f"no scenario named {scenario_name!r} in {path}; "
-                              f"available: {', '.join(names)}")
+        if scenario_name not in data or _is_one_scenario(data):
+            names = scenario_names(path)
+            raise ConfigError(f"no scenario named {scenario_name!r} in {path}; available: "
+                              f"{', '.join(names) or 'none (it holds one scenario)'}")
+        data = data[scenario_name]
+    where = f"{path}" + (f" [{scenario_name}]" if scenario_name else "")
+    _check_moved_keys(data, f"scenario {where}")
     # The typed loader and the YAML parser raise several exception types.
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path),
                                    child_name=scenario_name, defaults=Scenario())
     except Exception as exc:
-        where = f"{path}" + (f" [{scenario_name}]" if scenario_name else "")
         raise ConfigError(f"cannot load scenario {where}: {_one_line(exc)}") from None
     if scenario_text:
         scenario = apply_overrides(scenario, [scenario_text])
@@ -244,6 +332,12 @@ def apply_overrides(scenario: Scenario, texts: list[str]) -> Scenario:
     """A copy of ``scenario`` with YAML override mappings applied in order (not validated)."""
     for text in texts:
         # The typed loader and the YAML parser raise several exception types.
+        try:
+            data = yaml_load_data(text)
+        except Exception as exc:
+            raise ConfigError(f"cannot apply the scenario overrides {text!r}: "
+                              f"{_one_line(exc)}") from None
+        _check_moved_keys(data, f"scenario overrides {text!r}")
         try:
             scenario = yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
         except Exception as exc:

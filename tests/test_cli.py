@@ -84,7 +84,7 @@ def test_html_needs_the_drake_backend(tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--scenario-text", "{via_points: [[0.6, 0.1]]}"],
      "via_points[0] = [0.6, 0.1] lies inside obstacles[0]: it must be at least "
-     "radius + tool_radius = 0.23 from its center [0.6, 0.0]"),
+     "radius + tool_radius = 0.2333 from its center [0.6, 0.0]"),
     (["--scenario-file", "broken.yaml"],
      "cannot read scenario file broken.yaml: expected ',' or ']', but got '<stream end>' "
      "at line 2, column 1"),

@@ -50,7 +50,7 @@ def test_unknown_scenario_and_file(tmp_path):
 @pytest.mark.parametrize("text, message", [
     ("{via_points: [[0.6, 0.1]]}",
      r"via_points\[0\] = \[0.6, 0.1\] lies inside obstacles\[0\]: it must be at least "
-     r"radius \+ tool_radius = 0.23 from its center \[0.6, 0.0\]"),
+     r"radius \+ tool_radius = 0.2333 from its center \[0.6, 0.0\]"),
     # The tool radius counts: 0.21 from the centre is outside the disc, not the grown one.
     ("{via_points: [[0.6, 0.21]]}", r"via_points\[0\] .* lies inside obstacles\[0\]"),
     ("{via_points: [[.nan, 0.0]]}", r"via_points\[0\] = \[nan, 0.0\] must be \[x, y\] within"),
@@ -58,11 +58,13 @@ def test_unknown_scenario_and_file(tmp_path):
     ("{obstacles: [{center: [1.2, 0.0], radius: 0.3}]}",
      r"obstacles\[0\].center = \[1.2, 0.0\] must be \[x, y\] within \[-1, 1\]"),
     ("{obstacles: [{center: [0.0, 0.0], radius: .inf}]}", r"obstacles\[0\].radius must be > 0"),
-    ("{start_position: [0.6, 0.05]}", r"start_position = .* lies inside obstacles\[0\]"),
-    ("{start_position: [0.0, -1.5]}", r"start_position = .* within \[-1, 1\]"),
+    ("{station: {initial_position: [0.6, 0.05]}}",
+     r"station.initial_position = .* lies inside obstacles\[0\]"),
+    ("{station: {initial_position: [0.0, -1.5]}}",
+     r"station.initial_position = .* within \[-1, 1\]"),
     ("{via_tolerance: 0}", "via_tolerance must be > 0"),
     ("{via_timeout: -1}", r"via_timeout must be >= 0 s \(0 or null: never skip\)"),
-    ("{tool_radius: -0.01}", "tool_radius must be >= 0"),
+    ("{station: {tool_radius: -0.01}}", "station.tool_radius must be > 0 m"),
     ("{simulation_duration: .inf}", "simulation_duration must be > 0 s"),
     ("{simulation_duration: 0.5}", r"simulation_duration must be at least one segment "
                                    r"\(planner.steps \* planner.step_duration = 0.8 s\)"),
@@ -71,8 +73,13 @@ def test_unknown_scenario_and_file(tmp_path):
     ("{planner: {start: middle}}", r"planner.start must be one of \['nearest'"),
     ("{kinematic: {lag: -1}}", "kinematic.lag must be >= 0"),
     ("{kinematic: {noise: .nan}}", "kinematic.noise must be >= 0"),
-    ("{safety: {retract_speed: 0}}", "safety.retract_speed must be > 0"),
-    ("{safety: {retract_distance: -0.1}}", "safety.retract_distance must be >= 0"),
+    ("{station: {safety: {retract_speed: 0}}}", "safety.retract_speed must be > 0 m/s"),
+    ("{station: {safety: {retract_distance: -0.1}}}", "safety.retract_distance must be >= 0"),
+    ("{station: {safety: {post_stop: bounce}}}", r"safety.post_stop must be one of \['hold'"),
+    # Keys of older files name the field that replaced them.
+    ("{tool_radius: 0.03}", "tool_radius was replaced by station.tool_radius"),
+    ("{start_position: [0, 0]}", "start_position was replaced by station.initial_position"),
+    ("{safety: {post_stop: retract}}", "safety was replaced by station.safety"),
     ("{learner: {threshold: 0}}", r"learner.threshold must be in \(0, alpha_max=0.2\]"),
     ("{learner: {preset: fancy}}", "learner.preset must be one of"),
     ("{network: {spiking: relu}}", "network.spiking must be one of"),
@@ -88,7 +95,7 @@ def test_via_timeout_default_and_packaged_experiments():
     assert load_scenario(scenario_name="e1").via_timeout is None
     assert load_scenario(scenario_name="e1", scenario_text="{via_timeout: 0}").via_timeout == 0
     # A via point right next to an obstacle is fine.
-    load_scenario(scenario_name="e1", scenario_text="{via_points: [[0.6, 0.231]]}")
+    load_scenario(scenario_name="e1", scenario_text="{via_points: [[0.6, 0.234]]}")
 
 
 @pytest.mark.parametrize("content, message", [
@@ -115,3 +122,50 @@ def test_unreadable_overrides_and_folders_give_one_line(tmp_path):
         with pytest.raises(ConfigError, match=message) as info:
             load_scenario(scenario_name="e1", scenario_text=text)
         assert "\n" not in str(info.value)
+
+
+def test_one_tool_radius_one_start_one_safety_section():
+    s = load_scenario(scenario_name="e1")
+    # The metres field is the only one; normalized units are derived from it.
+    assert s.tool_radius == pytest.approx(0.01 / 0.30)
+    s.station.tool_radius = 0.015
+    assert s.tool_radius == pytest.approx(0.05)
+    assert not hasattr(s, "start_position") and not hasattr(s, "safety")
+    # The start defaults to the last via point; the station gets it filled in.
+    assert s.station.initial_position is None
+    assert list(s.start()) == [-0.6, 0.6] == s.station_config().initial_position
+    moved = load_scenario(scenario_name="e1",
+                          scenario_text="{station: {initial_position: [0.1, 0.2]}}")
+    assert list(moved.start()) == [0.1, 0.2] == moved.station_config().initial_position
+    # One safety section: the stop and what follows it.
+    assert {"margin", "period", "post_stop", "retract_distance"} <= set(
+        vars(s.station.safety))
+
+
+@pytest.mark.parametrize("text, backend, message", [
+    ("{station: {safety: {post_stop: retract}}}", "drake",
+     "station.safety.post_stop = 'retract' needs the kinematic backend"),
+    ("{station: {safety: {enabled: false}}}", "kinematic",
+     "station.safety.enabled = false needs the drake backend"),
+    ("{visualization: {meshcat: true}}", "kinematic",
+     "visualization.meshcat = true needs the drake backend"),
+])
+def test_options_a_backend_cannot_honour_are_errors(text, backend, message):
+    scenario = load_scenario(scenario_name="e1", scenario_text=text)
+    with pytest.raises(ConfigError, match=message):
+        scenario.check_backend(backend)
+    other = "kinematic" if backend == "drake" else "drake"
+    scenario.check_backend(other)
+    # The defaults (post_stop: hold, whatever the learner preset) suit both backends.
+    for name in ("drake", "kinematic"):
+        load_scenario(scenario_name="e1").check_backend(name)
+        load_scenario(scenario_name="e1",
+                      scenario_text="{learner: {preset: paper}}").check_backend(name)
+
+
+def test_retract_is_given_in_metres_and_used_in_normalized_units():
+    hold = load_scenario(scenario_name="e1")
+    assert hold.retract()[0] == 0.0
+    retract = load_scenario(scenario_name="e1", scenario_text=(
+        "{station: {safety: {post_stop: retract, retract_distance: 0.06, retract_speed: 0.3}}}"))
+    assert retract.retract() == pytest.approx((0.2, 1.0))

@@ -90,11 +90,11 @@ def run_kinematic(scenario: Scenario,
                   progress: Callable[[int, int], None] | None = None) -> RunResult:
     """Run the online loop for ``scenario.simulation_duration`` seconds."""
     scenario.validate()
+    scenario.check_backend("kinematic")
     rngs = make_rngs(scenario.random_seed)
     method = AstarMethod(scenario) if scenario.method == "astar" else SrnnMethod(scenario, rngs)
     via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
-    safety = scenario.safety.resolved(scenario.learner)
-    retract = safety.retract_distance if safety.post_stop == "retract" else 0.0
+    retract, retract_speed = scenario.retract()
     step = scenario.planner.step_duration
     segment_duration = scenario.planner.steps * step
     num_segments = int(np.floor(scenario.simulation_duration / segment_duration + 1e-9))
@@ -117,7 +117,7 @@ def run_kinematic(scenario: Scenario,
             execution = execute(plan.positions, position, step, scenario.obstacles,
                                 scenario.tool_radius, scenario.kinematic.lag,
                                 scenario.kinematic.noise, rngs["noise"], retract,
-                                safety.retract_speed)
+                                retract_speed)
             update = update_task(task, execution.executed, via_points,
                                  scenario.via_tolerance,
                                  times=start_time + step * np.arange(len(execution.executed)),

@@ -75,8 +75,7 @@ def soak(segments: int = 20_000, every: int = 1000, scenario: Scenario | None = 
                 rngs["context"])
     weights = srnn.initial_weights()
     initial_max = float(np.abs(weights).max())
-    safety = scenario.safety.resolved(scenario.learner)
-    retract = safety.retract_distance if safety.post_stop == "retract" else 0.0
+    retract, retract_speed = scenario.retract()
     step = scenario.planner.step_duration
     times = step * np.arange(scenario.planner.steps + 1)
     segment_duration = scenario.planner.steps * step
@@ -93,7 +92,7 @@ def soak(segments: int = 20_000, every: int = 1000, scenario: Scenario | None = 
         execution = execute(plan.positions, position, step, scenario.obstacles,
                             scenario.tool_radius, scenario.kinematic.lag,
                             scenario.kinematic.noise, rngs["noise"], retract,
-                            safety.retract_speed)
+                            retract_speed)
         task = update_task(task, execution.executed, srnn.via_points, scenario.via_tolerance,
                            times=start_time + times, timeout=scenario.via_timeout).state
         position = execution.executed[-1]

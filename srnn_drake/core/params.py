@@ -128,14 +128,11 @@ class PlannerParams:
 # states it; "default" is the variant that adapts (docs/learning.md).
 PRESETS: dict[str, dict] = {
     "paper": dict(eta=1.0, alpha_max=0.3, metric="squared_l2", gating="per_step",
-                  replay_mode="sampled", data_after_stop="keep", responsibility_width=0.0,
-                  post_stop="hold"),
+                  replay_mode="sampled", data_after_stop="keep", responsibility_width=0.0),
     "default": dict(eta=70.0, alpha_max=0.2, metric="l2", gating="per_step",
-                    replay_mode="expected", data_after_stop="drop", responsibility_width=1.5,
-                    post_stop="hold"),
+                    replay_mode="expected", data_after_stop="drop", responsibility_width=1.5),
 }
 GATINGS = ("per_step", "segment_peak", "constant")
-POST_STOP = ("hold", "retract")
 
 
 @dataclass
@@ -221,30 +218,3 @@ class LearnerParams:
                f"learner.responsibility_width must be >= 0, got {params.responsibility_width}")
         _check(params.truncation > 0,
                f"learner.truncation must be > 0, got {params.truncation}")
-
-
-@dataclass
-class SafetyParams:
-    """What the safety controller does after it stops the tool at an obstacle."""
-
-    # "hold" still until the segment ends (the paper), or "retract" back
-    # along the approach path; unset takes the learner preset's choice.
-    post_stop: Optional[str] = None
-    # How far to retract along the approach path (normalized units; 0.167 = 5 cm).
-    retract_distance: float = 0.167
-    # Retract speed (normalized units per second).
-    retract_speed: float = 0.5
-
-    def resolved(self, learner: LearnerParams) -> "SafetyParams":
-        """A copy with ``post_stop`` filled from the learner's preset when unset."""
-        if self.post_stop is not None:
-            return replace(self)
-        return replace(self, post_stop=PRESETS[learner.resolved().preset]["post_stop"])
-
-    def validate(self) -> None:
-        if self.post_stop is not None:
-            _check_choice("safety.post_stop", self.post_stop, POST_STOP)
-        _check(self.retract_distance >= 0,
-               f"safety.retract_distance must be >= 0, got {self.retract_distance}")
-        _check(self.retract_speed > 0,
-               f"safety.retract_speed must be > 0, got {self.retract_speed}")

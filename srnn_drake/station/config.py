@@ -1,10 +1,14 @@
-"""The station's configuration: controller gains, safety stop, tracker and scene.
+"""The station's configuration: tool, controller gains, safety stop, tracker and scene.
+
+Lengths are metres except where a comment says "normalized units" (the
+workspace square [-1, 1]^2 that the network sees; see ``Workspace``).
 
 Plain dataclasses with list fields and no ``from __future__ import
 annotations``, so that scenario files hold them (Drake's ``yaml_load_typed``).
 """
 
 from dataclasses import dataclass, field
+from typing import Optional
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.workspace import Workspace
@@ -25,9 +29,13 @@ class ControllerGains:
     kd: list[float] = field(default_factory=lambda: [60.0] * 7)
 
 
+# What the arm does after a safety stop (``SafetyConfig.post_stop``).
+POST_STOP = ("hold", "retract")
+
+
 @dataclass
 class SafetyConfig:
-    """The contact safety stop."""
+    """The contact safety stop and what the arm does after it (one section for both)."""
 
     # Stop when any robot geometry is closer than this to an obstacle (m).
     # Must cover v_max * (period + 1 / (e sqrt(kp))): 1 cm is enough at 0.25 m/s.
@@ -47,8 +55,29 @@ class SafetyConfig:
     # stops again (see ContactSafetyStop).
     rearm_slack: float = 0.001
     # False: the stop is still computed and reported but does not reach the
-    # tracker (for measuring what would happen without it).
+    # tracker (for measuring what would happen without it).  Drake backend
+    # only: the kinematic tool always stops.
     enabled: bool = True
+    # After a stop: "hold" still until the segment ends (the paper), or
+    # "retract" back along the approach path (kinematic backend only).
+    post_stop: str = "hold"
+    # How far (m) and how fast (m/s) a retract backs off.
+    retract_distance: float = 0.05
+    retract_speed: float = 0.15
+
+    def validate(self) -> None:
+        """Raises ConfigError for values the safety stop cannot use."""
+        if not (self.margin > 0 and self.period > 0):
+            raise ConfigError("safety.margin and safety.period must be > 0, got "
+                              f"{self.margin} and {self.period}")
+        if self.post_stop not in POST_STOP:
+            raise ConfigError(f"safety.post_stop must be one of {list(POST_STOP)}, "
+                              f"got {self.post_stop!r}")
+        if not 0 <= self.retract_distance < float("inf"):
+            raise ConfigError(
+                f"safety.retract_distance must be >= 0 m, got {self.retract_distance}")
+        if not 0 < self.retract_speed < float("inf"):
+            raise ConfigError(f"safety.retract_speed must be > 0 m/s, got {self.retract_speed}")
 
 
 @dataclass
@@ -113,12 +142,15 @@ class StationConfig:
     workspace: Workspace = field(default_factory=Workspace)
     # MultibodyPlant time step (s).
     time_step: float = 0.001
-    # The tool stick on the flange, along the flange z axis (m, kg).
+    # The tool stick on the flange, along the flange z axis (m, kg).  Its
+    # radius is the only tool radius: the kinematic backend, the metrics
+    # (planned hits) and A* use it in normalized units (Scenario.tool_radius).
     tool_length: float = 0.045
     tool_radius: float = 0.01
     tool_mass: float = 0.05
-    # Tool start position, normalized units.
-    initial_position: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    # Tool start position, normalized units.  In a scenario, null (the
+    # default there) starts at the last via point of the loop.
+    initial_position: Optional[list[float]] = field(default_factory=lambda: [0.0, 0.0])
     controller: ControllerGains = field(default_factory=ControllerGains)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
@@ -135,12 +167,13 @@ class StationConfig:
                 raise ConfigError(f"controller.{name} must be 7 numbers >= 0, got {gains}")
         if not (self.tool_length > 0 and self.tool_radius > 0 and self.tool_mass > 0):
             raise ConfigError("tool_length, tool_radius and tool_mass must be > 0")
-        if not (self.safety.margin > 0 and self.safety.period > 0
-                and self.tracker.update_period > 0):
-            raise ConfigError("safety.margin, safety.period and tracker.update_period "
-                              "must be > 0")
-        if len(self.initial_position) != 2:
-            raise ConfigError("initial_position must be [x, y] in normalized units")
+        self.safety.validate()
+        if not self.tracker.update_period > 0:
+            raise ConfigError(
+                f"tracker.update_period must be > 0, got {self.tracker.update_period}")
+        if self.initial_position is None or len(self.initial_position) != 2:
+            raise ConfigError("initial_position must be [x, y] in normalized units, "
+                              f"got {self.initial_position}")
         if self.scene.obstacle_front >= self.tool_length - self.safety.margin:
             raise ConfigError(
                 "scene.obstacle_front must be < tool_length - safety.margin, so that "

@@ -34,7 +34,7 @@ CONDITIONS: dict[str, str] = {
     "metric=squared_l2": "{learner: {metric: squared_l2}}",
     "responsibility_width=init": "{learner: {responsibility_width: 0.0}}",
     "gating=segment_peak": "{learner: {gating: segment_peak}}",
-    "post_stop=retract": "{safety: {post_stop: retract}}",
+    "post_stop=retract": "{station: {safety: {post_stop: retract}}}",
     "noise_3mm": "{kinematic: {noise: 0.01}}",
     "no_learning_noise_3mm": "{learner: {enabled: false}, kinematic: {noise: 0.01}}",
     # The conditions of the evaluation at scale (srnn-drake sweep, docs/results/).

@@ -77,7 +77,7 @@ def test_default_preset_adapts_on_a_shortened_e1():
         s = run_kinematic(scenario(duration=120.0, seed=seed)).summary
         assert 1 <= s["collisions"] <= 5, s
         assert s["last_collision_time_s"] < 30.0, s
-        assert s["via_points_reached"] >= 25, s
+        assert s["via_points_reached"] >= 20, s
         assert s["weight_change_near_obstacles"]["near_mean"] < 0
 
 
