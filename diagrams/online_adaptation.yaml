@@ -1,11 +1,14 @@
 # Named scenarios of the online-adaptation experiments (DESIGN §5).
 # Select one with `srnn-drake run --scenario NAME`; every field not given
 # here takes the default documented in srnn_drake/scenario.py.
-# Positions are normalized workspace units: the square [-1, 1]^2.
+# Positions are normalized workspace units: the square [-1, 1]^2. The robot
+# (tool radius in m, start position, safety stop and what follows a stop) is
+# the `station` section; `description` is listed by `srnn-drake run --help`.
 
 # E1: four via points at the corners of a square, visited in a loop; one
 # unknown obstacle blocks the right edge. 400 s = 500 segments of 0.8 s.
 e1: &e1
+  description: E1, the paper's experiment - square loop, unknown obstacle on the right edge
   random_seed: 0
   simulation_duration: 400.0
   via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]
@@ -21,18 +24,21 @@ e1: &e1
 # E1 without learning: the arm keeps getting stuck at the obstacle.
 e1_no_learning:
   <<: *e1
+  description: E1 without learning - the arm keeps getting stuck at the obstacle
   learner:
     enabled: false
 
 # A few seconds of E1, for smoke tests.
 smoke:
   <<: *e1
+  description: 8 s of E1, for smoke tests
   simulation_duration: 8.0
 
 # Other layouts for the learning study (docs/learning.md); same parameters.
 # A smaller obstacle on the top edge, the loop run the other way round.
 layout_top_small:
   <<: *e1
+  description: study layout - a smaller obstacle on the top edge, loop reversed
   via_points: [[0.6, 0.6], [-0.6, 0.6], [-0.6, -0.6], [0.6, -0.6]]
   obstacles:
     - {center: [0.0, 0.6], radius: 0.15}
@@ -40,6 +46,7 @@ layout_top_small:
 # Three via points (a triangle); a large obstacle on its long edge.
 layout_triangle:
   <<: *e1
+  description: study layout - three via points, a large obstacle on the long edge
   via_points: [[-0.7, -0.6], [0.7, -0.6], [0.0, 0.7]]
   obstacles:
     - {center: [0.0, -0.6], radius: 0.22}
@@ -47,6 +54,7 @@ layout_triangle:
 # Five via points (a pentagon); an obstacle on one edge.
 layout_pentagon:
   <<: *e1
+  description: study layout - five via points, an obstacle on one edge
   via_points: [[0.0, 0.75], [-0.71, 0.23], [-0.44, -0.61], [0.44, -0.61], [0.71, 0.23]]
   obstacles:
     - {center: [-0.575, -0.19], radius: 0.17}
@@ -54,6 +62,7 @@ layout_pentagon:
 # Two obstacles on opposite edges of the E1 square.
 layout_two_obstacles:
   <<: *e1
+  description: study layout - two obstacles on opposite edges of the E1 square
   obstacles:
     - {center: [0.6, 0.0], radius: 0.2}
     - {center: [-0.6, 0.0], radius: 0.18}
@@ -63,6 +72,7 @@ layout_two_obstacles:
 # `srnn-drake experiment e2`, which trains E1 first).
 e2:
   <<: *e1
+  description: E2 - E1's obstacle plus a second unknown one; start from an E1 model (--model)
   obstacles:
     - {center: [0.6, 0.0], radius: 0.2}
     - {center: [-0.6, 0.0], radius: 0.18}
@@ -70,5 +80,6 @@ e2:
 # No obstacles: with a good tracker nothing should ever be learned.
 free_space:
   <<: *e1
+  description: no obstacles, 200 s - a good tracker learns nothing
   simulation_duration: 200.0
   obstacles: []

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from srnn_drake.core.errors import ConfigError
 
@@ -14,15 +15,42 @@ class UsageError(ConfigError):
     """Bad input from the user: reported on one line, exit code 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one ``srnn-drake: error:`` line, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"srnn-drake: error: {' '.join(message.split())}\n")
+
+
+def _debug_flag(parser: argparse.ArgumentParser, default: object) -> None:
+    # Subcommands default to SUPPRESS so that they keep a --debug given before them.
+    parser.add_argument("--debug", action="store_true", default=default,
+                        help="show full tracebacks on errors (accepted anywhere)")
+
+
+def _scenario_list() -> str:
+    """The packaged scenarios, one line each, for ``run --help``."""
+    from srnn_drake.scenario import default_scenario_file, scenario_descriptions
+
+    descriptions = scenario_descriptions(default_scenario_file())
+    width = max(map(len, descriptions))
+    return "\n".join(f"  {name:<{width}}  {text}" for name, text in descriptions.items())
+
+
 def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "run",
         help="run the online-adaptation loop on a scenario",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
         description=(
             "Run the online-adaptation loop and write a run folder (summary.json, "
-            "model.npz, log.npz, figures/). The 'drake' backend simulates the KUKA "
-            "LWR station; 'kinematic' is a 2-D point tool that follows the mental plan "
-            "and stops at obstacles (seconds instead of a minute)."),
+            "scenario.yaml,\nmodel.npz, log.npz, figures/). The 'drake' backend simulates the "
+            "KUKA LWR station;\n'kinematic' is a 2-D point tool that follows the mental plan "
+            "and stops at obstacles\n(seconds instead of a minute)."),
+        epilog=("packaged scenarios (--scenario NAME):\n" + _scenario_list() + "\n\n"
+                "A run folder's scenario.yaml reloads with --scenario-file alone and reruns "
+                "the run\nbit-identically. An existing --out folder is never replaced "
+                "without --force."),
     )
     p.add_argument("--backend", choices=["drake", "kinematic"], default="drake",
                    help="execution backend (default: drake)")
@@ -30,19 +58,25 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="record a Meshcat replay into replay.html (drake backend; needs "
                         "DRAKE_ALLOW_NETWORK unset or including 'meshcat')")
     p.add_argument("--scenario-file", default=None,
-                   help="YAML file of named scenarios (default: the packaged "
+                   help="YAML file of named scenarios, or of one scenario such as a run "
+                        "folder's scenario.yaml (default: the packaged "
                         "diagrams/online_adaptation.yaml)")
-    p.add_argument("--scenario", default="e1", help="scenario name in the file (default: e1)")
+    p.add_argument("--scenario", default=None,
+                   help="scenario name in the file (default: e1; leave out for a "
+                        "one-scenario file)")
     p.add_argument("--scenario-text", default=None,
                    help="YAML overrides applied on top of the scenario, e.g. "
                         "'{learner: {replays: 5}}'")
-    p.add_argument("--seed", type=int, default=None, help="override random_seed")
+    p.add_argument("--seed", type=int, default=None, help="override random_seed (>= 0)")
     p.add_argument("--duration", type=float, default=None,
                    help="override simulation_duration (s)")
     p.add_argument("--no-learning", action="store_true", help="disable the learner")
     p.add_argument("--model", default=None, help="initial model .npz (overrides initial_model)")
     p.add_argument("--out", default=None,
-                   help="run folder to write (default: runs/<scenario>-seed<N>-<time>)")
+                   help="run folder to write (default: runs/<scenario>-seed<N>-<time>); an "
+                        "existing run folder there is an error unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="replace an earlier run folder at --out (never any other folder)")
     p.add_argument("--quiet", action="store_true", help="print only the summary path")
 
 
@@ -159,18 +193,17 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def make_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    """The ``srnn-drake`` parser: usage errors are one line (exit 2), ``--debug`` anywhere."""
+    parser = _Parser(
         prog="srnn-drake",
         description="Online obstacle learning with a stochastic recurrent spiking network.")
-    parser.add_argument("--debug", action="store_true",
-                        help="show full tracebacks on errors")
+    _debug_flag(parser, False)
     subparsers = parser.add_subparsers(dest="command", required=True)
-    _add_run_parser(subparsers)
-    _add_bench_parser(subparsers)
-    _add_ablate_parser(subparsers)
-    _add_experiment_parser(subparsers)
-    _add_sweep_parser(subparsers)
-    _add_report_parser(subparsers)
+    for add in (_add_run_parser, _add_bench_parser, _add_ablate_parser,
+                _add_experiment_parser, _add_sweep_parser, _add_report_parser):
+        add(subparsers)
+    for sub in subparsers.choices.values():
+        _debug_flag(sub, argparse.SUPPRESS)
     return parser
 
 
@@ -265,6 +298,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one ``srnn-drake`` command; bad input is one ``srnn-drake: error:`` line, exit 2."""
     parser = make_parser()
     args = parser.parse_args(argv)
     handlers = {"run": _cmd_run, "bench": _cmd_bench, "ablate": _cmd_ablate,

@@ -7,6 +7,7 @@ crashed run never leaves a folder that looks complete.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import shutil
 import tempfile
@@ -29,11 +30,43 @@ def _json_default(value):
     raise TypeError(f"{type(value).__name__} is not JSON serializable")
 
 
-def check_output_folder(out: Path) -> None:
-    """Refuse to replace a non-empty folder that is not a previous run folder."""
-    if out.exists() and (not out.is_dir()
-                         or (any(out.iterdir()) and not (out / "summary.json").exists())):
-        raise ConfigError(f"--out {out} exists and is not a run folder; choose another path")
+def check_output_folder(out: Path, replace: bool = True) -> None:
+    """Raise ConfigError unless a run folder can be written at ``out``.
+
+    A missing or empty folder is fine. An earlier run folder (it holds a
+    ``summary.json``) is replaced only with ``replace`` (the CLI's ``--force``;
+    a sweep re-running an interrupted run); any other folder or file never is.
+    """
+    out = Path(out)
+    if out.name in ("", ".", ".."):
+        raise ConfigError(f"--out must name a folder to create, got {str(out)!r}")
+    if out.exists():
+        if not out.is_dir():
+            raise ConfigError(f"--out {out} exists and is not a folder; choose another path")
+        if any(out.iterdir()):
+            if not (out / "summary.json").exists():
+                raise ConfigError(f"--out {out} exists and is not a run folder; "
+                                  "choose another path")
+            if not replace:
+                raise ConfigError(f"--out {out} holds an earlier run; pass --force to replace "
+                                  "it, or choose another path")
+    parent = out.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out {out} cannot be created: {parent} is not a writable folder")
+
+
+def portable_path(path: str | os.PathLike, start: str | os.PathLike | None = None) -> str:
+    """``path`` as a command line should record it: relative to ``start`` (the
+    current folder by default) when it lies inside it, so that the command reruns
+    as written from there on another machine; unchanged otherwise."""
+    start = Path(start) if start is not None else Path.cwd()
+    absolute = Path(os.path.abspath(path))
+    try:
+        return absolute.relative_to(os.path.abspath(start)).as_posix() or "."
+    except ValueError:
+        return str(path)
 
 
 def log_arrays(result: RunResult) -> dict[str, np.ndarray]:

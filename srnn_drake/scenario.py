@@ -23,6 +23,8 @@ from srnn_drake.station.config import StationConfig
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 # Planners a scenario can select with ``method`` (docs/baseline.md).
 METHODS = ("srnn", "astar")
+# Seeds are stored as int64 in logs; numpy's SeedSequence takes any of them.
+MAX_SEED = 2 ** 63
 # Top-level keys of older scenario files and the one field that replaced each.
 MOVED_KEYS = {
     "tool_radius": "station.tool_radius (metres; normalized units are derived from it)",
@@ -83,7 +85,9 @@ class VisualizationConfig:
 class Scenario:
     """One online-adaptation run. All positions are normalized workspace units."""
 
-    # Seed of every random draw in the run.
+    # One line saying what the scenario is for (``srnn-drake run --help`` lists it).
+    description: str = ""
+    # Seed of every random draw in the run, in [0, 2^63).
     random_seed: int = 0
     # Simulated time (s).
     simulation_duration: float = 400.0
@@ -151,6 +155,10 @@ class Scenario:
 
     def validate(self) -> None:
         """Raise ConfigError naming the first field outside its allowed range."""
+        seed = self.random_seed
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < MAX_SEED:
+            raise ConfigError(f"random_seed must be an integer in [0, {MAX_SEED - 1}], "
+                              f"got {seed!r}")
         if not 0 < self.simulation_duration < np.inf:
             raise ConfigError(
                 f"simulation_duration must be > 0 s (finite), got {self.simulation_duration}")
@@ -272,11 +280,12 @@ def scenario_descriptions(path: Path) -> dict[str, str]:
             for name, body in data.items() if isinstance(body, dict)}
 
 
-def pick_scenario(filename: Optional[str], name: Optional[str]) -> Optional[str]:
+def pick_scenario(filename: Optional[str], name: Optional[str],
+                  default: str = "e1") -> Optional[str]:
     """The scenario to load from ``filename``: ``name``, or None for a one-scenario file.
 
-    Without a name, the packaged file gives ``e1``; another file of named
-    scenarios is a ConfigError listing them.
+    Without a name, a file of named scenarios gives ``default`` when it has one
+    of that name, and is a ConfigError listing its scenarios otherwise.
     """
     path = Path(filename) if filename else default_scenario_file()
     names = scenario_names(path)
@@ -287,10 +296,10 @@ def pick_scenario(filename: Optional[str], name: Optional[str]) -> Optional[str]
         return name
     if not names:
         return None
-    if not filename:
-        return "e1"
-    raise ConfigError(f"{path} holds several scenarios: choose one with --scenario "
-                      f"(available: {', '.join(names)})")
+    if default in names:
+        return default
+    raise ConfigError(f"{path} holds several scenarios and none is named {default!r}: "
+                      f"choose one with --scenario (available: {', '.join(names)})")
 
 
 def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str] = None,

@@ -1,4 +1,7 @@
+import contextlib
+import io
 import json
+import re
 import subprocess
 import sys
 
@@ -6,6 +9,8 @@ import numpy as np
 import pytest
 
 from srnn_drake.cli import main
+from srnn_drake.core.errors import ConfigError
+from srnn_drake.scenario import default_scenario_file, scenario_descriptions
 
 FILES = {"summary.json", "scenario.yaml", "model.npz", "log.npz", "figures/paths.png",
          "figures/dissonance.png", "figures/weight_change.png"}
@@ -26,9 +31,13 @@ def test_run_kinematic_writes_a_run_folder(tmp_path, capsys):
     log = np.load(out / "log.npz")
     assert log["plan"].shape == (20, 17, 2) and log["alpha"].shape == (20, 16)
     assert str(out / "summary.json") in capsys.readouterr().out
-    # Running again replaces the previous run folder.
-    assert main(["run", "--backend", "kinematic", "--duration", "8", "--quiet",
-                 "--no-learning", "--out", str(out)]) == 0
+    # Running again onto it is refused (a run folder is a result) unless --force.
+    again = ["run", "--backend", "kinematic", "--duration", "8", "--quiet", "--no-learning",
+             "--out", str(out)]
+    assert main(again) == 2
+    assert "pass --force to replace it" in capsys.readouterr().err
+    assert json.loads((out / "summary.json").read_text())["segments"] == 20
+    assert main(again + ["--force"]) == 0
     assert json.loads((out / "summary.json").read_text())["segments"] == 10
 
 
@@ -131,3 +140,127 @@ def test_experiments_write_tables_and_figures(tmp_path):
     assert len(e2["per_obstacle"]) == 2
     scenario_text = (out / "e2-seed0-learning" / "scenario.yaml").read_text()
     assert "e1-seed0-learning/model.npz" in scenario_text
+
+
+def run_cli(args: list[str]) -> tuple[int, str, str]:
+    """main(args) in this process: (exit code, stdout, stderr); usage errors included."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(args)
+        except SystemExit as exc:  # argparse's usage errors and --help
+            code = exc.code
+    return code, out.getvalue(), err.getvalue()
+
+
+def assert_one_line_error(code: int, err: str, message: str = "") -> None:
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and err.startswith("srnn-drake: error: "), err
+    assert message in err and "Traceback" not in err
+
+
+def test_an_earlier_run_folder_is_never_replaced_without_force(tmp_path):
+    """The issue's case: a Drake run folder with replay.html and diagram.dot."""
+    earlier = tmp_path / "drake-run"
+    earlier.mkdir()
+    for name in ("summary.json", "replay.html", "diagram.dot"):
+        (earlier / name).write_text("{}")
+    code, _, err = run_cli(["run", "--backend", "kinematic", "--duration", "1",
+                            "--quiet", "--out", str(earlier)])
+    assert_one_line_error(code, err, f"--out {earlier} holds an earlier run; pass --force")
+    assert sorted(p.name for p in earlier.iterdir()) == [
+        "diagram.dot", "replay.html", "summary.json"]
+    # An empty folder holds nothing to lose.
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert run_cli(["run", "--backend", "kinematic", "--duration", "1", "--quiet",
+                    "--out", str(empty)])[0] == 0
+
+
+def test_scenario_yaml_of_a_run_folder_reloads_alone_and_reruns_bit_identically(
+        tmp_path, assert_same_run):
+    first, second = tmp_path / "first", tmp_path / "second"
+    assert run_cli(["run", "--backend", "kinematic", "--scenario", "e2", "--seed", "3",
+                    "--duration", "24", "--quiet", "--out", str(first), "--scenario-text",
+                    "{learner: {replays: 5}, station: {initial_position: [0.0, -0.6]}}"])[0] == 0
+    code, _, err = run_cli(["run", "--backend", "kinematic", "--quiet", "--scenario-file",
+                            str(first / "scenario.yaml"), "--out", str(second)])
+    assert code == 0, err
+    assert_same_run(first, second)
+    summary = json.loads((second / "summary.json").read_text())
+    assert summary["random_seed"] == 3 and summary["segments"] == 30
+    # A name given for a one-scenario file says to leave it out.
+    code, _, err = run_cli(["run", "--backend", "kinematic", "--scenario", "e1",
+                            "--scenario-file", str(first / "scenario.yaml"),
+                            "--out", str(tmp_path / "third")])
+    assert_one_line_error(code, err, "holds one scenario, not named ones; leave --scenario out")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--seed", "-1"], "random_seed must be an integer in [0, 9223372036854775807], got -1"),
+    (["--scenario-text", "{random_seed: -3}"], "random_seed must be an integer in [0, "),
+    (["--seed", "1.5"], "argument --seed: invalid int value: '1.5'"),
+    (["--duration", "nan"], "simulation_duration must be > 0 s (finite), got nan"),
+    (["--duration", "-4"], "simulation_duration must be > 0 s (finite), got -4.0"),
+    (["--duration", "0.2"], "simulation_duration must be at least one segment"),
+    (["--model", "README.md"], "README.md is not an srnn_drake model file"),
+    (["--model", "."], "model file . is not a file"),
+    (["--scenario-file", "."], "scenario file . is not a file"),
+    (["--out", "README.md"], "--out README.md exists and is not a folder"),
+    (["--out", "README.md/run"], "--out README.md/run cannot be created: "),
+    (["--out", ""], "--out must name a folder to create, got '.'"),
+    (["--scenario-text", "{station: {safety: {post_stop: retract}}}", "--backend", "drake"],
+     "station.safety.post_stop = 'retract' needs the kinematic backend"),
+    (["--scenario-text", "{visualization: {meshcat: true}}"],
+     "visualization.meshcat = true needs the drake backend"),
+    (["--scenario-text", "{tool_radius: 0.05}"], "tool_radius was replaced by station.tool_radius"),
+    (["--no-such-flag"], "unrecognized arguments: --no-such-flag"),
+])
+def test_every_bad_value_is_one_line_before_anything_starts(tmp_path, monkeypatch, args,
+                                                            message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "README.md").write_text("# not a model\n")
+    code, out, err = run_cli(["run", "--backend", "kinematic", "--duration", "1", *args])
+    assert_one_line_error(code, err, message)
+    assert out == "" and sorted(p.name for p in tmp_path.iterdir()) == ["README.md"]
+
+
+def test_debug_is_accepted_anywhere(tmp_path):
+    bad = ["--backend", "kinematic", "--seed", "-1", "--out", str(tmp_path / "x")]
+    assert_one_line_error(*run_cli(["run", *bad])[::2])
+    for args in (["--debug", "run", *bad], ["run", "--debug", *bad], ["run", *bad, "--debug"]):
+        with pytest.raises(ConfigError, match="random_seed"):
+            main(args)
+
+
+def test_run_help_lists_the_packaged_scenarios_and_what_out_does():
+    code, out, _ = run_cli(["run", "--help"])
+    assert code == 0
+    descriptions = scenario_descriptions(default_scenario_file())
+    assert len(descriptions) >= 9 and all(descriptions.values())
+    lines = out.splitlines()
+    for name, text in descriptions.items():
+        assert any(line.split() == [name, *text.split()] for line in lines), name
+    flat = " ".join(out.split())
+    assert "an existing run folder there is an error unless --force" in flat
+    assert "DRAKE_ALLOW_NETWORK unset or including 'meshcat'" in flat
+
+
+def test_timing_fields_say_what_they_are_and_printed_numbers_are_rounded(tmp_path):
+    out = tmp_path / "run"
+    code, printed, _ = run_cli(["run", "--backend", "kinematic", "--duration", "40",
+                                "--out", str(out)])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    log = np.load(out / "log.npz")
+    learning = np.any(log["alpha"] > 0, axis=1)
+    assert 1 <= learning.sum() < len(learning)
+    assert summary["learn_ms_median"] == float(np.median(log["learn_ms"]))
+    assert summary["learn_ms_median_learning_segments"] == float(
+        np.median(log["learn_ms"][learning]))
+    values = dict(line.split(": ", 1) for line in printed.splitlines() if ": " in line)
+    assert {"throughput_per_min", "learn_ms_median_learning_segments"} <= {
+        k.strip() for k in values}
+    for value in values.values():
+        for number in re.findall(r"\d+\.\d+", value):
+            assert len(number.split(".")[1]) <= 3, value

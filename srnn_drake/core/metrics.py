@@ -181,8 +181,15 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "detours": {side: sum(c[side] for c in side_counts) for side in ("left", "right")},
         "per_obstacle": [dict(p, detours=c) for p, c in zip(per_obstacle, side_counts)],
         "plan_ms_median": float(np.median([r.plan_ms for r in records])) if records else None,
+        # Over all segments (most learn nothing), and over the learning segments alone.
         "learn_ms_median": float(np.median([r.learn_ms for r in records])) if records else None,
+        "learn_ms_median_learning_segments": _median_or_none(
+            [r.learn_ms for r in records if np.any(r.alpha > 0.0)]),
     }
+
+
+def _median_or_none(values: list[float]) -> float | None:
+    return float(np.median(values)) if values else None
 
 
 def weight_change_near_obstacles(incoming_change: np.ndarray, positions: np.ndarray,

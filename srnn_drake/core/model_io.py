@@ -30,6 +30,8 @@ from srnn_drake.core.weights import BandedWeights, stencil
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 _MAGIC = "srnn_drake.model"
+# Every .npz file is a zip archive and starts with these bytes.
+_ZIP_MAGIC = b"PK\x03\x04"
 
 
 @dataclass
@@ -106,8 +108,13 @@ def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -
             grid size other than ``expected_grid_size``.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ModelFileError(f"model file {path} does not exist")
+    if not path.is_file():
+        raise ModelFileError(f"model file {path} is not a file")
+    with open(path, "rb") as f:
+        if f.read(4) != _ZIP_MAGIC:
+            raise ModelFileError(f"{path} is not an srnn_drake model file (not an .npz archive)")
     try:
         with np.load(path, allow_pickle=False) as data:
             fields = {key: data[key] for key in data.files}

@@ -53,6 +53,18 @@ def test_missing_truncated_and_foreign_files(saved, tmp_path):
         load_model(foreign)
 
 
+@pytest.mark.parametrize("content", [b"# README\n\nsome text\n", b"", b"\x93NUMPY\x01\x00"])
+def test_files_that_are_not_ours_say_so(tmp_path, content):
+    """Text, empty or .npy files: not numpy's allow_pickle advice, but what they are."""
+    path = tmp_path / "README.md"
+    path.write_bytes(content)
+    with pytest.raises(ModelFileError, match="^.*README.md is not an srnn_drake model file") as info:
+        load_model(path)
+    assert "pickle" not in str(info.value)
+    with pytest.raises(ModelFileError, match="is not a file"):
+        load_model(tmp_path)
+
+
 def test_save_checks_shape(tmp_path):
     with pytest.raises(ValueError, match="does not match grid_size"):
         save_model(tmp_path / "x.npz", np.zeros((4, 4)), NetworkParams(grid_size=5))
