@@ -1,12 +1,17 @@
 import contextlib
 import io
 import json
+import os
 import re
 import subprocess
 import sys
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 
 from srnn_drake.cli import main
 from srnn_drake.core.errors import ConfigError
@@ -264,3 +269,73 @@ def test_timing_fields_say_what_they_are_and_printed_numbers_are_rounded(tmp_pat
     for value in values.values():
         for number in re.findall(r"\d+\.\d+", value):
             assert len(number.split(".")[1]) <= 3, value
+
+
+def _yaml(value) -> str:
+    """A value as YAML flow text (JSON is YAML, except for NaN and infinities)."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return ".nan" if np.isnan(value) else (".inf" if value > 0 else "-.inf")
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k}: {_yaml(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_yaml, value)) + "]"
+    return json.dumps(value)
+
+
+_numbers = st.one_of(st.integers(-3, 3), st.floats(-2.0, 2.0), st.sampled_from(
+    [float("nan"), float("inf"), 0.0, 1e9]))
+_point = st.lists(st.floats(-1.3, 1.3), min_size=1, max_size=3)
+_fields = st.fixed_dictionaries({}, optional={
+    "random_seed": st.one_of(st.integers(-5, 2 ** 64), st.just("seven")),
+    "simulation_duration": _numbers,
+    "via_points": st.lists(_point, max_size=3),
+    "via_tolerance": _numbers,
+    "via_timeout": st.one_of(st.none(), _numbers),
+    "obstacles": st.lists(st.fixed_dictionaries({"center": _point, "radius": _numbers}),
+                          max_size=2),
+    "method": st.sampled_from(["srnn", "astar", "rrt"]),
+    "network": st.fixed_dictionaries({"grid_size": st.integers(1, 8)}),
+    "planner": st.fixed_dictionaries({}, optional={"steps": st.integers(0, 20),
+                                                   "samples": st.integers(-1, 5)}),
+    "learner": st.fixed_dictionaries({}, optional={"replays": _numbers,
+                                                   "preset": st.sampled_from(["paper", "x"]),
+                                                   "enabled": st.booleans()}),
+    "station": st.fixed_dictionaries({}, optional={
+        "tool_radius": _numbers, "initial_position": st.one_of(st.none(), _point),
+        "safety": st.fixed_dictionaries({}, optional={
+            "post_stop": st.sampled_from(["hold", "retract", "jump"]),
+            "retract_distance": _numbers, "enabled": st.booleans()})}),
+    "kinematic": st.fixed_dictionaries({}, optional={"lag": _numbers, "noise": _numbers}),
+    "visualization": st.fixed_dictionaries({"meshcat": st.booleans()}),
+    "start_position": _point,
+    "no_such_key": _numbers,
+})
+_texts = st.one_of(st.just("{}"), _fields.map(_yaml), st.text(max_size=20))
+_flags = st.lists(st.one_of(
+    st.tuples(st.just("--seed"), st.one_of(st.integers(-3, 5).map(str), st.text(max_size=4))),
+    st.tuples(st.just("--duration"), st.sampled_from(["1", "1.6", "0", "-1", "nan", "x"])),
+    st.tuples(st.just("--model"), st.sampled_from(["README.md", "missing.npz", "."])),
+    st.tuples(st.just("--scenario"), st.sampled_from(["e1", "smoke", "nope", ""])),
+    st.tuples(st.just("--no-learning")), st.tuples(st.just("--debug-typo"))), max_size=3)
+
+
+@settings(max_examples=int(os.environ.get("CLI_EXAMPLES", 25)), deadline=None)
+@given(text=_texts, flags=_flags)
+def test_random_scenarios_and_flags_run_or_fail_on_one_line(text, flags):
+    """Exit 0 with a run folder, or exit 2 with one error line and no folder; nothing else."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        (tmp / "README.md").write_text("# not a model\n")
+        out = tmp / "run"
+        args = ["run", "--backend", "kinematic", "--quiet", "--duration", "1.6",
+                "--out", str(out), "--scenario-text", text]
+        # Keep each run to two segments, and the durations given here apply last.
+        args += [word for flag in flags for word in flag]
+        with contextlib.chdir(tmp):
+            code, _, err = run_cli(args)
+        event(f"exit {code}")
+        if code == 0:
+            assert (out / "summary.json").exists()
+        else:
+            assert_one_line_error(code, err)
+            assert sorted(p.name for p in tmp.iterdir()) == ["README.md"]
