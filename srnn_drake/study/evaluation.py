@@ -1,7 +1,8 @@
 """Seeded multi-run evaluation of learner variants (``srnn-drake ablate``).
 
-Runs every (layout, condition, seed) on the kinematic backend in worker
-processes, and aggregates the acceptance metrics of docs/learning.md.
+Runs every (layout, condition, seed) on the kinematic backend (a preset of
+:mod:`srnn_drake.study.engine`), and aggregates the acceptance metrics of
+docs/learning.md in the cells of :mod:`srnn_drake.study.tables`.
 """
 
 from __future__ import annotations
@@ -9,15 +10,13 @@ from __future__ import annotations
 import csv
 import io
 import math
-import sys
 from collections.abc import Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
-
-import numpy as np
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import atomic_write_text
+from srnn_drake.study import tables
+from srnn_drake.study.engine import RunSpec, require_ok, run_specs
+from srnn_drake.study.tables import median, median_iqr, number
 
 LAYOUTS = ("e1", "layout_top_small", "layout_triangle", "layout_pentagon",
            "layout_two_obstacles")
@@ -59,28 +58,11 @@ QUIET_PERIOD_S = 300.0
 STUCK_PERIOD_S = 60.0
 
 
-@dataclass
-class RunSpec:
-    """One run of an evaluation."""
-
-    layout: str
-    condition: str
-    seed: int
-    duration: float
-
-
-def _run(spec: RunSpec) -> dict:
-    # Imported here so that worker processes pay for it once each.
-    from srnn_drake.backends.kinematic import run_kinematic
-    from srnn_drake.scenario import load_scenario
-
-    scenario = load_scenario(scenario_name=spec.layout,
-                             scenario_text=CONDITIONS[spec.condition])
-    scenario.random_seed = spec.seed
-    scenario.simulation_duration = spec.duration
-    scenario.visualization.figures = False
-    row = {"layout": spec.layout, "condition": spec.condition, "seed": spec.seed}
-    row.update(acceptance_metrics(run_kinematic(scenario).summary))
+def _measure(spec: RunSpec, result) -> dict:
+    """One row of the evaluation: the run's identity and acceptance metrics."""
+    row = {"layout": spec.tags["layout"], "condition": spec.tags["condition"],
+           "seed": spec.seed}
+    row.update(acceptance_metrics(result.summary))
     return row
 
 
@@ -111,84 +93,58 @@ def acceptance_metrics(s: dict) -> dict:
     }
 
 
-def run_all(specs: Sequence[RunSpec], workers: int = 2, progress=None) -> list[dict]:
+def run_all(specs: Sequence[RunSpec], workers: int = 2, progress=None,
+            desc: str | None = None) -> list[dict]:
     """Run every spec (in ``workers`` processes); rows come back in spec order."""
-    if workers <= 1:
-        rows = []
-        for i, spec in enumerate(specs):
-            rows.append(_run(spec))
-            if progress:
-                progress(i + 1, len(specs))
-        return rows
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        rows = []
-        for i, row in enumerate(pool.map(_run, specs, chunksize=4)):
-            rows.append(row)
-            if progress:
-                progress(i + 1, len(specs))
-    return rows
+    outcomes = run_specs(specs, _measure, execution="process" if workers > 1 else "serial",
+                         workers=workers, progress=progress, desc=desc)
+    return require_ok(outcomes)
 
 
 def make_specs(layouts: Iterable[str], conditions: Iterable[str], seeds: Iterable[int],
                duration: float) -> list[RunSpec]:
+    """Every (layout, condition, seed) as a kinematic run of ``duration`` seconds."""
     unknown = [c for c in conditions if c not in CONDITIONS]
     if unknown:
         raise ConfigError(f"unknown condition(s) {unknown}; choose from {list(CONDITIONS)}")
-    return [RunSpec(layout, condition, seed, duration)
+    return [RunSpec(scenario=layout, overrides=(CONDITIONS[condition],), seed=seed,
+                    duration=duration, label=f"{layout},{condition}",
+                    tags={"layout": layout, "condition": condition})
             for layout in layouts for condition in conditions for seed in seeds]
 
 
-def _median(values) -> float | None:
-    values = [v for v in values if v is not None]
-    return float(np.median(values)) if values else None
-
-
-def _fmt(value, digits=1) -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    if value == math.inf:
-        return "∞"
-    return f"{value:.{digits}f}"
-
-
-def _stat(values, digits=1) -> str:
-    """median [min, max] of the values that exist."""
-    values = [v for v in values if v is not None]
-    if not values:
-        return "-"
-    return (f"{_fmt(float(np.median(values)), digits)} "
-            f"[{_fmt(min(values), digits)}, {_fmt(max(values), digits)}]")
-
-
 def aggregate(rows: Sequence[dict]) -> list[dict]:
-    """One row per (layout, condition) with the acceptance metrics."""
+    """One row per (layout, condition) with the acceptance metrics (median [IQR] cells)."""
     groups: dict[tuple[str, str], list[dict]] = {}
     for row in rows:
         groups.setdefault((row["layout"], row["condition"]), []).append(row)
-    baseline = {layout: _median(r["throughput_per_min"] for r in group)
+    baseline = {layout: median(r["throughput_per_min"] for r in group)
                 for (layout, condition), group in groups.items() if condition == "no_learning"}
-    table = []
-    for (layout, condition), group in groups.items():
-        collided = [r for r in group if r["collisions"] > 0]
-        base = baseline.get(layout)
-        throughput = _median(r["throughput_per_min"] for r in group)
-        table.append({
-            "layout": layout, "condition": condition, "seeds": len(group),
-            "stopped_for_good": sum(r["stopped_for_good"] for r in group),
-            "stuck": sum(r["stuck"] for r in group),
-            "collisions": _stat([r["collisions"] for r in group], 0),
-            "adaptation_time_s": _stat([r["adaptation_time_s"] for r in collided]),
-            "planned_hit_lag_segments": _stat([r["planned_hit_lag_segments"] for r in collided], 0),
-            "throughput_per_min": _stat([r["throughput_per_min"] for r in group]),
-            "throughput_ratio": (None if base is None or throughput is None
-                                 else math.inf if base == 0 else throughput / base),
-            "left_right": f"{sum(r['left'] for r in group)}/{sum(r['right'] for r in group)}",
-            "both_sides": sum(1 for r in group if r["left"] > 0 and r["right"] > 0),
-            "near_share": _stat([r["near_share"] for r in group], 2),
-            "near_mean_negative": sum(1 for r in group
-                                      if r["near_mean"] is not None and r["near_mean"] < 0),
-        })
-    return table
+    return [_aggregate_group(layout, condition, group, baseline.get(layout))
+            for (layout, condition), group in groups.items()]
+
+
+def _aggregate_group(layout: str, condition: str, group: Sequence[dict],
+                     base: float | None) -> dict:
+    collided = [r for r in group if r["collisions"] > 0]
+    throughput = median(r["throughput_per_min"] for r in group)
+    return {
+        "layout": layout, "condition": condition, "seeds": len(group),
+        "stopped_for_good": sum(r["stopped_for_good"] for r in group),
+        "stuck": sum(r["stuck"] for r in group),
+        "collisions": median_iqr([r["collisions"] for r in group], 0),
+        "adaptation_time_s": median_iqr([r["adaptation_time_s"] for r in collided]),
+        "planned_hit_lag_segments": median_iqr(
+            [r["planned_hit_lag_segments"] for r in collided], 0),
+        "throughput_per_min": median_iqr([r["throughput_per_min"] for r in group]),
+        "throughput_ratio": (None if base is None or throughput is None
+                             else math.inf if base == 0 else throughput / base),
+        "left_right": f"{sum(r['left'] for r in group)}/{sum(r['right'] for r in group)}",
+        "both_sides": sum(1 for r in group if r["left"] > 0 and r["right"] > 0),
+        "near_share": median_iqr([r["near_share"] for r in group], 2),
+        "near_mean_negative": sum(1 for r in group
+                                  if r["near_mean"] is not None and r["near_mean"] < 0),
+    }
 
 
 COLUMNS = [
@@ -204,24 +160,17 @@ COLUMNS = [
 
 
 def markdown_table(table: Sequence[dict]) -> str:
-    """The aggregate as a Markdown table (median [min, max] per cell)."""
-    lines = ["| " + " | ".join(title for _, title in COLUMNS) + " |",
-             "|" + "---|" * len(COLUMNS)]
-    for row in table:
-        cells = []
-        for key, _ in COLUMNS:
-            value = row[key]
-            cells.append(_fmt(value) if isinstance(value, float) or value is None else str(value))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    """The aggregate as a Markdown table (median [IQR] per cell)."""
+    return tables.markdown_table(
+        [title for _, title in COLUMNS],
+        ([number(row[key], 1) if isinstance(row[key], float) or row[key] is None
+          else str(row[key]) for key, _ in COLUMNS] for row in table))
 
 
 def ablate_command(*, layouts: Sequence[str], conditions: Sequence[str], seeds: Sequence[int],
                    duration: float, workers: int, out: str | None = None,
                    csv_path: str | None = None) -> int:
     """Run the evaluation, print the table, optionally write it and the per-run rows."""
-    from tqdm import tqdm
-
     from srnn_drake.scenario import default_scenario_file, scenario_names
 
     known = scenario_names(default_scenario_file())
@@ -229,8 +178,7 @@ def ablate_command(*, layouts: Sequence[str], conditions: Sequence[str], seeds: 
     if unknown:
         raise ConfigError(f"unknown layout(s) {unknown}; choose from {known}")
     specs = make_specs(layouts, conditions, seeds, duration)
-    with tqdm(total=len(specs), unit="run", file=sys.stderr, desc="ablate") as bar:
-        rows = run_all(specs, workers, progress=lambda done, total: bar.update(done - bar.n))
+    rows = run_all(specs, workers, desc="ablate")
     table = markdown_table(aggregate(rows))
     seed_text = f"{min(seeds)}-{max(seeds)}" if list(seeds) == list(
         range(min(seeds), max(seeds) + 1)) else ",".join(map(str, seeds))

@@ -9,105 +9,87 @@ it (the paper's Fig. 4).
 from __future__ import annotations
 
 import json
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from srnn_drake.core.files import atomic_write_text
+from srnn_drake.study import tables
+from srnn_drake.study.engine import RunSpec, require_ok, run_specs
+from srnn_drake.study.tables import median, number
 
 E1_KEYS = ("collisions", "adaptation_time_s", "last_collision_time_s", "via_points_reached",
            "throughput_per_min", "planned_hits_after_adaptation", "learning_segments",
            "realtime_factor", "wall_time_s", "max_penetration_mm")
 
 
-def _run(job: tuple) -> dict:
-    """One run in a worker process: (scenario name, seed, overrides, model, out, backend)."""
-    from srnn_drake.run import run_backend
-    from srnn_drake.run_folder import write_run_folder
-    from srnn_drake.scenario import load_scenario
-
-    name, seed, text, model, out, backend, duration = job
-    scenario = load_scenario(scenario_name=name, scenario_text=text)
-    scenario.random_seed = seed
-    if duration is not None:
-        scenario.simulation_duration = duration
-    if model is not None:
-        scenario.initial_model = str(model)
-    result = run_backend(scenario, backend)
-    write_run_folder(result, Path(out))
-    return result.summary
+NO_LEARNING = "{learner: {enabled: false}}"
 
 
-def run_jobs(jobs: list[tuple], workers: int) -> list[dict]:
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(_run, jobs))
+def _spec(name: str, seed: int, condition: str, out: Path, backend: str,
+          duration: float | None, model: Path | None = None) -> RunSpec:
+    overrides = (NO_LEARNING,) if condition == "no_learning" else ()
+    return RunSpec(scenario=name, overrides=overrides, backend=backend, seed=seed,
+                   duration=duration, model=None if model is None else str(model),
+                   out=str(out / f"{name}-seed{seed}-{condition}"), label=f"{name} {condition}",
+                   tags={"condition": condition})
+
+
+def _run(specs: list[RunSpec], workers: int) -> dict:
+    """Run the specs; (seed, condition) -> summary."""
+    outcomes = run_specs(specs, execution="process" if workers > 1 else "serial",
+                         workers=workers, desc="experiment")
+    return {(spec.seed, spec.tags["condition"]): summary
+            for spec, summary in zip(specs, require_ok(outcomes))}
 
 
 def experiment_e1(out: Path, seeds: list[int], backend: str, workers: int,
                   duration: float | None = None) -> dict:
-    jobs = [("e1", s, text, None, out / f"e1-seed{s}-{label}", backend, duration)
-            for s in seeds for label, text in (("learning", "{}"),
-                                               ("no_learning", "{learner: {enabled: false}}"))]
-    summaries = run_jobs(jobs, workers)
-    rows = {(job[1], job[4].name.rsplit("-", 1)[-1]): s for job, s in zip(jobs, summaries)}
+    """E1 with and without learning per seed, the Fig. 3 comparison and the tables."""
+    rows = _run([_spec("e1", s, condition, out, backend, duration)
+                 for s in seeds for condition in ("learning", "no_learning")], workers)
     _figure_e1(out, seeds)
     return _write_table(out, "e1", rows)
 
 
 def experiment_e2(out: Path, seeds: list[int], backend: str, workers: int,
                   duration: float | None = None) -> dict:
+    """E2 from each seed's E1 model (trained first where missing), Fig. 4 and the tables."""
     trained = [out / f"e1-seed{s}-learning" for s in seeds]
     missing = [s for s, folder in zip(seeds, trained) if not (folder / "model.npz").exists()]
     if missing:
-        run_jobs([("e1", s, "{}", None, out / f"e1-seed{s}-learning", backend, duration)
-                  for s in missing], workers)
-    jobs = [("e2", s, "{}", folder / "model.npz", out / f"e2-seed{s}-learning", backend,
-             duration) for s, folder in zip(seeds, trained)]
-    summaries = run_jobs(jobs, workers)
-    rows = {(job[1], "learning"): s for job, s in zip(jobs, summaries)}
+        _run([_spec("e1", s, "learning", out, backend, duration) for s in missing], workers)
+    rows = _run([_spec("e2", s, "learning", out, backend, duration, folder / "model.npz")
+                 for s, folder in zip(seeds, trained)], workers)
     _figure_e2(out, seeds)
     return _write_table(out, "e2", rows)
 
 
 def _write_table(out: Path, name: str, rows: dict) -> dict:
-    conditions = sorted({c for _, c in rows})
-    lines = [f"# {name}: per seed and condition", "",
-             "| seed | condition | " + " | ".join(E1_KEYS) + " | per-obstacle collisions | "
-             "per-obstacle adaptation (s) |",
-             "|" + "---|" * (len(E1_KEYS) + 4)]
+    header = (["seed", "condition", *E1_KEYS, "per-obstacle collisions",
+               "per-obstacle adaptation (s)"])
+    lines = []
     for (seed, condition), s in sorted(rows.items()):
-        cells = [_cell(s.get(k)) for k in E1_KEYS]
         per = s["per_obstacle"]
-        lines.append(f"| {seed} | {condition} | " + " | ".join(cells) + " | "
-                     + ", ".join(str(o["collisions"]) for o in per) + " | "
-                     + ", ".join(_cell(o["adaptation_time_s"]) for o in per) + " |")
-    lines += ["", "Medians:", ""]
+        lines.append([seed, condition, *(number(s.get(k)) for k in E1_KEYS),
+                      ", ".join(str(o["collisions"]) for o in per),
+                      ", ".join(number(o["adaptation_time_s"]) for o in per)])
+    text = [f"# {name}: per seed and condition", "", tables.markdown_table(header, lines),
+            "", "Medians:", ""]
     medians = {}
-    for condition in conditions:
+    for condition in sorted({c for _, c in rows}):
         group = [s for (_, c), s in rows.items() if c == condition]
-        medians[condition] = {k: _median([g.get(k) for g in group]) for k in E1_KEYS}
+        medians[condition] = {k: median(g.get(k) for g in group) for k in E1_KEYS}
         medians[condition]["collision_free_last_300s"] = sum(
             1 for g in group if g["last_collision_time_s"] is None
             or g["last_collision_time_s"] < g["sim_time_s"] - 300)
-        lines.append(f"- {condition}: " + ", ".join(
-            f"{k} {_cell(v)}" for k, v in medians[condition].items()))
-    atomic_write_text(out / f"{name}.md", "\n".join(lines) + "\n")
+        text.append(f"- {condition}: " + ", ".join(
+            f"{k} {number(v)}" for k, v in medians[condition].items()))
+    atomic_write_text(out / f"{name}.md", "\n".join(text) + "\n")
     atomic_write_text(out / f"{name}.json", json.dumps(
         {"runs": {f"{seed}-{c}": s for (seed, c), s in rows.items()}, "medians": medians},
         indent=2, default=float))
     return medians
-
-
-def _median(values):
-    values = [v for v in values if v is not None]
-    return float(np.median(values)) if values else None
-
-
-def _cell(value) -> str:
-    if value is None:
-        return "-"
-    return f"{value:.2f}" if isinstance(value, float) else str(value)
 
 
 def _figure_e1(out: Path, seeds: list[int]) -> None:

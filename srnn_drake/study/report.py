@@ -22,8 +22,9 @@ import numpy as np  # noqa: E402
 from srnn_drake.core.errors import ConfigError  # noqa: E402
 from srnn_drake.core.files import atomic_write_text  # noqa: E402
 from srnn_drake.study.sweep import (  # noqa: E402
-    format_quartiles, group_rows, manifest_commands, markdown_table, quartiles, read_manifest,
-    write_results)
+    group_rows, manifest_commands, markdown_table, read_manifest, write_results)
+from srnn_drake.study.tables import markdown_table as markdown_table_of  # noqa: E402
+from srnn_drake.study.tables import median_iqr  # noqa: E402
 
 PAPER = ("Efficient Online Adaptation with Stochastic Recurrent Neural Networks "
          "(Humanoids 2017)")
@@ -147,16 +148,11 @@ def per_obstacle_table(rows: Sequence[dict]) -> str:
     header = ["condition"] + [f"obstacle {j}: {name}" for j in range(count)
                               for name in ("collisions", "first collision (s)",
                                            "adaptation (s)")]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for label, group in group_rows(rows).items():
-        cells = [label]
-        for j in range(count):
-            for key, digits in (("collisions", 0), ("first_collision_time_s", 1),
-                                ("adaptation_time_s", 2)):
-                cells.append(format_quartiles(
-                    quartiles(_values(group, f"per_obstacle.{j}.{key}")), digits))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+    metrics = (("collisions", 0), ("first_collision_time_s", 1), ("adaptation_time_s", 2))
+    return markdown_table_of(header, (
+        [label] + [median_iqr(_values(group, f"per_obstacle.{j}.{key}"), digits)
+                   for j in range(count) for key, digits in metrics]
+        for label, group in group_rows(rows).items()))
 
 
 def headline_table(sweeps: Sequence[tuple[Path, dict, list[dict]]]) -> str:
@@ -174,12 +170,11 @@ def headline_table(sweeps: Sequence[tuple[Path, dict, list[dict]]]) -> str:
                   "| metric | the paper | " + " | ".join(HEADLINE[c] for c in shown) + " |",
                   "|" + "---|" * (len(shown) + 2)]
         for name, paper, key in numbers:
-            cells = [format_quartiles(quartiles(_values(groups[c], key)),
-                                      0 if "collisions" in key or "segment" in key else 2)
+            cells = [median_iqr(_values(groups[c], key),
+                                0 if "collisions" in key or "segment" in key else 2)
                      for c in shown]
             lines.append(f"| {name} | {paper} | " + " | ".join(cells) + " |")
-        throughput = [format_quartiles(quartiles(_values(groups[c], "throughput_per_min")), 1)
-                      for c in shown]
+        throughput = [median_iqr(_values(groups[c], "throughput_per_min"), 1) for c in shown]
         lines.append("| via points per minute | – | " + " | ".join(throughput) + " |")
         for key, name, paper in (("stopped_for_good", "runs collision-free in the last 300 s",
                                   "yes (its one run)"),

@@ -29,10 +29,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
 
 import numpy as np
+
+from srnn_drake.study import tables
+from srnn_drake.study.engine import RunSpec, require_ok, run_specs
+from srnn_drake.study.tables import median, number
 
 KERNELS = ("workspace", "spacings", "scaled")
 
@@ -74,32 +76,26 @@ def scaled_network(n: int, base: int = 15) -> str:
             f"eta: {preset['eta'] * s ** 4:.6g}}}}}")
 
 
-@dataclass
-class ResolutionSpec:
-    n: int
-    seed: int
-    kernel: str
-    duration: float
-    fraction: float = 0.5
-    band: bool = False  # also report the band's far mass / TV (slow on big grids)
+def make_specs(grid_sizes, seeds, kernel: str = "workspace", duration: float = 400.0,
+               fraction: float = 0.5, band: bool = False) -> list[RunSpec]:
+    """E1 at every grid size and seed under one kernel scaling (band: first seed only)."""
+    return [RunSpec(scenario="e1", overrides=(scenario_text(n, kernel),), seed=s,
+                    duration=duration, label=f"{kernel},n={n}",
+                    tags={"n": n, "kernel": kernel, "fraction": fraction,
+                          "band": band and s == seeds[0]})
+            for n in grid_sizes for s in seeds]
 
 
-def run_one(spec: ResolutionSpec) -> dict:
-    """One kinematic E1 run: acceptance metrics, inhibited area, costs."""
+def measure(spec: RunSpec, result) -> dict:
+    """One kinematic E1 run's row: acceptance metrics, inhibited area, costs."""
     from srnn_drake.core.weights import storage_of
     from srnn_drake.study.evaluation import acceptance_metrics
-    from srnn_drake.backends.kinematic import run_kinematic
-    from srnn_drake.scenario import load_scenario
 
-    scenario = load_scenario(scenario_name="e1", scenario_text=scenario_text(spec.n, spec.kernel))
-    scenario.random_seed = spec.seed
-    scenario.simulation_duration = spec.duration
-    scenario.visualization.figures = False
-    result = run_kinematic(scenario)
-    area = inhibited_area(result.incoming_change, spec.n, spec.fraction)
+    n, scenario = spec.tags["n"], result.scenario
+    area = inhibited_area(result.incoming_change, n, spec.tags["fraction"])
     obstacle = sum(math.pi * o.radius ** 2 for o in scenario.obstacles)
     blocked = sum(math.pi * (o.radius + scenario.tool_radius) ** 2 for o in scenario.obstacles)
-    row = {"n": spec.n, "seed": spec.seed, "kernel": spec.kernel,
+    row = {"n": n, "seed": spec.seed, "kernel": spec.tags["kernel"],
            "recurrent_width": scenario.network.recurrent_width,
            "storage": storage_of(scenario.network)}
     row.update(acceptance_metrics(result.summary))
@@ -108,7 +104,7 @@ def run_one(spec: ResolutionSpec) -> dict:
                 "inhibited_over_blocked": area / blocked if blocked else None,
                 "plan_ms_median": result.summary["plan_ms_median"],
                 "learn_ms_median": result.summary["learn_ms_median"]})
-    if spec.band:
+    if spec.tags["band"]:
         from srnn_drake.bench.core import band_report
         row["band_untrained"] = band_report(result.srnn, result.initial_weights)
         row["band_trained"] = band_report(result.srnn, result.weights)
@@ -117,49 +113,40 @@ def run_one(spec: ResolutionSpec) -> dict:
 
 def run_study(grid_sizes, seeds, kernel: str = "workspace", duration: float = 400.0,
               workers: int = 2, fraction: float = 0.5, band: bool = False) -> list[dict]:
-    specs = [ResolutionSpec(n, s, kernel, duration, fraction, band=band and s == seeds[0])
-             for n in grid_sizes for s in seeds]
-    if workers <= 1:
-        return [run_one(s) for s in specs]
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(run_one, specs))
+    """The rows of every (grid size, seed) run, in that order."""
+    specs = make_specs(grid_sizes, seeds, kernel, duration, fraction, band)
+    return require_ok(run_specs(specs, measure,
+                                execution="process" if workers > 1 else "serial",
+                                workers=workers, desc="resolution"))
 
 
-def _median(values) -> float:
-    values = [v for v in values if v is not None]
-    return float(np.median(values)) if values else float("nan")
+#: Columns of the table: (title, row key, decimals of its median).
+COLUMNS = (("collisions (median)", "collisions", 1),
+           ("adaptation s (median)", "adaptation_time_s", 1),
+           ("via points (median)", "via_points_reached", 0),
+           ("inhibited / obstacle", "inhibited_over_obstacle", 2),
+           ("inhibited / blocked", "inhibited_over_blocked", 2),
+           ("plan ms", "plan_ms_median", 2), ("learn ms", "learn_ms_median", 2))
 
 
 def format_table(rows: list[dict]) -> str:
     """One Markdown line per (kernel, n): medians over seeds."""
-    lines = [("| kernel | n | storage | seeds | collision-free last 300 s | collisions (median) "
-              "| adaptation s (median) | via points (median) | inhibited / obstacle "
-              "| inhibited / blocked | plan ms | learn ms |"),
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    keys = sorted({(r["kernel"], r["n"]) for r in rows})
-    for kernel, n in keys:
+    header = ["kernel", "n", "storage", "seeds", "collision-free last 300 s",
+              *(title for title, _, _ in COLUMNS)]
+    lines = []
+    for kernel, n in sorted({(r["kernel"], r["n"]) for r in rows}):
         group = [r for r in rows if r["kernel"] == kernel and r["n"] == n]
-        lines.append(
-            f"| {kernel} | {n} | {group[0]['storage']} | {len(group)} "
-            f"| {sum(r['stopped_for_good'] for r in group)}/{len(group)} "
-            f"| {_median(r['collisions'] for r in group):.1f} "
-            f"| {_median(r['adaptation_time_s'] for r in group):.1f} "
-            f"| {_median(r['via_points_reached'] for r in group):.0f} "
-            f"| {_median(r['inhibited_over_obstacle'] for r in group):.2f} "
-            f"| {_median(r['inhibited_over_blocked'] for r in group):.2f} "
-            f"| {_median(r['plan_ms_median'] for r in group):.2f} "
-            f"| {_median(r['learn_ms_median'] for r in group):.2f} |")
-    return "\n".join(lines)
-
-
-def _seeds(text: str) -> list[int]:
-    if "-" in text:
-        a, b = text.split("-")
-        return list(range(int(a), int(b) + 1))
-    return [int(s) for s in text.split(",")]
+        lines.append([kernel, n, group[0]["storage"], len(group),
+                      tables.count([r["stopped_for_good"] for r in group]),
+                      *(number(median(r[key] for r in group), digits)
+                        for _, key, digits in COLUMNS)])
+    return tables.markdown_table(header, lines)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The study's command line (see the module docstring)."""
+    from srnn_drake.cli import parse_seeds
+
     p = argparse.ArgumentParser(prog="python -m srnn_drake.study.resolution", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--grids", default="15,30,60")
@@ -176,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     grids = [int(g) for g in args.grids.split(",")]
     rows = []
     for kernel in kernels:
-        rows += run_study(grids, _seeds(args.seeds), kernel, args.duration, args.workers,
+        rows += run_study(grids, parse_seeds(args.seeds), kernel, args.duration, args.workers,
                           args.fraction, args.band)
     if args.json:
         with open(args.json, "w") as f:

@@ -15,17 +15,15 @@ import dataclasses
 import io
 import itertools
 import json
-import math
 import sys
-import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import atomic_write_text
+from srnn_drake.study import tables
+from srnn_drake.study.engine import Outcome, RunSpec, execute, is_complete, run_specs
 from srnn_drake.study.evaluation import CONDITIONS, acceptance_metrics
 
 #: Columns of ``table.md`` (derived acceptance metrics, then summary metrics).
@@ -158,50 +156,28 @@ def format_seeds(seeds: Sequence[int]) -> str:
     return ",".join(map(str, seeds))
 
 
-def is_complete(folder: Path) -> bool:
-    """A run folder whose summary says the run finished (not interrupted)."""
-    try:
-        return bool(json.loads((folder / "summary.json").read_text()).get("complete", True))
-    except (OSError, ValueError):
-        return False
+def run_spec(run: SweepRun, settings: SweepSettings, out: Path) -> RunSpec:
+    """The engine's spec of one sweep entry: its folder, its record, its source model."""
+    model = source_model(run, Path(settings.model_from)) if settings.model_from else None
+    record = {"condition": run.condition, "varied": dict(run.varied), "seed": run.seed,
+              "label": run.label, "backend": settings.backend, "scenario": settings.scenario}
+    return RunSpec(scenario=settings.scenario, scenario_file=settings.scenario_file,
+                   overrides=tuple(run.overrides()), backend=settings.backend, seed=run.seed,
+                   duration=settings.duration, model=None if model is None else str(model),
+                   out=str(run.folder(out)), label=run.label,
+                   extra_files={"sweep_run.json": json.dumps(record, indent=2) + "\n"})
+
+
+def _status(outcome: Outcome) -> dict:
+    status = {"label": outcome.spec.label, "seed": outcome.spec.seed, "status": outcome.status}
+    if outcome.error is not None:
+        status["error"] = outcome.error
+    return status
 
 
 def run_one(run: SweepRun, settings: SweepSettings, out: str) -> dict:
     """Run one sweep entry and write its folder; never raises (errors are recorded)."""
-    out_path = Path(out)
-    folder, error_file = run.folder(out_path), run.error_file(out_path)
-    try:
-        from srnn_drake.run import run_backend
-        from srnn_drake.run_folder import write_run_folder
-        from srnn_drake.scenario import apply_overrides, load_scenario
-
-        scenario = load_scenario(filename=settings.scenario_file,
-                                 scenario_name=settings.scenario)
-        scenario = apply_overrides(scenario, run.overrides())
-        scenario.random_seed = run.seed
-        if settings.duration is not None:
-            scenario.simulation_duration = settings.duration
-        if settings.model_from:
-            model = source_model(run, Path(settings.model_from))
-            if model is not None and model.name == "occupancy.npz":
-                scenario.astar.initial_occupancy = str(model)
-            elif model is not None:
-                scenario.initial_model = str(model)
-        scenario.validate()
-        result = run_backend(scenario, settings.backend)
-        result.extra_files["sweep_run.json"] = json.dumps(
-            {"condition": run.condition, "varied": dict(run.varied), "seed": run.seed,
-             "label": run.label, "backend": settings.backend,
-             "scenario": settings.scenario}, indent=2) + "\n"
-        write_run_folder(result, folder)
-        error_file.unlink(missing_ok=True)
-        return {"label": run.label, "seed": run.seed, "status": "ok"}
-    except Exception as exc:  # recorded, so that one failed run does not end the sweep
-        message = " ".join(str(exc).split()) or type(exc).__name__
-        atomic_write_text(error_file, json.dumps(
-            {"label": run.label, "seed": run.seed, "error": f"{type(exc).__name__}: {message}",
-             "traceback": traceback.format_exc()}, indent=2) + "\n")
-        return {"label": run.label, "seed": run.seed, "status": "failed", "error": message}
+    return _status(execute(run_spec(run, settings, Path(out))))
 
 
 def source_model(run: SweepRun, model_from: Path) -> Path | None:
@@ -218,60 +194,15 @@ def source_model(run: SweepRun, model_from: Path) -> Path | None:
     return None
 
 
-def make_client(scheduler: str | None, workers: int):
-    """A Dask client: on an existing scheduler, or on a LocalCluster of ``workers``."""
-    try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:
-        raise ConfigError("srnn-drake sweep needs Dask: pip install 'srnn_drake[sweep]' "
-                          "(or pip install 'dask[distributed]')") from None
-    if scheduler:
-        try:
-            return Client(scheduler, timeout="10s")
-        except OSError as exc:
-            raise ConfigError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-    import logging
-
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster)
-
-
 def run_sweep(runs: Sequence[SweepRun], settings: SweepSettings, out: Path, *,
-              scheduler: str | None = None, workers: int = 2,
-              progress: Callable[[int, int], None] | None = None) -> list[dict]:
-    """Run every run not yet complete under ``out`` on Dask; returns their statuses."""
-    todo = [r for r in runs if not is_complete(r.folder(out))]
-    done = len(runs) - len(todo)
-    if progress:
-        progress(done, len(runs))
-    if not todo:
-        return []
-    from dask.distributed import as_completed
-
-    client = make_client(scheduler, workers)
-    statuses = []
-    try:
-        futures = {client.submit(run_one, run, settings, str(out), pure=False): run
-                   for run in todo}
-        for future in as_completed(futures):
-            run = futures[future]
-            try:
-                status = future.result()
-            except Exception as exc:  # the worker itself died (e.g. killed)
-                status = {"label": run.label, "seed": run.seed, "status": "failed",
-                          "error": f"worker lost: {' '.join(str(exc).split())}"}
-                atomic_write_text(run.error_file(out), json.dumps(status, indent=2) + "\n")
-            statuses.append(status)
-            done += 1
-            if progress:
-                progress(done, len(runs))
-    finally:
-        cluster = getattr(client, "cluster", None)
-        client.close()
-        if cluster is not None and scheduler is None:
-            cluster.close()
-    return statuses
+              scheduler: str | None = None, workers: int = 2, execution: str = "dask",
+              progress: Callable[[int, int], None] | None = None,
+              desc: str | None = None) -> list[dict]:
+    """Run every run not yet complete under ``out``; returns the statuses of those run."""
+    specs = [run_spec(run, settings, out) for run in runs]
+    outcomes = run_specs(specs, execution=execution, workers=workers, scheduler=scheduler,
+                         resume=True, progress=progress, desc=desc)
+    return [_status(o) for o in outcomes if o.status != "skipped"]
 
 
 def flatten(value, prefix: str = "") -> dict:
@@ -319,23 +250,6 @@ def collect(out: Path) -> list[dict]:
     return rows
 
 
-def quartiles(values) -> tuple[float, float, float] | None:
-    """Median and interquartile range of the values that exist."""
-    values = [float(v) for v in values if v is not None and v != ""
-              and not (isinstance(v, float) and math.isnan(v))]
-    if not values:
-        return None
-    q1, median, q3 = np.percentile(values, [25, 50, 75])
-    return float(median), float(q1), float(q3)
-
-
-def format_quartiles(stats: tuple[float, float, float] | None, digits: int) -> str:
-    if stats is None:
-        return "–"
-    median, q1, q3 = stats
-    return f"{median:.{digits}f} [{q1:.{digits}f}, {q3:.{digits}f}]"
-
-
 #: Conditions come first in this order in tables and figures; others follow by name.
 CONDITION_ORDER = ("full", "no_learning", "astar", "paper", "no_replay", "constant_lr",
                    "no_rejection", "grid30")
@@ -359,16 +273,16 @@ def markdown_table(rows: Sequence[dict]) -> str:
     """Median [IQR] per condition of the headline metrics, plus counts."""
     header = (["condition", "runs ok / failed"] + [t for _, t in TABLE_COUNTS]
               + [t for _, t, _ in TABLE_METRICS])
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines = []
     for label, group in group_rows(rows).items():
         ok = [r for r in group if r["status"] == "ok"]
         cells = [label, f"{len(ok)} / {len(group) - len(ok)}"]
-        cells += [f"{sum(bool(r[key]) for r in ok)}/{len(ok)}" for key, _ in TABLE_COUNTS]
-        for key, _, digits in TABLE_METRICS:
-            # Times about collisions only exist for runs that collided.
-            cells.append(format_quartiles(quartiles(r.get(key) for r in ok), digits))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        cells += [tables.count([r[key] for r in ok]) for key, _ in TABLE_COUNTS]
+        # Times about collisions only exist for runs that collided.
+        cells += [tables.median_iqr((r.get(key) for r in ok), digits)
+                  for key, _, digits in TABLE_METRICS]
+        lines.append(cells)
+    return tables.markdown_table(header, lines)
 
 
 def manifest_commands(manifest: dict) -> list[str]:
@@ -420,10 +334,9 @@ def write_manifest(out: Path, settings: SweepSettings, command: str) -> None:
 
 
 def sweep_command(*, settings: SweepSettings, conditions: Sequence[str], vary_items: Sequence[str],
-                  seeds: Sequence[int], out: Path, scheduler: str | None, workers: int) -> int:
+                  seeds: Sequence[int], out: Path, scheduler: str | None, workers: int,
+                  execution: str = "dask") -> int:
     """The CLI entry: check everything, run what is missing, aggregate, print the table."""
-    from tqdm import tqdm
-
     from srnn_drake.scenario import apply_overrides, load_scenario
 
     vary = parse_vary(vary_items)
@@ -437,9 +350,8 @@ def sweep_command(*, settings: SweepSettings, conditions: Sequence[str], vary_it
             source_model(run, Path(settings.model_from))
     command = settings.command(runs, out, vary)
     write_manifest(out, settings, command)
-    with tqdm(total=len(runs), unit="run", file=sys.stderr, desc="sweep") as bar:
-        statuses = run_sweep(runs, settings, out, scheduler=scheduler, workers=workers,
-                             progress=lambda done, total: bar.update(done - bar.n))
+    statuses = run_sweep(runs, settings, out, scheduler=scheduler, workers=workers,
+                         execution=execution, desc="sweep")
     rows = write_results(out)
     print(markdown_table(rows))
     failed = [s for s in statuses if s["status"] != "ok"]
