@@ -71,7 +71,7 @@ def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "ablate", help="seeded comparison of learner variants (docs/learning.md tables)",
         description="Run layouts x conditions x seeds and print the acceptance table "
-                    "(median [min, max] per cell). Conditions: " + ", ".join(CONDITIONS))
+                    "(median [IQR] per cell). Conditions: " + ", ".join(CONDITIONS))
     p.add_argument("--backend", choices=["kinematic"], default="kinematic")
     p.add_argument("--layouts", default=",".join(LAYOUTS),
                    help="comma-separated scenario names (default: all study layouts)")
@@ -128,7 +128,10 @@ def _add_sweep_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="an existing Dask scheduler, e.g. tcp://host:8786 (default: a "
                         "LocalCluster on this machine)")
     p.add_argument("--workers", type=int, default=2,
-                   help="LocalCluster worker processes (default 2)")
+                   help="LocalCluster (or process pool) worker processes (default 2)")
+    p.add_argument("--execution", choices=["dask", "process", "serial"], default="dask",
+                   help="where runs execute: Dask (default), a local process pool, or this "
+                        "process")
     p.add_argument("--out", required=True, help="sweep folder")
 
 
@@ -252,7 +255,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                              model_from=args.model_from)
     return sweep_command(settings=settings, conditions=args.conditions.split(","),
                          vary_items=args.vary, seeds=parse_seeds(args.seeds),
-                         out=Path(args.out), scheduler=args.scheduler, workers=args.workers)
+                         out=Path(args.out), scheduler=args.scheduler, workers=args.workers,
+                         execution=args.execution)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:

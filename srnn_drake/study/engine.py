@@ -140,12 +140,7 @@ def run_specs(specs: Sequence[RunSpec], measure: Callable = summary_of, *,
         progress: called with (done, total) as runs finish.
         desc: also show a progress bar with this name on stderr.
     """
-    if execution not in EXECUTIONS:
-        raise ConfigError(f"execution must be one of {', '.join(EXECUTIONS)}, got {execution!r}")
-    if workers < 1:
-        raise ConfigError(f"workers must be >= 1, got {workers}")
-    if scheduler and execution != "dask":
-        raise ConfigError(f"--scheduler needs Dask execution, not {execution!r}")
+    check_execution(execution, workers, scheduler)
     outcomes: list[Outcome | None] = [
         Outcome(s, "skipped") if resume and is_complete(s.out) else None for s in specs]
     todo = [i for i, o in enumerate(outcomes) if o is None]
@@ -161,6 +156,17 @@ def run_specs(specs: Sequence[RunSpec], measure: Callable = summary_of, *,
     finally:
         report.close()
     return outcomes
+
+
+def check_execution(execution: str, workers: int, scheduler: str | None = None) -> None:
+    """ConfigError unless the execution settings make sense together."""
+    if execution not in EXECUTIONS:
+        raise ConfigError(f"--execution must be one of {', '.join(EXECUTIONS)}, "
+                          f"got {execution!r}")
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    if scheduler and execution != "dask":
+        raise ConfigError(f"--scheduler needs --execution dask, not {execution!r}")
 
 
 class _Progress:

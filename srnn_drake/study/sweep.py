@@ -1,4 +1,4 @@
-"""``srnn-drake sweep``: conditions x varied settings x seeds as independent runs on Dask.
+"""``srnn-drake sweep``: conditions x varied settings x seeds as independent runs (Dask by default).
 
 Each run writes its normal run folder to ``DIR/runs/<label>/seed<N>`` (plus
 ``sweep_run.json``, which says how it was made); a failed run leaves
@@ -23,7 +23,8 @@ from pathlib import Path
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import atomic_write_text
 from srnn_drake.study import tables
-from srnn_drake.study.engine import Outcome, RunSpec, execute, is_complete, run_specs
+from srnn_drake.study.engine import (Outcome, RunSpec, check_execution, execute, is_complete,
+                                     run_specs)
 from srnn_drake.study.evaluation import CONDITIONS, acceptance_metrics
 
 #: Columns of ``table.md`` (derived acceptance metrics, then summary metrics).
@@ -339,6 +340,7 @@ def sweep_command(*, settings: SweepSettings, conditions: Sequence[str], vary_it
     """The CLI entry: check everything, run what is missing, aggregate, print the table."""
     from srnn_drake.scenario import apply_overrides, load_scenario
 
+    check_execution(execution, workers, scheduler)
     vary = parse_vary(vary_items)
     runs = expand(conditions, vary, seeds)
     # Fail now, on one line, for a bad scenario, condition or value, not in every worker.

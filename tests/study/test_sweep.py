@@ -161,3 +161,19 @@ def test_model_from_chains_the_network_model_and_the_baseline_map(tmp_path, fake
     assert sweep.source_model(SweepRun("astar", (), 0), tmp_path) == baseline / "occupancy.npz"
     with pytest.raises(ConfigError, match="no complete run"):
         sweep.source_model(SweepRun("full", (), 1), tmp_path)
+
+
+def test_sweep_without_dask_in_this_process(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", "--scenario", "smoke", "--seeds", "0,1", "--duration", "2.4",
+                 "--execution", "serial", "--out", str(out)]) == 0
+    assert sorted(f.name for f in out.glob("runs/full/seed*")) == ["seed0", "seed1"]
+    assert "| full | 2 / 0 |" in (out / "table.md").read_text()
+
+
+def test_a_scheduler_without_dask_execution_is_refused_before_writing(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    assert main(["sweep", "--seeds", "0", "--execution", "process", "--scheduler",
+                 "tcp://host:8786", "--out", str(out)]) == 2
+    assert "--scheduler needs --execution dask" in capsys.readouterr().err
+    assert not out.exists()
