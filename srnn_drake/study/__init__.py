@@ -1,1 +1,5 @@
-"""Studies over many runs: sweeps, ablations, the paper's experiments, the resolution study, reports."""
+"""Studies over many runs, as presets of one engine (``engine``) and one tables module.
+
+``sweep``, ``evaluation`` (ablate), ``experiments`` and ``resolution`` make run specs;
+``report`` turns sweeps into a report.
+"""
