@@ -87,8 +87,15 @@ class AstarMethod:
 
 
 def run_kinematic(scenario: Scenario,
-                  progress: Callable[[int, int], None] | None = None) -> RunResult:
-    """Run the online loop for ``scenario.simulation_duration`` seconds."""
+                  progress: Callable[[int, int], None] | None = None,
+                  on_segment: Callable[[SegmentRecord, object], bool] | None = None
+                  ) -> RunResult:
+    """Run the online loop for ``scenario.simulation_duration`` seconds.
+
+    ``on_segment(record, method)``, when given, gets each segment's record in
+    place of the result (whose records and summary then cover no segment: a
+    long soak keeps nothing) and ends the run early by returning True.
+    """
     scenario.validate()
     rngs = make_rngs(scenario.random_seed)
     method = AstarMethod(scenario) if scenario.method == "astar" else SrnnMethod(scenario, rngs)
@@ -139,7 +146,7 @@ def run_kinematic(scenario: Scenario,
             alpha, nnz, change_sum = method.learn(plan, execution)
             learn_ms = 1e3 * (time.perf_counter() - tic)
 
-            records.append(SegmentRecord(
+            record = SegmentRecord(
                 index=index, start_time=start_time, plan=plan.positions,
                 executed=execution.executed, alpha=alpha, active_via=active_via,
                 stop_step=execution.stop_step,
@@ -148,10 +155,14 @@ def run_kinematic(scenario: Scenario,
                 collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
                 skipped_rows=update.skipped_rows,
                 plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=nnz,
-                weight_change_sum=change_sum))
+                weight_change_sum=change_sum)
             plan, plan_ms = next_plan, next_plan_ms
             if progress is not None:
                 progress(index + 1, num_segments)
+            if on_segment is None:
+                records.append(record)
+            elif on_segment(record, method):
+                break
     wall_time = time.perf_counter() - wall_start
     summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
                         scenario.start(), len(records) * segment_duration, wall_time, step)

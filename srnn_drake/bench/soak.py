@@ -1,9 +1,9 @@
 """``srnn-drake bench soak``: a long kinematic run that checks numerical health.
 
-Runs the kinematic online loop (plan, execute, update the task, learn, as in
-``srnn_drake/backends/kinematic.py``) for many segments with learning on and
-obstacles present, without keeping per-segment records, and reports every
-``every`` segments: the largest absolute weight, the process's resident
+Runs the kinematic online loop (``srnn_drake/backends/kinematic.py``'s
+``run_kinematic``, through its per-segment callback) for many segments with
+learning on and obstacles present, without keeping per-segment records, and
+reports every ``every`` segments: the largest absolute weight, the process's resident
 memory, and what happened in the window. Every plan, executed path,
 dissonance, weight change and the weights themselves are checked for NaN/inf
 after every segment; the soak stops at the first non-finite value.
@@ -11,6 +11,7 @@ after every segment; the soak stops at the first non-finite value.
 
 from __future__ import annotations
 
+import copy
 import os
 import resource
 import sys
@@ -19,11 +20,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.bench.core import format_columns
-from srnn_drake.core.srnn import Srnn
-from srnn_drake.core.task import TaskState, update_task
-from srnn_drake.backends.network_setup import make_rngs
-from srnn_drake.backends.point_tool import execute
+from srnn_drake.core.metrics import SegmentRecord
 from srnn_drake.scenario import Scenario, load_scenario
 
 # Two obstacles, 3 mm execution noise (so dissonance keeps occurring after
@@ -50,13 +49,72 @@ def soak_scenario() -> Scenario:
     return load_scenario(scenario_name=SOAK_SCENARIO, scenario_text=SOAK_OVERRIDES)
 
 
-def _nonfinite(*arrays: np.ndarray) -> bool:
+def _nonfinite(*arrays) -> bool:
     return not all(np.all(np.isfinite(a)) for a in arrays)
+
+
+def _new_window() -> dict:
+    return dict(collisions=0, learning_segments=0, weight_changes=0, via_points_reached=0,
+                via_points_skipped=0)
+
+
+class _Monitor:
+    """The soak's per-segment callback for :func:`run_kinematic`: checks and windows.
+
+    Checks the plan, the executed path, the dissonance, the weight change (its
+    sum is non-finite when any entry is) and the weights for NaN/inf, and ends
+    the run at the first non-finite value.
+    """
+
+    def __init__(self, segments: int, every: int, segment_duration: float,
+                 progress: Callable[[dict], None] | None) -> None:
+        self.segments, self.every, self.segment_duration = segments, every, segment_duration
+        self.progress = progress
+        self.windows: list[dict] = []
+        self.window = _new_window()
+        self.nonfinite_segment: int | None = None
+        self.initial_max_abs_weight: float | None = None
+        self.tic = time.perf_counter()
+
+    def __call__(self, record: SegmentRecord, method) -> bool:
+        # The A* baseline has no weights: its soak checks the paths alone.
+        weights = getattr(method, "weights", np.zeros(1))
+        if self.initial_max_abs_weight is None:
+            initial = getattr(method, "initial_weights", weights)
+            self.initial_max_abs_weight = float(np.abs(initial).max())
+        self.window["collisions"] += record.collided
+        self.window["learning_segments"] += bool(np.any(record.alpha > 0.0))
+        self.window["weight_changes"] += record.weight_change_nnz
+        self.window["via_points_reached"] += len(record.reached_rows)
+        self.window["via_points_skipped"] += len(record.skipped_rows)
+        if _nonfinite(record.plan, record.executed, record.alpha, record.weight_change_sum,
+                      weights):
+            self.nonfinite_segment = record.index
+        done = record.index + 1
+        if done % self.every == 0 or done == self.segments or self.nonfinite_segment is not None:
+            self._close_window(done, weights)
+        return self.nonfinite_segment is not None
+
+    def _close_window(self, done: int, weights: np.ndarray) -> None:
+        now = time.perf_counter()
+        last = self.windows[-1]["segments"] if self.windows else 0
+        row = dict(segments=done, sim_time_s=done * self.segment_duration,
+                   max_abs_weight=float(np.abs(weights).max()),
+                   min_weight=float(weights.min()), rss_mb=rss_mb(), **self.window,
+                   ms_per_segment=1e3 * (now - self.tic) / (done - last))
+        self.windows.append(row)
+        if self.progress is not None:
+            self.progress(row)
+        self.window, self.tic = _new_window(), now
 
 
 def soak(segments: int = 20_000, every: int = 1000, scenario: Scenario | None = None,
          progress: Callable[[dict], None] | None = None) -> dict:
-    """Run ``segments`` segments; a report row every ``every`` segments.
+    """Run ``segments`` segments of the kinematic loop; a report row every ``every``.
+
+    The loop is :func:`srnn_drake.backends.kinematic.run_kinematic` itself
+    (so ``initial_model`` and every other scenario field count), keeping no
+    per-segment records.
 
     Returns:
         ``windows``: one row per window (segment count, sim time, max |w|,
@@ -68,63 +126,13 @@ def soak(segments: int = 20_000, every: int = 1000, scenario: Scenario | None = 
     if segments < 1 or every < 1:
         raise ValueError(f"segments and every must be >= 1, got {segments}, {every}")
     name = "custom" if scenario is not None else SOAK_SCENARIO
-    scenario = scenario if scenario is not None else soak_scenario()
-    scenario.validate()
-    rngs = make_rngs(scenario.random_seed)
-    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
-                rngs["context"])
-    weights = srnn.initial_weights()
-    initial_max = float(np.abs(weights).max())
-    safety = scenario.safety.resolved(scenario.learner)
-    retract = safety.retract_distance if safety.post_stop == "retract" else 0.0
-    step = scenario.planner.step_duration
-    times = step * np.arange(scenario.planner.steps + 1)
-    segment_duration = scenario.planner.steps * step
-    task = TaskState()
-    position = scenario.start()
-    plan, _, _ = srnn.plan(weights, position, task.active, rngs["planner"])
-    windows: list[dict] = []
-    window = dict(collisions=0, learning_segments=0, weight_changes=0)
-    before = TaskState()
-    nonfinite_segment = None
-    tic = window_tic = time.perf_counter()
-    for index in range(segments):
-        start_time = index * segment_duration
-        execution = execute(plan.positions, position, step, scenario.obstacles,
-                            scenario.tool_radius, scenario.kinematic.lag,
-                            scenario.kinematic.noise, rngs["noise"], retract,
-                            safety.retract_speed)
-        task = update_task(task, execution.executed, srnn.via_points, scenario.via_tolerance,
-                           times=start_time + times, timeout=scenario.via_timeout).state
-        position = execution.executed[-1]
-        next_plan, _, _ = srnn.plan(weights, position, task.active, rngs["planner"],
-                                    start_time + segment_duration)
-        result = srnn.learn(plan.positions, execution.executed, rngs["learner"],
-                            execution.stop_step)
-        result.change.apply(weights)
-        window["collisions"] += execution.stop_step is not None
-        window["learning_segments"] += result.learned
-        window["weight_changes"] += result.change.nnz
-        if _nonfinite(plan.positions, execution.executed, result.alpha, result.change.delta,
-                      weights):
-            nonfinite_segment = index
-        plan = next_plan
-        done = index + 1
-        if done % every == 0 or done == segments or nonfinite_segment is not None:
-            now = time.perf_counter()
-            row = dict(segments=done, sim_time_s=done * segment_duration,
-                       max_abs_weight=float(np.abs(weights).max()),
-                       min_weight=float(weights.min()), rss_mb=rss_mb(), **window,
-                       via_points_reached=task.reached - before.reached,
-                       via_points_skipped=task.skipped - before.skipped,
-                       ms_per_segment=1e3 * (now - window_tic) / (done - _last(windows)))
-            windows.append(row)
-            if progress is not None:
-                progress(row)
-            window = dict(collisions=0, learning_segments=0, weight_changes=0)
-            before, window_tic = task, now
-        if nonfinite_segment is not None:
-            break
+    scenario = copy.deepcopy(scenario) if scenario is not None else soak_scenario()
+    segment_duration = scenario.planner.steps * scenario.planner.step_duration
+    scenario.simulation_duration = segments * segment_duration
+    monitor = _Monitor(segments, every, segment_duration, progress)
+    tic = time.perf_counter()
+    run_kinematic(scenario, on_segment=monitor)
+    windows = monitor.windows
     rss = [w["rss_mb"] for w in windows]
     growth = rss[-1] - rss[0]
     return {
@@ -133,23 +141,18 @@ def soak(segments: int = 20_000, every: int = 1000, scenario: Scenario | None = 
         "segments": windows[-1]["segments"],
         "sim_time_s": windows[-1]["sim_time_s"],
         "wall_time_s": time.perf_counter() - tic,
-        "nonfinite_segment": nonfinite_segment,
-        "initial_max_abs_weight": initial_max,
+        "nonfinite_segment": monitor.nonfinite_segment,
+        "initial_max_abs_weight": monitor.initial_max_abs_weight,
         "max_abs_weight": max(w["max_abs_weight"] for w in windows),
-        "collisions": sum(w["collisions"] for w in windows),
-        "learning_segments": sum(w["learning_segments"] for w in windows),
-        "via_points_reached": task.reached,
-        "via_points_skipped": task.skipped,
+        **{key: sum(w[key] for w in windows)
+           for key in ("collisions", "learning_segments", "via_points_reached",
+                       "via_points_skipped")},
         "rss_first_window_mb": rss[0],
         "rss_last_mb": rss[-1],
         "rss_growth_after_first_window_mb": growth,
         "memory_bounded": growth < GROWTH_LIMIT_MB,
         "windows": windows,
     }
-
-
-def _last(windows: list[dict]) -> int:
-    return windows[-1]["segments"] if windows else 0
 
 
 def format_soak_table(result: dict) -> str:

@@ -42,3 +42,17 @@ def test_bench_soak_command(capsys):
     result = json.loads(capsys.readouterr().out)
     assert result["segments"] == 20 and result["nonfinite_segment"] is None
     assert len(result["windows"]) == 10 and result["windows"][0]["rss_mb"] > 0
+
+
+def test_soak_runs_the_real_loop_from_the_scenarios_model(tmp_path):
+    from srnn_drake.backends.network_setup import make_network
+    from srnn_drake.core.model_io import save_model
+
+    scenario = bench_soak.soak_scenario()
+    _, weights = make_network(scenario)
+    model = save_model(tmp_path / "model.npz", 1.5 * weights, scenario.network)
+    scenario.initial_model = str(model)
+    result = bench_soak.soak(segments=10, every=5, scenario=scenario)
+    assert result["initial_max_abs_weight"] == 1.5 * bench_soak.soak(
+        segments=1, every=1)["initial_max_abs_weight"]
+    assert result["segments"] == 10 and result["nonfinite_segment"] is None
