@@ -14,11 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import (Meshcat, MeshcatParams, MeshcatVisualizer,
                               MeshcatVisualizerParams, Rgba, Sphere)
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from srnn_drake.core.errors import ConfigError
@@ -26,6 +25,7 @@ from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.workspace import Workspace
 from srnn_drake.station.station import MakeStation, StationConfig
+from srnn_drake.systems.mental_plan_drawer import MentalPlanDrawer
 from srnn_drake.systems.plan_source import PlanSchedule
 
 #: Station output ports logged by ``AddStationLoggers`` (name -> log name).
@@ -74,55 +74,6 @@ def StartMeshcat() -> Meshcat:
         raise ConfigError(
             "Meshcat is disabled by DRAKE_ALLOW_NETWORK; set DRAKE_ALLOW_NETWORK=meshcat "
             "(a localhost-only server, no downloads) or run without the replay") from None
-
-
-class MentalPlanDrawer(LeafSystem):
-    """Draws each new mental plan (and the workspace square) into Meshcat.
-
-    A publish event at ``period`` checks the plan input; a new plan becomes a
-    line under ``/plans/<k>``.  While recording, only the current plan is
-    visible at each frame, so the replay shows plans as they were executed.
-    Like Drake's MeshcatVisualizer it keeps its drawing bookkeeping (which
-    plans were drawn) on the System: a visualization side effect, not
-    simulation state.  Use one drawer per simulation.
-    """
-
-    def __init__(self, meshcat: Meshcat, workspace: Workspace, *,
-                 period: float = 0.01, offset: float = -0.002) -> None:
-        super().__init__()
-        self._meshcat = meshcat
-        self._workspace = workspace
-        # Draw slightly in front of the plane (towards the robot) so the
-        # lines are not hidden inside the obstacles.
-        self._shift = offset * workspace.normal
-        self._plan = self.DeclareAbstractInputPort(
-            "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
-        self._recording = None
-        self._keys: list[tuple] = []
-        self.DeclarePeriodicPublishEvent(period, 0.0, self._Publish)
-
-    def set_recording(self, animation) -> None:
-        """Frames of plan visibility go into this MeshcatAnimation."""
-        self._recording = animation
-
-    def _Publish(self, context: Context) -> None:
-        if not self._plan.HasValue(context):
-            return
-        plan = self._plan.Eval(context)
-        key = (plan.start_time, plan.positions.tobytes())
-        if self._keys and self._keys[-1] == key:
-            return
-        k = len(self._keys)
-        self._keys.append(key)
-        pts = (self._workspace.to_world(plan.positions) + self._shift).T
-        path = f"/plans/{k}"
-        self._meshcat.SetLine(path, pts, 3.0, Rgba(0.1, 0.4, 0.9, 1.0))
-        if self._recording is not None:
-            frame = self._recording.frame(context.get_time())
-            for j in range(k):
-                self._recording.SetProperty(frame, f"/plans/{j}", "visible", False)
-            self._recording.SetProperty(frame, path, "visible", True)
-            self._recording.SetProperty(0, path, "visible", False)
 
 
 def DrawWorkspace(meshcat: Meshcat, workspace: Workspace,
