@@ -6,6 +6,7 @@ not tests.
 
 from __future__ import annotations
 
+import os
 import platform
 import time
 import tracemalloc
@@ -196,6 +197,25 @@ def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
         "replays": LearnerParams().replays,
         "grids": [bench_grid(n, repetitions, reference=reference) for n in grid_sizes],
     }
+
+
+def add_verdict(result: dict, targets: dict[str, tuple[str, float]], start: float) -> dict:
+    """Adds each target and whether it was met, the environment, and the bench's wall time.
+
+    Args:
+        targets: metric -> ("<=" or ">=", bound).
+        start: ``time.perf_counter()`` when the bench began.
+    """
+    from importlib import metadata
+
+    result["targets"] = {k: f"{op} {v:g}" for k, (op, v) in targets.items()}
+    result["met"] = {k: bool(result[k] <= v if op == "<=" else result[k] >= v)
+                     for k, (op, v) in targets.items()}
+    result["environment"] = {"drake": metadata.version("drake"),
+                             "python": platform.python_version(), "cpus": os.cpu_count(),
+                             "load_average_1min": os.getloadavg()[0]}
+    result["bench_wall_s"] = time.perf_counter() - start
+    return result
 
 
 def format_columns(columns: list[tuple[str, str, int, str]], rows: list[dict]) -> list[str]:

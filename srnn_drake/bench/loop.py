@@ -28,12 +28,12 @@ from __future__ import annotations
 
 import cProfile
 import os
-import platform
 import pstats
 import time
 
 import numpy as np
 
+from srnn_drake.bench.core import add_verdict
 from srnn_drake.bench.station import BuildBaselineDiagram, joint_path, time_baseline
 from srnn_drake.scenario import Scenario, load_scenario
 
@@ -150,16 +150,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
     if profile:
         entries, total = _profile_loop(e1_scenario(duration, seed), top)
         out["profile"] = {"total_s": total, "top_cumulative": entries}
-    out["targets"] = {k: f"{op} {v:g}" for k, (op, v) in TARGETS.items()}
-    out["met"] = {k: bool(out[k] <= v if op == "<=" else out[k] >= v)
-                  for k, (op, v) in TARGETS.items()}
-    from importlib import metadata
-
-    out["environment"] = {"drake": metadata.version("drake"),
-                          "python": platform.python_version(), "cpus": os.cpu_count(),
-                          "load_average_1min": os.getloadavg()[0]}
-    out["bench_wall_s"] = time.perf_counter() - start
-    return out
+    return add_verdict(out, TARGETS, start)
 
 
 def format_loop_table(result: dict) -> str:

@@ -16,8 +16,6 @@ Measured (issue 4):
 from __future__ import annotations
 
 import copy
-import os
-import platform
 import time
 
 import numpy as np
@@ -26,6 +24,7 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from srnn_drake.bench.core import add_verdict
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.station.controller import MakeController
@@ -390,17 +389,7 @@ def bench_station(*, tracking_duration: float = 8.0, penetration_trials: int = 2
     result.update(measure_tracking(tracking_duration, base=config))
     result.update(measure_penetration(penetration_trials, base=config))
     result.update(measure_speed(speed_duration, base=config))
-    result["targets"] = {k: f"{op} {v:g}" for k, (op, v) in TARGETS.items()}
-    result["met"] = {k: bool(result[k] <= v if op == "<=" else result[k] >= v)
-                     for k, (op, v) in TARGETS.items()}
-    from importlib import metadata
-
-    result["environment"] = {
-        "drake": metadata.version("drake"),
-        "python": platform.python_version(), "cpus": os.cpu_count(),
-        "load_average_1min": os.getloadavg()[0]}
-    result["bench_wall_s"] = time.perf_counter() - start
-    return result
+    return add_verdict(result, TARGETS, start)
 
 
 def format_station_table(result: dict) -> str:
