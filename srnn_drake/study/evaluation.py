@@ -7,8 +7,6 @@ docs/learning.md in the cells of :mod:`srnn_drake.study.tables`.
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from collections.abc import Iterable, Sequence
 
@@ -180,19 +178,14 @@ def ablate_command(*, layouts: Sequence[str], conditions: Sequence[str], seeds: 
     specs = make_specs(layouts, conditions, seeds, duration)
     rows = run_all(specs, workers, desc="ablate")
     table = markdown_table(aggregate(rows))
-    seed_text = f"{min(seeds)}-{max(seeds)}" if list(seeds) == list(
-        range(min(seeds), max(seeds) + 1)) else ",".join(map(str, seeds))
     command = (f"srnn-drake ablate --layouts {','.join(layouts)} --conditions "
-               f"{','.join(conditions)} --seeds {seed_text} --duration {duration:g}")
+               f"{','.join(conditions)} --seeds {tables.format_seeds(seeds)} "
+               f"--duration {duration:g}")
     text = (f"Kinematic backend, {duration:g} s per run. Regenerate with:\n\n"
             f"    {command}\n\n{table}\n")
     print(text)
     if out:
         atomic_write_text(out, text)
     if csv_path:
-        buffer = io.StringIO()
-        writer = csv.DictWriter(buffer, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-        atomic_write_text(csv_path, buffer.getvalue())
+        tables.write_csv(csv_path, rows)
     return 0

@@ -10,9 +10,7 @@ from the run folders on disk after every sweep (and by ``srnn-drake report``).
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
 import itertools
 import json
 import sys
@@ -139,7 +137,8 @@ class SweepSettings:
         words = ["srnn-drake sweep", f"--scenario {self.scenario}"]
         if self.scenario_file:
             words.append(f"--scenario-file {self.scenario_file}")
-        words += [f"--seeds {format_seeds(seeds)}", f"--conditions {','.join(conditions)}"]
+        words += [f"--seeds {tables.format_seeds(seeds)}",
+                  f"--conditions {','.join(conditions)}"]
         words += [f"--vary {k}={','.join(v)}" for k, v in vary]
         words.append(f"--backend {self.backend}")
         if self.duration is not None:
@@ -148,13 +147,6 @@ class SweepSettings:
             words.append(f"--model-from {self.model_from}")
         words.append(f"--out {out}")
         return " ".join(words)
-
-
-def format_seeds(seeds: Sequence[int]) -> str:
-    seeds = sorted(seeds)
-    if seeds == list(range(seeds[0], seeds[-1] + 1)) and len(seeds) > 1:
-        return f"{seeds[0]}-{seeds[-1]}"
-    return ",".join(map(str, seeds))
 
 
 def run_spec(run: SweepRun, settings: SweepSettings, out: Path) -> RunSpec:
@@ -294,12 +286,7 @@ def manifest_commands(manifest: dict) -> list[str]:
 def write_results(out: Path) -> list[dict]:
     """Rebuild ``results.csv`` and ``table.md`` from the run folders under ``out``."""
     rows = collect(out)
-    columns = list(dict.fromkeys(key for row in rows for key in row))
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=columns, restval="")
-    writer.writeheader()
-    writer.writerows(rows)
-    atomic_write_text(out / "results.csv", buffer.getvalue())
+    tables.write_csv(out / "results.csv", rows)
     manifest = read_manifest(out)
     commands = "".join(f"    {c}\n" for c in manifest_commands(manifest))
     text = (f"# Sweep {out.name}\n\nScenario `{manifest.get('scenario', '?')}`, backend "

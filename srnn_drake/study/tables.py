@@ -9,10 +9,15 @@ numpy's default linear interpolation (``numpy.percentile``); a cell reads
 
 from __future__ import annotations
 
+import csv
+import io
 import math
+import os
 from collections.abc import Iterable, Sequence
 
 import numpy as np
+
+from srnn_drake.core.files import atomic_write_text
 
 #: The text of a cell whose value does not exist.
 MISSING = "–"
@@ -79,3 +84,21 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def write_csv(path: str | os.PathLike, rows: Sequence[dict]) -> None:
+    """One CSV line per row (atomically); columns in order of first appearance."""
+    columns = list(dict.fromkeys(key for row in rows for key in row))
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, restval="")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(path, buffer.getvalue())
+
+
+def format_seeds(seeds: Sequence[int]) -> str:
+    """The ``--seeds`` text of some seeds: ``0-9`` for a range, else ``1,4,7``."""
+    seeds = sorted(seeds)
+    if len(seeds) > 1 and seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ",".join(map(str, seeds))

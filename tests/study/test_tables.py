@@ -25,3 +25,16 @@ def test_cells():
 def test_markdown_table():
     text = tables.markdown_table(["a", "b"], [[1, "x"], ["–", 2.5]])
     assert text.splitlines() == ["| a | b |", "|---|---|", "| 1 | x |", "| – | 2.5 |"]
+
+
+def test_seed_texts_parse_back():
+    from srnn_drake.cli import parse_seeds
+
+    for seeds, text in (([2, 0, 1], "0-2"), ([5], "5"), ([1, 4, 7], "1,4,7")):
+        assert tables.format_seeds(seeds) == text
+        assert parse_seeds(text) == sorted(seeds)
+
+
+def test_csv_columns_are_the_union_in_order_of_appearance(tmp_path):
+    tables.write_csv(tmp_path / "rows.csv", [{"a": 1, "b": None}, {"c": "x", "a": 2}])
+    assert (tmp_path / "rows.csv").read_text().splitlines() == ["a,b,c", "1,,", "2,,x"]
