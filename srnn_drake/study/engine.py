@@ -17,9 +17,14 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import atomic_write_text
+
+if TYPE_CHECKING:
+    from srnn_drake.backends.result import RunResult
+    from srnn_drake.scenario import Scenario
 
 EXECUTIONS = ("serial", "process", "dask")
 
@@ -55,7 +60,7 @@ class RunSpec:
         folder = Path(self.out)
         return folder.with_name(folder.name + ".error.json")
 
-    def scenario_object(self):
+    def scenario_object(self) -> Scenario:
         """The validated scenario this spec describes."""
         from srnn_drake.scenario import apply_overrides, load_scenario
 
@@ -83,7 +88,7 @@ class Outcome:
     error: str | None = None
 
 
-def summary_of(spec: RunSpec, result) -> dict:
+def summary_of(spec: RunSpec, result: RunResult) -> dict:
     """The default measure: the run's summary."""
     return result.summary
 

@@ -9,12 +9,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import atomic_write_text
 from srnn_drake.study import tables
 from srnn_drake.study.engine import RunSpec, require_ok, run_specs
 from srnn_drake.study.tables import median, median_iqr, number
+
+if TYPE_CHECKING:  # the backends import pydrake; the CLI parser imports this
+    from srnn_drake.backends.result import RunResult
 
 LAYOUTS = ("e1", "layout_top_small", "layout_triangle", "layout_pentagon",
            "layout_two_obstacles")
@@ -56,7 +60,7 @@ QUIET_PERIOD_S = 300.0
 STUCK_PERIOD_S = 60.0
 
 
-def _measure(spec: RunSpec, result) -> dict:
+def _measure(spec: RunSpec, result: RunResult) -> dict:
     """One row of the evaluation: the run's identity and acceptance metrics."""
     row = {"layout": spec.tags["layout"], "condition": spec.tags["condition"],
            "seed": spec.seed}

@@ -29,12 +29,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srnn_drake.study import tables
 from srnn_drake.study.engine import RunSpec, require_ok, run_specs
 from srnn_drake.study.tables import median, number
+
+if TYPE_CHECKING:
+    from srnn_drake.backends.result import RunResult
 
 KERNELS = ("workspace", "spacings", "scaled")
 
@@ -86,7 +90,7 @@ def make_specs(grid_sizes, seeds, kernel: str = "workspace", duration: float = 4
             for n in grid_sizes for s in seeds]
 
 
-def measure(spec: RunSpec, result) -> dict:
+def measure(spec: RunSpec, result: RunResult) -> dict:
     """One kinematic E1 run's row: acceptance metrics, inhibited area, costs."""
     from srnn_drake.core.weights import storage_of
     from srnn_drake.study.evaluation import acceptance_metrics
