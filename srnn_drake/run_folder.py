@@ -57,18 +57,6 @@ def check_output_folder(out: Path, replace: bool = True) -> None:
         raise ConfigError(f"--out {out} cannot be created: {parent} is not a writable folder")
 
 
-def portable_path(path: str | os.PathLike, start: str | os.PathLike | None = None) -> str:
-    """``path`` as a command line should record it: relative to ``start`` (the
-    current folder by default) when it lies inside it, so that the command reruns
-    as written from there on another machine; unchanged otherwise."""
-    start = Path(start) if start is not None else Path.cwd()
-    absolute = Path(os.path.abspath(path))
-    try:
-        return absolute.relative_to(os.path.abspath(start)).as_posix() or "."
-    except ValueError:
-        return str(path)
-
-
 def log_arrays(result: RunResult) -> dict[str, np.ndarray]:
     """Per-segment logs as arrays (``log.npz``)."""
     records = result.records

@@ -3,7 +3,8 @@ from pathlib import Path
 import pytest
 
 from srnn_drake.core.errors import ConfigError
-from srnn_drake.run_folder import check_output_folder, portable_path
+from srnn_drake.core.files import portable_path
+from srnn_drake.run_folder import check_output_folder
 
 
 def test_paths_in_recorded_commands_are_relative_to_where_they_ran(tmp_path, monkeypatch):

@@ -43,3 +43,15 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 def make_private_dir_public(path: Path) -> None:
     """Give a ``tempfile.mkdtemp`` folder the permissions a normal mkdir would."""
     path.chmod(0o777 & ~_umask())
+
+
+def portable_path(path: str | os.PathLike, start: str | os.PathLike | None = None) -> str:
+    """``path`` as a command line should record it: relative to ``start`` (the
+    current folder by default) when it lies inside it, so that the command reruns
+    as written from there on another machine; unchanged otherwise."""
+    start = Path(start) if start is not None else Path.cwd()
+    absolute = Path(os.path.abspath(path))
+    try:
+        return absolute.relative_to(os.path.abspath(start)).as_posix() or "."
+    except ValueError:
+        return str(path)

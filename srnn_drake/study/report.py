@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from srnn_drake.core.errors import ConfigError  # noqa: E402
-from srnn_drake.core.files import atomic_write_text  # noqa: E402
+from srnn_drake.core.files import atomic_write_text, portable_path  # noqa: E402
 from srnn_drake.study.sweep import (  # noqa: E402
     group_rows, manifest_commands, markdown_table, read_manifest, write_results)
 from srnn_drake.study.tables import markdown_table as markdown_table_of  # noqa: E402
@@ -203,7 +203,8 @@ def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
         if not rows:
             raise ConfigError(f"sweep {folder} has no runs yet")
         loaded.append((folder, read_manifest(folder), rows))
-    command = "srnn-drake report " + " ".join(str(s) for s in sweeps) + f" --out {out}"
+    command = ("srnn-drake report " + " ".join(portable_path(s) for s in sweeps)
+               + f" --out {portable_path(out)}")
     parts = [f"# {title}", "",
              "Every number below was measured by the sweeps listed with each section; the "
              "paper's numbers are from " + PAPER + ". Regenerate the runs with the sweep "
@@ -234,4 +235,3 @@ def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
     atomic_write_text(out / "report.md", "\n".join(parts))
     print(out / "report.md")
     return 0
-

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from srnn_drake.core.errors import ConfigError
-from srnn_drake.core.files import atomic_write_text
+from srnn_drake.core.files import atomic_write_text, portable_path
 from srnn_drake.study import tables
 from srnn_drake.study.engine import (Outcome, RunSpec, check_execution, execute, is_complete,
                                      run_specs)
@@ -136,7 +136,7 @@ class SweepSettings:
         seeds = sorted({r.seed for r in runs})
         words = ["srnn-drake sweep", f"--scenario {self.scenario}"]
         if self.scenario_file:
-            words.append(f"--scenario-file {self.scenario_file}")
+            words.append(f"--scenario-file {portable_path(self.scenario_file)}")
         words += [f"--seeds {tables.format_seeds(seeds)}",
                   f"--conditions {','.join(conditions)}"]
         words += [f"--vary {k}={','.join(v)}" for k, v in vary]
@@ -144,8 +144,8 @@ class SweepSettings:
         if self.duration is not None:
             words.append(f"--duration {self.duration:g}")
         if self.model_from:
-            words.append(f"--model-from {self.model_from}")
-        words.append(f"--out {out}")
+            words.append(f"--model-from {portable_path(self.model_from)}")
+        words.append(f"--out {portable_path(out)}")
         return " ".join(words)
 
 

@@ -56,3 +56,17 @@ def test_report_defaults_to_the_first_sweep_folder(tmp_path, fake_run, folder):
     make_sweep(tmp_path / folder, "e1", fake_run)
     assert main(["report", str(tmp_path / folder)]) == 0
     assert (tmp_path / folder / "report.md").exists()
+
+
+def test_recorded_commands_are_relative_to_the_folder_they_ran_from(tmp_path, fake_run,
+                                                                      monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    make_sweep(tmp_path / "runs" / "e1", "e1", fake_run)
+    assert main(["report", str(tmp_path / "runs" / "e1"), "--out", str(tmp_path / "rep")]) == 0
+    assert "    srnn-drake report runs/e1 --out rep\n" in (tmp_path / "rep" / "report.md").read_text()
+    settings = SweepSettings("e2", str(tmp_path / "my.yaml"), "kinematic", 20.0,
+                             str(tmp_path / "runs" / "e1"))
+    command = settings.command([SweepRun("full", (), 0)], tmp_path / "runs" / "e2", ())
+    assert command == ("srnn-drake sweep --scenario e2 --scenario-file my.yaml --seeds 0 "
+                       "--conditions full --backend kinematic --duration 20 "
+                       "--model-from runs/e1 --out runs/e2")
