@@ -27,9 +27,10 @@ from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, Leaf
 
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.station.station import MakeStation, StationConfig
 from srnn_drake.station.harness import (AddMeshcatReplay, AddStationLoggers, ReadLogs, StartMeshcat,
-                                    WriteGraphviz)
+                                        WriteGraphviz)
+from srnn_drake.station.replay import OpenControls
+from srnn_drake.station.station import MakeStation, StationConfig
 
 VIA_POINTS = [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]
 
@@ -108,12 +109,13 @@ def main() -> None:
     builder.Connect(planner.GetOutputPort("mental_plan"), station.GetInputPort("mental_plan"))
     builder.Connect(planner.GetOutputPort("segment_index"), station.GetInputPort("reset"))
     loggers = AddStationLoggers(builder, station, period=0.01)
-    meshcat = visualizer = drawer = None
+    meshcat = visualizer = None
     if not args.no_meshcat:
         meshcat = StartMeshcat()
-        visualizer, drawer = AddMeshcatReplay(builder, meshcat, station,
-                                              planner.GetOutputPort("mental_plan"),
-                                              config.workspace, VIA_POINTS)
+        visualizer, _ = AddMeshcatReplay(builder, meshcat, station,
+                                         planner.GetOutputPort("mental_plan"),
+                                         config.workspace, VIA_POINTS,
+                                         board_depth=config.scene.board_gap)
     diagram = builder.Build()
     diagram.set_name("station_demo")
     written = WriteGraphviz(station, out / "station") + WriteGraphviz(diagram, out / "demo")
@@ -121,7 +123,6 @@ def main() -> None:
     simulator = Simulator(diagram)
     if visualizer is not None:
         visualizer.StartRecording(set_transforms_while_recording=False)
-        drawer.set_recording(visualizer.get_mutable_recording())
     simulator.Initialize()
     start = time.perf_counter()
     simulator.AdvanceTo(args.duration)
@@ -135,7 +136,7 @@ def main() -> None:
         visualizer.StopRecording()
         visualizer.PublishRecording()
         html = out / "replay.html"
-        html.write_text(meshcat.StaticHtml())
+        html.write_text(OpenControls(meshcat.StaticHtml()))
         written.append(html)
     for path in written + [out / "log.npz"]:
         print(f"wrote {path}")

@@ -48,7 +48,7 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn | None, initial_weights: np.n
         initial_weights: recurrent weights the learner starts from (None
             for the A* baseline).
         seeds: seed sequences for the "planner" and "learner" generators.
-        meshcat: when given, a visualizer and the mental-plan drawer are added.
+        meshcat: when given, a visualizer and the replay drawer are added.
     """
     planner_params = scenario.planner
     step = planner_params.step_duration
@@ -103,9 +103,13 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn | None, initial_weights: np.n
     if meshcat is not None:
         from srnn_drake.station.harness import AddMeshcatReplay
 
-        systems["visualizer"], systems["plan_drawer"] = AddMeshcatReplay(
+        systems["visualizer"], systems["replay_drawer"] = AddMeshcatReplay(
             builder, meshcat, station, planner.GetOutputPort("mental_plan"),
-            station_config.workspace, scenario.via_points)
+            station_config.workspace, scenario.via_points, task_port=task.GetOutputPort("task"),
+            weights_port=None if learner is None else learner.GetOutputPort("weights"),
+            prior=initial_weights, neuron_positions=None if srnn is None else srnn.grid.positions,
+            neuron_spacing=0.0 if srnn is None else srnn.grid.spacing,
+            board_depth=station_config.scene.board_gap)
     diagram = builder.Build()
     diagram.set_name("online_adaptation")
     return OnlineLoop(diagram, systems, loggers)

@@ -36,6 +36,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     meshcat = None
     if html:
         from srnn_drake.station.harness import StartMeshcat
+        from srnn_drake.station.replay import OpenControls
 
         meshcat = StartMeshcat()
     loop = BuildOnlineLoop(scenario, srnn, weights, seeds, meshcat)
@@ -44,7 +45,6 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     systems = loop.systems
     if meshcat is not None:
         systems["visualizer"].StartRecording(set_transforms_while_recording=False)
-        systems["plan_drawer"].set_recording(systems["visualizer"].get_mutable_recording())
 
     step = scenario.planner.step_duration
     duration = scenario.planner.steps * step
@@ -124,7 +124,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     if meshcat is not None:
         systems["visualizer"].StopRecording()
         systems["visualizer"].PublishRecording()
-        files["replay.html"] = meshcat.StaticHtml()
+        files["replay.html"] = OpenControls(meshcat.StaticHtml())
     files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
     return RunResult(scenario, records, weights, final_weights, incoming_change, srnn,
                      summary, np.asarray(leads), extra_logs=series, extra_files=files,

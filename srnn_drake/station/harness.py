@@ -14,18 +14,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import (Meshcat, MeshcatParams, MeshcatVisualizer,
-                              MeshcatVisualizerParams, Rgba, Sphere)
-from pydrake.math import RigidTransform
-from pydrake.systems.framework import Context, Diagram, DiagramBuilder
+from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.workspace import Workspace
+from srnn_drake.station.replay import FrameCamera, ReplayScene
 from srnn_drake.station.station import MakeStation, StationConfig
-from srnn_drake.systems.mental_plan_drawer import MentalPlanDrawer
+from srnn_drake.systems.replay_drawer import ReplayDrawer
 from srnn_drake.systems.plan_source import PlanSchedule
 
 #: Station output ports logged by ``AddStationLoggers`` (name -> log name).
@@ -76,18 +75,6 @@ def StartMeshcat() -> Meshcat:
             "(a localhost-only server, no downloads) or run without the replay") from None
 
 
-def DrawWorkspace(meshcat: Meshcat, workspace: Workspace,
-                  via_points: Sequence[Sequence[float]] = ()) -> None:
-    """The workspace square as a line loop and via points as small spheres."""
-    shift = -0.002 * workspace.normal
-    meshcat.SetLine("/workspace/square", (workspace.square_corners_world() + shift).T,
-                    2.0, Rgba(0.1, 0.1, 0.1, 1.0))
-    for i, p in enumerate(via_points):
-        path = f"/workspace/via_{i}"
-        meshcat.SetObject(path, Sphere(0.012), Rgba(0.1, 0.7, 0.2, 1.0))
-        meshcat.SetTransform(path, RigidTransform(workspace.to_world(p) + shift))
-
-
 @dataclass
 class PlanRun:
     """A station driven by a PlanSchedule, as built by ``BuildPlanDiagram``."""
@@ -96,22 +83,41 @@ class PlanRun:
     station: Diagram
     loggers: dict[str, VectorLogSink]
     visualizer: object | None = None
-    drawer: MentalPlanDrawer | None = None
+    drawer: ReplayDrawer | None = None
 
 
 def AddMeshcatReplay(builder: DiagramBuilder, meshcat: Meshcat, station: Diagram,
-                     plan_port, workspace: Workspace,
-                     via_points: Sequence[Sequence[float]] = (),
-                     period: float = 1 / 32) -> tuple[MeshcatVisualizer, MentalPlanDrawer]:
-    """A MeshcatVisualizer of the station, a drawer of ``plan_port``'s plans, and the
-    workspace square with the via points. Call ``StartRecording`` on the visualizer
-    and ``set_recording`` on the drawer before simulating."""
+                     plan_port: OutputPort, workspace: Workspace,
+                     via_points: Sequence[Sequence[float]] = (), *,
+                     task_port: OutputPort | None = None,
+                     weights_port: OutputPort | None = None, prior=None,
+                     neuron_positions: np.ndarray | None = None, neuron_spacing: float = 0.0,
+                     board_depth: float = 0.05, period: float = 1 / 16,
+                     draw_period: float = 0.2) -> tuple[MeshcatVisualizer, ReplayDrawer]:
+    """The station's MeshcatVisualizer and a ReplayDrawer of the run's story.
+
+    The drawer shows ``plan_port``'s plans, the executed trail and the stops,
+    and, when given, the active via point (``task_port``) and the learned map
+    (``weights_port``, drawn as the incoming change from ``prior`` at
+    ``neuron_positions``).  The camera is framed on the board.  Call
+    ``StartRecording`` on the visualizer before simulating for a replay.
+    ``period`` is the arm's frame period (three.js interpolates between frames).
+    """
     visualizer = MeshcatVisualizer.AddToBuilder(
         builder, station.GetOutputPort("query_object"), meshcat,
         MeshcatVisualizerParams(publish_period=period))
-    drawer = builder.AddNamedSystem("plan_drawer", MentalPlanDrawer(meshcat, workspace))
+    scene = ReplayScene(meshcat, workspace, via_points, neuron_positions=neuron_positions,
+                        neuron_spacing=neuron_spacing, board_depth=board_depth)
+    drawer = builder.AddNamedSystem("replay_drawer", ReplayDrawer(
+        scene, prior=prior, period=draw_period))
     builder.Connect(plan_port, drawer.GetInputPort("mental_plan"))
-    DrawWorkspace(meshcat, workspace, via_points)
+    for name in ("tool_position", "contact_point", "stop_time"):
+        builder.Connect(station.GetOutputPort(name), drawer.GetInputPort(name))
+    if task_port is not None:
+        builder.Connect(task_port, drawer.GetInputPort("task"))
+    if weights_port is not None:
+        builder.Connect(weights_port, drawer.GetInputPort("weights"))
+    FrameCamera(meshcat, workspace)
     return visualizer, drawer
 
 
@@ -119,7 +125,7 @@ def BuildPlanDiagram(config: StationConfig, obstacles: Sequence[Obstacle],
                      plans: Sequence[MentalPlan], *, log_period: float = 0.01,
                      meshcat: Meshcat | None = None,
                      via_points: Sequence[Sequence[float]] = (),
-                     meshcat_period: float = 1 / 32) -> PlanRun:
+                     meshcat_period: float = 1 / 16) -> PlanRun:
     """Station + PlanSchedule (+ loggers, + Meshcat when given), as one Diagram."""
     builder = DiagramBuilder()
     station = builder.AddNamedSystem("station", MakeStation(config, obstacles))
@@ -131,7 +137,7 @@ def BuildPlanDiagram(config: StationConfig, obstacles: Sequence[Obstacle],
     if meshcat is not None:
         visualizer, drawer = AddMeshcatReplay(
             builder, meshcat, station, source.GetOutputPort("mental_plan"), config.workspace,
-            via_points, meshcat_period)
+            via_points, board_depth=config.scene.board_gap, period=meshcat_period)
     diagram = builder.Build()
     diagram.set_name("station_on_plans")
     return PlanRun(diagram, station, loggers, visualizer, drawer)

@@ -1,0 +1,203 @@
+"""Headless Chromium driven over the Chrome DevTools protocol, stdlib only.
+
+Used to screenshot a replay (``srnn-drake screenshots``) and by the browser
+tests.  The browser is Debian's ``chromium``; the protocol runs over the pipe
+that ``--remote-debugging-pipe`` opens on file descriptors 3 (commands in)
+and 4 (replies out), messages separated by NUL bytes, so no websocket
+library is needed.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from srnn_drake.core.errors import ConfigError
+
+#: Flags that give software WebGL in a container without a display or sandbox.
+FLAGS = ("--headless=new", "--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader",
+         "--enable-unsafe-swiftshader", "--disable-gpu-sandbox", "--no-first-run",
+         "--no-default-browser-check", "--disable-extensions", "--mute-audio",
+         "--disable-background-networking", "--disable-component-update",
+         "--disable-sync", "--hide-scrollbars")
+
+
+def FindChromium() -> str | None:
+    """Path of the chromium executable, or None when it is not installed."""
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path is not None:
+            return path
+    return None
+
+
+@dataclass
+class PageLog:
+    """What the page did: console errors, exceptions and the URLs it requested."""
+
+    errors: list[str] = field(default_factory=list)
+    requests: list[str] = field(default_factory=list)
+
+
+class Chromium:
+    """One headless browser with one page; use as a context manager.
+
+    ``Open`` loads a URL with the network emulated offline and records console
+    errors, uncaught exceptions and every request into ``log``.
+    """
+
+    def __init__(self, width: int = 1280, height: int = 800, timeout: float = 60.0) -> None:
+        executable = FindChromium()
+        if executable is None:
+            raise ConfigError("chromium: not installed (Debian: apt-get install chromium)")
+        self._timeout = timeout
+        self._size = (width, height)
+        self._profile = tempfile.TemporaryDirectory(prefix="srnn-chromium-")
+        to_child_r, self._to_child = os.pipe()
+        self._from_child, from_child_w = os.pipe()
+
+        def fds() -> None:
+            os.dup2(to_child_r, 3)
+            os.dup2(from_child_w, 4)
+
+        self._process = subprocess.Popen(
+            [executable, *FLAGS, "--remote-debugging-pipe",
+             f"--user-data-dir={self._profile.name}", f"--window-size={width},{height}",
+             "about:blank"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            pass_fds=(3, 4), preexec_fn=fds)
+        os.close(to_child_r)
+        os.close(from_child_w)
+        self._buffer = b""
+        self._next_id = 0
+        self._session: str | None = None
+        self.log = PageLog()
+
+    def __enter__(self) -> Chromium:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.Close()
+
+    def Close(self) -> None:
+        """Ends the browser (politely, then by force) and removes its profile."""
+        if self._process.poll() is None:
+            try:
+                self._Send("Browser.close", session=False, wait=False)
+                self._process.wait(timeout=10)
+            except (OSError, subprocess.TimeoutExpired):
+                self._process.kill()
+                self._process.wait()
+        for fd in (self._to_child, self._from_child):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        self._profile.cleanup()
+
+    def Open(self, url: str) -> None:
+        """A new page at ``url``, offline, at the browser's size; returns once loaded."""
+        target = self._Send("Target.createTarget", {"url": "about:blank"}, session=False)
+        self._session = self._Send("Target.attachToTarget", {
+            "targetId": target["targetId"], "flatten": True}, session=False)["sessionId"]
+        for domain in ("Page", "Runtime", "Network", "Log"):
+            self._Send(f"{domain}.enable")
+        self._Send("Network.emulateNetworkConditions", {
+            "offline": True, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1})
+        width, height = self._size
+        self._Send("Emulation.setDeviceMetricsOverride", {
+            "width": width, "height": height, "deviceScaleFactor": 1, "mobile": False})
+        self._Send("Page.navigate", {"url": url})
+        self._WaitEvent("Page.loadEventFired")
+
+    def Evaluate(self, expression: str):
+        """The value of a JavaScript expression in the page (promises are awaited)."""
+        reply = self._Send("Runtime.evaluate", {
+            "expression": expression, "awaitPromise": True, "returnByValue": True})
+        if "exceptionDetails" in reply:
+            raise RuntimeError(f"page script failed: {reply['exceptionDetails']}")
+        return reply["result"].get("value")
+
+    def Screenshot(self) -> bytes:
+        """The page as PNG bytes."""
+        return base64.b64decode(self._Send("Page.captureScreenshot", {"format": "png"})["data"])
+
+    def _Send(self, method: str, params: dict | None = None, *, session: bool = True,
+              wait: bool = True) -> dict:
+        self._next_id += 1
+        message = {"id": self._next_id, "method": method, "params": params or {}}
+        if session and self._session is not None:
+            message["sessionId"] = self._session
+        os.write(self._to_child, json.dumps(message).encode() + b"\0")
+        if not wait:
+            return {}
+        reply = self._Read(lambda m: m.get("id") == self._next_id)
+        if "error" in reply:
+            raise RuntimeError(f"{method}: {reply['error']}")
+        return reply.get("result", {})
+
+    def _WaitEvent(self, method: str) -> dict:
+        return self._Read(lambda m: m.get("method") == method)
+
+    def _Read(self, done) -> dict:
+        deadline = time.monotonic() + self._timeout
+        while True:
+            while b"\0" in self._buffer:
+                raw, self._buffer = self._buffer.split(b"\0", 1)
+                message = json.loads(raw)
+                self._Note(message)
+                if done(message):
+                    return message
+            if time.monotonic() > deadline:
+                raise TimeoutError("chromium did not answer in time")
+            chunk = os.read(self._from_child, 1 << 20)
+            if not chunk:
+                raise RuntimeError("chromium closed the DevTools pipe")
+            self._buffer += chunk
+
+    def _Note(self, message: dict) -> None:
+        method, params = message.get("method"), message.get("params", {})
+        if method == "Runtime.consoleAPICalled" and params.get("type") == "error":
+            self.log.errors.append(" ".join(str(a.get("value", a.get("description", "")))
+                                            for a in params.get("args", [])))
+        elif method == "Runtime.exceptionThrown":
+            self.log.errors.append(str(params["exceptionDetails"].get("text")))
+        elif method == "Log.entryAdded" and params["entry"].get("level") == "error":
+            self.log.errors.append(params["entry"].get("text", ""))
+        elif method == "Network.requestWillBeSent":
+            self.log.requests.append(params["request"]["url"])
+
+
+def ShowReplayAt(browser: Chromium, seconds: float) -> None:
+    """Pauses a loaded Meshcat replay at ``seconds`` and waits until it is drawn."""
+    browser.Evaluate(
+        "new Promise(done => { const wait = () => {"
+        " if (viewer.animator.actions.length == 0) { setTimeout(wait, 50); return; }"
+        f" viewer.animator.pause(); viewer.animator.seek({float(seconds)});"
+        f" viewer.animator.display_progress({float(seconds)});"
+        " viewer.set_dirty(); requestAnimationFrame(() => requestAnimationFrame("
+        " () => requestAnimationFrame(done))); }; wait(); })")
+
+
+def ReplayDuration(browser: Chromium) -> float:
+    """Length (s) of the loaded replay's animation."""
+    return float(browser.Evaluate("viewer.animator.duration"))
+
+
+def ScreenshotReplay(html: Path, times: list[float], width: int = 1280,
+                     height: int = 800) -> tuple[list[bytes], PageLog]:
+    """PNG screenshots of a replay at each time (s), with the page's log."""
+    with Chromium(width, height) as browser:
+        browser.Open(Path(html).resolve().as_uri())
+        shots = []
+        for t in times:
+            ShowReplayAt(browser, t)
+            shots.append(browser.Screenshot())
+        return shots, browser.log

@@ -1,0 +1,232 @@
+"""The story of a run drawn in Meshcat: plan, executed trail, stops, active via point, map.
+
+``ReplayScene`` creates every object once (``SetObject``) and afterwards only
+moves, scales or hides them, each call with ``time_in_recording``: while
+Meshcat records, the change lands in the animation that ``StaticHtml()``
+exports; when it does not (a live viewer), the same call updates the browser
+at once.  So the replay and a live view share one drawing.  Nothing here runs
+per millisecond: ``Update`` is called at a few hertz by ``ReplayDrawer``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.geometry import Box, Meshcat, Rgba, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+
+from srnn_drake.core.workspace import Workspace
+
+#: Colours the browser test looks for (RGBA); keep them far apart in hue.
+PLAN_RGBA = (0.10, 0.35, 1.00, 1.0)
+TRAIL_RGBA = (0.00, 0.80, 0.85, 1.0)  # not the arm's orange
+STOP_RGBA = (1.00, 0.90, 0.00, 1.0)
+VIA_RGBA = (0.10, 0.70, 0.20, 1.0)
+ACTIVE_VIA_RGBA = (0.10, 0.90, 0.30, 0.35)
+MAP_RGBA = (0.60, 0.10, 0.80, 0.85)
+
+#: The camera: above the robot's shoulder, three-quarter front on the board (chosen
+#: from screenshots at 1280 x 800: whole square and arm in view, left of the controls).
+CAMERA_OFFSET = np.array([-0.52, -0.56, 0.70])  # from the target (m, world)
+TARGET_SHIFT = np.array([-0.04, 0.03, -0.06])  # target from the workspace centre
+
+# Tiles smaller than this fraction of the largest change are hidden.
+_MAP_FLOOR = 0.08
+# Tile sizes are quantized to this many levels, so small drifts add no frames.
+_MAP_LEVELS = 12
+
+
+@dataclass
+class ReplayLayout:
+    """How much the replay shows; defaults suit E1 (16-step plans, 0.2 s ticks)."""
+
+    plan_points: int = 17
+    trail_points: int = 30  # executed positions kept, one per tick (6 s at 5 Hz)
+    stop_markers: int = 6  # stops shown at once
+    stop_hold: float = 3.0  # seconds a stop marker stays
+
+
+@dataclass
+class ReplayFrame:
+    """What one drawing tick sees (normalized units)."""
+
+    time: float
+    tool: np.ndarray
+    plan: np.ndarray | None = None  # (T+1, 2), the current mental plan
+    active_via: int | None = None
+    stop_time: float | None = None  # the latest safety stop's time (None: no stop yet)
+    stop_point: np.ndarray | None = None  # where it fired (None: at the tool)
+    incoming_change: np.ndarray | None = None  # (K,) mean incoming-weight change
+
+
+class ReplayScene:
+    """Meshcat objects for the plan, trail, stops, active via point and learned map.
+
+    Drawing bookkeeping (last positions, which stop is shown) lives on this
+    object, as Drake's MeshcatVisualizer keeps its own: it is a side effect
+    of visualization, not simulation state.  One scene per simulation.
+    """
+
+    def __init__(self, meshcat: Meshcat, workspace: Workspace,
+                 via_points: Sequence[Sequence[float]], *,
+                 neuron_positions: np.ndarray | None = None, neuron_spacing: float = 0.0,
+                 board_depth: float = 0.05, layout: ReplayLayout | None = None,
+                 root: str = "/replay") -> None:
+        self._meshcat = meshcat
+        self._ws = workspace
+        self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        self._layout = layout or ReplayLayout()
+        self._root = root
+        # Paths sit a few mm in front of the plane (towards the robot); the
+        # map lies on the board's face, behind the obstacles' bases.
+        self._front = -0.008 * workspace.normal
+        # Object x axis = plane normal, so the map's boxes lie flat on the board.
+        self._rotation = RotationMatrix(np.column_stack(
+            [workspace.normal, workspace.x_axis, workspace.y_axis]).astype(float))
+        self._board = (board_depth - 0.002) * workspace.normal
+        self._neurons = None if neuron_positions is None else np.asarray(neuron_positions)
+        self._trail: list[np.ndarray] = []
+        self._stops: list[float | None] = [None] * self._layout.stop_markers
+        self._last_stop: float | None = None
+        self._next_marker = 0
+        self._plan_key: bytes | None = None
+        self._active: int | None = None
+        self._map_levels = None if self._neurons is None else np.zeros(len(self._neurons), int)
+        self._map_scale = 0.0
+        self._CreateObjects(neuron_spacing)
+
+    def _CreateObjects(self, spacing: float) -> None:
+        m, L, root = self._meshcat, self._layout, self._root
+        half = self._ws.half_size
+        for i, p in enumerate(self._via):
+            m.SetObject(f"{root}/via/{i}", Sphere(0.012), Rgba(*VIA_RGBA))
+            m.SetTransform(f"{root}/via/{i}", self._Pose(p, self._front))
+        m.SetObject(f"{root}/active_via", Sphere(0.035), Rgba(*ACTIVE_VIA_RGBA))
+        for j in range(L.plan_points):
+            m.SetObject(f"{root}/plan/{j}", Sphere(0.008), Rgba(*PLAN_RGBA))
+        for j in range(L.trail_points):
+            fade = 0.9 * (1.0 - j / L.trail_points) + 0.1
+            m.SetObject(f"{root}/trail/{j}", Sphere(0.007 - 0.003 * j / L.trail_points),
+                        Rgba(*TRAIL_RGBA[:3], fade))
+        for j in range(L.stop_markers):
+            m.SetObject(f"{root}/stop/{j}", Sphere(0.02), Rgba(*STOP_RGBA))
+        if self._neurons is not None:
+            side = 0.92 * spacing * half
+            for k, p in enumerate(self._neurons):
+                path = f"{root}/map/{k}"
+                # A unit square in the plane (the box's x axis is the normal).
+                m.SetObject(path, Box(0.002, side, side), Rgba(*MAP_RGBA))
+                m.SetTransform(path, self._Pose(p, self._board))
+
+    def Start(self, time: float = 0.0) -> None:
+        """Hides what has nothing to show yet (the first keyframe of every animated track)."""
+        names = [f"stop/{j}" for j in range(self._layout.stop_markers)]
+        names += [f"trail/{j}" for j in range(self._layout.trail_points)]
+        names += ["active_via"] + [f"plan/{j}" for j in range(self._layout.plan_points)]
+        for name in names:
+            self._SetVisible(f"{self._root}/{name}", False, time)
+        if self._neurons is not None:
+            for k in range(len(self._neurons)):
+                self._meshcat.SetProperty(f"{self._root}/map/{k}", "scale", [1.0, 0.0, 0.0],
+                                          time)
+                self._SetVisible(f"{self._root}/map/{k}", False, time)
+
+    def Update(self, frame: ReplayFrame) -> None:
+        """Draws one tick: only what changed since the last one is sent."""
+        t = frame.time
+        if frame.plan is not None:
+            self._DrawPlan(np.asarray(frame.plan, dtype=float), t)
+        if frame.active_via is not None and frame.active_via != self._active:
+            if self._active is None:
+                self._SetVisible(f"{self._root}/active_via", True, t)
+            self._active = frame.active_via
+            self._Place(f"{self._root}/active_via", self._via[self._active], t)
+        self._DrawTrail(np.asarray(frame.tool, dtype=float), t)
+        self._DrawStops(frame, t)
+        if frame.incoming_change is not None and self._neurons is not None:
+            self._DrawMap(np.asarray(frame.incoming_change, dtype=float), t)
+
+    def _DrawPlan(self, plan: np.ndarray, t: float) -> None:
+        key = plan.tobytes()
+        if key == self._plan_key:
+            return
+        first = self._plan_key is None
+        self._plan_key = key
+        n = self._layout.plan_points
+        # Resample to the pool's size so any plan length draws with every sphere.
+        s = np.linspace(0.0, len(plan) - 1.0, n)
+        points = np.column_stack([np.interp(s, np.arange(len(plan)), plan[:, i])
+                                  for i in range(2)])
+        for j, p in enumerate(points):
+            path = f"{self._root}/plan/{j}"
+            self._Place(path, p, t)
+            if first:
+                self._SetVisible(path, True, t)
+
+    def _DrawTrail(self, tool: np.ndarray, t: float) -> None:
+        self._trail.insert(0, tool)
+        del self._trail[self._layout.trail_points:]
+        newest = len(self._trail) - 1
+        for j, p in enumerate(self._trail):
+            path = f"{self._root}/trail/{j}"
+            self._Place(path, p, t)
+            if j == newest and len(self._trail) <= self._layout.trail_points:
+                self._SetVisible(path, True, t)
+
+    def _DrawStops(self, frame: ReplayFrame, t: float) -> None:
+        for j, shown in enumerate(self._stops):
+            if shown is not None and t - shown >= self._layout.stop_hold:
+                self._SetVisible(f"{self._root}/stop/{j}", False, t)
+                self._stops[j] = None
+        if frame.stop_time is None or frame.stop_time == self._last_stop:
+            return
+        self._last_stop = frame.stop_time
+        j = self._next_marker
+        self._next_marker = (j + 1) % len(self._stops)
+        path = f"{self._root}/stop/{j}"
+        self._Place(path, frame.tool if frame.stop_point is None else frame.stop_point, t)
+        self._SetVisible(path, True, t)
+        self._stops[j] = t
+
+    def _DrawMap(self, change: np.ndarray, t: float) -> None:
+        inhibition = np.maximum(-change, 0.0)
+        self._map_scale = max(self._map_scale, float(inhibition.max()))
+        if self._map_scale <= 0.0:
+            return
+        fraction = inhibition / self._map_scale
+        levels = np.where(fraction < _MAP_FLOOR, 0,
+                          np.ceil(np.sqrt(fraction) * _MAP_LEVELS)).astype(int)
+        for k in np.flatnonzero(levels != self._map_levels):
+            path = f"{self._root}/map/{k}"
+            size = levels[k] / _MAP_LEVELS
+            self._meshcat.SetProperty(path, "scale", [1.0, size, size], t)
+            if (levels[k] == 0) != (self._map_levels[k] == 0):
+                self._SetVisible(path, bool(levels[k]), t)
+        self._map_levels = levels
+
+    def _SetVisible(self, path: str, visible: bool, t: float) -> None:
+        self._meshcat.SetProperty(path, "visible", visible, t)
+
+    def _Place(self, path: str, point: np.ndarray, t: float) -> None:
+        # A position alone: half the bytes of a transform, and spheres need no rotation.
+        world = self._ws.to_world(np.asarray(point, dtype=float)) + self._front
+        self._meshcat.SetProperty(path, "position", [float(v) for v in world], t)
+
+    def _Pose(self, point: np.ndarray, shift: np.ndarray) -> RigidTransform:
+        return RigidTransform(self._rotation,
+                              self._ws.to_world(np.asarray(point, dtype=float)) + shift)
+
+
+def FrameCamera(meshcat: Meshcat, workspace: Workspace) -> None:
+    """A three-quarter front view from the robot's side: the whole square and the arm."""
+    target = np.asarray(workspace.center, dtype=float) + TARGET_SHIFT
+    meshcat.SetCameraPose(target + CAMERA_OFFSET, target)
+
+
+def OpenControls(html: str) -> str:
+    """``StaticHtml()`` text with the controls panel open at load (Meshcat starts it closed)."""
+    script = "<script>viewer.gui.open();</script>\n</body>"
+    head, sep, tail = html.rpartition("</body>")
+    return head + script + tail if sep else html
