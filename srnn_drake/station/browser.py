@@ -201,3 +201,19 @@ def ScreenshotReplay(html: Path, times: list[float], width: int = 1280,
             ShowReplayAt(browser, t)
             shots.append(browser.Screenshot())
         return shots, browser.log
+
+
+def ProjectPoints(browser: Chromium, points_W) -> list[list[float]]:
+    """Pixel (column, row) of Drake world points (m) in the current Meshcat view.
+
+    Meshcat's scene is rotated to z-up inside three.js: world points go
+    through the scene's matrix, then the camera's projection.
+    """
+    points = [[float(v) for v in p] for p in points_W]
+    return browser.Evaluate(
+        "(() => { const c = viewer.camera; const w = viewer.renderer.domElement;"
+        " viewer.scene.updateMatrixWorld(); c.updateMatrixWorld();"
+        f" return {json.dumps(points)}.map(p => {{"
+        " const v = c.position.clone().set(p[0], p[1], p[2])"
+        ".applyMatrix4(viewer.scene.matrixWorld).project(c);"
+        " return [(v.x + 1) / 2 * w.clientWidth, (1 - v.y) / 2 * w.clientHeight]; }); })()")

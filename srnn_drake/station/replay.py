@@ -92,6 +92,7 @@ class ReplayScene:
         self._last_stop: float | None = None
         self._next_marker = 0
         self._plan_key: bytes | None = None
+        self._plan_points = np.zeros((0, 2))
         self._active: int | None = None
         self._map_levels = None if self._neurons is None else np.zeros(len(self._neurons), int)
         self._map_scale = 0.0
@@ -141,6 +142,8 @@ class ReplayScene:
         if frame.active_via is not None and frame.active_via != self._active:
             if self._active is None:
                 self._SetVisible(f"{self._root}/active_via", True, t)
+            else:
+                self._Hold(f"{self._root}/active_via", self._via[self._active], t)
             self._active = frame.active_via
             self._Place(f"{self._root}/active_via", self._via[self._active], t)
         self._DrawTrail(np.asarray(frame.tool, dtype=float), t)
@@ -161,19 +164,21 @@ class ReplayScene:
                                   for i in range(2)])
         for j, p in enumerate(points):
             path = f"{self._root}/plan/{j}"
+            if not first:
+                self._Hold(path, self._plan_points[j], t)
             self._Place(path, p, t)
             if first:
                 self._SetVisible(path, True, t)
+        self._plan_points = points
 
     def _DrawTrail(self, tool: np.ndarray, t: float) -> None:
+        filled = len(self._trail)
         self._trail.insert(0, tool)
         del self._trail[self._layout.trail_points:]
-        newest = len(self._trail) - 1
         for j, p in enumerate(self._trail):
-            path = f"{self._root}/trail/{j}"
-            self._Place(path, p, t)
-            if j == newest and len(self._trail) <= self._layout.trail_points:
-                self._SetVisible(path, True, t)
+            self._Place(f"{self._root}/trail/{j}", p, t)
+        if len(self._trail) > filled:  # one more slot has a position to show
+            self._SetVisible(f"{self._root}/trail/{filled}", True, t)
 
     def _DrawStops(self, frame: ReplayFrame, t: float) -> None:
         for j, shown in enumerate(self._stops):
@@ -213,6 +218,13 @@ class ReplayScene:
         # A position alone: half the bytes of a transform, and spheres need no rotation.
         world = self._ws.to_world(np.asarray(point, dtype=float)) + self._front
         self._meshcat.SetProperty(path, "position", [float(v) for v in world], t)
+
+    def _Hold(self, path: str, point: np.ndarray, t: float) -> None:
+        # three.js interpolates between keyframes: keep the old position until
+        # one recording frame before a jump, so plans and markers jump.
+        step = 1.0 / self._meshcat.get_mutable_recording().frames_per_second()
+        if t - step > 0.0:
+            self._Place(path, point, t - step)
 
     def _Pose(self, point: np.ndarray, shift: np.ndarray) -> RigidTransform:
         return RigidTransform(self._rotation,

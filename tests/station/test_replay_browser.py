@@ -1,0 +1,147 @@
+"""A short run's replay.html in headless Chromium: what is drawn is where it should be.
+
+The expected regions come from the run itself (log.npz: plans, tool path,
+learned map) projected through the page's own camera; the colours are the
+replay's.  Offline from file://, no console errors, no requests but the page
+and its inlined data.
+"""
+
+import io
+import os
+import subprocess
+import sys
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from srnn_drake.core.grid import StateGrid
+from srnn_drake.core.workspace import Workspace
+from srnn_drake.station.browser import (Chromium, FindChromium, ProjectPoints, ReplayDuration,
+                                        ShowReplayAt)
+
+pytestmark = pytest.mark.skipif(FindChromium() is None,
+                                reason="needs Debian's chromium (.ci/run installs it)")
+
+EARLY, LATE = 1.0, 9.5  # before the first contact (7.3 s) / after the first learning (8 s)
+BOARD_GAP, OBSTACLE_FRONT = 0.05, 0.02  # StationConfig().scene defaults (m)
+
+
+@pytest.fixture(scope="module")
+def replay(tmp_path_factory):
+    """Ten seconds of E1 (one contact, one learning segment) and two screenshots."""
+    out = tmp_path_factory.mktemp("replay") / "run"
+    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
+    run = subprocess.run(
+        [sys.executable, "-m", "srnn_drake", "run", "--html", "--scenario", "smoke",
+         "--duration", "10", "--out", str(out), "--quiet"],
+        env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    log = dict(np.load(out / "log.npz"))
+    ws = Workspace()
+    with Chromium(1280, 800) as browser:
+        browser.Open((out / "replay.html").as_uri())
+        duration = ReplayDuration(browser)
+        frames, pixels = {}, {}
+        for t in (EARLY, LATE):
+            ShowReplayAt(browser, t)
+            frames[t] = matplotlib.image.imread(io.BytesIO(browser.Screenshot()))[..., :3]
+            pixels[t] = _Projections(browser, ws, log, t)
+        page = browser.log
+    return dict(log=log, duration=duration, frames=frames, pixels=pixels, page=page)
+
+
+def _Projections(browser, ws, log, t):
+    """Pixels of the board, obstacle, plan, tool and most-inhibited neurons at time t."""
+    u = np.linspace(-0.95, 0.95, 9)
+    board = np.array([[a, b] for a in u for b in u])
+    segment = int(np.searchsorted(log["start_time"], t, side="right") - 1)
+    change = log["weight_change_incoming_mean"]
+    grid = StateGrid(int(round(np.sqrt(change.size)))).positions
+    inhibited = grid[change <= 0.5 * change.min()]
+    angles = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    obstacle = np.array([0.6, 0.0]) + 0.1 * np.column_stack([np.cos(angles), np.sin(angles)])
+    tool = log["tool_position"][np.argmin(np.abs(log["time"] - t))]
+
+    def project(points, depth):
+        return np.array(ProjectPoints(browser, ws.to_world(points) + depth * ws.normal))
+
+    return dict(board=project(board, BOARD_GAP), map=project(inhibited, BOARD_GAP),
+                obstacle=project(obstacle, -OBSTACLE_FRONT),
+                plan=project(log["plan"][segment], -0.008), tool=project(tool[None], 0.0))
+
+
+CONTROLS_LEFT = 1030  # the open controls panel covers the frame right of this column
+
+
+def _Mask(frame, colour):
+    """Pixels of a replay colour, in the 3-D view only (not the controls panel)."""
+    frame = frame.copy()
+    frame[:, CONTROLS_LEFT:] = 0.0
+    r, g, b = frame[..., 0], frame[..., 1], frame[..., 2]
+    if colour == "board":  # warm light grey; the background is neutral to bluish
+        return (r > 0.45) & (r - b > 0.04) & (r - b < 0.3) & (g - b > 0.0)
+    if colour == "obstacle":  # red, not the arm's orange
+        return (r > 0.35) & (g < 0.35 * r) & (b < 0.35 * r)
+    if colour == "plan":  # blue
+        return (b > 0.45) & (r < 0.35 * b) & (g < 0.7 * b)
+    if colour == "map":  # purple
+        return (b > 0.35) & (r > 0.45 * b) & (r < 1.1 * b) & (g < 0.5 * r)
+    raise ValueError(colour)
+
+
+def _NearShare(mask, points, radius=4):
+    """Share of the points with a pixel of the mask within ``radius`` pixels."""
+    h, w = mask.shape
+    hits = 0
+    for x, y in np.rint(points).astype(int):
+        window = mask[max(0, y - radius):min(h, y + radius + 1),
+                      max(0, x - radius):min(w, x + radius + 1)]
+        hits += bool(window.any())
+    return hits / len(points)
+
+
+def test_page_is_offline_and_clean(replay):
+    page = replay["page"]
+    assert page.errors == []
+    others = [u for u in page.requests if not u.startswith(("data:", "file://"))]
+    assert others == [], others
+    end = replay["log"]["start_time"][-1] + 0.8  # the last whole segment's end
+    assert abs(replay["duration"] - end) < 0.1  # the whole run is in the animation
+
+
+@pytest.mark.parametrize("t", [EARLY, LATE])
+def test_board_and_obstacle_where_the_camera_puts_them(replay, t):
+    frame, px = replay["frames"][t], replay["pixels"][t]
+    inside = (px["board"] >= 0).all(axis=1) & (px["board"][:, 0] < CONTROLS_LEFT)
+    assert inside.all()  # the whole square in view
+    assert _NearShare(_Mask(frame, "board"), px["board"], 2) > 0.6
+    assert _NearShare(_Mask(frame, "obstacle"), px["obstacle"], 2) > 0.6
+    # The square spans a good part of the frame (it filled ~150 px before).
+    assert np.ptp(px["board"][:, 0]) > 250 and np.ptp(px["board"][:, 1]) > 350
+
+
+@pytest.mark.parametrize("t", [EARLY, LATE])
+def test_plan_beads_lie_on_the_logged_plan(replay, t):
+    frame, px = replay["frames"][t], replay["pixels"][t]
+    plan = _Mask(frame, "plan")
+    assert _NearShare(plan, px["plan"], 5) > 0.15  # the wrist hides the beads behind the tool
+    # Blue only near the plan: every blue pixel within the plan's box (+ 25 px).
+    ys, xs = np.nonzero(plan)
+    lo, hi = px["plan"].min(axis=0) - 25, px["plan"].max(axis=0) + 25
+    assert ((xs >= lo[0]) & (xs <= hi[0]) & (ys >= lo[1]) & (ys <= hi[1])).mean() > 0.95
+
+
+def test_learned_map_appears_after_learning_where_the_weights_changed(replay):
+    early, late = (_Mask(replay["frames"][t], "map") for t in (EARLY, LATE))
+    assert early.sum() == 0  # nothing learned yet
+    assert late.sum() > 500
+    assert _NearShare(late, replay["pixels"][LATE]["map"], 4) > 0.5
+
+
+def test_frames_differ_where_the_arm_moved(replay):
+    a, b = replay["frames"][EARLY], replay["frames"][LATE]
+    change = np.abs(a - b).max(axis=-1) > 0.1
+    for t in (EARLY, LATE):
+        assert _NearShare(change, replay["pixels"][t]["tool"], 15) == 1.0
+    assert change[:80, :400].mean() < 0.01  # the background far from the arm stays put
