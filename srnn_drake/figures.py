@@ -10,14 +10,30 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.colors import ListedColormap, Normalize, TwoSlopeNorm  # noqa: E402
 
 from srnn_drake.core.geometry import Obstacle  # noqa: E402
 from srnn_drake.core.metrics import SegmentRecord  # noqa: E402
 
 EARLY_SEGMENTS = 15
+#: Metres per normalized workspace unit (the default 60 x 60 cm square).
+METRES_PER_UNIT = 0.30
+# Stops closer than this (units) share one marker, labelled with their count.
+_SAME_PLACE = 0.03
+# Seconds shown before the first and after the last collision in the zoom.
+_ZOOM_MARGIN = (2.0, 3.0)
 
 
-def draw_workspace(ax, via_points: np.ndarray, obstacles: Sequence[Obstacle]) -> None:
+def label_workspace_axes(ax, metres_per_unit: float = METRES_PER_UNIT) -> None:
+    """x / y labels in normalized units, with what a unit is in the world."""
+    scale = f"units, 1 unit = {metres_per_unit:.2f} m"
+    ax.set_xlabel(f"x ({scale})")
+    ax.set_ylabel(f"y ({scale})")
+
+
+def draw_workspace(ax, via_points: np.ndarray, obstacles: Sequence[Obstacle],
+                   metres_per_unit: float = METRES_PER_UNIT) -> None:
+    """Obstacles, the via-point loop and the via points on a labelled [-1, 1]^2 square."""
     for obstacle in obstacles:
         ax.add_patch(plt.Circle(obstacle.center, obstacle.radius, color="tab:red", alpha=0.5))
     loop = np.vstack([via_points, via_points[:1]])
@@ -26,18 +42,46 @@ def draw_workspace(ax, via_points: np.ndarray, obstacles: Sequence[Obstacle]) ->
     ax.set_xlim(-1, 1)
     ax.set_ylim(-1, 1)
     ax.set_aspect("equal")
+    label_workspace_axes(ax, metres_per_unit)
+
+
+def draw_stops(ax, stops: np.ndarray, radius: float = _SAME_PLACE) -> None:
+    """One marker per place the arm was stopped, labelled with the count when > 1."""
+    for point, count in zip(*group_points(stops, radius)):
+        ax.plot(point[0], point[1], "x", color="k", ms=5 + 2 * min(count - 1, 4))
+        if count > 1:
+            ax.annotate(f"{count}", point, xytext=(4, 3), textcoords="offset points",
+                        fontsize=7, fontweight="bold")
+
+
+def group_points(points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points within ``radius`` of a group's first point merged: (centres, counts)."""
+    centres: list[np.ndarray] = []
+    members: list[list[np.ndarray]] = []
+    for p in np.asarray(points, dtype=float).reshape(-1, 2):
+        for i, c in enumerate(centres):
+            if np.linalg.norm(p - c) <= radius:
+                members[i].append(p)
+                break
+        else:
+            centres.append(p)
+            members.append([p])
+    means = np.array([np.mean(m, axis=0) for m in members]).reshape(-1, 2)
+    return means, np.array([len(m) for m in members], dtype=int)
 
 
 def plot_paths(path: Path, records: Sequence[SegmentRecord], via_points: np.ndarray,
-               obstacles: Sequence[Obstacle], title: str) -> None:
+               obstacles: Sequence[Obstacle], title: str,
+               metres_per_unit: float = METRES_PER_UNIT) -> None:
     """Mental (left) and executed (right) paths; first segments blue, the rest orange."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 5), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5.4), constrained_layout=True)
     for ax, key, name in ((axes[0], "plan", "mental plans"), (axes[1], "executed", "executed")):
-        draw_workspace(ax, via_points, obstacles)
+        draw_workspace(ax, via_points, obstacles, metres_per_unit)
         draw_plans(ax, [getattr(record, key) for record in records])
         stops = np.array([r.executed[r.stop_step] for r in records if r.stop_step is not None])
         if key == "executed" and stops.size:
-            ax.plot(stops[:, 0], stops[:, 1], "x", color="k", ms=5, label="safety stops")
+            draw_stops(ax, stops)
+            ax.plot([], [], "x", color="k", ms=5, label="safety stops (count)")
         ax.plot([], [], color="tab:blue", label=f"segments 1-{EARLY_SEGMENTS}")
         ax.plot([], [], color="tab:orange", label="later segments")
         ax.set_title(name)
@@ -48,38 +92,80 @@ def plot_paths(path: Path, records: Sequence[SegmentRecord], via_points: np.ndar
 
 
 def plot_dissonance(path: Path, records: Sequence[SegmentRecord], threshold: float,
-                    step_duration: float, title: str) -> None:
-    """Cognitive dissonance of every step over time, with the learning threshold."""
-    fig, ax = plt.subplots(figsize=(9, 3.2), constrained_layout=True)
-    if records:
-        times = np.concatenate([r.start_time + step_duration * np.arange(1, r.alpha.size + 1)
-                                for r in records])
-        alpha = np.concatenate([r.alpha for r in records])
-        ax.plot(times, alpha, color="tab:blue", lw=0.8, label="dissonance (gated)")
-        collided = [r.stop_time for r in records if r.stop_time is not None]
-        ax.plot(collided, np.zeros(len(collided)), "|", color="tab:red", ms=10,
-                label="safety stops")
-    ax.axhline(threshold, color="k", ls="--", lw=0.8, label=f"threshold {threshold}")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("alpha_t")
-    ax.set_title(title)
-    ax.legend(fontsize=7, loc="upper right")
+                    step_duration: float, title: str, unit: str = "units") -> None:
+    """``dissonance_figure`` saved to ``path``."""
+    fig = dissonance_figure(records, threshold, step_duration, title, unit)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
+def dissonance_figure(records: Sequence[SegmentRecord], threshold: float,
+                      step_duration: float, title: str, unit: str = "units"):
+    """Cognitive dissonance of every step over time, with the learning threshold.
+
+    With collisions, a second panel zooms on them (first to last within 30 s),
+    where contacts seconds apart show as separate spikes.
+    """
+    stops = np.array([r.stop_time for r in records if r.stop_time is not None])
+    panels = 2 if stops.size else 1
+    fig, axes = plt.subplots(panels, 1, figsize=(9, 3.2 * panels), constrained_layout=True,
+                             squeeze=False)
+    times = alpha = np.zeros(0)
+    if records:
+        times = np.concatenate([r.start_time + step_duration * np.arange(1, r.alpha.size + 1)
+                                for r in records])
+        alpha = np.concatenate([r.alpha for r in records])
+    for ax in axes[:, 0]:
+        ax.plot(times, alpha, color="tab:blue", lw=0.8, label="dissonance (gated)")
+        ax.plot(stops, np.zeros(stops.size), "|", color="tab:red", ms=10, label="safety stops")
+        ax.axhline(threshold, color="k", ls="--", lw=0.8, label=f"threshold {threshold}")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(f"alpha_t ({unit})")
+    axes[0, 0].set_title(title)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    if stops.size:
+        zoom = axes[1, 0]
+        first = float(stops.min())
+        last = float(stops[stops <= first + 30.0].max())
+        zoom.set_xlim(first - _ZOOM_MARGIN[0], last + _ZOOM_MARGIN[1])
+        inside = stops[(stops >= first) & (stops <= last)]
+        zoom.set_title(f"zoom on the collisions: {inside.size} stop(s) "
+                       f"in {first:.1f}-{last:.1f} s")
+    return fig
+
+
 def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
                        obstacles: Sequence[Obstacle],
-                       label: str = "mean incoming weight change") -> None:
-    """The per-neuron mean incoming-weight change as a map, obstacles outlined."""
+                       label: str = "mean incoming weight change (nats)",
+                       via_points: np.ndarray | None = None,
+                       metres_per_unit: float = METRES_PER_UNIT) -> None:
+    """The per-neuron mean incoming-weight change as a map, obstacles and via points drawn.
+
+    The colours span the data's own range on each side of zero (white), so a
+    map that only lost weight still uses the whole blue scale.
+    """
     field = incoming_mean.reshape(grid_size, grid_size)
-    bound = max(float(np.abs(field).max()), 1e-12)
-    image = ax.imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap="RdBu_r",
-                      vmin=-bound, vmax=bound, interpolation="nearest")
+    low, high = min(float(field.min()), 0.0), max(float(field.max()), 0.0)
+    if low < 0.0 < high:
+        cmap, norm = plt.get_cmap("RdBu_r"), TwoSlopeNorm(0.0, low, high)
+    elif high > 0.0:  # gains only: the red half of the scale, white at zero
+        cmap, norm = _HalfMap(0.5, 1.0), Normalize(0.0, high)
+    else:  # losses only (or nothing): the blue half
+        cmap, norm = _HalfMap(0.0, 0.5), Normalize(min(low, -1e-12), 0.0)
+    image = ax.imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap=cmap,
+                      norm=norm, interpolation="nearest")
     for obstacle in obstacles:
         ax.add_patch(plt.Circle(obstacle.center, obstacle.radius, fill=False,
                                 color="k", lw=1.2))
+    if via_points is not None and len(via_points):
+        via = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        ax.plot(via[:, 0], via[:, 1], "s", mfc="none", mec="k", ms=7, label="via points")
+    label_workspace_axes(ax, metres_per_unit)
     ax.figure.colorbar(image, ax=ax, label=label)
+
+
+def _HalfMap(start: float, stop: float) -> ListedColormap:
+    return ListedColormap(plt.get_cmap("RdBu_r")(np.linspace(start, stop, 128)))
 
 
 def draw_plans(ax, paths: Sequence[np.ndarray]) -> None:
@@ -92,25 +178,30 @@ def draw_plans(ax, paths: Sequence[np.ndarray]) -> None:
 
 
 def plot_weight_change(path: Path, incoming_mean: np.ndarray, grid_size: int,
-                       obstacles: Sequence[Obstacle], title: str) -> None:
+                       obstacles: Sequence[Obstacle], title: str,
+                       via_points: np.ndarray | None = None,
+                       metres_per_unit: float = METRES_PER_UNIT) -> None:
     """Map of the mean change of each neuron's incoming weights."""
-    fig, ax = plt.subplots(figsize=(5, 4.4), constrained_layout=True)
-    draw_weight_change(ax, incoming_mean, grid_size, obstacles)
+    fig, ax = plt.subplots(figsize=(5.4, 4.6), constrained_layout=True)
+    draw_weight_change(ax, incoming_mean, grid_size, obstacles, via_points=via_points,
+                       metres_per_unit=metres_per_unit)
     ax.set_title(title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def plot_occupancy(path: Path, occupancy: dict[str, np.ndarray], via_points: np.ndarray,
-                   obstacles: Sequence[Obstacle], title: str) -> None:
+                   obstacles: Sequence[Obstacle], title: str,
+                   metres_per_unit: float = METRES_PER_UNIT) -> None:
     """The A* baseline's blocked cells, its contact points and the true obstacles."""
     fig, ax = plt.subplots(figsize=(5, 5), constrained_layout=True)
     ax.imshow(occupancy["blocked"], origin="lower", extent=(-1, 1, -1, 1), cmap="Greys",
               vmin=0, vmax=1.5, interpolation="nearest")
-    draw_workspace(ax, via_points, obstacles)
+    draw_workspace(ax, via_points, obstacles, metres_per_unit)
     contacts = occupancy["contacts"]
     if contacts.size:
-        ax.plot(contacts[:, 0], contacts[:, 1], "x", color="k", ms=5, label="contacts")
+        draw_stops(ax, contacts)
+        ax.plot([], [], "x", color="k", ms=5, label="contacts (count)")
     ax.plot([], [], "s", color="0.55", label="blocked cells")
     ax.legend(loc="lower center", fontsize=7, ncol=3)
     ax.set_title(title)

@@ -122,20 +122,23 @@ def write_run_folder(result: RunResult, out: Path) -> Path:
 def _write_figures(result: RunResult, folder: Path) -> None:
     scenario = result.scenario
     via = np.asarray(scenario.via_points, dtype=float)
+    metres = scenario.station.workspace.half_size
     if scenario.method == "astar":
         label = "A* baseline"
     else:
         label = "learning on" if scenario.learner.enabled else "learning off"
     figures.plot_paths(folder / "paths.png", result.records, via, scenario.obstacles,
                        f"{result.summary['backend']} backend, seed {scenario.random_seed}, "
-                       f"{label}")
+                       f"{label}", metres)
+    squared = scenario.learner.resolved().metric == "squared_l2"
     figures.plot_dissonance(folder / "dissonance.png", result.records,
                             scenario.learner.threshold, scenario.planner.step_duration,
-                            "cognitive dissonance")
+                            "cognitive dissonance", "units², squared L2" if squared else "units, L2")
     if result.incoming_change is not None:
         figures.plot_weight_change(folder / "weight_change.png", result.incoming_change,
                                    scenario.network.grid_size, scenario.obstacles,
-                                   "mean change of incoming weights")
+                                   "mean change of incoming weights", via, metres)
     if result.occupancy is not None:
         figures.plot_occupancy(folder / "occupancy.png", result.occupancy.arrays(), via,
-                               scenario.obstacles, "A* baseline: cells blocked by contacts")
+                               scenario.obstacles, "A* baseline: cells blocked by contacts",
+                               metres)

@@ -1,0 +1,91 @@
+"""Figures: units on every axis, stop counts, a zoom on the collisions, a fitted colour range."""
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from srnn_drake import figures
+from srnn_drake.core.geometry import Obstacle
+from srnn_drake.core.metrics import SegmentRecord
+
+VIA = np.array([[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]])
+OBSTACLES = [Obstacle(center=[0.0, -0.6], radius=0.2)]
+
+
+def _records(stop_times):
+    """Segments of 0.8 s; a stop (at the same place) in the segments holding stop_times."""
+    records = []
+    for i in range(20):
+        start = 0.8 * i
+        path = np.linspace([-0.6, -0.6], [0.6, -0.6], 17)
+        alpha = np.zeros(16)
+        stop = [t for t in stop_times if start <= t < start + 0.8]
+        if stop:
+            alpha[8:] = 0.1
+        records.append(SegmentRecord(index=i, start_time=start, plan=path, executed=path,
+                                     alpha=alpha, active_via=1,
+                                     stop_step=8 if stop else None,
+                                     stop_time=stop[0] if stop else None))
+    return records
+
+
+def test_stops_at_one_place_are_one_marker_with_their_count():
+    centres, counts = figures.group_points(
+        np.array([[0.0, -0.4], [0.01, -0.4], [0.5, 0.5]]), radius=0.03)
+    assert counts.tolist() == [2, 1]
+    np.testing.assert_allclose(centres[0], [0.005, -0.4])
+    fig, ax = plt.subplots()
+    figures.draw_stops(ax, np.array([[0.0, -0.4], [0.01, -0.4], [0.5, 0.5]]))
+    assert [t.get_text() for t in ax.texts] == ["2"]  # only the shared place is labelled
+    plt.close(fig)
+
+
+def test_workspace_axes_say_what_a_unit_is():
+    fig, ax = plt.subplots()
+    figures.draw_workspace(ax, VIA, OBSTACLES, metres_per_unit=0.3)
+    assert "1 unit = 0.30 m" in ax.get_xlabel() and "1 unit = 0.30 m" in ax.get_ylabel()
+    plt.close(fig)
+
+
+def test_dissonance_zooms_on_collisions_seconds_apart():
+    fig = figures.dissonance_figure(_records([4.1, 6.5]), 0.03, 0.05, "t", "units, L2")
+    overview, zoom = fig.axes
+    assert zoom.get_xlim() == pytest.approx((4.1 - 2.0, 6.5 + 3.0))
+    assert "2 stop(s)" in zoom.get_title()
+    for ax in fig.axes:
+        assert ax.get_xlabel() == "time (s)" and ax.get_ylabel() == "alpha_t (units, L2)"
+    plt.close(fig)
+    fig = figures.dissonance_figure(_records([]), 0.03, 0.05, "t")
+    assert len(fig.axes) == 1  # nothing to zoom on
+    plt.close(fig)
+
+
+def test_weight_map_fits_its_colours_and_shows_via_points():
+    change = np.zeros(9)
+    change[4] = -0.6  # only inhibition, as after an obstacle
+    change[0] = 0.05
+    fig, ax = plt.subplots()
+    figures.draw_weight_change(ax, change, 3, OBSTACLES, via_points=VIA)
+    norm = ax.images[0].norm
+    assert (norm.vmin, norm.vmax) == pytest.approx((-0.6, 0.05))  # not (-0.6, 0.6)
+    assert norm(0.0) == pytest.approx(0.5)  # zero stays white
+    assert any(line.get_label() == "via points" for line in ax.lines)
+    assert "unit" in ax.get_xlabel()
+    plt.close(fig)
+    fig, ax = plt.subplots()
+    figures.draw_weight_change(ax, -np.abs(change), 3, OBSTACLES)  # losses only
+    image = ax.images[0]
+    assert (image.norm.vmin, image.norm.vmax) == pytest.approx((-0.6, 0.0))
+    white = np.asarray(image.cmap(image.norm(0.0))[:3])
+    assert white.min() > 0.9  # zero is white, the whole scale is blue
+    plt.close(fig)
+
+
+def test_every_run_figure_is_written(tmp_path):
+    records = _records([4.1, 4.3])
+    figures.plot_paths(tmp_path / "p.png", records, VIA, OBSTACLES, "t")
+    figures.plot_dissonance(tmp_path / "d.png", records, 0.03, 0.05, "t")
+    figures.plot_weight_change(tmp_path / "w.png", np.linspace(-1, 0, 9), 3, OBSTACLES, "t",
+                               via_points=VIA)
+    for name in ("p.png", "d.png", "w.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
