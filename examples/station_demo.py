@@ -6,7 +6,7 @@ an obstacle on the way triggers the safety stop, after which the planner
 moves on to the next via point.  Writes into ``--out``:
 
 - ``replay.html``: the recorded Meshcat scene (one self-contained file that
-  opens offline), with the workspace square, via points and each mental plan;
+  opens offline): plans, executed trail, stops and via points;
 - ``station.dot`` / ``station.svg`` (svg when Graphviz ``dot`` is installed)
   and ``demo.dot`` / ``demo.svg`` for the whole diagram;
 - ``log.npz``: q, v, tau, desired state, tool position and stop flag.

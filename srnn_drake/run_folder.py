@@ -133,7 +133,8 @@ def _write_figures(result: RunResult, folder: Path) -> None:
     squared = scenario.learner.resolved().metric == "squared_l2"
     figures.plot_dissonance(folder / "dissonance.png", result.records,
                             scenario.learner.threshold, scenario.planner.step_duration,
-                            "cognitive dissonance", "units², squared L2" if squared else "units, L2")
+                            "cognitive dissonance",
+                            "units², squared L2" if squared else "units, L2")
     if result.incoming_change is not None:
         figures.plot_weight_change(folder / "weight_change.png", result.incoming_change,
                                    scenario.network.grid_size, scenario.obstacles,

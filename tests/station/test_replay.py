@@ -10,10 +10,12 @@ from srnn_drake.core.workspace import Workspace
 from srnn_drake.station.replay import OpenControls, ReplayFrame, ReplayLayout, ReplayScene
 from srnn_drake.systems.replay_drawer import ReplayDrawer
 
+
 @pytest.fixture
 def meshcat(monkeypatch):
     monkeypatch.setenv("DRAKE_ALLOW_NETWORK", "meshcat")  # a localhost server, no downloads
     return Meshcat(MeshcatParams(host="localhost", port=0))
+
 
 def _scene(meshcat, **kw):
     grid = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]])
@@ -43,6 +45,7 @@ def test_objects_exist_once_and_stops_expire(meshcat):
     assert scene._stops == [None, None]  # held stop_hold seconds, then hidden
     assert len(scene._trail) == 4  # the trail keeps its length
 
+
 def test_drawer_reads_ports_at_its_period(meshcat):
     scene = _scene(meshcat)
     drawer = ReplayDrawer(scene, prior=np.zeros((3, 3)), period=0.1)
@@ -63,6 +66,7 @@ def test_drawer_reads_ports_at_its_period(meshcat):
     drawer.GetInputPort("contact_point").FixValue(context, [0.4, 0.4])
     simulator.AdvanceTo(0.45)
     assert scene._stops[0] is not None
+
 
 def test_open_controls_adds_one_script_before_body_end():
     html = OpenControls("<html><body><p>x</p></body></html>")
