@@ -1,9 +1,10 @@
-"""The closed-loop Diagram: station + SRNN planner, learner, scheduler and task.
+"""The closed-loop Diagram: station + SRNN planner, learner, scheduler, task and loggers.
 
-``BuildOnlineLoop`` reads top to bottom as the recipe of DESIGN §4. With
-``scenario.method == "astar"`` the classical baseline (``AstarPlanner``, which
-learns from the safety stops itself) takes the place of the planner and the
-learner.
+``BuildOnlineLoop(scenario)`` reads top to bottom as the recipe of DESIGN §4;
+the returned :class:`OnlineLoop` reads the run's records, summary and weights
+from a Context after one ``Simulator.AdvanceTo``. With ``scenario.method ==
+"astar"`` the classical baseline (``AstarPlanner``, which learns from the
+safety stops itself) takes the place of the planner and the learner.
 """
 
 from __future__ import annotations
@@ -12,13 +13,21 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.geometry import Meshcat, MeshcatVisualizer
+from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from srnn_drake.backends.network_setup import make_network, seed_sequences
+from srnn_drake.core.astar import OccupancyGrid, initial_grid
+from srnn_drake.core.learning import dissonance
+from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.timing import SegmentClock
+from srnn_drake.core.weights import BandedWeights, incoming_mean_change
 from srnn_drake.scenario import Scenario
 from srnn_drake.station.station import MakeStation
 from srnn_drake.systems.astar_planner import AstarPlanner
+from srnn_drake.systems.segment_logger import SegmentLogger
 from srnn_drake.systems.segment_scheduler import SegmentScheduler
 from srnn_drake.systems.srnn_learner import SrnnLearner
 from srnn_drake.systems.srnn_planner import SrnnPlanner
@@ -30,50 +39,178 @@ LOG_PERIOD = 0.01
 
 @dataclass
 class OnlineLoop:
-    """The built Diagram and handles to its parts."""
+    """The built Diagram, handles to its parts, and readers of a simulated Context.
 
+    ``learner`` and ``srnn`` are None for the A* baseline. Every reader takes
+    the Diagram's root Context; call ``simulator.AdvancePendingEvents()``
+    after ``AdvanceTo(t)`` so the segment ending at t is complete.
+    """
+
+    scenario: Scenario
     diagram: Diagram
-    systems: dict  # name -> system (station, task, scheduler, planner, learner, ...)
+    station: Diagram
+    task: ViaPointTask
+    scheduler: SegmentScheduler
+    planner: SrnnPlanner | AstarPlanner
+    learner: SrnnLearner | None
+    segment_logger: SegmentLogger
     loggers: dict[str, VectorLogSink]
+    clock: SegmentClock
+    srnn: Srnn | None = None
+    initial_weights: np.ndarray | BandedWeights | None = None
+    visualizer: MeshcatVisualizer | None = None
+    plan_drawer: LeafSystem | None = None
+
+    def records(self, context: Context) -> list[SegmentRecord]:
+        """Every finished segment, as the metrics read it."""
+        scenario = self.scenario
+        logger_context = self.segment_logger.GetMyContextFromRoot(context)
+        records = []
+        for logged in self.segment_logger.Segments(logger_context):
+            experience = logged.experience
+            # The baseline has no learner: its dissonance only for the logs.
+            alpha = (experience.alpha if self.learner is not None else
+                     dissonance(experience.plan, experience.executed, scenario.learner))
+            records.append(SegmentRecord(
+                index=experience.segment, start_time=self.clock.segment_start(experience.segment),
+                plan=experience.plan, executed=experience.executed, alpha=alpha,
+                active_via=logged.active_via, stop_step=experience.stop_step,
+                stop_time=experience.stop_time,
+                collided_obstacle=_nearest_obstacle(scenario, experience),
+                reached_rows=list(logged.reached_rows), skipped_rows=list(logged.skipped_rows),
+                plan_ms=1e3 * logged.plan_seconds, learn_ms=1e3 * experience.learn_seconds,
+                weight_change_nnz=experience.weight_change_nnz,
+                weight_change_sum=experience.weight_change_sum))
+        return records
+
+    def planning_leads(self, context: Context) -> np.ndarray:
+        """The planning lead (s) in use at the end of each finished segment."""
+        logger_context = self.segment_logger.GetMyContextFromRoot(context)
+        return np.array([s.lead for s in self.segment_logger.Segments(logger_context)])
+
+    def final_weights(self, context: Context) -> np.ndarray | BandedWeights | None:
+        """The learner's weights in ``context`` (a copy; None for the baseline)."""
+        if self.learner is None:
+            return None
+        port = self.learner.GetOutputPort("weights")
+        return port.Eval(self.learner.GetMyContextFromRoot(context)).copy()
+
+    def occupancy(self, context: Context) -> OccupancyGrid | None:
+        """The baseline's occupancy grid in ``context`` (None for the SRNN)."""
+        if self.learner is not None:
+            return None
+        return self.planner.Grid(self.planner.GetMyContextFromRoot(context))
+
+    def series(self, context: Context) -> dict[str, np.ndarray]:
+        """The time-series loggers' samples, rows in time order, and their ``time``."""
+        logs = {name: sink.FindLog(context) for name, sink in self.loggers.items()}
+        series = {name: log.data().T.copy() for name, log in logs.items()}
+        series["time"] = logs["tool_position"].sample_times().copy()
+        return series
+
+    def summary(self, context: Context, wall_time: float = float("nan"),
+                complete: bool = True) -> dict:
+        """The run's ``summary.json`` metrics (DESIGN §5) from ``context``."""
+        scenario = self.scenario
+        records = self.records(context)
+        sim_time = len(records) * self.clock.segment_duration
+        via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
+        summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
+                            scenario.start(), sim_time, wall_time, self.clock.step_duration)
+        task = self.task.GetOutputPort("task").Eval(self.task.GetMyContextFromRoot(context))
+        distance = self.series(context)["obstacle_distance"][:, 0]
+        summary.update({
+            "backend": "drake",
+            "complete": complete,
+            "random_seed": scenario.random_seed,
+            "realtime_factor": sim_time / wall_time,
+            "max_penetration_mm": (float(max(0.0, -distance.min()) * 1e3)
+                                   if distance.size else 0.0),
+            "min_obstacle_distance_mm": float(distance.min() * 1e3) if distance.size else None,
+            "via_points_reached_live": int(task[1]),
+            "via_points_skipped_live": int(task[3]),
+            "method": scenario.method,
+        })
+        if self.learner is None:
+            from srnn_drake.backends.kinematic import astar_summary
+
+            planner_context = self.planner.GetMyContextFromRoot(context)
+            summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
+            summary["astar"] = astar_summary(
+                self.occupancy(context), self.planner.ContactsMarked(planner_context),
+                self.planner.BlockedPlans(planner_context))
+        else:
+            change = incoming_mean_change(self.final_weights(context), self.initial_weights)
+            summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
+                change, self.srnn.grid.positions, scenario.obstacles)
+        return summary
 
 
-def BuildOnlineLoop(scenario: Scenario, srnn: Srnn | None, initial_weights: np.ndarray | None,
-                    seeds: dict[str, np.random.SeedSequence],
-                    meshcat=None) -> OnlineLoop:
+def _nearest_obstacle(scenario: Scenario, experience) -> int | None:
+    """Which obstacle stopped the tool: the nearest to the stop position (evaluation only)."""
+    if experience.stop_step is None or not scenario.obstacles:
+        return None
+    centers = np.array([o.center for o in scenario.obstacles])
+    radii = np.array([o.radius for o in scenario.obstacles])
+    gap = np.linalg.norm(centers - experience.executed[experience.stop_step], axis=1) - radii
+    return int(np.argmin(gap))
+
+
+def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> OnlineLoop:
     """Assemble the online-adaptation Diagram for ``scenario``.
 
-    Args:
-        srnn: the network (grid, parameters, context neurons); None for the
-            A* baseline.
-        initial_weights: recurrent weights the learner starts from (None
-            for the A* baseline).
-        seeds: seed sequences for the "planner" and "learner" generators.
-        meshcat: when given, a visualizer and the mental-plan drawer are added.
+    The network, its starting weights (``scenario.initial_model`` when set)
+    and every seed come from the scenario. With ``meshcat``, a visualizer and
+    the mental-plan drawer are added (call ``visualizer.StartRecording`` and
+    ``plan_drawer.set_recording`` before simulating to record a replay).
     """
-    planner_params = scenario.planner
-    step = planner_params.step_duration
-    segment = planner_params.steps * step
+    scenario.validate()
+    clock = SegmentClock(scenario.planner.step_duration, scenario.planner.steps)
+    seeds = seed_sequences(scenario.random_seed)
     builder = DiagramBuilder()
-
     station_config = dataclasses.replace(scenario.station,
                                          initial_position=list(scenario.start()))
     station = builder.AddNamedSystem("station", MakeStation(station_config, scenario.obstacles))
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
-        np.asarray(scenario.via_points), scenario.via_tolerance, step, scenario.via_timeout))
+        np.asarray(scenario.via_points), scenario.via_tolerance, clock, scenario.via_timeout))
     scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
-        segment, scenario.scheduler.tick, scenario.scheduler.min_lead))
+        clock, scenario.scheduler.tick, scenario.scheduler.min_lead))
+    srnn = weights = learner = None
     if scenario.method == "astar":
         planner = builder.AddNamedSystem("astar_planner", AstarPlanner(
-            scenario.astar, np.asarray(scenario.via_points), scenario.tool_radius,
-            planner_params.steps, step, scenario.scheduler.tick,
-            max_contacts=int(np.ceil(scenario.simulation_duration / segment)) + 1))
-        learner = None
+            initial_grid(scenario.astar, scenario.tool_radius),  # the file is read here
+            np.asarray(scenario.via_points), clock, scenario.scheduler.tick,
+            max_contacts=int(np.ceil(scenario.simulation_duration
+                                     / clock.segment_duration)) + 1))
     else:
+        srnn, weights = make_network(scenario)
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
-            srnn, seeds["planner"], scenario.scheduler.tick))
+            srnn, seeds["planner"], clock, scenario.scheduler.tick))
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
-            srnn, initial_weights, seeds["learner"]))
+            srnn, weights, seeds["learner"], clock))
+    segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))
+    _Connect(builder, station, task, scheduler, planner, learner, segment_logger)
+    loggers = {name: LogVectorOutput(station.GetOutputPort(name), builder, LOG_PERIOD)
+               for name in ("tool_position", "obstacle_distance", "stop")}
+    for name, sink in loggers.items():
+        sink.set_name(f"log_{name}")
+    visualizer = drawer = None
+    if meshcat is not None:
+        from srnn_drake.station.harness import AddMeshcatReplay
 
+        visualizer, drawer = AddMeshcatReplay(
+            builder, meshcat, station, planner.GetOutputPort("mental_plan"),
+            station_config.workspace, scenario.via_points)
+    diagram = builder.Build()
+    diagram.set_name("online_adaptation")
+    return OnlineLoop(scenario, diagram, station, task, scheduler, planner, learner,
+                      segment_logger, loggers, clock, srnn, weights, visualizer, drawer)
+
+
+def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
+             scheduler: SegmentScheduler, planner: LeafSystem, learner: SrnnLearner | None,
+             segment_logger: SegmentLogger) -> None:
+    """The wiring of DESIGN §4 (the baseline's planner learns from the stops itself)."""
     tool = station.GetOutputPort("tool_position")
     builder.Connect(tool, task.GetInputPort("tool_position"))
     builder.Connect(tool, planner.GetInputPort("tool_position"))
@@ -81,33 +218,19 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn | None, initial_weights: np.n
     builder.Connect(scheduler.GetOutputPort("plan_request"), planner.GetInputPort("plan_request"))
     builder.Connect(planner.GetOutputPort("planning_time"), scheduler.GetInputPort("planning_time"))
     builder.Connect(planner.GetOutputPort("mental_plan"), station.GetInputPort("mental_plan"))
+    builder.Connect(scheduler.GetOutputPort("segment_index"), station.GetInputPort("reset"))
+    recorder = planner
     if learner is None:
-        # The baseline learns from the safety stops itself.
         builder.Connect(station.GetOutputPort("stop_time"), planner.GetInputPort("stop_time"))
     else:
+        recorder = learner
         builder.Connect(tool, learner.GetInputPort("tool_position"))
         builder.Connect(learner.GetOutputPort("weights"), planner.GetInputPort("weights"))
         builder.Connect(planner.GetOutputPort("mental_plan"), learner.GetInputPort("mental_plan"))
         builder.Connect(station.GetOutputPort("stop_time"), learner.GetInputPort("stop_time"))
-    builder.Connect(scheduler.GetOutputPort("segment_index"), station.GetInputPort("reset"))
-
-    loggers = {name: LogVectorOutput(station.GetOutputPort(port), builder, LOG_PERIOD)
-               for name, port in (("tool_position", "tool_position"),
-                                  ("obstacle_distance", "obstacle_distance"),
-                                  ("stop", "stop"))}
-    for name, sink in loggers.items():
-        sink.set_name(f"log_{name}")
-    # "learner" is None for the A* baseline; "recorder" has the experience port.
-    systems = {"station": station, "task": task, "scheduler": scheduler,
-               "planner": planner, "learner": learner,
-               "recorder": planner if learner is None else learner}
-    if meshcat is not None:
-        from srnn_drake.station.harness import AddMeshcatReplay
-
-        systems["visualizer"], systems["plan_drawer"] = AddMeshcatReplay(
-            builder, meshcat, station, planner.GetOutputPort("mental_plan"),
-            station_config.workspace, scenario.via_points)
-    diagram = builder.Build()
-    diagram.set_name("online_adaptation")
-    return OnlineLoop(diagram, systems, loggers)
-
+    builder.Connect(recorder.GetOutputPort("experience"),
+                    segment_logger.GetInputPort("experience"))
+    builder.Connect(planner.GetOutputPort("planning_time"),
+                    segment_logger.GetInputPort("planning_time"))
+    builder.Connect(task.GetOutputPort("task"), segment_logger.GetInputPort("task"))
+    builder.Connect(scheduler.GetOutputPort("lead"), segment_logger.GetInputPort("lead"))

@@ -1,161 +1,83 @@
-"""The online loop on the Drake station (the ``drake`` backend)."""
+"""The online loop on the Drake station (the ``drake`` backend): build, simulate, summarize."""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
 
-import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context, EventStatus
 
-from srnn_drake.builder import BuildOnlineLoop
-from srnn_drake.core.learning import dissonance
-from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
-from srnn_drake.core.task import TaskState, update_task
-from srnn_drake.core.weights import incoming_mean_change
-from srnn_drake.backends.kinematic import astar_summary
-from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.backends.result import Interruption, RunResult
+from srnn_drake.builder import BuildOnlineLoop, OnlineLoop
+from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.scenario import Scenario
-
-# Logs are read this long after a segment boundary, once its events have run.
-_READ_DELAY = 0.002
 
 
 def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = None,
               html: bool = False) -> RunResult:
     """Simulate the closed loop for ``scenario.simulation_duration`` seconds.
 
-    ``scenario.method`` selects the SRNN (planner + learner) or the A*
-    baseline (one AstarPlanner, no weights).
+    One ``AdvanceTo``: the Diagram records every segment itself. A monitor
+    reports finished segments to ``progress`` and ends the run early on
+    Ctrl-C or SIGTERM (the summary then says ``"complete": false``).
     """
-    scenario.validate()
-    seeds = seed_sequences(scenario.random_seed)
-    astar = scenario.method == "astar"
-    srnn, weights = (None, None) if astar else make_network(scenario)
     meshcat = None
     if html:
         from srnn_drake.station.harness import StartMeshcat
 
         meshcat = StartMeshcat()
-    loop = BuildOnlineLoop(scenario, srnn, weights, seeds, meshcat)
+    loop = BuildOnlineLoop(scenario, meshcat)
     simulator = Simulator(loop.diagram)
     context = simulator.get_mutable_context()
-    systems = loop.systems
     if meshcat is not None:
-        systems["visualizer"].StartRecording(set_transforms_while_recording=False)
-        systems["plan_drawer"].set_recording(systems["visualizer"].get_mutable_recording())
-
-    step = scenario.planner.step_duration
-    duration = scenario.planner.steps * step
-    num_segments = int(np.floor(scenario.simulation_duration / duration + 1e-9))
-    planner_context = systems["planner"].GetMyContextFromRoot(context)
-    recorder_context = systems["recorder"].GetMyContextFromRoot(context)
-    scheduler_context = systems["scheduler"].GetMyContextFromRoot(context)
-    planning = systems["planner"].GetOutputPort("planning_time")
-    experience_port = systems["recorder"].GetOutputPort("experience")
-    lead_port = systems["scheduler"].GetOutputPort("lead")
-
-    wall_start = time.perf_counter()
-    simulator.Initialize()
-    records, leads = [], []
+        loop.visualizer.StartRecording(set_transforms_while_recording=False)
+        loop.plan_drawer.set_recording(loop.visualizer.get_mutable_recording())
     interruption = Interruption()
-    with interruption:
-        for index in range(num_segments):
-            start = index * duration
-            simulator.AdvanceTo(max(start + _READ_DELAY, context.get_time()))
-            _, plan_seconds, via = planning.Eval(planner_context)
-            simulator.AdvanceTo((index + 1) * duration + _READ_DELAY)
-            experience = experience_port.Eval(recorder_context)
-            assert experience.segment == index, (experience.segment, index)
-            leads.append(float(lead_port.Eval(scheduler_context)[1]))
-            # The baseline has no learner: its dissonance only for the logs.
-            alpha = (dissonance(experience.plan, experience.executed, scenario.learner)
-                     if astar else experience.alpha)
-            records.append(SegmentRecord(
-                index=index, start_time=start, plan=experience.plan, executed=experience.executed,
-                alpha=alpha, active_via=int(via), stop_step=experience.stop_step,
-                stop_time=experience.stop_time,
-                collided_obstacle=None, plan_ms=1e3 * plan_seconds,
-                learn_ms=1e3 * experience.learn_seconds,
-                weight_change_nnz=experience.weight_change_nnz,
-                weight_change_sum=experience.weight_change_sum))
-            if progress is not None:
-                progress(index + 1, num_segments)
+    simulator.set_monitor(_Monitor(loop, interruption, progress))
+    wall_start = time.perf_counter()
+    with interruption, interruption.deferred():
+        simulator.Initialize()
+        simulator.AdvanceTo(scenario.simulation_duration)
+        if not interruption.interrupted:
+            simulator.AdvancePendingEvents()  # the events of the segment ending now
     wall_time = time.perf_counter() - wall_start
-    sim_time = len(records) * duration
+    simulator.clear_monitor()
 
-    logs = {name: sink.FindLog(context) for name, sink in loop.loggers.items()}
-    series = {f"{name}": log.data().T.copy() for name, log in logs.items()}
-    series["time"] = logs["tool_position"].sample_times().copy()
-    _assign_reached_rows(records, scenario)
-    _assign_obstacles(records, scenario)
-    via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
-    summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
-                        scenario.start(), sim_time, wall_time, step)
-    task_state = systems["task"].GetOutputPort("task").Eval(
-        systems["task"].GetMyContextFromRoot(context))
-    distance = series["obstacle_distance"][:, 0]
-    summary.update({
-        "backend": "drake",
-        "complete": not interruption.interrupted,
-        "random_seed": scenario.random_seed,
-        "realtime_factor": sim_time / wall_time,
-        "max_penetration_mm": float(max(0.0, -distance.min()) * 1e3) if distance.size else 0.0,
-        "min_obstacle_distance_mm": float(distance.min() * 1e3) if distance.size else None,
-        "via_points_reached_live": int(task_state[1]),
-        "via_points_skipped_live": int(task_state[3]),
-        "method": scenario.method,
-    })
-    occupancy, final_weights, incoming_change = None, None, None
-    if astar:
-        occupancy = systems["planner"].Grid(planner_context)
-        summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
-        summary["astar"] = astar_summary(
-            occupancy, systems["planner"].ContactsMarked(planner_context),
-            systems["planner"].BlockedPlans(planner_context))
-    else:
-        final_weights = systems["learner"].GetOutputPort("weights").Eval(
-            recorder_context).copy()
-        incoming_change = incoming_mean_change(final_weights, weights)
-        summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
-            incoming_change, srnn.grid.positions, scenario.obstacles)
+    summary = loop.summary(context, wall_time, complete=not interruption.interrupted)
+    final_weights = loop.final_weights(context)
+    incoming_change = (None if final_weights is None
+                       else incoming_mean_change(final_weights, loop.initial_weights))
     files = {}
     if meshcat is not None:
-        systems["visualizer"].StopRecording()
-        systems["visualizer"].PublishRecording()
+        loop.visualizer.StopRecording()
+        loop.visualizer.PublishRecording()
         files["replay.html"] = meshcat.StaticHtml()
     files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
-    return RunResult(scenario, records, weights, final_weights, incoming_change, srnn,
-                     summary, np.asarray(leads), extra_logs=series, extra_files=files,
-                     occupancy=occupancy)
+    return RunResult(scenario, loop.records(context), loop.initial_weights, final_weights,
+                     incoming_change, loop.srnn, summary, loop.planning_leads(context),
+                     extra_logs=loop.series(context), extra_files=files,
+                     occupancy=loop.occupancy(context))
 
 
-def _assign_reached_rows(records: list[SegmentRecord], scenario: Scenario) -> None:
-    """Via points reached or skipped, from the executed rows.
+class _Monitor:
+    """Simulator monitor: progress in finished segments, and the stop on a signal."""
 
-    Each sample time is used once, as the live ViaPointTask saw it (row T of
-    a segment is row 0 of the next), with the same timeout rule.
-    """
-    state = TaskState()
-    via = np.asarray(scenario.via_points, dtype=float)
-    step = scenario.planner.step_duration
-    for i, record in enumerate(records):
-        rows = record.executed if i == len(records) - 1 else record.executed[:-1]
-        update = update_task(state, rows, via, scenario.via_tolerance,
-                             times=record.start_time + step * np.arange(len(rows)),
-                             timeout=scenario.via_timeout)
-        state, record.reached_rows, record.skipped_rows = (
-            update.state, update.reached_rows, update.skipped_rows)
+    def __init__(self, loop: OnlineLoop, interruption: Interruption,
+                 progress: Callable[[int, int], None] | None) -> None:
+        self._clock = loop.clock
+        self._interruption = interruption
+        self._progress = progress
+        self._total = int(loop.scenario.simulation_duration / loop.clock.segment_duration
+                          + 1e-9)
+        self._reported = 0
+        self._next = loop.clock.segment_duration  # time of the next report
 
-
-def _assign_obstacles(records: list[SegmentRecord], scenario: Scenario) -> None:
-    """Which obstacle stopped the tool: the nearest to the stop position (evaluation only)."""
-    if not scenario.obstacles:
-        return
-    centers = np.array([o.center for o in scenario.obstacles])
-    radii = np.array([o.radius for o in scenario.obstacles])
-    for record in records:
-        if record.stop_step is not None:
-            gap = np.linalg.norm(centers - record.executed[record.stop_step], axis=1) - radii
-            record.collided_obstacle = int(np.argmin(gap))
+    def __call__(self, context: Context) -> EventStatus:
+        if self._interruption.interrupted:
+            return EventStatus.ReachedTermination(None, "interrupted")
+        if self._progress is not None and context.get_time() >= self._next:
+            self._reported = min(self._total, self._clock.segment_at(context.get_time()))
+            self._next = self._clock.segment_start(self._reported + 1)
+            self._progress(self._reported, self._total)
+        return EventStatus.Succeeded()

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,3 +58,25 @@ class Interruption:
             self.interrupted = True
             return True
         return False
+
+    @contextlib.contextmanager
+    def deferred(self) -> Iterator["Interruption"]:
+        """While inside, SIGINT and SIGTERM only set the flag (checked by a Simulator monitor).
+
+        A KeyboardInterrupt raised inside a Drake event handler would abort
+        the step half-way; the flag lets the simulator stop between steps.
+        Off the main thread (where signals cannot be handled) nothing changes.
+        """
+        if threading.current_thread() is not threading.main_thread():
+            yield self
+            return
+
+        def handler(signum, frame) -> None:
+            self.interrupted = True
+
+        previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield self
+        finally:
+            for sig, old in previous.items():
+                signal.signal(sig, old)

@@ -7,6 +7,7 @@ t_end - (mean + 3 std) of the measured planning times.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 
 class PlanningTimeEstimator:
@@ -68,3 +69,43 @@ class PlanningTimeEstimator:
     def planning_start(self, segment_end: float) -> float:
         """Time at which to start planning the segment that follows ``segment_end``."""
         return segment_end - self.lead()
+
+
+@dataclass(frozen=True)
+class SegmentClock:
+    """The one definition of the loop's time grid (DESIGN §3).
+
+    Segment k runs over [k T, (k + 1) T) with T = ``steps * step_duration``;
+    its plan has rows 0..steps at the plan steps k T + j ``step_duration``.
+    Every system that samples at the plan steps declares its periodic event
+    with :attr:`step_duration` and offset 0, so their event times coincide
+    exactly and Drake orders them by event kind, never by rounding.
+    """
+
+    step_duration: float
+    steps: int
+
+    @property
+    def segment_duration(self) -> float:
+        """T (s)."""
+        return self.steps * self.step_duration
+
+    def step_at(self, time: float) -> int:
+        """Index of the plan step at ``time`` (counted from t = 0)."""
+        return round(time / self.step_duration)
+
+    def segment_at(self, time: float) -> int:
+        """The segment running at ``time`` (a boundary belongs to the segment it starts)."""
+        return math.floor(time / self.segment_duration + 1e-9)
+
+    def segment_start(self, segment: int) -> float:
+        """k T."""
+        return segment * self.segment_duration
+
+    def stop_step(self, stop_time: float, segment: int) -> int | None:
+        """First row of ``segment`` at or after ``stop_time`` (1..steps); None outside it."""
+        start = self.segment_start(segment)
+        if math.isnan(stop_time) or not (
+                start - 1e-9 <= stop_time <= start + self.segment_duration + 1e-9):
+            return None
+        return min(self.steps, max(1, math.ceil((stop_time - start) / self.step_duration - 1e-9)))

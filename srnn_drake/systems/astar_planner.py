@@ -9,8 +9,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from srnn_drake.core.astar import AstarParams, OccupancyGrid, initial_grid
+from srnn_drake.core.astar import OccupancyGrid
 from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.timing import SegmentClock
 from srnn_drake.systems.srnn_learner import Experience
 from srnn_drake.systems.srnn_planner import plan_from_vector, plan_to_vector
 
@@ -56,16 +57,16 @@ class AstarPlanner(LeafSystem):
 
     _LATCH_DELAY = 0.001
 
-    def __init__(self, params: AstarParams, via_points: np.ndarray, tool_radius: float,
-                 steps: int, step_duration: float, tick: float, max_contacts: int) -> None:
+    def __init__(self, start: OccupancyGrid, via_points: np.ndarray, clock: SegmentClock,
+                 tick: float, max_contacts: int) -> None:
         super().__init__()
-        self._params = params
-        self._tool_radius = float(tool_radius)
+        self._params = start.params
+        self._tool_radius = start.tool_radius
         self._via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
-        self._steps, self._dt = int(steps), float(step_duration)
-        self._duration = self._steps * self._dt
+        self._clock = clock
+        self._steps, self._dt = clock.steps, clock.step_duration
+        self._duration = clock.segment_duration
         self._max_contacts = int(max_contacts)
-        start = initial_grid(params, tool_radius)  # empty, or params.initial_occupancy
         self._request = self.DeclareVectorInputPort("plan_request", 1)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._task = self.DeclareVectorInputPort("task", 4)

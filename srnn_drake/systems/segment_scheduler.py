@@ -6,7 +6,7 @@ import math
 
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from srnn_drake.core.timing import PlanningTimeEstimator
+from srnn_drake.core.timing import PlanningTimeEstimator, SegmentClock
 
 
 class SegmentScheduler(LeafSystem):
@@ -32,9 +32,9 @@ class SegmentScheduler(LeafSystem):
     discrete (the estimator as [count, mean, m2]).
     """
 
-    def __init__(self, segment_duration: float, tick: float, min_lead: float) -> None:
+    def __init__(self, clock: SegmentClock, tick: float, min_lead: float) -> None:
         super().__init__()
-        self._duration = float(segment_duration)
+        self._clock = clock
         self._tick = float(tick)
         self._min_lead = float(min_lead)
         self._planning = self.DeclareVectorInputPort("planning_time", 3)
@@ -71,11 +71,11 @@ class SegmentScheduler(LeafSystem):
                 discrete_state.set_value(self._estimate, estimator.moments())
             lead = self.lead_from(estimator)
             discrete_state.set_value(self._book, [max(made, recorded), lead])
-        segment = math.floor(t / self._duration + 1e-9)
+        segment = self._clock.segment_at(t)
         old_segment = context.get_discrete_state(self._segment).GetAtIndex(0)
         old_request = context.get_discrete_state(self._request).GetAtIndex(0)
         request = int(old_request)
-        if t >= (segment + 1) * self._duration - lead - 1e-9:
+        if t >= self._clock.segment_start(segment + 1) - lead - 1e-9:
             request = max(request, segment + 1)
         if segment != old_segment:
             discrete_state.set_value(self._segment, [float(segment)])

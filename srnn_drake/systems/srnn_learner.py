@@ -13,6 +13,7 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem, State
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.weights import BandedWeights
 
 
@@ -59,13 +60,13 @@ class SrnnLearner(LeafSystem):
     _LATCH_DELAY = 0.001
 
     def __init__(self, srnn: Srnn, initial_weights: np.ndarray | BandedWeights,
-                 seed: np.random.SeedSequence) -> None:
+                 seed: np.random.SeedSequence, clock: SegmentClock) -> None:
         super().__init__()
         self._srnn = srnn
         self._seed = seed
-        planner = srnn.planner
-        self._steps, self._dt = planner.steps, planner.step_duration
-        self._duration = self._steps * self._dt
+        self._clock = clock
+        self._steps, self._dt = clock.steps, clock.step_duration
+        self._duration = clock.segment_duration
         self._plan_in = self.DeclareAbstractInputPort(
             "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
         self._tool = self.DeclareVectorInputPort("tool_position", 2)

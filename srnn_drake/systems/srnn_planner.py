@@ -11,6 +11,7 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.timing import SegmentClock
 
 
 def plan_to_vector(plan: MentalPlan) -> np.ndarray:
@@ -47,11 +48,12 @@ class SrnnPlanner(LeafSystem):
     seconds of the last one, its via point] for the scheduler and the logs.
     """
 
-    def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, tick: float) -> None:
+    def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, clock: SegmentClock,
+                 tick: float) -> None:
         super().__init__()
         self._srnn = srnn
         self._seed = seed
-        self._duration = srnn.planner.steps * srnn.planner.step_duration
+        self._clock = clock
         self._request = self.DeclareVectorInputPort("plan_request", 1)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._task = self.DeclareVectorInputPort("task", 4)
@@ -86,7 +88,7 @@ class SrnnPlanner(LeafSystem):
         via = int(self._task.Eval(context)[0])
         tic = time.perf_counter()
         plan, _, _ = self._srnn.plan(self._weights.Eval(context), self._tool.Eval(context),
-                                     via, rng, start_time=segment * self._duration)
+                                     via, rng, start_time=self._clock.segment_start(segment))
         seconds = time.perf_counter() - tic
         discrete_state.set_value(self._plan, plan_to_vector(plan))
         discrete_state.set_value(self._made, [float(segment + 1), seconds, float(via)])

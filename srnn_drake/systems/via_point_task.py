@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from srnn_drake.core.task import TaskState, update_task
+from srnn_drake.core.timing import SegmentClock
 
 
 class ViaPointTask(LeafSystem):
@@ -29,7 +30,7 @@ class ViaPointTask(LeafSystem):
     the active position.
     """
 
-    def __init__(self, via_points: np.ndarray, tolerance: float, period: float,
+    def __init__(self, via_points: np.ndarray, tolerance: float, clock: SegmentClock,
                  timeout: float | None = None) -> None:
         super().__init__()
         self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
@@ -38,7 +39,7 @@ class ViaPointTask(LeafSystem):
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._active = self.DeclareDiscreteState(self._via[0])
         self._task = self.DeclareDiscreteState(4)  # [active, reached, activated_at, skipped]
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Update)
+        self.DeclarePeriodicDiscreteUpdateEvent(clock.step_duration, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
         self.DeclareStateOutputPort("active_via_point", self._active)
         self.DeclareStateOutputPort("task", self._task)

@@ -1,6 +1,10 @@
 """The closed loop on the Drake station: short, seeded runs."""
 
+import os
+import signal
+
 import numpy as np
+import pytest
 
 from srnn_drake.backends.drake import run_drake
 from srnn_drake.scenario import load_scenario
@@ -33,3 +37,15 @@ def test_tool_follows_the_plan_in_free_space():
     assert s["collisions"] == 0 and s["learning_segments"] == 0
     assert s["via_points_reached"] == s["via_points_reached_live"]
     assert s["via_points_skipped"] == s["via_points_skipped_live"]
+
+
+def test_a_signal_ends_the_run_between_steps_keeping_the_finished_segments():
+    def progress(done, total):
+        if done == 2:
+            os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C; the monitor stops the run
+
+    result = run_drake(smoke(duration=8.0), progress=progress)
+    assert result.summary["complete"] is False
+    assert result.summary["segments"] == len(result.records) == 2
+    assert result.summary["sim_time_s"] == pytest.approx(1.6)
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored

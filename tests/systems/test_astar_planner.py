@@ -5,18 +5,20 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from srnn_drake.builder import BuildOnlineLoop
-from srnn_drake.core.astar import AstarParams, OccupancyGrid
+from srnn_drake.core.astar import AstarParams, OccupancyGrid, initial_grid
+from srnn_drake.core.timing import SegmentClock
 from srnn_drake.backends.drake import run_drake
 from srnn_drake.scenario import load_scenario
 from srnn_drake.systems.astar_planner import AstarPlanner
 
 VIA = np.array([[-0.6, -0.6], [0.6, -0.6]])
 STEP, STEPS, TICK = 0.05, 16, 0.01
+CLOCK = SegmentClock(STEP, STEPS)
 
 
 def make_context(tool=(-0.6, -0.6), via=1):
-    planner = AstarPlanner(AstarParams(), VIA, tool_radius=0.03, steps=STEPS,
-                           step_duration=STEP, tick=TICK, max_contacts=4)
+    planner = AstarPlanner(OccupancyGrid(AstarParams(), 0.03), VIA, CLOCK, tick=TICK,
+                           max_contacts=4)
     context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(context, list(tool))
     planner.GetInputPort("task").FixValue(context, [float(via), 0.0, 0.0, 0.0])
@@ -76,7 +78,7 @@ def test_a_safety_stop_is_marked_once_and_the_next_plan_goes_around():
 
 def test_astar_diagram_has_no_learner_and_runs_the_closed_loop():
     scenario = load_scenario(scenario_name="smoke", scenario_text="{method: astar}")
-    loop = BuildOnlineLoop(scenario, None, None, {})
+    loop = BuildOnlineLoop(scenario)
     assert loop.diagram.HasSubsystemNamed("astar_planner")
     assert not loop.diagram.HasSubsystemNamed("srnn_learner")
     connections = {(out_sys.get_name(), out_sys.get_output_port(out_index).get_name(),
@@ -101,8 +103,8 @@ def test_starts_from_a_saved_occupancy_grid(tmp_path):
     grid.mark_contact([0.0, -0.6], [1.0, 0.0])
     np.savez(tmp_path / "occupancy.npz", **grid.arrays())
     params = AstarParams(initial_occupancy=str(tmp_path / "occupancy.npz"))
-    planner = AstarPlanner(params, VIA, tool_radius=0.03, steps=STEPS, step_duration=STEP,
-                           tick=TICK, max_contacts=4)
+    planner = AstarPlanner(initial_grid(params, 0.03), VIA, CLOCK, tick=TICK,
+                           max_contacts=4)
     context = planner.CreateDefaultContext()
     np.testing.assert_array_equal(planner.GetOutputPort("occupancy").Eval(context), grid.depth)
     assert len(planner.Grid(context).contacts) == 1 and planner.ContactsMarked(context) == 0

@@ -9,9 +9,12 @@ from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.weights import BandedWeights
 from srnn_drake.systems.srnn_learner import SrnnLearner
 from srnn_drake.systems.srnn_planner import SrnnPlanner
+
+CLOCK = SegmentClock(step_duration=0.05, steps=16)
 
 
 def make_srnn():
@@ -25,7 +28,7 @@ def test_learner_updates_banded_weights_and_the_planner_plans_from_them():
     assert isinstance(initial, BandedWeights)
     plan = MentalPlan(np.column_stack([np.linspace(-0.5, 0.1, 17), np.zeros(17)]), 0.0, 0.05)
     builder = DiagramBuilder()
-    learner = builder.AddSystem(SrnnLearner(srnn, initial, np.random.SeedSequence(0)))
+    learner = builder.AddSystem(SrnnLearner(srnn, initial, np.random.SeedSequence(0), CLOCK))
     plan_source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan)))
     tool = builder.AddSystem(ConstantVectorSource([0.1, 0.0]))
     stop = builder.AddSystem(ConstantVectorSource([0.21]))
@@ -39,7 +42,7 @@ def test_learner_updates_banded_weights_and_the_planner_plans_from_them():
     assert isinstance(weights, BandedWeights) and weights != initial
     assert initial == srnn.initial_weights()  # the caller's copy is untouched
 
-    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), tick=0.01)
+    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, tick=0.01)
     planner_context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(planner_context, [-0.6, -0.6])
     planner.GetInputPort("task").FixValue(planner_context, [0.0, 0.0, 0.0, 0.0])

@@ -11,6 +11,7 @@ from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.timing import SegmentClock
 from srnn_drake.scenario import load_scenario
 from srnn_drake.systems.segment_scheduler import SegmentScheduler
 from srnn_drake.systems.srnn_learner import SrnnLearner
@@ -18,6 +19,7 @@ from srnn_drake.systems.srnn_planner import SrnnPlanner, plan_from_vector, plan_
 from srnn_drake.systems.via_point_task import ViaPointTask
 
 VIA = np.array([[-0.6, -0.6], [0.6, -0.6]])
+CLOCK = SegmentClock(step_duration=0.05, steps=16)
 
 
 def make_srnn(**learner):
@@ -26,7 +28,7 @@ def make_srnn(**learner):
 
 
 def test_via_point_task_switches_when_reached():
-    task = ViaPointTask(VIA, tolerance=0.1, period=0.05)
+    task = ViaPointTask(VIA, tolerance=0.1, clock=CLOCK)
     context = task.CreateDefaultContext()
     task.GetInputPort("tool_position").FixValue(context, [0.0, 0.0])
     task.ExecuteForcedEvents(context)
@@ -38,7 +40,7 @@ def test_via_point_task_switches_when_reached():
 
 
 def test_via_point_task_skips_after_the_timeout():
-    task = ViaPointTask(VIA, tolerance=0.1, period=0.05, timeout=2.0)
+    task = ViaPointTask(VIA, tolerance=0.1, clock=CLOCK, timeout=2.0)
     context = task.CreateDefaultContext()
     task.GetInputPort("tool_position").FixValue(context, [0.0, 0.0])
     context.SetTime(1.95)
@@ -50,7 +52,7 @@ def test_via_point_task_skips_after_the_timeout():
 
 
 def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
-    scheduler = SegmentScheduler(segment_duration=0.8, tick=0.01, min_lead=0.02)
+    scheduler = SegmentScheduler(CLOCK, tick=0.01, min_lead=0.02)
     context = scheduler.CreateDefaultContext()
     scheduler.GetInputPort("planning_time").FixValue(context, [1.0, 0.002, 0.0])
     context.SetTime(0.5)
@@ -68,7 +70,7 @@ def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
 
 def test_planner_plans_from_the_tool_position_on_request():
     srnn = make_srnn()
-    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), tick=0.01)
+    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, tick=0.01)
     context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(context, [-0.6, -0.6])
     planner.GetInputPort("task").FixValue(context, [1.0, 0.0, 0.0, 0.0])
@@ -101,7 +103,7 @@ def run_learner(executed_offset, stop_time=np.nan):
     plan = MentalPlan(np.column_stack([np.linspace(-0.5, 0.1, 17), np.zeros(17)]), 0.0, 0.05)
     builder = DiagramBuilder()
     learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
-                                            np.random.SeedSequence(0)))
+                                            np.random.SeedSequence(0), CLOCK))
     plan_source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan)))
     tool = builder.AddSystem(ConstantVectorSource([0.1 + executed_offset, 0.0]))
     stop = builder.AddSystem(ConstantVectorSource([stop_time]))
@@ -136,10 +138,7 @@ def test_learner_dissonance_only_where_plan_and_tool_diverge():
 
 def test_online_loop_diagram_structure():
     scenario = load_scenario(scenario_name="smoke")
-    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
-                np.random.default_rng(0))
-    seeds = dict(zip(("planner", "learner"), np.random.SeedSequence(0).spawn(2)))
-    loop = BuildOnlineLoop(scenario, srnn, srnn.initial_weights(), seeds)
+    loop = BuildOnlineLoop(scenario)
     for name in ("station", "via_point_task", "segment_scheduler", "srnn_planner",
                  "srnn_learner"):
         assert loop.diagram.HasSubsystemNamed(name), name
