@@ -40,8 +40,10 @@ def test_records_come_from_the_diagram_and_agree_with_the_live_task():
     assert [r.index for r in records] == [0, 1, 2, 3, 4]
     task = loop.task.GetOutputPort("task").Eval(loop.task.GetMyContextFromRoot(context))
     assert sum(len(r.reached_rows) for r in records) == int(task[1]) >= 1
-    for record in records:
+    for record, after in zip(records, records[1:]):
         assert record.plan.shape == record.executed.shape == (17, 2)
+        # Row T and the next segment's row 0 are one sample of the tool.
+        np.testing.assert_array_equal(after.executed[0], record.executed[-1])
     leads = loop.planning_leads(context)
     assert leads.shape == (5,) and np.all(leads > 0)
     weights = loop.final_weights(context)

@@ -43,12 +43,14 @@ class AstarPlanner(LeafSystem):
     along the executing plan's step at the stop, before any plan of that
     tick, so the next plan already avoids it (docs/baseline.md).
 
-    ``occupancy`` is the grid's depth per cell (n * n, 0 = free). With no
-    learner in the Diagram, this system also keeps the segment log the
-    learner would: it samples the tool position at every plan step and, at
-    each segment end, publishes the finished segment on ``experience`` (an
-    :class:`Experience` with zero dissonance and no weight change; the loop
-    computes the dissonance for the logs).
+    The grid starts as ``start`` (empty, or one a previous run saved; the
+    builder reads the file). ``occupancy`` is its depth per cell (n * n,
+    0 = free). With no learner in the Diagram, this system also samples the
+    executed rows as the learner would: one update per plan step (the segment
+    clock's grid) records the tool position and, at a boundary, first closes
+    the ending segment onto ``experience`` (an :class:`Experience` with zero
+    dissonance and no weight change; the loop computes the dissonance for
+    the logs).
 
     Everything is discrete state: the plan, the grid, the contacts (at most
     ``max_contacts`` kept, one per segment is the most a latch allows), the
@@ -65,7 +67,6 @@ class AstarPlanner(LeafSystem):
         self._via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
         self._clock = clock
         self._steps, self._dt = clock.steps, clock.step_duration
-        self._duration = clock.segment_duration
         self._max_contacts = int(max_contacts)
         self._request = self.DeclareVectorInputPort("plan_request", 1)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
@@ -90,9 +91,9 @@ class AstarPlanner(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         self.DeclarePeriodicDiscreteUpdateEvent(tick, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._Record)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._duration, self._LATCH_DELAY, self._Latch)
-        self.DeclarePeriodicDiscreteUpdateEvent(self._duration, self._duration, self._Finish)
+        self.DeclarePeriodicDiscreteUpdateEvent(clock.step_duration, 0.0, self._Step)
+        self.DeclarePeriodicDiscreteUpdateEvent(clock.segment_duration, self._LATCH_DELAY,
+                                                self._Latch)
         self.DeclareAbstractOutputPort(
             "mental_plan", lambda: AbstractValue.Make(empty), self._CalcPlan,
             prerequisites_of_calc={self.discrete_state_ticket(self._plan)})
@@ -174,7 +175,7 @@ class AstarPlanner(LeafSystem):
         via = int(self._task.Eval(context)[0])
         tic = time.perf_counter()
         plan, path = grid.plan(self._tool.Eval(context), self._via_points[via], self._steps,
-                               self._dt, start_time=segment * self._duration)
+                               self._dt, start_time=self._clock.segment_start(segment))
         seconds = time.perf_counter() - tic
         if path.blocked:  # after any contact marked in this event
             marked = discrete_state.get_value(self._marked).copy()
@@ -183,25 +184,21 @@ class AstarPlanner(LeafSystem):
         discrete_state.set_value(self._plan, plan_to_vector(plan))
         discrete_state.set_value(self._made, [float(segment + 1), seconds, float(via)])
 
-    def _Record(self, context: Context, discrete_state: DiscreteValues) -> None:
-        row = round((context.get_time() % self._duration) / self._dt) % self._steps
+    def _Step(self, context: Context, discrete_state: DiscreteValues) -> None:
+        """Record the tool at this plan step; at a boundary, first close the ending segment."""
+        segment, row = divmod(self._clock.step_at(context.get_time()), self._steps)
+        tool = self._tool.Eval(context)
         rows = context.get_discrete_state(self._rows).get_value().copy()
-        rows[2 * row:2 * row + 2] = self._tool.Eval(context)
+        if row == 0 and segment > 0:
+            rows[-2:] = tool  # row T, also row 0 of the next segment
+            stop = float(self._stop_time.Eval(context)[0])
+            stop_step = self._clock.stop_step(stop, segment - 1)
+            discrete_state.set_value(self._finished, np.concatenate(
+                [[float(segment - 1), -1.0 if stop_step is None else float(stop_step),
+                  np.nan if stop_step is None else stop],
+                 context.get_discrete_state(self._current).get_value(), rows]))
+        rows[2 * row:2 * row + 2] = tool
         discrete_state.set_value(self._rows, rows)
 
     def _Latch(self, context: Context, discrete_state: DiscreteValues) -> None:
         discrete_state.set_value(self._current, context.get_discrete_state(self._plan).get_value())
-
-    def _Finish(self, context: Context, discrete_state: DiscreteValues) -> None:
-        t = context.get_time()
-        rows = context.get_discrete_state(self._rows).get_value().copy()
-        rows[-2:] = self._tool.Eval(context)  # row T is now; the record event runs later
-        stop = float(self._stop_time.Eval(context)[0])
-        start = t - self._duration
-        stop_step = -1
-        if not math.isnan(stop) and start - 1e-9 <= stop <= t + 1e-9:
-            stop_step = min(self._steps, max(1, math.ceil((stop - start) / self._dt - 1e-9)))
-        discrete_state.set_value(self._finished, np.concatenate(
-            [[float(round(start / self._duration)), float(stop_step),
-              stop if stop_step >= 0 else np.nan],
-             context.get_discrete_state(self._current).get_value(), rows]))

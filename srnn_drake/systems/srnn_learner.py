@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import Context, DiscreteValues, LeafSystem, State
+from pydrake.systems.framework import Context, LeafSystem, State
 
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.rng import segment_seed
@@ -46,15 +45,17 @@ class SrnnLearner(LeafSystem):
         - weights
         - experience
 
-    A discrete update every plan step records the tool position into the
-    row of the running segment; at each segment end an unrestricted update
-    compares the plan (latched just after the segment started) with the
-    executed rows (the stop step comes from the safety stop's
-    ``stop_time``) and updates the weights (abstract state, on the
-    ``weights`` port for the planner: a dense array or ``BandedWeights``,
-    as ``network.weight_storage`` selects; each update replaces the value
-    by an updated copy). With
-    learning disabled the dissonance is still computed and logged.
+    One unrestricted update at every plan step (the segment clock's grid)
+    records the tool position into the row of the running segment; at a
+    segment boundary the same update first closes the segment that ends:
+    row T is the tool now (also row 0 of the next segment, one sample), and
+    the plan (latched just after the segment started) is compared with the
+    executed rows (the stop step comes from the safety stop's ``stop_time``)
+    to update the weights (abstract state, on the ``weights`` port for the
+    planner: a dense array or ``BandedWeights``, as
+    ``network.weight_storage`` selects; each update replaces the value by an
+    updated copy). With learning disabled the dissonance is still computed
+    and logged. ``experience`` is the last closed segment.
     """
 
     _LATCH_DELAY = 0.001
@@ -65,8 +66,7 @@ class SrnnLearner(LeafSystem):
         self._srnn = srnn
         self._seed = seed
         self._clock = clock
-        self._steps, self._dt = clock.steps, clock.step_duration
-        self._duration = clock.segment_duration
+        self._steps = clock.steps
         self._plan_in = self.DeclareAbstractInputPort(
             "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
@@ -76,35 +76,32 @@ class SrnnLearner(LeafSystem):
             MentalPlan(np.zeros((2, 2)))))
         self._experience = self.DeclareAbstractState(AbstractValue.Make(Experience()))
         self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
-        self.DeclarePeriodicDiscreteUpdateEvent(self._dt, 0.0, self._Record)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
         # The planner makes plan i before segment i starts; it is latched just
         # after the start, when the planner's output is certainly plan i.
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._duration, self._LATCH_DELAY,
+        self.DeclarePeriodicUnrestrictedUpdateEvent(clock.segment_duration, self._LATCH_DELAY,
                                                     self._Latch)
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._duration, self._duration, self._Learn)
         self.DeclareStateOutputPort("weights", self._weights)
         self.DeclareStateOutputPort("experience", self._experience)
 
     def _Latch(self, context: Context, state: State) -> None:
         state.get_mutable_abstract_state(self._current).set_value(self._plan_in.Eval(context))
 
-    def _Record(self, context: Context, discrete_state: DiscreteValues) -> None:
-        row = round((context.get_time() % self._duration) / self._dt) % self._steps
+    def _Step(self, context: Context, state: State) -> None:
+        segment, row = divmod(self._clock.step_at(context.get_time()), self._steps)
+        tool = self._tool.Eval(context)
         rows = context.get_discrete_state(self._rows).get_value().copy()
-        rows[2 * row:2 * row + 2] = self._tool.Eval(context)
-        discrete_state.set_value(self._rows, rows)
+        if row == 0 and segment > 0:
+            rows[-2:] = tool
+            self._Learn(context, state, segment - 1, rows.reshape(-1, 2).copy())
+        rows[2 * row:2 * row + 2] = tool
+        state.get_mutable_discrete_state(self._rows).set_value(rows)
 
-    def _Learn(self, context: Context, state: State) -> None:
-        t = context.get_time()
+    def _Learn(self, context: Context, state: State, segment: int,
+               executed: np.ndarray) -> None:
         plan = context.get_abstract_state(self._current).get_value()
-        executed = context.get_discrete_state(self._rows).get_value().reshape(-1, 2).copy()
-        executed[-1] = self._tool.Eval(context)  # row T is now; the record event runs later
         stop = float(self._stop_time.Eval(context)[0])
-        start = t - self._duration
-        stop_step = None
-        if not math.isnan(stop) and start - 1e-9 <= stop <= t + 1e-9:
-            stop_step = min(self._steps, max(1, math.ceil((stop - start) / self._dt - 1e-9)))
-        segment = round(start / self._duration)
+        stop_step = self._clock.stop_step(stop, segment)
         rng = np.random.default_rng(segment_seed(self._seed, segment))
         tic = time.perf_counter()
         result = self._srnn.learn(plan.positions, executed, rng, stop_step)
@@ -120,4 +117,3 @@ class SrnnLearner(LeafSystem):
             stop_time=None if stop_step is None else stop,
             weight_change_nnz=result.change.nnz,
             weight_change_sum=float(result.change.delta.sum()), learn_seconds=seconds))
-

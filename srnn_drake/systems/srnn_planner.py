@@ -60,8 +60,7 @@ class SrnnPlanner(LeafSystem):
         # Dense (K, K) array or BandedWeights: both are Python objects here.
         self._weights = self.DeclareAbstractInputPort(
             "weights", AbstractValue.Make(np.zeros((1, 1))))
-        empty = MentalPlan(np.zeros((srnn.planner.steps + 1, 2)), 0.0,
-                           srnn.planner.step_duration)
+        empty = MentalPlan(np.zeros((clock.steps + 1, 2)), 0.0, clock.step_duration)
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)

@@ -19,15 +19,15 @@ class ViaPointTask(LeafSystem):
         - tool_position
         output_ports:
         - active_via_point
-        - active_index
-        - reached
+        - task
 
-    The tool position is checked every ``period`` (the plan step, so that the
-    Drake and kinematic backends count via points on the same samples). A
-    via point active for ``timeout`` seconds without being reached is
-    skipped (None or 0: never). The task state [active index, reached,
-    activated at, skipped] is discrete state, exposed as ``task``; ``active_via_point`` is
-    the active position.
+    The tool position is checked at every plan step (the segment clock's
+    grid, so that the Drake and kinematic backends count via points on the
+    same samples). A via point active for ``timeout`` seconds without being
+    reached is skipped (None or 0: never). The task state [active index,
+    reached, activated at, skipped] is discrete state, exposed as ``task``
+    (``activated at`` is the time of the last switch); ``active_via_point``
+    is the active position.
     """
 
     def __init__(self, via_points: np.ndarray, tolerance: float, clock: SegmentClock,

@@ -5,7 +5,9 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+from pydrake.systems.primitives import (ConstantValueSource, ConstantVectorSource,
+                                        TrajectorySource)
+from pydrake.trajectories import PiecewisePolynomial
 
 from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
@@ -150,3 +152,28 @@ def test_online_loop_diagram_structure():
     assert ("srnn_learner", "weights", "srnn_planner", "weights") in connections
     assert ("segment_scheduler", "segment_index", "station", "reset") in connections
     assert ("station", "stop_time", "srnn_learner", "stop_time") in connections
+
+
+def test_learner_rows_are_the_tool_at_each_plan_step_of_every_segment():
+    # The tool moves with time (x = t / 10), so every row shows when it was sampled.
+    srnn = make_srnn()
+    builder = DiagramBuilder()
+    learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
+                                            np.random.SeedSequence(0), CLOCK))
+    plan = MentalPlan(np.zeros((17, 2)), 0.0, 0.05)
+    plan_source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan)))
+    ramp = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(
+        [0.0, 100.0], np.array([[0.0, 10.0], [0.0, 0.0]]))))
+    stop = builder.AddSystem(ConstantVectorSource([np.nan]))
+    builder.Connect(plan_source.get_output_port(), learner.GetInputPort("mental_plan"))
+    builder.Connect(ramp.get_output_port(), learner.GetInputPort("tool_position"))
+    builder.Connect(stop.get_output_port(), learner.GetInputPort("stop_time"))
+    simulator = Simulator(builder.Build())
+    context = learner.GetMyContextFromRoot(simulator.get_context())
+    for segment in range(15):  # 0.8 + 12 * 0.8 > 16 * 13 * 0.05: segment 12 ends late
+        simulator.AdvanceTo(CLOCK.segment_start(segment + 1) + 0.01)
+        experience = learner.GetOutputPort("experience").Eval(context)
+        assert experience.segment == segment
+        times = CLOCK.segment_start(segment) + 0.05 * np.arange(17)
+        np.testing.assert_allclose(experience.executed[:, 0], times / 10, atol=1e-12,
+                                   err_msg=f"segment {segment}")
