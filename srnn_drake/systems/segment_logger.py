@@ -95,6 +95,7 @@ class SegmentLogger(LeafSystem):
         self._lead = self.DeclareVectorInputPort("lead", 2)
         self._log = self.DeclareAbstractState(AbstractValue.Make(SegmentLog()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
+        self.DeclareForcedUnrestrictedUpdateEvent(self._Step)
         self.DeclareStateOutputPort("log", self._log)
 
     def Segments(self, context: Context) -> list[LoggedSegment]:
