@@ -17,6 +17,7 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.framework import Context, Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from srnn_drake.backends.kinematic import astar_summary
 from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
@@ -29,7 +30,7 @@ from srnn_drake.station.station import MakeStation
 from srnn_drake.systems.astar_planner import AstarPlanner
 from srnn_drake.systems.segment_logger import SegmentLogger
 from srnn_drake.systems.segment_scheduler import SegmentScheduler
-from srnn_drake.systems.srnn_learner import SrnnLearner
+from srnn_drake.systems.srnn_learner import Experience, SrnnLearner
 from srnn_drake.systems.srnn_planner import SrnnPlanner
 from srnn_drake.systems.via_point_task import ViaPointTask
 
@@ -108,9 +109,12 @@ class OnlineLoop:
         series["time"] = logs["tool_position"].sample_times().copy()
         return series
 
-    def summary(self, context: Context, wall_time: float = float("nan"),
+    def summary(self, context: Context, wall_time: float | None = None,
                 complete: bool = True) -> dict:
-        """The run's ``summary.json`` metrics (DESIGN §5) from ``context``."""
+        """The run's ``summary.json`` metrics (DESIGN §5) from ``context``.
+
+        ``wall_time`` (s) is the caller's measurement (None: not measured).
+        """
         scenario = self.scenario
         records = self.records(context)
         sim_time = len(records) * self.clock.segment_duration
@@ -123,7 +127,7 @@ class OnlineLoop:
             "backend": "drake",
             "complete": complete,
             "random_seed": scenario.random_seed,
-            "realtime_factor": sim_time / wall_time,
+            "realtime_factor": None if wall_time is None else sim_time / wall_time,
             "max_penetration_mm": (float(max(0.0, -distance.min()) * 1e3)
                                    if distance.size else 0.0),
             "min_obstacle_distance_mm": float(distance.min() * 1e3) if distance.size else None,
@@ -132,8 +136,6 @@ class OnlineLoop:
             "method": scenario.method,
         })
         if self.learner is None:
-            from srnn_drake.backends.kinematic import astar_summary
-
             planner_context = self.planner.GetMyContextFromRoot(context)
             summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
             summary["astar"] = astar_summary(
@@ -146,7 +148,7 @@ class OnlineLoop:
         return summary
 
 
-def _nearest_obstacle(scenario: Scenario, experience) -> int | None:
+def _nearest_obstacle(scenario: Scenario, experience: Experience) -> int | None:
     """Which obstacle stopped the tool: the nearest to the stop position (evaluation only)."""
     if experience.stop_step is None or not scenario.obstacles:
         return None

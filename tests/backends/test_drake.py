@@ -39,13 +39,15 @@ def test_tool_follows_the_plan_in_free_space():
     assert s["via_points_skipped"] == s["via_points_skipped_live"]
 
 
-def test_a_signal_ends_the_run_between_steps_keeping_the_finished_segments():
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_ends_the_run_between_steps_keeping_the_finished_segments(sig):
     def progress(done, total):
         if done == 2:
-            os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C; the monitor stops the run
+            os.kill(os.getpid(), sig)  # as Ctrl-C or a kill; the monitor stops the run
 
+    handler = signal.getsignal(sig)
     result = run_drake(smoke(duration=8.0), progress=progress)
     assert result.summary["complete"] is False
     assert result.summary["segments"] == len(result.records) == 2
     assert result.summary["sim_time_s"] == pytest.approx(1.6)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(sig) is handler  # restored
