@@ -14,11 +14,17 @@ from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.weights import BandedWeights
+from srnn_drake.systems.srnn_planner import plan_from_vector, plan_to_vector
 
 
-@dataclass
+@dataclass(frozen=True)
 class Experience:
-    """The last executed segment and what the learner made of it (for loggers)."""
+    """The last executed segment and what the learner made of it (for loggers).
+
+    Never changed once made (its arrays are read-only), so Drake's copies of
+    the state that holds it, before every unrestricted update, are the
+    object itself.
+    """
 
     segment: int = -1
     plan: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
@@ -29,6 +35,15 @@ class Experience:
     weight_change_nnz: int = 0
     weight_change_sum: float = 0.0
     learn_seconds: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("plan", "executed", "alpha"):
+            array = np.array(getattr(self, name), dtype=float)
+            array.flags.writeable = False
+            object.__setattr__(self, name, array)
+
+    def __deepcopy__(self, memo: dict) -> "Experience":
+        return self
 
 
 class SrnnLearner(LeafSystem):
@@ -72,8 +87,9 @@ class SrnnLearner(LeafSystem):
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
         self._weights = self.DeclareAbstractState(AbstractValue.Make(initial_weights.copy()))
-        self._current = self.DeclareAbstractState(AbstractValue.Make(
-            MentalPlan(np.zeros((2, 2)))))
+        # The executing plan as discrete state: abstract state is copied at every step.
+        self._current = self.DeclareDiscreteState(
+            plan_to_vector(MentalPlan(np.zeros((self._steps + 1, 2)))))
         self._experience = self.DeclareAbstractState(AbstractValue.Make(Experience()))
         self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
@@ -85,7 +101,8 @@ class SrnnLearner(LeafSystem):
         self.DeclareStateOutputPort("experience", self._experience)
 
     def _Latch(self, context: Context, state: State) -> None:
-        state.get_mutable_abstract_state(self._current).set_value(self._plan_in.Eval(context))
+        state.get_mutable_discrete_state(self._current).set_value(
+            plan_to_vector(self._plan_in.Eval(context)))
 
     def _Step(self, context: Context, state: State) -> None:
         segment, row = divmod(self._clock.step_at(context.get_time()), self._steps)
@@ -99,7 +116,7 @@ class SrnnLearner(LeafSystem):
 
     def _Learn(self, context: Context, state: State, segment: int,
                executed: np.ndarray) -> None:
-        plan = context.get_abstract_state(self._current).get_value()
+        plan = plan_from_vector(context.get_discrete_state(self._current).get_value())
         stop = float(self._stop_time.Eval(context)[0])
         stop_step = self._clock.stop_step(stop, segment)
         rng = np.random.default_rng(segment_seed(self._seed, segment))
