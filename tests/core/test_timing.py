@@ -25,3 +25,17 @@ def test_initial_lead_before_measurements_and_bad_values():
         estimator.record(-1.0)
     with pytest.raises(ValueError):
         PlanningTimeEstimator(initial_lead=-0.1)
+
+
+def test_segment_clock_steps_segments_and_stop_rows():
+    from srnn_drake.core.timing import SegmentClock
+
+    clock = SegmentClock(step_duration=0.05, steps=16)
+    assert clock.segment_duration == pytest.approx(0.8)
+    # 16 * 13 * 0.05 and 0.8 + 12 * 0.8 differ in the last bit: one step, one segment.
+    assert clock.step_at(16 * 13 * 0.05) == clock.step_at(0.8 + 12 * 0.8) == 208
+    assert clock.segment_at(0.8 + 12 * 0.8) == 13 and clock.segment_at(10.39) == 12
+    assert clock.segment_start(13) == pytest.approx(10.4)
+    assert clock.stop_step(0.21, 0) == 5  # first row at or after the stop
+    assert clock.stop_step(0.8, 0) == 16 and clock.stop_step(0.0, 0) == 1
+    assert clock.stop_step(0.81, 0) is None and clock.stop_step(float("nan"), 0) is None
