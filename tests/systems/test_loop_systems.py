@@ -5,12 +5,15 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+from pydrake.systems.primitives import (ConstantValueSource, ConstantVectorSource,
+                                        TrajectorySource)
+from pydrake.trajectories import PiecewisePolynomial
 
 from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.timing import SegmentClock
 from srnn_drake.scenario import load_scenario
 from srnn_drake.systems.segment_scheduler import SegmentScheduler
 from srnn_drake.systems.srnn_learner import SrnnLearner
@@ -18,6 +21,7 @@ from srnn_drake.systems.srnn_planner import SrnnPlanner, plan_from_vector, plan_
 from srnn_drake.systems.via_point_task import ViaPointTask
 
 VIA = np.array([[-0.6, -0.6], [0.6, -0.6]])
+CLOCK = SegmentClock(step_duration=0.05, steps=16)
 
 
 def make_srnn(**learner):
@@ -26,7 +30,7 @@ def make_srnn(**learner):
 
 
 def test_via_point_task_switches_when_reached():
-    task = ViaPointTask(VIA, tolerance=0.1, period=0.05)
+    task = ViaPointTask(VIA, tolerance=0.1, clock=CLOCK)
     context = task.CreateDefaultContext()
     task.GetInputPort("tool_position").FixValue(context, [0.0, 0.0])
     task.ExecuteForcedEvents(context)
@@ -38,7 +42,7 @@ def test_via_point_task_switches_when_reached():
 
 
 def test_via_point_task_skips_after_the_timeout():
-    task = ViaPointTask(VIA, tolerance=0.1, period=0.05, timeout=2.0)
+    task = ViaPointTask(VIA, tolerance=0.1, clock=CLOCK, timeout=2.0)
     context = task.CreateDefaultContext()
     task.GetInputPort("tool_position").FixValue(context, [0.0, 0.0])
     context.SetTime(1.95)
@@ -50,7 +54,7 @@ def test_via_point_task_skips_after_the_timeout():
 
 
 def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
-    scheduler = SegmentScheduler(segment_duration=0.8, tick=0.01, min_lead=0.02)
+    scheduler = SegmentScheduler(CLOCK, tick=0.01, min_lead=0.02)
     context = scheduler.CreateDefaultContext()
     scheduler.GetInputPort("planning_time").FixValue(context, [1.0, 0.002, 0.0])
     context.SetTime(0.5)
@@ -68,7 +72,7 @@ def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
 
 def test_planner_plans_from_the_tool_position_on_request():
     srnn = make_srnn()
-    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), tick=0.01)
+    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, tick=0.01)
     context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(context, [-0.6, -0.6])
     planner.GetInputPort("task").FixValue(context, [1.0, 0.0, 0.0, 0.0])
@@ -101,7 +105,7 @@ def run_learner(executed_offset, stop_time=np.nan):
     plan = MentalPlan(np.column_stack([np.linspace(-0.5, 0.1, 17), np.zeros(17)]), 0.0, 0.05)
     builder = DiagramBuilder()
     learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
-                                            np.random.SeedSequence(0)))
+                                            np.random.SeedSequence(0), CLOCK))
     plan_source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan)))
     tool = builder.AddSystem(ConstantVectorSource([0.1 + executed_offset, 0.0]))
     stop = builder.AddSystem(ConstantVectorSource([stop_time]))
@@ -136,10 +140,7 @@ def test_learner_dissonance_only_where_plan_and_tool_diverge():
 
 def test_online_loop_diagram_structure():
     scenario = load_scenario(scenario_name="smoke")
-    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
-                np.random.default_rng(0))
-    seeds = dict(zip(("planner", "learner"), np.random.SeedSequence(0).spawn(2)))
-    loop = BuildOnlineLoop(scenario, srnn, srnn.initial_weights(), seeds)
+    loop = BuildOnlineLoop(scenario)
     for name in ("station", "via_point_task", "segment_scheduler", "srnn_planner",
                  "srnn_learner"):
         assert loop.diagram.HasSubsystemNamed(name), name
@@ -151,3 +152,28 @@ def test_online_loop_diagram_structure():
     assert ("srnn_learner", "weights", "srnn_planner", "weights") in connections
     assert ("segment_scheduler", "segment_index", "station", "reset") in connections
     assert ("station", "stop_time", "srnn_learner", "stop_time") in connections
+
+
+def test_learner_rows_are_the_tool_at_each_plan_step_of_every_segment():
+    # The tool moves with time (x = t / 10), so every row shows when it was sampled.
+    srnn = make_srnn()
+    builder = DiagramBuilder()
+    learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
+                                            np.random.SeedSequence(0), CLOCK))
+    plan = MentalPlan(np.zeros((17, 2)), 0.0, 0.05)
+    plan_source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan)))
+    ramp = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(
+        [0.0, 100.0], np.array([[0.0, 10.0], [0.0, 0.0]]))))
+    stop = builder.AddSystem(ConstantVectorSource([np.nan]))
+    builder.Connect(plan_source.get_output_port(), learner.GetInputPort("mental_plan"))
+    builder.Connect(ramp.get_output_port(), learner.GetInputPort("tool_position"))
+    builder.Connect(stop.get_output_port(), learner.GetInputPort("stop_time"))
+    simulator = Simulator(builder.Build())
+    context = learner.GetMyContextFromRoot(simulator.get_context())
+    for segment in range(15):  # 0.8 + 12 * 0.8 > 16 * 13 * 0.05: segment 12 ends late
+        simulator.AdvanceTo(CLOCK.segment_start(segment + 1) + 0.01)
+        experience = learner.GetOutputPort("experience").Eval(context)
+        assert experience.segment == segment
+        times = CLOCK.segment_start(segment) + 0.05 * np.arange(17)
+        np.testing.assert_allclose(experience.executed[:, 0], times / 10, atol=1e-12,
+                                   err_msg=f"segment {segment}")
