@@ -106,7 +106,7 @@ def test_page_is_offline_and_clean(replay):
     assert page.errors == []
     others = [u for u in page.requests if not u.startswith(("data:", "file://"))]
     assert others == [], others
-    end = replay["log"]["start_time"][-1] + 0.8  # the last whole segment's end
+    end = replay["log"]["time"][-1]  # the last logged sample (100 Hz)
     assert abs(replay["duration"] - end) < 0.1  # the whole run is in the animation
 
 
