@@ -117,7 +117,7 @@ class ReplayScene:
             side = 0.92 * spacing * half
             for k, p in enumerate(self._neurons):
                 path = f"{root}/map/{k}"
-                # A unit square in the plane (the box's x axis is the normal).
+                # A thin square tile flat on the board (the box's x axis is the normal).
                 m.SetObject(path, Box(0.002, side, side), Rgba(*MAP_RGBA))
                 m.SetTransform(path, self._Pose(p, self._board))
 
@@ -143,7 +143,8 @@ class ReplayScene:
             if self._active is None:
                 self._SetVisible(f"{self._root}/active_via", True, t)
             else:
-                self._Hold(f"{self._root}/active_via", self._via[self._active], t)
+                self._Hold(f"{self._root}/active_via", "position",
+                           self._Front(self._via[self._active]), t)
             self._active = frame.active_via
             self._Place(f"{self._root}/active_via", self._via[self._active], t)
         self._DrawTrail(np.asarray(frame.tool, dtype=float), t)
@@ -165,7 +166,7 @@ class ReplayScene:
         for j, p in enumerate(points):
             path = f"{self._root}/plan/{j}"
             if not first:
-                self._Hold(path, self._plan_points[j], t)
+                self._Hold(path, "position", self._Front(self._plan_points[j]), t)
             self._Place(path, p, t)
             if first:
                 self._SetVisible(path, True, t)
@@ -205,7 +206,8 @@ class ReplayScene:
                           np.ceil(np.sqrt(fraction) * _MAP_LEVELS)).astype(int)
         for k in np.flatnonzero(levels != self._map_levels):
             path = f"{self._root}/map/{k}"
-            size = levels[k] / _MAP_LEVELS
+            old, size = float(self._map_levels[k]) / _MAP_LEVELS, float(levels[k]) / _MAP_LEVELS
+            self._Hold(path, "scale", [1.0, old, old], t)
             self._meshcat.SetProperty(path, "scale", [1.0, size, size], t)
             if (levels[k] == 0) != (self._map_levels[k] == 0):
                 self._SetVisible(path, bool(levels[k]), t)
@@ -216,15 +218,19 @@ class ReplayScene:
 
     def _Place(self, path: str, point: np.ndarray, t: float) -> None:
         # A position alone: half the bytes of a transform, and spheres need no rotation.
-        world = self._ws.to_world(np.asarray(point, dtype=float)) + self._front
-        self._meshcat.SetProperty(path, "position", [float(v) for v in world], t)
+        self._meshcat.SetProperty(path, "position", self._Front(point), t)
 
-    def _Hold(self, path: str, point: np.ndarray, t: float) -> None:
-        # three.js interpolates between keyframes: keep the old position until
-        # one recording frame before a jump, so plans and markers jump.
+    def _Front(self, point: np.ndarray) -> list[float]:
+        world = self._ws.to_world(np.asarray(point, dtype=float)) + self._front
+        return [float(v) for v in world]
+
+    def _Hold(self, path: str, prop: str, value: list[float], t: float) -> None:
+        # three.js interpolates between keyframes: keep the old value until one
+        # recording frame before a change, so plans, markers and tiles jump
+        # at the time they changed instead of gliding there from the last one.
         step = 1.0 / self._meshcat.get_mutable_recording().frames_per_second()
         if t - step > 0.0:
-            self._Place(path, point, t - step)
+            self._meshcat.SetProperty(path, prop, value, t - step)
 
     def _Pose(self, point: np.ndarray, shift: np.ndarray) -> RigidTransform:
         return RigidTransform(self._rotation,
