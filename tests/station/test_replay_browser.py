@@ -42,13 +42,15 @@ def replay(tmp_path_factory):
     with Chromium(1280, 800) as browser:
         browser.Open((out / "replay.html").as_uri())
         duration = ReplayDuration(browser)
+        controls_open = browser.Evaluate("!viewer.gui.closed")
         frames, pixels = {}, {}
         for t in (EARLY, LATE):
             ShowReplayAt(browser, t)
             frames[t] = matplotlib.image.imread(io.BytesIO(browser.Screenshot()))[..., :3]
             pixels[t] = _Projections(browser, ws, log, t)
         page = browser.log
-    return dict(log=log, duration=duration, frames=frames, pixels=pixels, page=page)
+    return dict(log=log, duration=duration, frames=frames, pixels=pixels, page=page,
+                controls_open=controls_open)
 
 
 def _Projections(browser, ws, log, t):
@@ -108,6 +110,7 @@ def test_page_is_offline_and_clean(replay):
     assert others == [], others
     end = replay["log"]["time"][-1]  # the last logged sample (100 Hz)
     assert abs(replay["duration"] - end) < 0.1  # the whole run is in the animation
+    assert replay["controls_open"]
 
 
 @pytest.mark.parametrize("t", [EARLY, LATE])
