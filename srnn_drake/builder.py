@@ -29,7 +29,8 @@ from srnn_drake.station.station import MakeStation
 from srnn_drake.systems.astar_planner import AstarPlanner
 from srnn_drake.systems.segment_logger import SegmentLogger
 from srnn_drake.systems.segment_scheduler import SegmentScheduler
-from srnn_drake.systems.srnn_learner import Experience, SrnnLearner
+from srnn_drake.core.experience import Experience
+from srnn_drake.systems.srnn_learner import SrnnLearner
 from srnn_drake.systems.srnn_planner import SrnnPlanner
 from srnn_drake.systems.via_point_task import ViaPointTask
 

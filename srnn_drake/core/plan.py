@@ -51,3 +51,13 @@ class MentalPlan:
     def times(self) -> np.ndarray:
         """Times (s) of every row."""
         return self.start_time + self.step_duration * np.arange(self.positions.shape[0])
+
+
+def plan_to_vector(plan: MentalPlan) -> np.ndarray:
+    """[start_time, step_duration, x0, y0, x1, y1, ...]: a plan as discrete state."""
+    return np.concatenate([[plan.start_time, plan.step_duration], plan.positions.ravel()])
+
+
+def plan_from_vector(vector: np.ndarray) -> MentalPlan:
+    """Inverse of :func:`plan_to_vector`."""
+    return MentalPlan(vector[2:].reshape(-1, 2).copy(), float(vector[0]), float(vector[1]))

@@ -12,8 +12,8 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 from srnn_drake.core.astar import OccupancyGrid
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.timing import SegmentClock
-from srnn_drake.systems.srnn_learner import Experience
-from srnn_drake.systems.srnn_planner import plan_from_vector, plan_to_vector
+from srnn_drake.core.experience import Experience
+from srnn_drake.core.plan import plan_from_vector, plan_to_vector
 
 
 class AstarPlanner(LeafSystem):

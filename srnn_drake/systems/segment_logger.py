@@ -5,12 +5,11 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
 from srnn_drake.core.timing import SegmentClock
-from srnn_drake.systems.srnn_learner import Experience
+from srnn_drake.core.experience import Experience
 
 
 @dataclass(frozen=True)

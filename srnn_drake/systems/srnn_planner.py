@@ -8,20 +8,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.timing import SegmentClock
-
-
-def plan_to_vector(plan: MentalPlan) -> np.ndarray:
-    """[start_time, step_duration, x0, y0, x1, y1, ...]: a plan as discrete state."""
-    return np.concatenate([[plan.start_time, plan.step_duration], plan.positions.ravel()])
-
-
-def plan_from_vector(vector: np.ndarray) -> MentalPlan:
-    """Inverse of :func:`plan_to_vector`."""
-    return MentalPlan(vector[2:].reshape(-1, 2).copy(), float(vector[0]), float(vector[1]))
 
 
 class SrnnPlanner(LeafSystem):

@@ -17,7 +17,8 @@ from srnn_drake.core.timing import SegmentClock
 from srnn_drake.scenario import load_scenario
 from srnn_drake.systems.segment_scheduler import SegmentScheduler
 from srnn_drake.systems.srnn_learner import SrnnLearner
-from srnn_drake.systems.srnn_planner import SrnnPlanner, plan_from_vector, plan_to_vector
+from srnn_drake.core.plan import plan_from_vector, plan_to_vector
+from srnn_drake.systems.srnn_planner import SrnnPlanner
 from srnn_drake.systems.via_point_task import ViaPointTask
 
 VIA = np.array([[-0.6, -0.6], [0.6, -0.6]])

@@ -8,7 +8,7 @@ from pydrake.common.value import AbstractValue
 
 from srnn_drake.core.timing import SegmentClock
 from srnn_drake.systems.segment_logger import SegmentLogger
-from srnn_drake.systems.srnn_learner import Experience
+from srnn_drake.core.experience import Experience
 
 CLOCK = SegmentClock(step_duration=0.05, steps=4)  # segments of 0.2 s
 
