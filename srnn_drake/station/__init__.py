@@ -1,1 +1,2 @@
-"""The Drake station: models and parser, the station builder, controller, IK, logging and Meshcat helpers."""
+"""The Drake station: models and parser, the station builder, controller, IK, logging and
+Meshcat helpers."""

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, EventStatus, LeafSystem, State
 
-from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.experience import Experience
+from srnn_drake.core.timing import SegmentClock
 
 
 @dataclass(frozen=True)
