@@ -49,7 +49,7 @@ def main() -> int:
                         "--scenario", args.scenario, "--duration", str(args.duration),
                         "--out", str(run)], env=env, check=True)
         log = np.load(run / "log.npz")
-        end = float(log["start_time"][-1]) + float(np.diff(log["start_time"][:2])[0])
+        end = float(log["time"][-1])  # the last 100 Hz sample: the simulated time
         later = _AfterLearning(log, end)
         html = run / "replay.html"
         shots, page = ScreenshotReplay(html, [0.0, later])
