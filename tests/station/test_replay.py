@@ -56,6 +56,16 @@ def test_objects_exist_once(meshcat):
     assert not meshcat.HasPath("/replay/plan/5")
 
 
+def test_the_same_drawing_updates_a_live_viewer(meshcat):
+    """Without a recording the same timed calls are accepted and sent live (a live mode's case)."""
+    scene = _scene(meshcat)
+    scene.Start(0.0)
+    for t in (0.0, 0.2):
+        scene.Update(ReplayFrame(t, np.array([t, 0.0]), plan=np.full((17, 2), t), active_via=1,
+                                 stop_time=0.1, incoming_change=np.array([-1.0, 0.0, 0.0])))
+    assert meshcat.HasPath("/replay/stop/0")
+
+
 def test_stops_show_for_their_hold_and_the_map_only_where_inhibited():
     fake = _RecordingMeshcat(fps=10.0)
     scene = _scene(fake)
