@@ -24,8 +24,8 @@ from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.workspace import Workspace
 from srnn_drake.station.replay import FrameCamera, ReplayScene
 from srnn_drake.station.station import MakeStation, StationConfig
-from srnn_drake.systems.replay_drawer import ReplayDrawer
 from srnn_drake.systems.plan_source import PlanSchedule
+from srnn_drake.systems.replay_drawer import ReplayDrawer
 
 #: Station output ports logged by ``AddStationLoggers`` (name -> log name).
 LOGGED_PORTS = {

@@ -24,6 +24,7 @@ PLAN_RGBA = (0.10, 0.35, 1.00, 1.0)
 TRAIL_RGBA = (0.00, 0.80, 0.85, 1.0)  # not the arm's orange
 STOP_RGBA = (1.00, 0.90, 0.00, 1.0)
 VIA_RGBA = (0.10, 0.70, 0.20, 1.0)
+SQUARE_RGBA = (0.25, 0.25, 0.25, 1.0)
 ACTIVE_VIA_RGBA = (0.10, 0.90, 0.30, 0.35)
 MAP_RGBA = (0.60, 0.10, 0.80, 0.85)
 
@@ -101,6 +102,13 @@ class ReplayScene:
     def _CreateObjects(self, spacing: float) -> None:
         m, L, root = self._meshcat, self._layout, self._root
         half = self._ws.half_size
+        # The square's border: four thin bars (lines would be one pixel wide).
+        for i, (centre, along) in enumerate((([0, -1], 0), ([0, 1], 0), ([-1, 0], 1),
+                                             ([1, 0], 1))):
+            size = [0.003, 0.003, 0.003]
+            size[1 + along] = 2 * half + 0.003
+            m.SetObject(f"{root}/square/{i}", Box(*size), Rgba(*SQUARE_RGBA))
+            m.SetTransform(f"{root}/square/{i}", self._Pose(np.array(centre, float), self._front))
         for i, p in enumerate(self._via):
             m.SetObject(f"{root}/via/{i}", Sphere(0.012), Rgba(*VIA_RGBA))
             m.SetTransform(f"{root}/via/{i}", self._Pose(p, self._front))
