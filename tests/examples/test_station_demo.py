@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-DEMO = Path(__file__).resolve().parents[1] / "examples" / "station_demo.py"
+DEMO = Path(__file__).resolve().parents[2] / "examples" / "station_demo.py"
 
 
 @pytest.mark.skipif(not DEMO.exists(), reason="examples/ is not installed with the package")

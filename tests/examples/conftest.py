@@ -1,0 +1,23 @@
+"""Running the examples as a user would: a fresh interpreter on the script."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.fixture
+def run_example(tmp_path):
+    """run_example(name, *args, network="none") -> CompletedProcess, run in tmp_path."""
+    def run(name: str, *args: str, network: str = "none") -> subprocess.CompletedProcess:
+        script = EXAMPLES / name
+        if not script.exists():
+            pytest.skip("examples/ is not installed with the package")
+        env = dict(os.environ, DRAKE_ALLOW_NETWORK=network, MPLBACKEND="Agg")
+        return subprocess.run([sys.executable, str(script), *args], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=300)
+    return run
