@@ -9,14 +9,15 @@ def numbers(line: str) -> list[float]:
     return [float(n) for n in re.findall(r"-?\d+\.?\d*", line)]
 
 
-def test_kinematic_run_learns_both_obstacles_and_writes_a_rerunnable_folder(tmp_path,
-                                                                          run_example):
+def test_kinematic_run_learns_both_obstacles_and_writes_a_rerunnable_folder(
+        tmp_path, run_example):
     run = run_example("custom_scenario.py", "--duration", "120", "--out", "triangle")
     assert run.returncode == 0, run.stderr
     head, first, second, folder = run.stdout.strip().splitlines()
-    segments, colliding, reached, per_min, laps = numbers(head)
+    segments, colliding, reached, per_min, skipped, laps = numbers(head)
     assert head.startswith("kinematic:") and segments == 150  # 120 s / 0.8 s
-    assert reached >= 9 and laps == reached // 3  # three via points a lap
+    assert reached >= 9 and per_min == reached / 2  # per minute of 2 minutes
+    assert skipped <= 1 and laps >= 3  # seed 0 stalls once, for the 30 s timeout
     for line in (first, second):
         collisions, hits, last_hit = numbers(line)[-3:]
         # Met, then avoided: no plan enters the obstacle after the first minute.
