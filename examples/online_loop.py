@@ -4,6 +4,7 @@
 """
 import argparse
 import json
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -17,14 +18,14 @@ from srnn_drake.station.harness import StartMeshcat
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--duration", type=float, default=60.0, help="simulated seconds of E1")
 parser.add_argument("--plot", default="online_loop.png", help="the figure to write")
-parser.add_argument("--html", help="record a Meshcat replay into this file (Meshcat needs "
-                    "DRAKE_ALLOW_NETWORK unset or containing meshcat)")
+parser.add_argument("--html", help="record a Meshcat replay into this file")
 args = parser.parse_args()
 try:
     scenario = load_scenario(scenario_name="e1")
     scenario.simulation_duration = args.duration
     scenario.validate()
-    meshcat = StartMeshcat() if args.html else None  # bound to localhost
+    # Localhost only; needs DRAKE_ALLOW_NETWORK unset or containing "meshcat".
+    meshcat = StartMeshcat() if args.html else None
 except ConfigError as error:
     parser.error(str(error))  # one line, exit code 2
 
@@ -43,14 +44,12 @@ for ax, key, title in zip(axes, ("plan", "executed"), ("mental plans", "executed
     draw_workspace(ax, np.asarray(scenario.via_points), scenario.obstacles)
     draw_plans(ax, [getattr(record, key) for record in records])
     ax.set_title(title)
-for r in records:  # dissonance per plan step; red in segments with a safety stop
-    axes[2].plot(r.start_time + scenario.planner.step_duration * np.arange(1, r.alpha.size + 1),
-                 r.alpha, color="tab:red" if r.collided else "tab:blue", lw=0.8)
+alpha = np.concatenate([record.alpha for record in records])  # per plan step, in time order
+axes[2].plot(scenario.planner.step_duration * np.arange(1, alpha.size + 1), alpha, lw=0.8)
 axes[2].axhline(scenario.learner.threshold, color="k", ls="--", lw=0.8)
 axes[2].set(xlabel="time (s)", ylabel="dissonance", title="dissonance and learning threshold")
 fig.savefig(args.plot, dpi=100)
 if meshcat is not None:
     loop.visualizer.PublishRecording()
-    with open(args.html, "w") as replay:
-        replay.write(meshcat.StaticHtml())
+    Path(args.html).write_text(meshcat.StaticHtml())
 print(json.dumps(loop.summary(context), indent=1, default=float))
