@@ -20,7 +20,8 @@ from srnn_drake.core.workspace import Workspace
 from srnn_drake.station.browser import (Chromium, FindChromium, ProjectPoints, ReplayDuration,
                                         ShowReplayAt)
 
-pytestmark = pytest.mark.skipif(FindChromium() is None,
+# CI (.ci/run installs chromium) must run these tests, never skip them.
+pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
                                 reason="needs Debian's chromium (.ci/run installs it)")
 
 EARLY, LATE = 1.0, 9.5  # before the first contact (7.3 s) / after the first learning (8 s)
