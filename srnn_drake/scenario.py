@@ -18,6 +18,7 @@ from srnn_drake.core.astar import AstarParams
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
+from srnn_drake.core.timeline import Event, Timeline, check_free, check_point
 from srnn_drake.station.config import StationConfig
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
@@ -101,6 +102,11 @@ class Scenario:
     via_timeout: Optional[float] = 30.0
     # Obstacles unknown to the planner (E1: one on the right edge).
     obstacles: list[Obstacle] = dc.field(default_factory=_e1_obstacles)
+    # The timeline: obstacles moved, resized, removed or added and via points
+    # replaced while the run goes on, each at the first segment boundary at
+    # or after its time (schema in srnn_drake/core/timeline.py), e.g.
+    # [{time: 300.0, move_obstacle: 0, center: [0.0, 0.6]}].
+    events: list[Event] = dc.field(default_factory=list)
     # The planner: "srnn" (the spiking network and its learner) or "astar"
     # (the classical baseline: occupancy grid from contacts + A*).
     method: str = "srnn"
@@ -140,6 +146,12 @@ class Scenario:
         distance = safety.retract_distance if safety.post_stop == "retract" else 0.0
         return distance / metres, safety.retract_speed / metres
 
+    def timeline(self) -> Timeline:
+        """The obstacles and via points in force over time (ConfigError for a bad event)."""
+        segment = self.planner.steps * self.planner.step_duration
+        return Timeline.from_events(self.obstacles, self.via_points, self.events, segment,
+                                    self.simulation_duration, self.tool_radius)
+
     def check_backend(self, backend: str) -> None:
         """Raise ConfigError for an option that ``backend`` cannot honour."""
         safety = self.station.safety
@@ -165,14 +177,14 @@ class Scenario:
         if len(self.via_points) < 1:
             raise ConfigError("via_points must hold at least 1 via point")
         for i, via in enumerate(self.via_points):
-            _check_point(f"via_points[{i}]", via)
+            check_point(f"via_points[{i}]", via)
         if not 0 < self.via_tolerance < np.inf:
             raise ConfigError(f"via_tolerance must be > 0, got {self.via_tolerance}")
         if self.via_timeout is not None and not 0 <= self.via_timeout < np.inf:
             raise ConfigError(
                 f"via_timeout must be >= 0 s (0 or null: never skip), got {self.via_timeout}")
         for i, obstacle in enumerate(self.obstacles):
-            _check_point(f"obstacles[{i}].center", obstacle.center)
+            check_point(f"obstacles[{i}].center", obstacle.center)
             if not 0 < obstacle.radius < np.inf:
                 raise ConfigError(f"obstacles[{i}].radius must be > 0, got {obstacle.radius}")
         self.station.workspace.validate()
@@ -180,11 +192,11 @@ class Scenario:
             raise ConfigError(
                 f"station.tool_radius must be > 0 m, got {self.station.tool_radius}")
         for i, via in enumerate(self.via_points):
-            _check_free(f"via_points[{i}]", via, self.obstacles, self.tool_radius)
+            check_free(f"via_points[{i}]", via, self.obstacles, self.tool_radius)
         start = self.station.initial_position
         if start is not None:
-            _check_point("station.initial_position", start)
-            _check_free("station.initial_position", start, self.obstacles, self.tool_radius)
+            check_point("station.initial_position", start)
+            check_free("station.initial_position", start, self.obstacles, self.tool_radius)
         for name in ("lag", "noise"):
             value = getattr(self.kinematic, name)
             if not 0 <= value < np.inf:
@@ -204,23 +216,7 @@ class Scenario:
             raise ConfigError(
                 f"simulation_duration must be at least one segment (planner.steps * "
                 f"planner.step_duration = {segment:g} s), got {self.simulation_duration}")
-
-
-def _check_point(name: str, point: list[float]) -> None:
-    """A position must be [x, y], finite, within the workspace square."""
-    if len(point) != 2 or not all(abs(v) <= 1.0 for v in point):  # NaN fails too
-        raise ConfigError(f"{name} = {point} must be [x, y] within [-1, 1]")
-
-
-def _check_free(name: str, point: list[float], obstacles: list[Obstacle],
-                tool_radius: float) -> None:
-    """A position must lie outside every obstacle grown by the tool radius."""
-    for j, obstacle in enumerate(obstacles):
-        clearance = obstacle.radius + tool_radius
-        if np.hypot(*np.subtract(point, obstacle.center)) < clearance:
-            raise ConfigError(
-                f"{name} = {point} lies inside obstacles[{j}]: it must be at least "
-                f"radius + tool_radius = {clearance:.4g} from its center {obstacle.center}")
+        self.timeline()
 
 
 def _one_line(exc: Exception) -> str:

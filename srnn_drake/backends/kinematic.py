@@ -22,6 +22,7 @@ from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
+from srnn_drake.core.timeline import restart_loop
 from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.core.timing import PlanningTimeEstimator
 from srnn_drake.backends.point_tool import Execution, execute
@@ -59,7 +60,8 @@ class AstarMethod:
 
     def __init__(self, scenario: Scenario) -> None:
         self.grid = initial_grid(scenario.astar, scenario.tool_radius)
-        self._via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
+        # Indexed like the network's context neurons: every loop of the timeline.
+        self._via_points = scenario.timeline().all_via_points
         self._steps = scenario.planner.steps
         self._step = scenario.planner.step_duration
         self._learner = scenario.learner
@@ -100,7 +102,10 @@ def run_kinematic(scenario: Scenario,
     scenario.check_backend("kinematic")
     rngs = make_rngs(scenario.random_seed)
     method = AstarMethod(scenario) if scenario.method == "astar" else SrnnMethod(scenario, rngs)
-    via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
+    timeline = scenario.timeline()
+    phase = timeline.phases[0]
+    # The mean incoming-weight change at the end of each phase but the last.
+    phase_changes = []
     retract, retract_speed = scenario.retract()
     step = scenario.planner.step_duration
     segment_duration = scenario.planner.steps * step
@@ -120,12 +125,22 @@ def run_kinematic(scenario: Scenario,
     with interruption:
         for index in range(num_segments):
             start_time = index * segment_duration
+            if timeline.at(start_time) is not phase:
+                if isinstance(method, SrnnMethod):
+                    phase_changes.append(
+                        incoming_mean_change(method.weights, method.initial_weights))
+                if timeline.at(start_time).via_offset != phase.via_offset:
+                    task = restart_loop(task, start_time)
+                phase = timeline.at(start_time)
             active_via = task.active
-            execution = execute(plan.positions, position, step, scenario.obstacles,
+            present = phase.present_indices()
+            execution = execute(plan.positions, position, step, phase.present(),
                                 scenario.tool_radius, scenario.kinematic.lag,
                                 scenario.kinematic.noise, rngs["noise"], retract,
                                 retract_speed)
-            update = update_task(task, execution.executed, via_points,
+            if execution.obstacle is not None:
+                execution.obstacle = present[execution.obstacle]
+            update = update_task(task, execution.executed, phase.via_points,
                                  scenario.via_tolerance,
                                  times=start_time + step * np.arange(len(execution.executed)),
                                  timeout=scenario.via_timeout)
@@ -138,7 +153,8 @@ def run_kinematic(scenario: Scenario,
             # runs bit-identical, independent of wall-clock timing).
             leads.append(estimator.lead())
             tic = time.perf_counter()
-            next_plan = method.plan(position, task.active, start_time + segment_duration)
+            next_plan = method.plan(position, phase.via_offset + task.active,
+                                    start_time + segment_duration)
             next_plan_ms = 1e3 * (time.perf_counter() - tic)
             estimator.record(next_plan_ms / 1e3)
 
@@ -164,8 +180,9 @@ def run_kinematic(scenario: Scenario,
             elif on_segment(record, method):
                 break
     wall_time = time.perf_counter() - wall_start
-    summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
-                        scenario.start(), len(records) * segment_duration, wall_time, step)
+    summary = summarize(records, phase.via_points, phase.present(), scenario.tool_radius,
+                        scenario.start(), len(records) * segment_duration, wall_time, step,
+                        timeline=timeline)
     summary["backend"] = "kinematic"
     summary["method"] = scenario.method
     summary["complete"] = not interruption.interrupted
@@ -178,9 +195,12 @@ def run_kinematic(scenario: Scenario,
                          np.asarray(leads), occupancy=method.grid)
     incoming_change = incoming_mean_change(method.weights, method.initial_weights)
     summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
-        incoming_change, method.srnn.grid.positions, scenario.obstacles)
+        incoming_change, method.srnn.grid.positions, timeline.every_obstacle())
+    extra = {} if not phase_changes else {
+        "phase_weight_change": np.array(phase_changes + [incoming_change])}
     return RunResult(scenario, records, method.initial_weights, method.weights,
-                     incoming_change, method.srnn, summary, np.asarray(leads))
+                     incoming_change, method.srnn, summary, np.asarray(leads),
+                     extra_logs=extra)
 
 
 def astar_summary(grid: OccupancyGrid, contacts_marked: int, blocked_plans: int) -> dict:

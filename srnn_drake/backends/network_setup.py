@@ -25,8 +25,12 @@ def make_rngs(seed: int) -> dict[str, np.random.Generator]:
 
 
 def make_network(scenario: Scenario) -> tuple[Srnn, np.ndarray | BandedWeights]:
-    """The scenario's network and the weights it starts from (its model file, if any)."""
-    srnn = Srnn(scenario.network, scenario.planner, scenario.learner, scenario.via_points,
+    """The scenario's network and the weights it starts from (its model file, if any).
+
+    Context neurons are made for the via points of every loop of the timeline.
+    """
+    srnn = Srnn(scenario.network, scenario.planner, scenario.learner,
+                scenario.timeline().all_via_points,
                 make_rngs(scenario.random_seed)["context"])
     if scenario.initial_model:
         saved = load_model(scenario.initial_model, scenario.network.grid_size).weights

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srnn_drake.core.geometry import Obstacle, inside_any, obstacle_arrays
+from srnn_drake.core.timeline import Phase, Timeline
 
 
 @dataclass
@@ -128,23 +129,46 @@ def _score_leg(path, a, b, centers, radii, margin, counts) -> None:
 def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
               obstacles: Sequence[Obstacle], tool_radius: float,
               start_position: np.ndarray, sim_time: float, wall_time: float,
-              step_duration: float) -> dict:
-    """The run's ``summary.json`` metrics from its segment records."""
+              step_duration: float, timeline: Timeline | None = None) -> dict:
+    """The run's ``summary.json`` metrics from its segment records.
+
+    With a ``timeline`` (obstacles and via points that change during the run)
+    ``via_points`` and ``obstacles`` are not used: each segment is measured
+    against the obstacles and via points in force at its start, obstacles
+    are counted by their timeline index, and ``phases`` gives the metrics of
+    each stretch between changes.
+    """
+    timeline = timeline or Timeline.static(obstacles, via_points)
+    groups = _by_phase(records, timeline)
     collisions = [r for r in records if r.collided]
     # hit[i, j]: segment i's plan enters obstacle j (tool radius included).
-    hit = np.array([[planned_hits(r.plan, [o], tool_radius) for o in obstacles]
-                    for r in records], dtype=bool).reshape(len(records), len(obstacles))
+    hit = np.zeros((len(records), timeline.slots), dtype=bool)
+    for phase, group, rows in groups:
+        for j in phase.present_indices():
+            hit[rows, j] = [planned_hits(r.plan, [phase.obstacles[j]], tool_radius)
+                            for r in group]
     hits = [r.index for r, row in zip(records, hit) if row.any()]
     first = collisions[0] if collisions else None
     last = collisions[-1] if collisions else None
     reached_times = [r.start_time + row * step_duration for r in records for row in r.reached_rows]
     reached = len(reached_times)
-    skipped_per_via = [0] * len(via_points)
-    for record in records:
-        for row in record.skipped_rows:
-            skipped_per_via[record_via_at(record, row, via_points)] += 1
+    skipped_per_via = [0] * len(timeline.all_via_points)
+    side_counts = [{"left": 0, "right": 0} for _ in range(timeline.slots)]
+    leg_start = np.asarray(start_position, dtype=float)
+    for phase, group, _ in groups:
+        for record in group:
+            for row in record.skipped_rows:
+                skipped_per_via[phase.via_offset
+                                + record_via_at(record, row, phase.via_points)] += 1
+        present = phase.present_indices()
+        # A leg cut by a change of the world restarts where the tool was then.
+        for j, count in zip(present, detours(group, phase.via_points, phase.present(),
+                                              tool_radius, leg_start)):
+            for side in count:
+                side_counts[j][side] += count[side]
+        leg_start = group[-1].executed[-1]
     per_obstacle = []
-    for j in range(len(obstacles)):
+    for j in range(timeline.slots):
         own = [r for r in collisions if r.collided_obstacle == j]
         own_hits = [r.index for r, row in zip(records, hit) if row[j]]
         per_obstacle.append({
@@ -156,9 +180,8 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
             "planned_hits": len(own_hits),
             "last_planned_hit_segment": own_hits[-1] if own_hits else None,
         })
-    side_counts = detours(records, via_points, obstacles, tool_radius, start_position)
     after_last = [i for i in hits if last is not None and i > last.index]
-    return {
+    summary = {
         "segments": len(records),
         "sim_time_s": sim_time,
         "wall_time_s": wall_time,
@@ -174,7 +197,7 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "planned_hits_after_adaptation": len(after_last),
         "via_points_reached": reached,
         "last_via_point_time_s": reached_times[-1] if reached_times else None,
-        "laps": reached // len(via_points),
+        "laps": reached // len(timeline.phases[-1].via_points),
         "via_points_skipped": sum(skipped_per_via),
         "via_points_skipped_per_via": skipped_per_via,
         "throughput_per_min": reached / (sim_time / 60.0) if sim_time > 0 else 0.0,
@@ -185,6 +208,44 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "learn_ms_median": float(np.median([r.learn_ms for r in records])) if records else None,
         "learn_ms_median_learning_segments": _median_or_none(
             [r.learn_ms for r in records if np.any(r.alpha > 0.0)]),
+    }
+    if len(timeline.phases) > 1:
+        summary["phases"] = [_phase_summary(phase, group, hit[rows], step_duration)
+                             for phase, group, rows in groups]
+    return summary
+
+
+def _by_phase(records: Sequence[SegmentRecord], timeline: Timeline) -> list[tuple]:
+    """(phase, its records, their rows) for every phase that has records."""
+    index = np.array([timeline.index_at(r.start_time) for r in records], dtype=int)
+    return [(phase, [records[i] for i in np.flatnonzero(index == p)], np.flatnonzero(index == p))
+            for p, phase in enumerate(timeline.phases) if np.any(index == p)]
+
+
+def _phase_summary(phase: Phase, records: list[SegmentRecord], hit: np.ndarray,
+                   step_duration: float) -> dict:
+    """One phase's metrics; times are from the phase start."""
+    duration = sum(len(r.alpha) for r in records) * step_duration
+    first_reached: list[float | None] = [None] * len(phase.via_points)
+    reached = 0
+    for record in records:
+        for row in record.reached_rows:
+            via = record_via_at(record, row, phase.via_points)
+            reached += 1
+            if first_reached[via] is None:
+                first_reached[via] = record.start_time + row * step_duration - phase.start
+    collided = [r for r in records if r.collided]
+    return {
+        "start_s": phase.start,
+        "duration_s": duration,
+        "events": list(phase.events),
+        "collisions": len(collided),
+        "collisions_per_obstacle": [sum(1 for r in collided if r.collided_obstacle == j)
+                                    for j in range(len(phase.obstacles))],
+        "planned_hits": int(hit.any(axis=1).sum()),
+        "via_points_reached": reached,
+        "throughput_per_min": reached / (duration / 60.0) if duration > 0 else 0.0,
+        "first_reached_s": first_reached,
     }
 
 
