@@ -56,7 +56,9 @@ def BuildOnlineLoop(scenario: Scenario, srnn: Srnn | None, initial_weights: np.n
     builder = DiagramBuilder()
 
     station_config = scenario.station_config()
-    station = builder.AddNamedSystem("station", MakeStation(station_config, scenario.obstacles))
+    # One obstacle slot per obstacle the timeline ever has; absent ones parked.
+    station = builder.AddNamedSystem("station", MakeStation(
+        station_config, scenario.timeline().slots_at(0.0)))
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
         np.asarray(scenario.via_points), scenario.via_tolerance, step, scenario.via_timeout))
     scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(

@@ -16,7 +16,9 @@ from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.backends.kinematic import astar_summary
 from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.backends.result import Interruption, RunResult
+from srnn_drake.core.timeline import Timeline
 from srnn_drake.scenario import Scenario
+from srnn_drake.station.obstacles import ObstacleSlots
 
 # Logs are read this long after a segment boundary, once its events have run.
 _READ_DELAY = 0.002
@@ -56,6 +58,15 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     experience_port = systems["recorder"].GetOutputPort("experience")
     lead_port = systems["scheduler"].GetOutputPort("lead")
 
+    timeline = scenario.timeline()
+    slots = ObstacleSlots(systems["station"], scenario.station_config())
+    phase_changes = []
+
+    def phase_ended() -> None:
+        if not astar:
+            phase_changes.append(incoming_mean_change(
+                systems["learner"].GetOutputPort("weights").Eval(recorder_context), weights))
+
     wall_start = time.perf_counter()
     simulator.Initialize()
     records, leads = [], []
@@ -63,9 +74,11 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     with interruption:
         for index in range(num_segments):
             start = index * duration
-            simulator.AdvanceTo(max(start + _READ_DELAY, context.get_time()))
+            _advance(simulator, slots, timeline, max(start + _READ_DELAY, context.get_time()),
+                     phase_ended)
             _, plan_seconds, via = planning.Eval(planner_context)
-            simulator.AdvanceTo((index + 1) * duration + _READ_DELAY)
+            _advance(simulator, slots, timeline, (index + 1) * duration + _READ_DELAY,
+                     phase_ended)
             experience = experience_port.Eval(recorder_context)
             assert experience.segment == index, (experience.segment, index)
             leads.append(float(lead_port.Eval(scheduler_context)[1]))
@@ -89,10 +102,10 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     series = {f"{name}": log.data().T.copy() for name, log in logs.items()}
     series["time"] = logs["tool_position"].sample_times().copy()
     _assign_reached_rows(records, scenario)
-    _assign_obstacles(records, scenario)
+    _assign_obstacles(records, timeline)
     via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
     summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
-                        scenario.start(), sim_time, wall_time, step)
+                        scenario.start(), sim_time, wall_time, step, timeline=timeline)
     task_state = systems["task"].GetOutputPort("task").Eval(
         systems["task"].GetMyContextFromRoot(context))
     distance = series["obstacle_distance"][:, 0]
@@ -119,7 +132,9 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
             recorder_context).copy()
         incoming_change = incoming_mean_change(final_weights, weights)
         summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
-            incoming_change, srnn.grid.positions, scenario.obstacles)
+            incoming_change, srnn.grid.positions, timeline.every_obstacle())
+        if phase_changes:
+            series["phase_weight_change"] = np.array(phase_changes + [incoming_change])
     files = {}
     if meshcat is not None:
         systems["visualizer"].StopRecording()
@@ -149,13 +164,29 @@ def _assign_reached_rows(records: list[SegmentRecord], scenario: Scenario) -> No
             update.state, update.reached_rows, update.skipped_rows)
 
 
-def _assign_obstacles(records: list[SegmentRecord], scenario: Scenario) -> None:
-    """Which obstacle stopped the tool: the nearest to the stop position (evaluation only)."""
-    if not scenario.obstacles:
-        return
-    centers = np.array([o.center for o in scenario.obstacles])
-    radii = np.array([o.radius for o in scenario.obstacles])
+def _assign_obstacles(records: list[SegmentRecord], timeline: Timeline) -> None:
+    """Which obstacle stopped the tool: the nearest in force to the stop position
+    (evaluation only)."""
     for record in records:
-        if record.stop_step is not None:
-            gap = np.linalg.norm(centers - record.executed[record.stop_step], axis=1) - radii
-            record.collided_obstacle = int(np.argmin(gap))
+        phase = timeline.at(record.start_time)
+        if record.stop_step is None or not phase.present():
+            continue
+        centers = np.array([o.center for o in phase.present()])
+        radii = np.array([o.radius for o in phase.present()])
+        gap = np.linalg.norm(centers - record.executed[record.stop_step], axis=1) - radii
+        record.collided_obstacle = phase.present_indices()[int(np.argmin(gap))]
+
+
+def _advance(simulator: Simulator, slots: ObstacleSlots, timeline: Timeline, until: float,
+             phase_ended: Callable[[], None]) -> None:
+    """``AdvanceTo(until)``, stopping at each change of the timeline on the way to apply it.
+
+    The obstacles change in the running simulation at the change's time (a
+    segment boundary); ``phase_ended`` is called just before.
+    """
+    for change in timeline.change_times:
+        if simulator.get_context().get_time() < change <= until:
+            simulator.AdvanceTo(change)
+            phase_ended()
+            slots.apply(simulator.get_mutable_context(), timeline.slots_at(change))
+    simulator.AdvanceTo(until)

@@ -152,6 +152,11 @@ class Timeline:
         """The phase in force at ``time`` (s)."""
         return self.phases[self.index_at(time)]
 
+    def slots_at(self, time: float) -> list[Optional[Obstacle]]:
+        """Every obstacle index of the run -> the obstacle at ``time``, or None (absent)."""
+        obstacles = self.at(time).obstacles
+        return obstacles + [None] * (self.slots - len(obstacles))
+
     def every_obstacle(self) -> list[Obstacle]:
         """Every distinct obstacle placement of the run (for evaluation only)."""
         seen: list[Obstacle] = []

@@ -30,6 +30,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.station.controller import MakeController
+from srnn_drake.station.obstacles import ObstacleGeometry
 from srnn_drake.station.config import SceneConfig, StationConfig
 from srnn_drake.systems.cartesian_tracker import CartesianTracker
 from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
@@ -124,12 +125,11 @@ def _Proximity(scene: SceneConfig) -> ProximityProperties:
 
 
 def AddScene(plant: MultibodyPlant, config: StationConfig,
-             obstacles: Sequence[Obstacle]) -> tuple[GeometryId, list[GeometryId]]:
+             obstacles: Sequence[Obstacle | None]) -> tuple[GeometryId, list[GeometryId]]:
     """Adds the board behind the plane and one cylinder per obstacle.
 
-    Returns (board id, obstacle ids).  Each cylinder's axis is the plane
-    normal; it runs from ``scene.obstacle_front`` in front of the plane into
-    the board, so the tool stick hits its side.
+    Returns (board id, obstacle ids). A None obstacle is a slot parked far
+    behind the board, for an obstacle that appears later (station/obstacles.py).
     """
     ws, scene = config.workspace, config.scene
     R = RotationMatrix(ws.tool_rotation())  # z axis = plane normal
@@ -144,15 +144,8 @@ def AddScene(plant: MultibodyPlant, config: StationConfig,
     plant.RegisterVisualGeometry(world, X_board, board_shape, "board_visual",
                                  [0.85, 0.8, 0.7, 1.0])
     ids = []
-    length = scene.obstacle_front + scene.board_gap
     for i, obstacle in enumerate(obstacles):
-        if len(obstacle.center) != 2 or not obstacle.radius > 0:
-            raise ConfigError(f"obstacle {i}: need center [x, y] and radius > 0, "
-                              f"got {obstacle}")
-        center = (ws.to_world(obstacle.center)
-                  + normal * (scene.board_gap - scene.obstacle_front) / 2)
-        shape = Cylinder(ws.to_metres(obstacle.radius), length)
-        X = RigidTransform(R, center)
+        X, shape = ObstacleGeometry(config, obstacle)
         ids.append(plant.RegisterCollisionGeometry(world, X, shape, f"obstacle_{i}", props))
         plant.RegisterVisualGeometry(world, X, shape, f"obstacle_{i}_visual",
                                      [0.8, 0.15, 0.1, 0.9])
@@ -221,9 +214,9 @@ def MakeIk(config: StationConfig, plant: MultibodyPlant | None = None) -> ToolIk
 
 # ----------------------------------------------------------------- station
 def MakeStation(config: StationConfig | None = None,
-                obstacles: Sequence[Obstacle] = (), *,
+                obstacles: Sequence[Obstacle | None] = (), *,
                 name: str = "station") -> Diagram:
-    """Builds the station Diagram.
+    """Builds the station Diagram; a None obstacle is a parked slot (``ObstacleSlots``).
 
     Exported input ports:
       - ``mental_plan`` (abstract MentalPlan): the plan to follow.

@@ -1,0 +1,83 @@
+"""Obstacles that change while the station simulates.
+
+Every obstacle index a run ever has (``Timeline.slots``) gets a world-anchored
+cylinder in the station (collision geometry ``obstacle_i`` and its visual
+``obstacle_i_visual``); an absent one is parked far behind the board, where
+nothing can touch it. ``ObstacleSlots.apply`` moves, resizes, parks and
+unparks them in a running simulation with ``SceneGraph.ChangeShape`` on the
+simulation Context, so the safety stop's next query sees the change at once.
+Call it between ``AdvanceTo`` calls (a timeline driver, a live user).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from pydrake.geometry import Cylinder, GeometryId, SceneGraph
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import Context, Diagram
+
+from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.geometry import Obstacle
+from srnn_drake.station.config import StationConfig
+
+#: How far (m) behind the board an absent obstacle is parked.
+PARK_DISTANCE = 5.0
+#: Radius (m) of a parked obstacle's cylinder.
+PARKED_RADIUS = 0.01
+
+
+def ObstacleGeometry(config: StationConfig,
+                     obstacle: Obstacle | None) -> tuple[RigidTransform, Cylinder]:
+    """Pose in the world and shape of an obstacle's cylinder; parked when ``obstacle`` is None.
+
+    The cylinder's axis is the plane normal; it runs from ``scene.obstacle_front``
+    in front of the plane into the board, so the tool stick hits its side.
+    """
+    ws, scene = config.workspace, config.scene
+    length = scene.obstacle_front + scene.board_gap
+    middle = ws.normal * (scene.board_gap - scene.obstacle_front) / 2
+    if obstacle is None:
+        center = np.asarray(ws.center) + ws.normal * (scene.board_gap + PARK_DISTANCE)
+        radius = PARKED_RADIUS
+    else:
+        if len(obstacle.center) != 2 or not obstacle.radius > 0:
+            raise ConfigError(f"obstacle: need center [x, y] and radius > 0, got {obstacle}")
+        center, radius = ws.to_world(obstacle.center) + middle, ws.to_metres(obstacle.radius)
+    return (RigidTransform(RotationMatrix(ws.tool_rotation()), center),
+            Cylinder(radius, length))
+
+
+class ObstacleSlots:
+    """The obstacle cylinders of a built station, changeable in a running simulation."""
+
+    def __init__(self, station: Diagram, config: StationConfig) -> None:
+        """Finds every ``obstacle_i`` (and its visual) of ``station`` (a ``MakeStation``)."""
+        self._config = config
+        self._scene_graph: SceneGraph = station.GetSubsystemByName("scene_graph")
+        plant: MultibodyPlant = station.GetSubsystemByName("plant")
+        self._source = plant.get_source_id()
+        inspector = self._scene_graph.model_inspector()
+        by_name = {inspector.GetName(g): g for g in inspector.GetAllGeometryIds()}
+        self._ids: list[tuple[GeometryId, ...]] = []
+        while f"obstacle_{len(self._ids)}" in by_name:
+            name = f"obstacle_{len(self._ids)}"
+            self._ids.append(tuple(by_name[n] for n in (name, f"{name}_visual") if n in by_name))
+
+    @property
+    def count(self) -> int:
+        """How many obstacles the station can hold."""
+        return len(self._ids)
+
+    def apply(self, context: Context, obstacles: Sequence[Obstacle | None]) -> None:
+        """Puts every slot where ``obstacles`` says (None: parked), in the root ``context``."""
+        if len(obstacles) != self.count:
+            raise ConfigError(f"obstacles: the station has {self.count} obstacle slots, "
+                              f"got {len(obstacles)} obstacles")
+        scene_context = self._scene_graph.GetMyMutableContextFromRoot(context)
+        for ids, obstacle in zip(self._ids, obstacles):
+            pose, shape = ObstacleGeometry(self._config, obstacle)
+            for geometry in ids:
+                self._scene_graph.ChangeShape(scene_context, self._source, geometry, shape, pose)
