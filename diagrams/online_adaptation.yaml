@@ -83,3 +83,47 @@ free_space:
   description: no obstacles, 200 s - a good tracker learns nothing
   simulation_duration: 200.0
   obstacles: []
+
+# E3, lifelong adaptation (issue 12). The three single-change runs are the
+# changed layout itself, started from the same seed's E1 model
+# (`srnn-drake experiment e3` trains E1 and passes it; by hand: --model);
+# without a model they are the fresh-network comparison.
+# E1's obstacle removed: the old detour must fade.
+e3_removed:
+  <<: *e1
+  description: E3 - E1's obstacle removed; start from an E1 model (--model)
+  obstacles: []
+
+# E1's obstacle removed and a fifth via point where it was: it must be
+# reached. A via point not reached in 30 s is skipped, so the loop goes on.
+e3_via_at_old:
+  <<: *e1
+  description: E3 - E1's obstacle removed, a via point where it was; start from an E1 model
+  via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.0], [0.6, 0.6], [-0.6, 0.6]]
+  via_timeout: 30.0
+  obstacles: []
+
+# E1's obstacle moved to the top edge: learned as fast as in E1.
+e3_moved:
+  <<: *e1
+  description: E3 - E1's obstacle moved to the top edge; start from an E1 model (--model)
+  obstacles:
+    - {center: [0.0, 0.6], radius: 0.2}
+
+# One 1200 s timeline from a fresh network: E1 for 300 s; the obstacle
+# moved to the top edge; at 600 s removed, with a fifth via point where it
+# was; at 900 s put back at its E1 place (obstacle 1: a put-back obstacle
+# gets a new index) and the E1 via points restored. Kinematic backend (the
+# drake backend does not replace via points yet).
+e3_timeline:
+  <<: *e1
+  description: E3 - 1200 s timeline - E1, obstacle moved, removed with a via point there, put back
+  simulation_duration: 1200.0
+  via_timeout: 30.0
+  events:
+    - {time: 300.0, move_obstacle: 0, center: [0.0, 0.6]}
+    - {time: 600.0, remove_obstacle: 0}
+    - {time: 600.0, via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [0.0, 0.6],
+                                 [-0.6, 0.6]]}
+    - {time: 900.0, add_obstacle: {center: [0.6, 0.0], radius: 0.2}}
+    - {time: 900.0, via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]}

@@ -141,12 +141,7 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
     timeline = timeline or Timeline.static(obstacles, via_points)
     groups = _by_phase(records, timeline)
     collisions = [r for r in records if r.collided]
-    # hit[i, j]: segment i's plan enters obstacle j (tool radius included).
-    hit = np.zeros((len(records), timeline.slots), dtype=bool)
-    for phase, group, rows in groups:
-        for j in phase.present_indices():
-            hit[rows, j] = [planned_hits(r.plan, [phase.obstacles[j]], tool_radius)
-                            for r in group]
+    hit = _hit_matrix(records, groups, timeline.slots, tool_radius)
     hits = [r.index for r, row in zip(records, hit) if row.any()]
     first = collisions[0] if collisions else None
     last = collisions[-1] if collisions else None
@@ -210,9 +205,19 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
             [r.learn_ms for r in records if np.any(r.alpha > 0.0)]),
     }
     if len(timeline.phases) > 1:
-        summary["phases"] = [_phase_summary(phase, group, hit[rows], step_duration)
-                             for phase, group, rows in groups]
+        summary["phases"] = phase_metrics(records, timeline, tool_radius, step_duration)
     return summary
+
+
+def _hit_matrix(records: Sequence[SegmentRecord], groups: list[tuple], slots: int,
+                tool_radius: float) -> np.ndarray:
+    """hit[i, j]: segment i's plan enters obstacle j, as it was then (tool radius included)."""
+    hit = np.zeros((len(records), slots), dtype=bool)
+    for phase, group, rows in groups:
+        for j in phase.present_indices():
+            hit[rows, j] = [planned_hits(r.plan, [phase.obstacles[j]], tool_radius)
+                            for r in group]
+    return hit
 
 
 def _by_phase(records: Sequence[SegmentRecord], timeline: Timeline) -> list[tuple]:
@@ -222,31 +227,53 @@ def _by_phase(records: Sequence[SegmentRecord], timeline: Timeline) -> list[tupl
             for p, phase in enumerate(timeline.phases) if np.any(index == p)]
 
 
-def _phase_summary(phase: Phase, records: list[SegmentRecord], hit: np.ndarray,
-                   step_duration: float) -> dict:
-    """One phase's metrics; times are from the phase start."""
-    duration = sum(len(r.alpha) for r in records) * step_duration
-    first_reached: list[float | None] = [None] * len(phase.via_points)
-    reached = 0
-    for record in records:
-        for row in record.reached_rows:
-            via = record_via_at(record, row, phase.via_points)
-            reached += 1
-            if first_reached[via] is None:
-                first_reached[via] = record.start_time + row * step_duration - phase.start
-    collided = [r for r in records if r.collided]
-    return {
-        "start_s": phase.start,
-        "duration_s": duration,
-        "events": list(phase.events),
-        "collisions": len(collided),
-        "collisions_per_obstacle": [sum(1 for r in collided if r.collided_obstacle == j)
-                                    for j in range(len(phase.obstacles))],
-        "planned_hits": int(hit.any(axis=1).sum()),
-        "via_points_reached": reached,
-        "throughput_per_min": reached / (duration / 60.0) if duration > 0 else 0.0,
-        "first_reached_s": first_reached,
-    }
+def phase_metrics(records: Sequence[SegmentRecord], timeline: Timeline, tool_radius: float,
+                  step_duration: float, late_window: float = 100.0) -> list[dict]:
+    """The metrics of each phase of ``timeline`` that has records.
+
+    Times are from the phase start; ``first_reached_s`` holds, per via point
+    of the phase's loop, when it was first reached (None: never);
+    ``throughput_late_per_min`` counts the last ``late_window`` seconds of the
+    phase; ``per_obstacle`` counts every obstacle index of the run.
+    """
+    groups = _by_phase(records, timeline)
+    hit = _hit_matrix(records, groups, timeline.slots, tool_radius)
+    result = []
+    for phase, group, rows in groups:
+        duration = sum(len(r.alpha) for r in group) * step_duration
+        late_from = phase.start + max(0.0, duration - late_window)
+        first_reached: list[float | None] = [None] * len(phase.via_points)
+        reached = late = 0
+        for record in group:
+            for row in record.reached_rows:
+                time = record.start_time + row * step_duration
+                via = record_via_at(record, row, phase.via_points)
+                reached += 1
+                late += time >= late_from - 1e-9
+                if first_reached[via] is None:
+                    first_reached[via] = round(time - phase.start, 6)
+        stops = [r for r in group if r.collided]
+        per_obstacle = []
+        for j in range(timeline.slots):
+            times = [r.stop_time for r in stops if r.collided_obstacle == j]
+            per_obstacle.append({
+                "collisions": len(times),
+                "first_collision_s": round(times[0] - phase.start, 6) if times else None,
+                "adaptation_time_s": (times[-1] - times[0]) if times else None})
+        result.append({
+            "start_s": phase.start,
+            "duration_s": duration,
+            "events": list(phase.events),
+            "collisions": len(stops),
+            "per_obstacle": per_obstacle,
+            "planned_hits": int(hit[rows].any(axis=1).sum()),
+            "via_points_reached": reached,
+            "throughput_per_min": reached / (duration / 60.0) if duration > 0 else 0.0,
+            "throughput_late_per_min": (late / (min(duration, late_window) / 60.0)
+                                        if duration > 0 else 0.0),
+            "first_reached_s": first_reached,
+        })
+    return result
 
 
 def _median_or_none(values: list[float]) -> float | None:

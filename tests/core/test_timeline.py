@@ -103,6 +103,7 @@ def test_metrics_use_the_obstacles_in_force_at_each_segment():
     assert [p["start_s"] for p in summary["phases"]] == pytest.approx([0.0, 1.6, 3.2])
     assert [p["planned_hits"] for p in summary["phases"]] == [0, 2, 0]
     assert [p["collisions"] for p in summary["phases"]] == [0, 2, 0]
+    assert summary["phases"][1]["per_obstacle"][0]["collisions"] == 2
     static = summarize(records, SQUARE, [Obstacle([0.0, 0.0], 0.1)], TOOL, np.zeros(2),
                        4.8, 1.0, 0.05)
     assert static["planned_hits"] == 6 and "phases" not in static
