@@ -120,10 +120,14 @@ def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "experiment", help="the paper's experiments E1 / E2 over seeds, with figures",
+        "experiment", help="the experiments E1 / E2 / E3 over seeds, with figures",
         description="e1: E1 with and without learning per seed, and the Fig. 3 comparison; "
-                    "e2: train E1, save the model, run E2 (second unknown obstacle) from it.")
-    p.add_argument("name", choices=["e1", "e2"])
+                    "e2: train E1, save the model, run E2 (second unknown obstacle) from it; "
+                    "e3: lifelong adaptation - e3_removed, e3_via_at_old and e3_moved from "
+                    "each seed's E1 model and from a fresh network, and the 1200 s "
+                    "e3_timeline (kinematic backend only), judged against issue 12's bars "
+                    "(--duration applies to E1 and the single changes).")
+    p.add_argument("name", choices=["e1", "e2", "e3"])
     p.add_argument("--seeds", default="0-4", help="seed range A-B or list (default 0-4)")
     p.add_argument("--backend", choices=["drake", "kinematic"], default="drake")
     p.add_argument("--duration", type=float, default=None, help="override simulation_duration")
@@ -262,11 +266,11 @@ def _cmd_ablate(args: argparse.Namespace) -> int:
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from srnn_drake.study.experiments import experiment_e1, experiment_e2
+    from srnn_drake.study.experiments import experiment_e1, experiment_e2, experiment_e3
 
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
-    run = experiment_e1 if args.name == "e1" else experiment_e2
+    run = {"e1": experiment_e1, "e2": experiment_e2, "e3": experiment_e3}[args.name]
     medians = run(Path(args.out), parse_seeds(args.seeds), args.backend, args.workers,
                   args.duration)
     print(json.dumps(medians, indent=2))

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srnn_drake.core.geometry import Obstacle, inside_any, obstacle_arrays
-from srnn_drake.core.timeline import Phase, Timeline
+from srnn_drake.core.timeline import Timeline
 
 
 @dataclass
@@ -157,8 +157,8 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
                                 + record_via_at(record, row, phase.via_points)] += 1
         present = phase.present_indices()
         # A leg cut by a change of the world restarts where the tool was then.
-        for j, count in zip(present, detours(group, phase.via_points, phase.present(),
-                                              tool_radius, leg_start)):
+        counts = detours(group, phase.via_points, phase.present(), tool_radius, leg_start)
+        for j, count in zip(present, counts):
             for side in count:
                 side_counts[j][side] += count[side]
         leg_start = group[-1].executed[-1]
