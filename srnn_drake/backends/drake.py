@@ -32,6 +32,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     baseline (one AstarPlanner, no weights).
     """
     scenario.validate()
+    scenario.check_backend("drake")
     seeds = seed_sequences(scenario.random_seed)
     astar = scenario.method == "astar"
     srnn, weights = (None, None) if astar else make_network(scenario)

@@ -63,3 +63,11 @@ def test_a_scenario_file_event_outside_the_run_is_a_config_error():
     with pytest.raises(ConfigError, match="cannot apply the scenario overrides"):
         apply_overrides(load_scenario(scenario_name="e1"),
                         ["{events: [{time: 1.0, teleport: 0}]}"])
+
+
+def test_the_packaged_e3_timeline_changes_at_300_600_and_900_s():
+    timeline = load_scenario(scenario_name="e3_timeline").timeline()
+    assert timeline.change_times == pytest.approx([300.0, 600.0, 900.0])
+    assert [len(p.present()) for p in timeline.phases] == [1, 1, 0, 1]
+    assert [0.0, 0.6] in timeline.at(600.0).via_points.tolist()  # where the obstacle was
+    assert timeline.at(900.0).present_indices() == [1]  # put back: a new index
