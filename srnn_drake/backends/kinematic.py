@@ -125,13 +125,14 @@ def run_kinematic(scenario: Scenario,
     with interruption:
         for index in range(num_segments):
             start_time = index * segment_duration
-            if timeline.at(start_time) is not phase:
+            now = timeline.at(start_time)
+            if now is not phase:
                 if isinstance(method, SrnnMethod):
                     phase_changes.append(
                         incoming_mean_change(method.weights, method.initial_weights))
-                if timeline.at(start_time).via_offset != phase.via_offset:
+                if now.via_offset != phase.via_offset:
                     task = restart_loop(task, start_time)
-                phase = timeline.at(start_time)
+                phase = now
             active_via = task.active
             present = phase.present_indices()
             execution = execute(plan.positions, position, step, phase.present(),

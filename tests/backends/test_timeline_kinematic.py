@@ -71,3 +71,14 @@ def test_the_packaged_e3_timeline_changes_at_300_600_and_900_s():
     assert [len(p.present()) for p in timeline.phases] == [1, 1, 0, 1]
     assert [0.0, 0.6] in timeline.at(600.0).via_points.tolist()  # where the obstacle was
     assert timeline.at(900.0).present_indices() == [1]  # put back: a new index
+
+
+def test_a_run_folder_with_events_reruns_bit_identically(tmp_path):
+    from srnn_drake.run_folder import write_run_folder
+
+    first = run_kinematic(_scenario(MOVE))
+    write_run_folder(first, tmp_path / "run")
+    again = run_kinematic(load_scenario(filename=str(tmp_path / "run" / "scenario.yaml")))
+    assert again.scenario.events == first.scenario.events
+    for a, b in zip(first.records, again.records, strict=True):
+        np.testing.assert_array_equal(a.executed, b.executed)
