@@ -379,6 +379,8 @@ def _figure_e3(out: Path, rows: dict, seeds: list[int]) -> None:
         panel.plot(phase.via_points[:, 0], phase.via_points[:, 1], "o", color="tab:green")
         end = phases[k + 1].start if k + 1 < len(phases) else scenario.simulation_duration
         panel.set_title(f"weight change at {end:g} s (seed {seeds[0]})")
+        panel.set_xlabel("x (units; 1 unit = 0.30 m)")
+        panel.set_ylabel("y (units)")
     fig.savefig(out / "e3_timeline.png", dpi=100)
     plt.close(fig)
 
