@@ -8,19 +8,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
-from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
-
-
-def plan_to_vector(plan: MentalPlan) -> np.ndarray:
-    """[start_time, step_duration, x0, y0, x1, y1, ...]: a plan as discrete state."""
-    return np.concatenate([[plan.start_time, plan.step_duration], plan.positions.ravel()])
-
-
-def plan_from_vector(vector: np.ndarray) -> MentalPlan:
-    """Inverse of :func:`plan_to_vector`."""
-    return MentalPlan(vector[2:].reshape(-1, 2).copy(), float(vector[0]), float(vector[1]))
+from srnn_drake.core.timing import SegmentClock
 
 
 class SrnnPlanner(LeafSystem):
@@ -47,19 +38,19 @@ class SrnnPlanner(LeafSystem):
     seconds of the last one, its via point] for the scheduler and the logs.
     """
 
-    def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, tick: float) -> None:
+    def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, clock: SegmentClock,
+                 tick: float) -> None:
         super().__init__()
         self._srnn = srnn
         self._seed = seed
-        self._duration = srnn.planner.steps * srnn.planner.step_duration
+        self._clock = clock
         self._request = self.DeclareVectorInputPort("plan_request", 1)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._task = self.DeclareVectorInputPort("task", 4)
         # Dense (K, K) array or BandedWeights: both are Python objects here.
         self._weights = self.DeclareAbstractInputPort(
             "weights", AbstractValue.Make(np.zeros((1, 1))))
-        empty = MentalPlan(np.zeros((srnn.planner.steps + 1, 2)), 0.0,
-                           srnn.planner.step_duration)
+        empty = MentalPlan(np.zeros((clock.steps + 1, 2)), 0.0, clock.step_duration)
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
@@ -86,7 +77,7 @@ class SrnnPlanner(LeafSystem):
         via = int(self._task.Eval(context)[0])
         tic = time.perf_counter()
         plan, _, _ = self._srnn.plan(self._weights.Eval(context), self._tool.Eval(context),
-                                     via, rng, start_time=segment * self._duration)
+                                     via, rng, start_time=self._clock.segment_start(segment))
         seconds = time.perf_counter() - tic
         discrete_state.set_value(self._plan, plan_to_vector(plan))
         discrete_state.set_value(self._made, [float(segment + 1), seconds, float(via)])
