@@ -71,16 +71,17 @@ class OnlineLoop:
         records = []
         for logged in self.segment_logger.Segments(logger_context):
             experience = logged.experience
+            start = self.clock.segment_start(experience.segment)
             # The baseline has no learner: its dissonance only for the logs.
             alpha = (experience.alpha if self.learner is not None else
                      dissonance(experience.plan, experience.executed, scenario.learner))
             records.append(SegmentRecord(
-                index=experience.segment, start_time=self.clock.segment_start(experience.segment),
+                index=experience.segment, start_time=start,
                 plan=experience.plan, executed=experience.executed, alpha=alpha,
-                active_via=logged.active_via, stop_step=experience.stop_step,
+                active_via=_loop_index(timeline, logged.active_via, start),
+                stop_step=experience.stop_step,
                 stop_time=experience.stop_time,
-                collided_obstacle=_nearest_obstacle(timeline, experience,
-                                                    self.clock.segment_start(experience.segment)),
+                collided_obstacle=_nearest_obstacle(timeline, experience, start),
                 reached_rows=list(logged.reached_rows), skipped_rows=list(logged.skipped_rows),
                 plan_ms=1e3 * logged.plan_seconds, learn_ms=1e3 * experience.learn_seconds,
                 weight_change_nnz=experience.weight_change_nnz,
@@ -153,6 +154,15 @@ class OnlineLoop:
         return summary
 
 
+def _loop_index(timeline: Timeline, via: int, start_time: float) -> int:
+    """The index in the loop in force at ``start_time`` of the planned via point ``via``
+    (an index into every loop); 0 for a plan made for the loop before a change, whose
+    task restarts at its first via point (as on the kinematic backend)."""
+    phase = timeline.at(start_time)
+    local = via - phase.via_offset
+    return local if 0 <= local < len(phase.via_points) else 0
+
+
 def _nearest_obstacle(timeline: Timeline, experience: Experience,
                       start_time: float) -> int | None:
     """Which obstacle stopped the tool: the nearest of those in force at the segment's
@@ -183,15 +193,18 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     # One obstacle slot per obstacle the timeline ever has; absent ones parked.
     station = builder.AddNamedSystem("station", MakeStation(
         station_config, scenario.timeline().slots_at(0.0)))
+    # The task and the planners know every via-point loop of the timeline.
+    all_via_points = scenario.timeline().all_via_points
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
-        np.asarray(scenario.via_points), scenario.via_tolerance, clock, scenario.via_timeout))
+        all_via_points, scenario.via_tolerance, clock, scenario.via_timeout,
+        loop_size=len(scenario.via_points)))
     scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
         clock, scenario.scheduler.tick, scenario.scheduler.min_lead))
     srnn = weights = learner = None
     if scenario.method == "astar":
         planner = builder.AddNamedSystem("astar_planner", AstarPlanner(
             initial_grid(scenario.astar, scenario.tool_radius),  # the file is read here
-            np.asarray(scenario.via_points), clock, scenario.scheduler.tick,
+            all_via_points, clock, scenario.scheduler.tick,
             max_contacts=int(np.ceil(scenario.simulation_duration
                                      / clock.segment_duration)) + 1))
     else:

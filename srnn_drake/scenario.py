@@ -158,10 +158,6 @@ class Scenario:
         if backend == "drake" and safety.post_stop != "hold":
             raise ConfigError(f"station.safety.post_stop = {safety.post_stop!r} needs the "
                               "kinematic backend; the drake backend allows only 'hold'")
-        replaced = [i for i, e in enumerate(self.events) if e.via_points is not None]
-        if backend == "drake" and replaced:
-            raise ConfigError(f"events[{replaced[0]}].via_points needs the kinematic backend "
-                              "(the drake backend changes obstacles only)")
         if backend == "kinematic" and not safety.enabled:
             raise ConfigError("station.safety.enabled = false needs the drake backend; the "
                               "kinematic tool always stops at obstacles (allowed: true)")

@@ -70,7 +70,8 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     """Advance to the end of the run, changing the obstacles at each change of the timeline.
 
     Each change is applied in the running simulation at its time (a segment
-    boundary) by ``ObstacleSlots``, so the safety stop sees it at once.
+    boundary): obstacles by ``ObstacleSlots``, so the safety stop sees them at
+    once, and a new via-point loop by ``ViaPointTask.ReplaceLoop``.
     Returns the mean incoming-weight change just before each change (SRNN
     only; the learning from the segment ending there may still be pending).
     """
@@ -79,14 +80,16 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     slots = ObstacleSlots(loop.station, scenario.station_config())
     context = simulator.get_mutable_context()
     changes = []
-    for change in timeline.change_times:
-        simulator.AdvanceTo(change)
-        if context.get_time() < change:  # the monitor ended the run
+    for before, now in zip(timeline.phases, timeline.phases[1:]):
+        simulator.AdvanceTo(now.start)
+        if context.get_time() < now.start:  # the monitor ended the run
             return changes
         weights = loop.final_weights(context)
         if weights is not None:
             changes.append(incoming_mean_change(weights, loop.initial_weights))
-        slots.apply(context, timeline.slots_at(change))
+        slots.apply(context, timeline.slots_at(now.start))
+        if now.via_offset != before.via_offset:
+            loop.task.ReplaceLoop(context, now.via_offset, len(now.via_points))
     simulator.AdvanceTo(scenario.simulation_duration)
     return changes
 

@@ -31,24 +31,43 @@ class ViaPointTask(LeafSystem):
     """
 
     def __init__(self, via_points: np.ndarray, tolerance: float, clock: SegmentClock,
-                 timeout: float | None = None) -> None:
+                 timeout: float | None = None, loop_size: int | None = None) -> None:
+        """``loop_size``: the first loop is ``via_points[:loop_size]`` (all when None);
+        ``ReplaceLoop`` switches to another block of ``via_points``."""
         super().__init__()
         self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
         self._tolerance = float(tolerance)
         self._timeout = timeout
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._active = self.DeclareDiscreteState(self._via[0])
-        self._task = self.DeclareDiscreteState(4)  # [active, reached, activated_at, skipped]
+        # [active (index into via_points), reached, activated_at, skipped]
+        self._task = self.DeclareDiscreteState(4)
+        # The loop in force: [first index into via_points, count].
+        self._loop = self.DeclareDiscreteState(
+            [0.0, float(len(self._via) if loop_size is None else loop_size)])
         self.DeclarePeriodicDiscreteUpdateEvent(clock.step_duration, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
         self.DeclareStateOutputPort("active_via_point", self._active)
         self.DeclareStateOutputPort("task", self._task)
 
+    def ReplaceLoop(self, context: Context, first: int, count: int) -> None:
+        """Between ``AdvanceTo`` calls (a timeline): ``via_points[first:first + count]``
+        becomes the loop and its first via point the active one, from now on."""
+        mine = self.GetMyMutableContextFromRoot(context)
+        _, reached, _, skipped = mine.get_discrete_state(self._task).get_value()
+        mine.get_mutable_discrete_state(self._loop).set_value([first, count])
+        mine.get_mutable_discrete_state(self._task).set_value(
+            [first, reached, mine.get_time(), skipped])
+        mine.get_mutable_discrete_state(self._active).set_value(self._via[first])
+
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
         active, reached, activated_at, skipped = context.get_discrete_state(self._task).get_value()
-        state = update_task(TaskState(int(active), int(reached), activated_at, int(skipped)),
-                            self._tool.Eval(context)[None, :], self._via, self._tolerance,
-                            times=[context.get_time()], timeout=self._timeout).state
-        discrete_state.set_value(self._task, [state.active, state.reached,
+        first, count = (int(v) for v in context.get_discrete_state(self._loop).get_value())
+        state = update_task(TaskState(int(active) - first, int(reached), activated_at,
+                                      int(skipped)),
+                            self._tool.Eval(context)[None, :], self._via[first:first + count],
+                            self._tolerance, times=[context.get_time()],
+                            timeout=self._timeout).state
+        discrete_state.set_value(self._task, [first + state.active, state.reached,
                                               state.activated_at, state.skipped])
-        discrete_state.set_value(self._active, self._via[state.active])
+        discrete_state.set_value(self._active, self._via[first + state.active])

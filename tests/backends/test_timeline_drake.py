@@ -4,7 +4,6 @@ import pytest
 
 from srnn_drake.backends.drake import run_drake
 from srnn_drake.backends.kinematic import run_kinematic
-from srnn_drake.core.errors import ConfigError
 from srnn_drake.run import run_backend
 from srnn_drake.scenario import apply_overrides, load_scenario
 
@@ -42,8 +41,14 @@ def test_the_safety_stop_distance_stays_sane(runs):
     assert 0.0 < summary["min_obstacle_distance_mm"] < 12.0  # the 1 cm margin, and a bit
 
 
-def test_replacing_via_points_is_refused_on_drake_before_anything_runs():
-    scenario = load_scenario(scenario_name="e1", scenario_text=(
-        "{events: [{time: 8.0, via_points: [[0.0, 0.0]]}]}"))
-    with pytest.raises(ConfigError, match=r"events\[0\]\.via_points needs the kinematic"):
-        run_backend(scenario, "drake")
+@pytest.mark.parametrize("backend", ["drake", "kinematic"])
+def test_replaced_via_points_become_the_task_at_the_boundary(backend):
+    """From 1.6 s the loop is one via point above the line: the tool goes there."""
+    scenario = apply_overrides(load_scenario(scenario_name="e1"), [LINE, (
+        "{events: [{time: 1.5, via_points: [[0.0, 0.6]]}]}")])
+    result = run_backend(scenario, backend)
+    late = [r for r in result.records if r.start_time >= 1.6]
+    assert {r.active_via for r in late} == {0}
+    first = result.summary["phases"][1]["first_reached_s"][0]
+    assert first is not None and first < 2.4, first
+    assert result.summary["phases"][0]["via_points_reached"] >= 1  # the start point
