@@ -113,8 +113,7 @@ e3_moved:
 # One 1200 s timeline from a fresh network: E1 for 300 s; the obstacle
 # moved to the top edge; at 600 s removed, with a fifth via point where it
 # was; at 900 s put back at its E1 place (obstacle 1: a put-back obstacle
-# gets a new index) and the E1 via points restored. Kinematic backend (the
-# drake backend does not replace via points yet).
+# gets a new index) and the E1 via points restored.
 e3_timeline:
   <<: *e1
   description: E3 - 1200 s timeline - E1, obstacle moved, removed with a via point there, put back

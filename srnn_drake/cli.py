@@ -125,7 +125,7 @@ def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
                     "e2: train E1, save the model, run E2 (second unknown obstacle) from it; "
                     "e3: lifelong adaptation - e3_removed, e3_via_at_old and e3_moved from "
                     "each seed's E1 model and from a fresh network, and the 1200 s "
-                    "e3_timeline (kinematic backend only), judged against issue 12's bars "
+                    "e3_timeline, judged against issue 12's bars "
                     "(--duration applies to E1 and the single changes).")
     p.add_argument("name", choices=["e1", "e2", "e3"])
     p.add_argument("--seeds", default="0-4", help="seed range A-B or list (default 0-4)")

@@ -199,8 +199,7 @@ def experiment_e3(out: Path, seeds: list[int], backend: str, workers: int,
     """E3 per seed: the single changes from its E1 model and fresh, and the timeline.
 
     ``duration`` applies to E1 and the single-change runs; the timeline keeps
-    its 1200 s (its events are placed in it). The drake backend does not
-    replace via points yet, so it runs no timeline.
+    its 1200 s (its events are placed in it).
     """
     models = _e1_models(out, seeds, backend, workers, duration)
     specs = []
@@ -208,16 +207,14 @@ def experiment_e3(out: Path, seeds: list[int], backend: str, workers: int,
         for name in E3_SINGLES:
             specs += [_spec(name, seed, "from_e1", out, backend, duration, model),
                       _spec(name, seed, "fresh", out, backend, duration)]
-        if backend == "kinematic":
-            specs.append(_spec("e3_timeline", seed, "fresh", out, backend, None))
+        specs.append(_spec("e3_timeline", seed, "fresh", out, backend, None))
     outcomes = run_specs(specs, measure_e3, execution="process" if workers > 1 else "serial",
                          workers=workers, desc="experiment e3")
     rows = {(spec.scenario, spec.seed, spec.tags["condition"]): row
             for spec, row in zip(specs, require_ok(outcomes))}
     verdicts = _e3_verdicts(rows, seeds)
     _write_e3(out, rows, verdicts, seeds, backend)
-    if backend == "kinematic":
-        _figure_e3(out, rows, seeds)
+    _figure_e3(out, rows, seeds)
     return verdicts
 
 
