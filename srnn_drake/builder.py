@@ -194,10 +194,11 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     station = builder.AddNamedSystem("station", MakeStation(
         station_config, scenario.timeline().slots_at(0.0)))
     # The task and the planners know every via-point loop of the timeline.
-    all_via_points = scenario.timeline().all_via_points
+    timeline = scenario.timeline()
+    all_via_points, first = timeline.all_via_points, timeline.phases[0]
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
         all_via_points, scenario.via_tolerance, clock, scenario.via_timeout,
-        loop_size=len(scenario.via_points)))
+        loop=(first.via_offset, len(first.via_points))))
     scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
         clock, scenario.scheduler.tick, scenario.scheduler.min_lead))
     srnn = weights = learner = None

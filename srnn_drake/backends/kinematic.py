@@ -117,7 +117,7 @@ def run_kinematic(scenario: Scenario,
     leads = []
 
     tic = time.perf_counter()
-    plan = method.plan(position, task.active, 0.0)
+    plan = method.plan(position, phase.via_offset + task.active, 0.0)
     estimator.record(time.perf_counter() - tic)
     plan_ms = 1e3 * (time.perf_counter() - tic)
     wall_start = tic

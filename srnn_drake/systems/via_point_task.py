@@ -31,20 +31,21 @@ class ViaPointTask(LeafSystem):
     """
 
     def __init__(self, via_points: np.ndarray, tolerance: float, clock: SegmentClock,
-                 timeout: float | None = None, loop_size: int | None = None) -> None:
-        """``loop_size``: the first loop is ``via_points[:loop_size]`` (all when None);
+                 timeout: float | None = None, loop: tuple[int, int] | None = None) -> None:
+        """``loop`` = (first, count): the loop at the start is
+        ``via_points[first:first + count]`` (all of them when None);
         ``ReplaceLoop`` switches to another block of ``via_points``."""
         super().__init__()
         self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
         self._tolerance = float(tolerance)
         self._timeout = timeout
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
-        self._active = self.DeclareDiscreteState(self._via[0])
+        first, count = (0, len(self._via)) if loop is None else loop
+        self._active = self.DeclareDiscreteState(self._via[first])
         # [active (index into via_points), reached, activated_at, skipped]
-        self._task = self.DeclareDiscreteState(4)
+        self._task = self.DeclareDiscreteState([float(first), 0.0, 0.0, 0.0])
         # The loop in force: [first index into via_points, count].
-        self._loop = self.DeclareDiscreteState(
-            [0.0, float(len(self._via) if loop_size is None else loop_size)])
+        self._loop = self.DeclareDiscreteState([float(first), float(count)])
         self.DeclarePeriodicDiscreteUpdateEvent(clock.step_duration, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
         self.DeclareStateOutputPort("active_via_point", self._active)

@@ -52,3 +52,13 @@ def test_replaced_via_points_become_the_task_at_the_boundary(backend):
     first = result.summary["phases"][1]["first_reached_s"][0]
     assert first is not None and first < 2.4, first
     assert result.summary["phases"][0]["via_points_reached"] >= 1  # the start point
+
+
+@pytest.mark.parametrize("backend", ["drake", "kinematic"])
+def test_via_points_replaced_at_time_zero_are_the_task_from_the_start(backend):
+    scenario = apply_overrides(load_scenario(scenario_name="e1"), [LINE, (
+        "{simulation_duration: 2.4, events: [{time: 0.0, via_points: [[-0.6, 0.6]]}]}")])
+    result = run_backend(scenario, backend)
+    assert "phases" not in result.summary  # one phase: the events at 0 are folded in
+    assert result.summary["via_points_reached"] >= 1
+    assert abs(result.records[-1].executed[-1] - [-0.6, 0.6]).max() < 0.15
