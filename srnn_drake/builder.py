@@ -22,6 +22,7 @@ from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.timeline import Timeline
 from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.weights import BandedWeights, incoming_mean_change
 from srnn_drake.scenario import Scenario
@@ -65,19 +66,22 @@ class OnlineLoop:
     def records(self, context: Context) -> list[SegmentRecord]:
         """Every finished segment, as the metrics read it."""
         scenario = self.scenario
+        timeline = scenario.timeline()
         logger_context = self.segment_logger.GetMyContextFromRoot(context)
         records = []
         for logged in self.segment_logger.Segments(logger_context):
             experience = logged.experience
+            start = self.clock.segment_start(experience.segment)
             # The baseline has no learner: its dissonance only for the logs.
             alpha = (experience.alpha if self.learner is not None else
                      dissonance(experience.plan, experience.executed, scenario.learner))
             records.append(SegmentRecord(
-                index=experience.segment, start_time=self.clock.segment_start(experience.segment),
+                index=experience.segment, start_time=start,
                 plan=experience.plan, executed=experience.executed, alpha=alpha,
-                active_via=logged.active_via, stop_step=experience.stop_step,
+                active_via=_loop_index(timeline, logged.active_via, start),
+                stop_step=experience.stop_step,
                 stop_time=experience.stop_time,
-                collided_obstacle=_nearest_obstacle(scenario, experience),
+                collided_obstacle=_nearest_obstacle(timeline, experience, start),
                 reached_rows=list(logged.reached_rows), skipped_rows=list(logged.skipped_rows),
                 plan_ms=1e3 * logged.plan_seconds, learn_ms=1e3 * experience.learn_seconds,
                 weight_change_nnz=experience.weight_change_nnz,
@@ -119,8 +123,10 @@ class OnlineLoop:
         records = self.records(context)
         sim_time = len(records) * self.clock.segment_duration
         via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
+        timeline = scenario.timeline()
         summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
-                            scenario.start(), sim_time, wall_time, self.clock.step_duration)
+                            scenario.start(), sim_time, wall_time, self.clock.step_duration,
+                            timeline=timeline)
         task = self.task.GetOutputPort("task").Eval(self.task.GetMyContextFromRoot(context))
         distance = self.series(context)["obstacle_distance"][:, 0]
         summary.update({
@@ -144,18 +150,30 @@ class OnlineLoop:
         else:
             change = incoming_mean_change(self.final_weights(context), self.initial_weights)
             summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
-                change, self.srnn.grid.positions, scenario.obstacles)
+                change, self.srnn.grid.positions, timeline.every_obstacle())
         return summary
 
 
-def _nearest_obstacle(scenario: Scenario, experience: Experience) -> int | None:
-    """Which obstacle stopped the tool: the nearest to the stop position (evaluation only)."""
-    if experience.stop_step is None or not scenario.obstacles:
+def _loop_index(timeline: Timeline, via: int, start_time: float) -> int:
+    """The index in the loop in force at ``start_time`` of the planned via point ``via``
+    (an index into every loop); 0 for a plan made for the loop before a change, whose
+    task restarts at its first via point (as on the kinematic backend)."""
+    phase = timeline.at(start_time)
+    local = via - phase.via_offset
+    return local if 0 <= local < len(phase.via_points) else 0
+
+
+def _nearest_obstacle(timeline: Timeline, experience: Experience,
+                      start_time: float) -> int | None:
+    """Which obstacle stopped the tool: the nearest of those in force at the segment's
+    start to the stop position (evaluation only)."""
+    phase = timeline.at(start_time)
+    if experience.stop_step is None or not phase.present():
         return None
-    centers = np.array([o.center for o in scenario.obstacles])
-    radii = np.array([o.radius for o in scenario.obstacles])
+    centers = np.array([o.center for o in phase.present()])
+    radii = np.array([o.radius for o in phase.present()])
     gap = np.linalg.norm(centers - experience.executed[experience.stop_step], axis=1) - radii
-    return int(np.argmin(gap))
+    return phase.present_indices()[int(np.argmin(gap))]
 
 
 def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> OnlineLoop:
@@ -172,16 +190,22 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     seeds = seed_sequences(scenario.random_seed)
     builder = DiagramBuilder()
     station_config = scenario.station_config()
-    station = builder.AddNamedSystem("station", MakeStation(station_config, scenario.obstacles))
+    # One obstacle slot per obstacle the timeline ever has; absent ones parked.
+    station = builder.AddNamedSystem("station", MakeStation(
+        station_config, scenario.timeline().slots_at(0.0)))
+    # The task and the planners know every via-point loop of the timeline.
+    timeline = scenario.timeline()
+    all_via_points, first = timeline.all_via_points, timeline.phases[0]
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
-        np.asarray(scenario.via_points), scenario.via_tolerance, clock, scenario.via_timeout))
+        all_via_points, scenario.via_tolerance, clock, scenario.via_timeout,
+        loop=(first.via_offset, len(first.via_points))))
     scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
         clock, scenario.scheduler.tick, scenario.scheduler.min_lead))
     srnn = weights = learner = None
     if scenario.method == "astar":
         planner = builder.AddNamedSystem("astar_planner", AstarPlanner(
             initial_grid(scenario.astar, scenario.tool_radius),  # the file is read here
-            np.asarray(scenario.via_points), clock, scenario.scheduler.tick,
+            all_via_points, clock, scenario.scheduler.tick,
             max_contacts=int(np.ceil(scenario.simulation_duration
                                      / clock.segment_duration)) + 1))
     else:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, EventStatus
 
@@ -12,13 +13,15 @@ from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.builder import BuildOnlineLoop, OnlineLoop
 from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.scenario import Scenario
+from srnn_drake.station.obstacles import ObstacleSlots
 
 
 def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = None,
               html: bool = False) -> RunResult:
     """Simulate the closed loop for ``scenario.simulation_duration`` seconds.
 
-    One ``AdvanceTo``: the Diagram records every segment itself. A monitor
+    One ``AdvanceTo`` per stretch between changes of the scenario's timeline
+    (one in all without events): the Diagram records every segment itself. A monitor
     reports finished segments to ``progress`` and ends the run early on
     Ctrl-C or SIGTERM (the summary then says ``"complete": false``).
     """
@@ -38,7 +41,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     wall_start = time.perf_counter()
     with interruption, interruption.deferred():
         simulator.Initialize()
-        simulator.AdvanceTo(scenario.simulation_duration)
+        phase_changes = _simulate(simulator, loop)
         if not interruption.interrupted:
             simulator.AdvancePendingEvents()  # the events of the segment ending now
     wall_time = time.perf_counter() - wall_start
@@ -54,10 +57,41 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         loop.visualizer.PublishRecording()
         files["replay.html"] = OpenControls(meshcat.StaticHtml())
     files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
+    series = loop.series(context)
+    if phase_changes and incoming_change is not None:
+        series["phase_weight_change"] = np.array(phase_changes + [incoming_change])
     return RunResult(scenario, loop.records(context), loop.initial_weights, final_weights,
                      incoming_change, loop.srnn, summary, loop.planning_leads(context),
-                     extra_logs=loop.series(context), extra_files=files,
+                     extra_logs=series, extra_files=files,
                      occupancy=loop.occupancy(context))
+
+
+def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
+    """Advance to the end of the run, changing the obstacles at each change of the timeline.
+
+    Each change is applied in the running simulation at its time (a segment
+    boundary): obstacles by ``ObstacleSlots``, so the safety stop sees them at
+    once, and a new via-point loop by ``ViaPointTask.ReplaceLoop``.
+    Returns the mean incoming-weight change just before each change (SRNN
+    only; the learning from the segment ending there may still be pending).
+    """
+    scenario = loop.scenario
+    timeline = scenario.timeline()
+    slots = ObstacleSlots(loop.station, scenario.station_config())
+    context = simulator.get_mutable_context()
+    changes = []
+    for before, now in zip(timeline.phases, timeline.phases[1:]):
+        simulator.AdvanceTo(now.start)
+        if context.get_time() < now.start:  # the monitor ended the run
+            return changes
+        weights = loop.final_weights(context)
+        if weights is not None:
+            changes.append(incoming_mean_change(weights, loop.initial_weights))
+        slots.apply(context, timeline.slots_at(now.start))
+        if now.via_offset != before.via_offset:
+            loop.task.ReplaceLoop(context, now.via_offset, len(now.via_points))
+    simulator.AdvanceTo(scenario.simulation_duration)
+    return changes
 
 
 class _Monitor:
