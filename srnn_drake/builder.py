@@ -45,7 +45,9 @@ class OnlineLoop:
 
     ``learner`` and ``srnn`` are None for the A* baseline. Every reader takes
     the Diagram's root Context; call ``simulator.AdvancePendingEvents()``
-    after ``AdvanceTo(t)`` so the segment ending at t is complete.
+    after ``AdvanceTo(t)`` so the segment ending at t is complete (advance to
+    ``clock.grid_time(t)`` for a t such as 9.6 s, where Drake's event time
+    lies a rounding error later).
     """
 
     scenario: Scenario

@@ -81,8 +81,9 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     context = simulator.get_mutable_context()
     changes = []
     for before, now in zip(timeline.phases, timeline.phases[1:]):
-        simulator.AdvanceTo(now.start)
-        if context.get_time() < now.start:  # the monitor ended the run
+        change_time = loop.clock.grid_time(now.start)
+        simulator.AdvanceTo(change_time)
+        if context.get_time() < change_time:  # the monitor ended the run
             return changes
         weights = loop.final_weights(context)
         if weights is not None:
@@ -90,7 +91,7 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
         slots.apply(context, timeline.slots_at(now.start))
         if now.via_offset != before.via_offset:
             loop.task.ReplaceLoop(context, now.via_offset, len(now.via_points))
-    simulator.AdvanceTo(scenario.simulation_duration)
+    simulator.AdvanceTo(loop.clock.grid_time(scenario.simulation_duration))
     return changes
 
 

@@ -102,6 +102,19 @@ class SegmentClock:
         """k T."""
         return segment * self.segment_duration
 
+    def grid_time(self, time: float) -> float:
+        """``time`` moved onto the plan-step grid as Drake computes its event times.
+
+        Drake's periodic events fire at k * ``step_duration``, which may lie a
+        rounding error after ``time`` (12 segments of 0.8 s end at
+        9.600000000000001 s); advancing to ``grid_time(t)`` instead of ``t``
+        keeps the events of a segment ending at t in reach of
+        ``AdvancePendingEvents``.
+        """
+        k = round(time / self.step_duration)
+        on_grid = k * self.step_duration
+        return max(time, on_grid) if math.isclose(on_grid, time, abs_tol=1e-9) else time
+
     def stop_step(self, stop_time: float, segment: int) -> int | None:
         """First row of ``segment`` at or after ``stop_time`` (1..steps); None outside it."""
         start = self.segment_start(segment)

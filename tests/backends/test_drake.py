@@ -51,3 +51,10 @@ def test_a_signal_ends_the_run_between_steps_keeping_the_finished_segments(sig):
     assert result.summary["segments"] == len(result.records) == 2
     assert result.summary["sim_time_s"] == pytest.approx(1.6)
     assert signal.getsignal(sig) is handler  # restored
+
+
+def test_a_duration_whose_last_event_rounds_late_still_gets_its_last_segment():
+    # 3 segments end at 48 * 0.05 = 2.4000000000000004 s, after 2.4.
+    result = run_drake(smoke(duration=2.4))
+    assert [r.index for r in result.records] == [0, 1, 2]
+    assert result.summary["segments"] == 3

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from srnn_drake.core.timing import PlanningTimeEstimator
+from srnn_drake.core.timing import PlanningTimeEstimator, SegmentClock
 
 
 def test_running_mean_and_std_match_numpy():
@@ -39,3 +39,11 @@ def test_segment_clock_steps_segments_and_stop_rows():
     assert clock.stop_step(0.21, 0) == 5  # first row at or after the stop
     assert clock.stop_step(0.8, 0) == 16 and clock.stop_step(0.0, 0) == 1
     assert clock.stop_step(0.81, 0) is None and clock.stop_step(float("nan"), 0) is None
+
+
+def test_grid_time_reaches_drakes_event_time_for_a_whole_number_of_segments():
+    clock = SegmentClock(0.05, 16)
+    # 192 steps of 0.05 s end at 9.600000000000001 s, after 9.6.
+    assert clock.grid_time(9.6) == 192 * 0.05 > 9.6
+    assert clock.grid_time(60.0) == 60.0
+    assert clock.grid_time(9.61) == 9.61  # off the grid: unchanged
