@@ -1,5 +1,7 @@
-"""The kinematic backend: a 2-D point tool standing in for the robot.
+"""The two ways to run the online loop, on the same core code and metrics.
 
-It drives the same online loop as the Drake backend, with the same core code
-and metrics, in seconds instead of minutes.
+``drake``: the Diagram of ``srnn_drake.builder`` on the simulated LWR station
+(``backends/drake.py``). ``kinematic``: a 2-D point tool that follows the plan
+and stops at obstacles (``backends/kinematic.py``, ``backends/point_tool.py``),
+in seconds instead of minutes. ``network_setup`` builds what both start from.
 """
