@@ -72,3 +72,64 @@ free_space:
   <<: *e1
   simulation_duration: 200.0
   obstacles: []
+
+# Crowded layouts (issue 12, docs/learning.md "Lifelong learning"): where
+# inhibition that spreads past an obstacle can close the way to a via point.
+# Obstacles on both legs next to the via point (0.6, 0.6) of the E1 square.
+crowd_corner:
+  <<: *e1
+  obstacles:
+    - {center: [0.6, 0.3], radius: 0.15}
+    - {center: [0.3, 0.6], radius: 0.15}
+
+# Obstacles on both legs next to the apex of the study triangle.
+crowd_apex:
+  <<: *e1
+  via_points: [[-0.7, -0.6], [0.7, -0.6], [0.0, 0.7]]
+  obstacles:
+    - {center: [0.17, 0.39], radius: 0.14}
+    - {center: [-0.17, 0.39], radius: 0.14}
+
+# Two small obstacles on the right edge with a narrow gap between them
+# (0.16 wide; the tool needs 0.06).
+crowd_gap:
+  <<: *e1
+  obstacles:
+    - {center: [0.6, 0.2], radius: 0.12}
+    - {center: [0.6, -0.2], radius: 0.12}
+
+# A via point close to an obstacle: 0.09 between the obstacle and the tool
+# at the via point's tolerance.
+crowd_via_near:
+  <<: *e1
+  obstacles:
+    - {center: [0.6, 0.35], radius: 0.13}
+
+# A centre obstacle where two legs cross (the square visited as a bow tie).
+crowd_centre:
+  <<: *e1
+  via_points: [[-0.6, -0.6], [0.6, 0.6], [0.6, -0.6], [-0.6, 0.6]]
+  obstacles:
+    - {center: [0.0, 0.0], radius: 0.2}
+
+# E3 (lifelong) without the scenario timeline: start each from a model
+# trained on E1, `srnn-drake run --scenario e3_removed --model .../model.npz`;
+# without --model the same layout gives the fresh network to compare with.
+# E1's obstacle removed, same four via points: the old detour must fade.
+e3_removed:
+  <<: *e1
+  obstacles: []
+
+# E1's obstacle removed and a fifth via point where it was; the via point
+# is skipped after 30 s (as in the issue's measurement).
+e3_via_at_old:
+  <<: *e1
+  via_timeout: 30.0
+  via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.0], [0.6, 0.6], [-0.6, 0.6]]
+  obstacles: []
+
+# E1's obstacle moved to the top edge: learned as fast as in E1.
+e3_moved:
+  <<: *e1
+  obstacles:
+    - {center: [0.0, 0.6], radius: 0.2}

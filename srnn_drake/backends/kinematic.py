@@ -19,6 +19,7 @@ import numpy as np
 
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
+from srnn_drake.core.lifelong import StopMemory, forgetting
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
@@ -37,20 +38,30 @@ class SrnnMethod:
         self.srnn, self.weights = make_network(scenario)
         self.initial_weights = self.weights.copy()
         self._rngs = rngs
+        self.stops = StopMemory()
 
     def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
         plan, _, _ = self.srnn.plan(self.weights, position, via, self._rngs["planner"],
                                     start_time)
         return plan
 
-    def observe(self, plan: MentalPlan, execution: Execution) -> None:
+    def observe(self, plan: MentalPlan, execution: Execution, stalled_for: float) -> None:
         """Nothing: the network learns from a segment only after the next plan."""
 
-    def learn(self, plan: MentalPlan, execution: Execution) -> tuple[np.ndarray, int, float]:
-        """The CD update; returns (alpha, weight-change nnz, weight-change sum)."""
+    def learn(self, plan: MentalPlan, execution: Execution,
+              stalled_for: float) -> tuple[np.ndarray, int, float]:
+        """The CD update, then any forgetting; returns (alpha, nnz, sum) of the CD change.
+
+        Args:
+            stalled_for: seconds since a via point was last reached.
+        """
         result = self.srnn.learn(plan.positions, execution.executed, self._rngs["learner"],
                                  execution.stop_step)
         result.change.apply(self.weights)
+        if execution.stop_step is not None:
+            self.stops.add(execution.executed[execution.stop_step])
+        forgetting(self.weights, self.initial_weights, self.srnn.grid, self.srnn.learner,
+                   self.stops.as_array(), stalled_for).apply(self.weights)
         return result.alpha, result.change.nnz, float(result.change.delta.sum())
 
 
@@ -66,6 +77,7 @@ class AstarMethod:
         # Plans that found no free route and cross blocked cells; contacts marked.
         self.blocked_plans = 0
         self.contacts_marked = 0
+        self.clears = 0
 
     def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
         plan, path = self.grid.plan(position, self._via_points[via], self._steps, self._step,
@@ -73,15 +85,22 @@ class AstarMethod:
         self.blocked_plans += int(path.blocked)
         return plan
 
-    def observe(self, plan: MentalPlan, execution: Execution) -> None:
-        """Marks the contact of a stopped segment, moving along the attempted step."""
+    def observe(self, plan: MentalPlan, execution: Execution, stalled_for: float) -> None:
+        """Marks the contact of a stopped segment, moving along the attempted step.
+
+        With ``astar.clear_after`` the marks are cleared first once no via
+        point has been reached for that long (once per such stall).
+        """
+        if self.grid.clear_if_stalled(stalled_for):
+            self.clears += 1
         k = execution.stop_step
         if k is not None:
             self.contacts_marked += 1
             self.grid.mark_contact(execution.executed[k],
                                    plan.positions[k] - execution.executed[k - 1])
 
-    def learn(self, plan: MentalPlan, execution: Execution) -> tuple[np.ndarray, int, float]:
+    def learn(self, plan: MentalPlan, execution: Execution,
+              stalled_for: float) -> tuple[np.ndarray, int, float]:
         """No weights: the dissonance alone, logged by the same definition as the SRNN's."""
         return dissonance(plan.positions, execution.executed, self._learner), 0, 0.0
 
@@ -100,6 +119,7 @@ def run_kinematic(scenario: Scenario,
     num_segments = int(np.floor(scenario.simulation_duration / segment_duration + 1e-9))
     estimator = PlanningTimeEstimator()
     task = TaskState()
+    last_reached = 0.0
     position = scenario.start()
     records: list[SegmentRecord] = []
     leads = []
@@ -124,7 +144,10 @@ def run_kinematic(scenario: Scenario,
                                  timeout=scenario.via_timeout)
             task = update.state
             position = execution.executed[-1]
-            method.observe(plan, execution)
+            if update.reached_rows:
+                last_reached = start_time + step * update.reached_rows[-1]
+            stalled_for = start_time + segment_duration - last_reached
+            method.observe(plan, execution, stalled_for)
             # The planning-time rule says when the next plan would start; its lead
             # (ms) is far below one 50 ms step here, so the tool has not moved
             # since and the plan starts from the segment-end position (keeping
@@ -136,7 +159,7 @@ def run_kinematic(scenario: Scenario,
             estimator.record(next_plan_ms / 1e3)
 
             tic = time.perf_counter()
-            alpha, nnz, change_sum = method.learn(plan, execution)
+            alpha, nnz, change_sum = method.learn(plan, execution, stalled_for)
             learn_ms = 1e3 * (time.perf_counter() - tic)
 
             records.append(SegmentRecord(
@@ -163,6 +186,7 @@ def run_kinematic(scenario: Scenario,
         summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
         summary["astar"] = astar_summary(method.grid, method.contacts_marked,
                                            method.blocked_plans)
+        summary["astar"]["clears"] = method.clears
         return RunResult(scenario, records, None, None, None, None, summary,
                          np.asarray(leads), occupancy=method.grid)
     incoming_change = incoming_mean_change(method.weights, method.initial_weights)

@@ -87,6 +87,11 @@ class AstarParams:
     # A previous run's occupancy.npz to start from (e.g. E2 after E1, as the
     # SRNN starts from E1's model); null starts from an empty grid.
     initial_occupancy: Optional[str] = None
+    # Clear every contact mark once no via point has been reached for this
+    # long (s), and again after each further such period of no progress;
+    # 0 never clears (marks are permanent). The analogue of the network's
+    # progress-gated forgetting (learner.forget_after).
+    clear_after: float = 0.0
 
     def validate(self) -> None:
         """Raises ConfigError naming the first field outside its allowed range."""
@@ -97,6 +102,9 @@ class AstarParams:
                 f"astar.block_radius must be in [0, 1], got {self.block_radius}")
         if not 0.0 < self.speed <= 0.5:
             raise ConfigError(f"astar.speed must be in (0, 0.5], got {self.speed}")
+        if not 0.0 <= self.clear_after < math.inf:
+            raise ConfigError(
+                f"astar.clear_after must be >= 0 s (0: never), got {self.clear_after}")
         if self.initial_occupancy is not None and not Path(self.initial_occupancy).is_file():
             raise ConfigError(
                 f"astar.initial_occupancy {self.initial_occupancy} is not a file")
@@ -141,11 +149,31 @@ class OccupancyGrid:
         if depth is not None:
             self.depth[:] = np.clip(np.asarray(depth, dtype=float).ravel(), 0.0, 1.0)
         self.contacts: list[np.ndarray] = []
+        # Clears made during the current stall (see clear_if_stalled).
+        self._stall_clears = 0
 
     @property
     def blocked(self) -> np.ndarray:
         """(n * n,) bool: the cells blocked by contacts."""
         return self.depth > 0.0
+
+    def clear_if_stalled(self, stalled_for: float) -> bool:
+        """Clear the marks after each ``clear_after`` seconds of no progress; True if cleared.
+
+        Args:
+            stalled_for: seconds since a via point was last reached.
+        """
+        after = self.params.clear_after
+        if after <= 0.0:
+            return False
+        if stalled_for < after:
+            self._stall_clears = 0
+            return False
+        if stalled_for < after * (self._stall_clears + 1):
+            return False
+        self._stall_clears += 1
+        self.depth[:] = 0.0
+        return True
 
     def cell_of(self, point: np.ndarray) -> int:
         """Flat index of the cell containing ``point`` (clipped to the square)."""

@@ -134,6 +134,14 @@ PRESETS: dict[str, dict] = {
                     replay_mode="expected", data_after_stop="drop", responsibility_width=1.5,
                     post_stop="hold"),
 }
+# Lifelong learning (docs/learning.md, "Lifelong learning"): "off" values of
+# the forgetting switches, shared by "paper" and "default"; "lifelong" is the
+# default plus progress-gated forgetting away from experienced stops.
+FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0)
+PRESETS["paper"].update(FORGETTING_OFF)
+PRESETS["default"].update(FORGETTING_OFF)
+PRESETS["lifelong"] = dict(PRESETS["default"], forget_rate=0.08, forget_after=10.0,
+                           forget_spare=1.5)
 GATINGS = ("per_step", "segment_peak", "constant")
 POST_STOP = ("hold", "retract")
 
@@ -148,7 +156,7 @@ class LearnerParams:
     adapts. Any switch set explicitly overrides the preset.
     """
 
-    # "paper" or "default": where unset switches take their values from.
+    # "paper", "default" or "lifelong": where unset switches take their values from.
     preset: str = "default"
     # False: no weight changes at all (the "without learning" condition).
     enabled: bool = True
@@ -187,6 +195,15 @@ class LearnerParams:
     # Responsibilities below exp(-truncation^2 / 2) of the peak are dropped
     # (truncation in units of the width), which keeps the update sparse.
     truncation: float = 3.0
+    # Progress-gated forgetting (srnn_drake/core/lifelong.py): while no via
+    # point has been reached for forget_after seconds (>= 0), every segment
+    # moves the incoming weights of the forgotten neurons a fraction
+    # forget_rate (in [0, 1]; 0 = off) back toward the untrained prior.
+    # Neurons within forget_spare grid spacings (>= 0; 0 = none) of a stop
+    # position the network experienced are spared.
+    forget_rate: Optional[float] = None
+    forget_after: Optional[float] = None
+    forget_spare: Optional[float] = None
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -221,6 +238,12 @@ class LearnerParams:
                f"learner.responsibility_width must be >= 0, got {params.responsibility_width}")
         _check(params.truncation > 0,
                f"learner.truncation must be > 0, got {params.truncation}")
+        _check(0 <= params.forget_rate <= 1,
+               f"learner.forget_rate must be in [0, 1], got {params.forget_rate}")
+        _check(params.forget_after >= 0,
+               f"learner.forget_after must be >= 0 s, got {params.forget_after}")
+        _check(params.forget_spare >= 0,
+               f"learner.forget_spare must be >= 0 grid spacings, got {params.forget_spare}")
 
 
 @dataclass

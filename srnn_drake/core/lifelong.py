@@ -1,0 +1,94 @@
+"""Progress-gated forgetting: undoing learned inhibition when the task stalls.
+
+The contrastive-divergence rule only inhibits, and what it inhibits stays
+inhibited; inhibition that spread past an obstacle, or outlived it, can trap
+the arm. Here the network relaxes the learned part of its weights, w - w0,
+back toward the untrained prior w0 while it makes no task progress:
+
+    w[:, k] += rate * (w0[:, k] - w[:, k])    for every forgotten neuron k,
+
+once per segment, while no via point has been reached for ``forget_after``
+seconds. Neurons within ``forget_spare`` grid spacings of a position where
+the safety stop halted the tool keep their incoming weights: inhibition that
+the network's own experience confirmed is consolidated, the spread around it
+fades. Everything used is intrinsic: the task progress and the stop positions
+the network experienced; no obstacle geometry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srnn_drake.core.grid import StateGrid
+from srnn_drake.core.learning import WeightChange
+from srnn_drake.core.params import LearnerParams
+from srnn_drake.core.weights import BandedWeights
+
+
+@dataclass
+class StopMemory:
+    """The stop positions the network has experienced (normalized units)."""
+
+    positions: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, position: np.ndarray) -> None:
+        self.positions.append(np.asarray(position, dtype=float).reshape(2).copy())
+
+    def as_array(self) -> np.ndarray:
+        """(M, 2), M >= 0."""
+        return np.asarray(self.positions, dtype=float).reshape(-1, 2)
+
+
+def forgotten_neurons(grid: StateGrid, stops: np.ndarray, spare: float) -> np.ndarray:
+    """(K,) bool: the neurons farther than ``spare`` (normalized units) from every stop."""
+    stops = np.asarray(stops, dtype=float).reshape(-1, 2)
+    if spare <= 0.0 or not len(stops):
+        return np.ones(grid.size, dtype=bool)
+    distance = np.linalg.norm(grid.positions[:, None, :] - stops[None, :, :], axis=2)
+    return distance.min(axis=1) > spare
+
+
+def relaxation(weights: np.ndarray | BandedWeights, initial: np.ndarray | BandedWeights,
+               targets: np.ndarray, rate: float) -> WeightChange:
+    """The change ``rate * (w0 - w)`` of the incoming weights of ``targets`` (K,) bool."""
+    if isinstance(weights, BandedWeights):
+        return _banded_relaxation(weights, initial, targets, rate)
+    size = weights.shape[0]
+    post = np.nonzero(targets)[0]
+    diff = np.asarray(initial)[:, post] - weights[:, post]
+    pre, col = np.nonzero(diff)
+    return WeightChange(pre.astype(np.intp), post[col], rate * diff[pre, col], size)
+
+
+def _banded_relaxation(weights: BandedWeights, initial: BandedWeights, targets: np.ndarray,
+                       rate: float) -> WeightChange:
+    stencil = weights.stencil
+    valid = stencil.valid & np.append(targets, False)[stencil.post]
+    rows, slots = np.nonzero(valid)
+    diff = initial.values[rows, slots] - weights.values[rows, slots]
+    extras = [(w.extra_pre, w.extra_post, sign * w.extra_delta)
+              for w, sign in ((weights, -1.0), (initial, 1.0))]
+    pre = np.concatenate([rows] + [e[0] for e in extras])
+    post = np.concatenate([stencil.post[rows, slots]] + [e[1] for e in extras])
+    values = np.concatenate([diff] + [e[2] for e in extras])
+    keep = targets[post]
+    return WeightChange.from_pairs(pre[keep], post[keep], rate * values[keep], weights.size)
+
+
+def forgetting(weights: np.ndarray | BandedWeights, initial: np.ndarray | BandedWeights,
+               grid: StateGrid, params: LearnerParams, stops: np.ndarray,
+               stalled_for: float) -> WeightChange:
+    """This segment's forgetting (not applied): empty unless the task has stalled.
+
+    Args:
+        stalled_for: seconds since a via point was last reached (or since the
+            run started), at the end of the segment.
+        stops: (M, 2) stop positions experienced so far.
+    """
+    params = params.resolved()
+    if params.forget_rate <= 0.0 or stalled_for < params.forget_after:
+        return WeightChange.empty(grid.size)
+    targets = forgotten_neurons(grid, stops, params.forget_spare * grid.spacing)
+    return relaxation(weights, initial, targets, params.forget_rate)
