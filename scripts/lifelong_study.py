@@ -24,6 +24,10 @@ import numpy as np
 CONDITIONS = {
     "default": "{}",
     "lifelong": "{learner: {preset: lifelong}}",
+    "lifelong_shrink": "{learner: {preset: lifelong, forget_spare_for: 10.0}}",
+    "lifelong_goal": "{learner: {preset: lifelong, forget_goal: 1.5}}",
+    "lifelong_retract": "{learner: {preset: lifelong}, safety: {post_stop: retract}}",
+    "lifelong_5s": "{learner: {preset: lifelong, forget_after: 5.0, forget_rate: 0.16}}",
     "forget_global": "{learner: {preset: lifelong, forget_spare: 0.0}}",
     "forget_always": "{learner: {preset: lifelong, forget_after: 0.0, forget_rate: 0.01}}",
     "astar": "{method: astar}",
@@ -193,23 +197,50 @@ def main(argv=None) -> int:
     parser.add_argument("--seeds", default="0-19", help="first-last")
     parser.add_argument("--conditions", default=",".join(CONDITIONS))
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", required=True, help="path prefix for .csv and .md")
+    parser.add_argument("--out", required=True,
+                        help="path prefix: rows are appended to OUT.csv as runs finish; "
+                             "OUT.md gets the table of every row in OUT.csv")
+    parser.add_argument("--table-only", action="store_true",
+                        help="only rewrite OUT.md from OUT.csv")
     args = parser.parse_args(argv)
-    first, last = (int(x) for x in args.seeds.split("-"))
-    jobs = [(c, s) for c in args.conditions.split(",") for s in range(first, last + 1)]
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        rows = [row for part in pool.map(_run_seed, jobs) for row in part]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out.with_suffix(".csv"), "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    csv_path = out.with_suffix(".csv")
+    if not args.table_only:
+        first, last = (int(x) for x in args.seeds.split("-"))
+        jobs = [(c, s) for c in args.conditions.split(",") for s in range(first, last + 1)]
+        with ProcessPoolExecutor(max_workers=args.workers) as pool:
+            for part in pool.map(_run_seed, jobs):
+                new = not csv_path.exists()
+                with open(csv_path, "a", newline="") as f:
+                    writer = csv.DictWriter(f, fieldnames=list(part[0]))
+                    if new:
+                        writer.writeheader()
+                    writer.writerows(part)
+    with open(csv_path, newline="") as f:
+        rows = [_parse(row) for row in csv.DictReader(f)]
+    text = table(rows)
     out.with_suffix(".md").write_text(
-        f"Command: `PYTHONPATH=$PWD python scripts/lifelong_study.py {' '.join(sys.argv[1:])}`"
-        f"\n\n{table(rows)}")
-    print(table(rows))
+        "Command: `PYTHONPATH=$PWD python scripts/lifelong_study.py --seeds S-S --workers 2 "
+        f"--conditions ... --out {args.out}` (rows of every invocation appended)\n\n{text}")
+    print(text)
     return 0
+
+
+def _parse(row: dict) -> dict:
+    """A CSV row back into numbers, booleans and None."""
+    parsed = {}
+    for key, value in row.items():
+        if value == "":
+            parsed[key] = None
+        elif value in ("True", "False"):
+            parsed[key] = value == "True"
+        else:
+            try:
+                parsed[key] = float(value)
+            except ValueError:
+                parsed[key] = value
+    return parsed
 
 
 if __name__ == "__main__":

@@ -37,6 +37,9 @@ class SrnnMethod:
     def __init__(self, scenario: Scenario, rngs: dict[str, np.random.Generator]) -> None:
         self.srnn, self.weights = make_network(scenario)
         self.initial_weights = self.weights.copy()
+        # Forgetting relaxes toward the untrained prior, also when the run
+        # started from a saved model.
+        self.prior = self.srnn.initial_weights() if self.srnn.learner.forget_rate > 0 else None
         self._rngs = rngs
         self.stops = StopMemory()
 
@@ -48,20 +51,22 @@ class SrnnMethod:
     def observe(self, plan: MentalPlan, execution: Execution, stalled_for: float) -> None:
         """Nothing: the network learns from a segment only after the next plan."""
 
-    def learn(self, plan: MentalPlan, execution: Execution,
-              stalled_for: float) -> tuple[np.ndarray, int, float]:
+    def learn(self, plan: MentalPlan, execution: Execution, stalled_for: float,
+              via: int) -> tuple[np.ndarray, int, float]:
         """The CD update, then any forgetting; returns (alpha, nnz, sum) of the CD change.
 
         Args:
             stalled_for: seconds since a via point was last reached.
+            via: the active via point after the segment.
         """
         result = self.srnn.learn(plan.positions, execution.executed, self._rngs["learner"],
                                  execution.stop_step)
         result.change.apply(self.weights)
+        learner, grid = self.srnn.learner, self.srnn.grid
         if execution.stop_step is not None:
             self.stops.add(execution.executed[execution.stop_step])
-        forgetting(self.weights, self.initial_weights, self.srnn.grid, self.srnn.learner,
-                   self.stops.as_array(), stalled_for).apply(self.weights)
+        forgetting(self.weights, self.prior, grid, learner, self.stops.as_array(),
+                   stalled_for, self.srnn.via_points[via]).apply(self.weights)
         return result.alpha, result.change.nnz, float(result.change.delta.sum())
 
 
@@ -99,8 +104,8 @@ class AstarMethod:
             self.grid.mark_contact(execution.executed[k],
                                    plan.positions[k] - execution.executed[k - 1])
 
-    def learn(self, plan: MentalPlan, execution: Execution,
-              stalled_for: float) -> tuple[np.ndarray, int, float]:
+    def learn(self, plan: MentalPlan, execution: Execution, stalled_for: float,
+              via: int) -> tuple[np.ndarray, int, float]:
         """No weights: the dissonance alone, logged by the same definition as the SRNN's."""
         return dissonance(plan.positions, execution.executed, self._learner), 0, 0.0
 
@@ -159,7 +164,7 @@ def run_kinematic(scenario: Scenario,
             estimator.record(next_plan_ms / 1e3)
 
             tic = time.perf_counter()
-            alpha, nnz, change_sum = method.learn(plan, execution, stalled_for)
+            alpha, nnz, change_sum = method.learn(plan, execution, stalled_for, task.active)
             learn_ms = 1e3 * (time.perf_counter() - tic)
 
             records.append(SegmentRecord(

@@ -11,7 +11,10 @@ once per segment, while no via point has been reached for ``forget_after``
 seconds. Neurons within ``forget_spare`` grid spacings of a position where
 the safety stop halted the tool keep their incoming weights: inhibition that
 the network's own experience confirmed is consolidated, the spread around it
-fades. Everything used is intrinsic: the task progress and the stop positions
+fades. With ``forget_spare_for`` the spared radius shrinks to zero as the
+stall goes on: a long stall outweighs the evidence of the stops; with
+``forget_goal`` the neurons around the active via point (the network's own
+target, free by definition of the task) are never spared. Everything used is intrinsic: the task progress and the stop positions
 the network experienced; no obstacle geometry.
 """
 
@@ -79,16 +82,24 @@ def _banded_relaxation(weights: BandedWeights, initial: BandedWeights, targets: 
 
 def forgetting(weights: np.ndarray | BandedWeights, initial: np.ndarray | BandedWeights,
                grid: StateGrid, params: LearnerParams, stops: np.ndarray,
-               stalled_for: float) -> WeightChange:
+               stalled_for: float, goal: np.ndarray | None = None) -> WeightChange:
     """This segment's forgetting (not applied): empty unless the task has stalled.
 
     Args:
         stalled_for: seconds since a via point was last reached (or since the
             run started), at the end of the segment.
         stops: (M, 2) stop positions experienced so far.
+        goal: the active via point (needed with ``forget_goal``).
     """
     params = params.resolved()
     if params.forget_rate <= 0.0 or stalled_for < params.forget_after:
         return WeightChange.empty(grid.size)
-    targets = forgotten_neurons(grid, stops, params.forget_spare * grid.spacing)
+    spare = params.forget_spare * grid.spacing
+    if params.forget_spare_for > 0.0:
+        spare *= max(0.0, 1.0 - (stalled_for - params.forget_after) / params.forget_spare_for)
+    targets = forgotten_neurons(grid, stops, spare)
+    if params.forget_goal > 0.0 and goal is not None:
+        near_goal = np.linalg.norm(grid.positions - np.asarray(goal, dtype=float), axis=1)
+        targets |= near_goal <= params.forget_goal * grid.spacing
     return relaxation(weights, initial, targets, params.forget_rate)
+

@@ -137,7 +137,8 @@ PRESETS: dict[str, dict] = {
 # Lifelong learning (docs/learning.md, "Lifelong learning"): "off" values of
 # the forgetting switches, shared by "paper" and "default"; "lifelong" is the
 # default plus progress-gated forgetting away from experienced stops.
-FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0)
+FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0,
+                      forget_spare_for=0.0, forget_goal=0.0)
 PRESETS["paper"].update(FORGETTING_OFF)
 PRESETS["default"].update(FORGETTING_OFF)
 PRESETS["lifelong"] = dict(PRESETS["default"], forget_rate=0.08, forget_after=10.0,
@@ -200,10 +201,16 @@ class LearnerParams:
     # moves the incoming weights of the forgotten neurons a fraction
     # forget_rate (in [0, 1]; 0 = off) back toward the untrained prior.
     # Neurons within forget_spare grid spacings (>= 0; 0 = none) of a stop
-    # position the network experienced are spared.
+    # position the network experienced are spared; with forget_spare_for > 0
+    # (s) the spared radius shrinks linearly to zero over that much further
+    # stall (0 = it never shrinks).
     forget_rate: Optional[float] = None
     forget_after: Optional[float] = None
     forget_spare: Optional[float] = None
+    forget_spare_for: Optional[float] = None
+    # Neurons within forget_goal grid spacings (>= 0; 0 = none) of the active
+    # via point are never spared: the network's own target is free space.
+    forget_goal: Optional[float] = None
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -244,6 +251,10 @@ class LearnerParams:
                f"learner.forget_after must be >= 0 s, got {params.forget_after}")
         _check(params.forget_spare >= 0,
                f"learner.forget_spare must be >= 0 grid spacings, got {params.forget_spare}")
+        _check(params.forget_spare_for >= 0,
+               f"learner.forget_spare_for must be >= 0 s, got {params.forget_spare_for}")
+        _check(params.forget_goal >= 0,
+               f"learner.forget_goal must be >= 0 grid spacings, got {params.forget_goal}")
 
 
 @dataclass

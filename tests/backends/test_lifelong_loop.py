@@ -1,0 +1,64 @@
+"""Lifelong switches in the kinematic loop: off values change nothing; recovery after a change."""
+
+import json
+
+import numpy as np
+import pytest
+
+from srnn_drake.backends.kinematic import run_kinematic
+from srnn_drake.core.metrics import record_via_at
+from srnn_drake.core.model_io import save_model
+from srnn_drake.scenario import load_scenario
+
+OFF = ("{learner: {forget_rate: 0.0, forget_after: 10.0, forget_spare: 1.5, "
+       "forget_spare_for: 10.0, forget_goal: 1.5}}")
+
+
+def run(name, text="{}", duration=40.0, seed=0, model=None):
+    s = load_scenario(scenario_name=name, scenario_text=text)
+    s.simulation_duration, s.random_seed, s.initial_model = duration, seed, model
+    s.visualization.figures = False
+    return run_kinematic(s)
+
+
+def comparable(result):
+    return json.dumps({k: v for k, v in result.summary.items()
+                       if k not in ("wall_time_s", "plan_ms_median", "learn_ms_median")})
+
+
+@pytest.mark.parametrize("text", [OFF, "{learner: {preset: lifelong, forget_rate: 0.0}}"])
+def test_forgetting_off_is_bit_identical_to_the_default(text):
+    default, off = run("crowd_corner"), run("crowd_corner", text)
+    np.testing.assert_array_equal(off.weights, default.weights)
+    assert comparable(off) == comparable(default)
+
+
+def test_astar_clear_after_zero_is_bit_identical_to_the_default():
+    default = run("crowd_corner", "{method: astar}")
+    off = run("crowd_corner", "{method: astar, astar: {clear_after: 0.0}}")
+    assert comparable(off) == comparable(default)
+    np.testing.assert_array_equal(off.occupancy.depth, default.occupancy.depth)
+
+
+def first_reach(result, via_index):
+    via = np.asarray(result.scenario.via_points, dtype=float)
+    for record in result.records:
+        for row in record.reached_rows:
+            if record_via_at(record, row, via) == via_index:
+                return record.start_time + row * result.scenario.planner.step_duration
+    return None
+
+
+def test_removed_obstacle_forgetting_reaches_the_via_point_at_its_old_place(tmp_path):
+    """E1 trained for 60 s, then its obstacle removed and a via point put where it was."""
+    e1 = run("e1", duration=60.0)
+    assert e1.summary["collisions"] >= 1
+    model = str(save_model(tmp_path / "model.npz", e1.weights, e1.scenario.network))
+    default = run("e3_via_at_old", duration=120.0, model=model)
+    lifelong = run("e3_via_at_old", "{learner: {preset: lifelong}}", duration=120.0,
+                   model=model)
+    assert first_reach(default, 2) is None
+    assert default.summary["via_points_skipped_per_via"][2] >= 2
+    reached = first_reach(lifelong, 2)
+    assert reached is not None and reached < 60.0
+    assert lifelong.summary["via_points_reached"] > default.summary["via_points_reached"]

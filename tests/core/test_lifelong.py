@@ -1,0 +1,119 @@
+"""Progress-gated forgetting (core/lifelong.py) and the A* baseline's clear-on-stall."""
+
+import re
+
+import numpy as np
+import pytest
+
+from srnn_drake.core.astar import AstarParams, OccupancyGrid
+from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.grid import StateGrid, banded_recurrent_weights, recurrent_weights
+from srnn_drake.core.lifelong import StopMemory, forgetting, forgotten_neurons, relaxation
+from srnn_drake.core.params import LearnerParams, NetworkParams
+from srnn_drake.core.weights import BandedWeights
+
+NETWORK = NetworkParams()
+GRID = StateGrid(NETWORK.grid_size)
+ON = dict(preset="lifelong", forget_rate=0.1, forget_after=10.0, forget_spare=1.5)
+
+
+def trained(rng_seed=0):
+    """The prior and a copy inhibited on a random set of pairs."""
+    w0 = recurrent_weights(GRID, NETWORK)
+    w = w0.copy()
+    rng = np.random.default_rng(rng_seed)
+    w[rng.integers(0, GRID.size, 400), rng.integers(0, GRID.size, 400)] -= 3.0
+    return w0, w
+
+
+def test_forgotten_neurons_spare_those_near_stops():
+    assert forgotten_neurons(GRID, np.zeros((0, 2)), 0.2).all()
+    assert forgotten_neurons(GRID, [[0.0, 0.0]], 0.0).all()
+    mask = forgotten_neurons(GRID, [[0.0, 0.0], [0.5, 0.5]], 0.2)
+    distance = np.minimum(np.linalg.norm(GRID.positions, axis=1),
+                          np.linalg.norm(GRID.positions - 0.5, axis=1))
+    np.testing.assert_array_equal(mask, distance > 0.2)
+    assert 0 < (~mask).sum() < 20
+
+
+def test_relaxation_moves_targets_incoming_weights_toward_the_prior():
+    w0, w = trained()
+    targets = GRID.positions[:, 0] > 0.0
+    before = w.copy()
+    relaxation(w, w0, targets, 0.25).apply(w)
+    np.testing.assert_allclose(w[:, targets], before[:, targets]
+                               + 0.25 * (w0[:, targets] - before[:, targets]))
+    np.testing.assert_array_equal(w[:, ~targets], before[:, ~targets])
+    relaxation(w, w0, np.ones(GRID.size, bool), 1.0).apply(w)
+    np.testing.assert_allclose(w, w0)
+
+
+def test_banded_relaxation_equals_the_dense_one():
+    w0, w = trained()
+    b0 = banded_recurrent_weights(GRID, NETWORK)
+    radius = b0.radius
+    b = BandedWeights.from_dense(w, GRID.n, radius, tolerance=0.0)
+    b0 = BandedWeights.from_dense(w0, GRID.n, radius, tolerance=0.0)
+    targets = GRID.positions[:, 1] < 0.3
+    relaxation(b, b0, targets, 0.3).apply(b)
+    relaxation(w, w0, targets, 0.3).apply(w)
+    np.testing.assert_allclose(b.dense(), w, atol=1e-12)
+
+
+def test_forgetting_waits_for_a_stall_and_spares_stops_but_not_the_goal():
+    w0, w = trained()
+    params = LearnerParams(**ON)
+    stops = np.array([[0.0, 0.0]])
+    assert forgetting(w, w0, GRID, params, stops, stalled_for=9.9).nnz == 0
+    change = forgetting(w, w0, GRID, params, stops, stalled_for=10.0)
+    assert change.nnz > 0
+    spared = ~forgotten_neurons(GRID, stops, 1.5 * GRID.spacing)
+    assert not np.isin(change.post, np.nonzero(spared)[0]).any()
+    goal = forgetting(w, w0, GRID, LearnerParams(**ON, forget_goal=1.5), stops, 10.0,
+                      goal=np.zeros(2))
+    assert np.isin(goal.post, np.nonzero(spared)[0]).any()
+    # The spared radius shrinks to nothing over forget_spare_for more seconds.
+    late = forgetting(w, w0, GRID, LearnerParams(**ON, forget_spare_for=5.0), stops, 15.0)
+    assert late.nnz == relaxation(w, w0, np.ones(GRID.size, bool), 0.1).nnz
+    assert forgetting(w, w0, GRID, LearnerParams(), stops, 1e9).nnz == 0
+
+
+def test_stop_memory():
+    memory = StopMemory()
+    assert memory.as_array().shape == (0, 2)
+    memory.add([0.1, 0.2])
+    memory.add(np.array([0.3, 0.4]))
+    np.testing.assert_array_equal(memory.as_array(), [[0.1, 0.2], [0.3, 0.4]])
+
+
+def test_forgetting_switches_are_off_in_paper_and_default_and_validated():
+    for preset in ("paper", "default"):
+        resolved = LearnerParams(preset=preset).resolved()
+        assert (resolved.forget_rate, resolved.forget_after, resolved.forget_spare,
+                resolved.forget_spare_for, resolved.forget_goal) == (0, 0, 0, 0, 0)
+    lifelong = LearnerParams(preset="lifelong").resolved()
+    assert lifelong.forget_rate > 0 and lifelong.eta == LearnerParams().resolved().eta
+    for field, bad, message in (("forget_rate", 1.5, "learner.forget_rate must be in [0, 1]"),
+                                ("forget_after", -1.0, "learner.forget_after must be >= 0"),
+                                ("forget_spare", -1.0, "learner.forget_spare must be >= 0"),
+                                ("forget_spare_for", -1.0, "learner.forget_spare_for"),
+                                ("forget_goal", -1.0, "learner.forget_goal must be >= 0")):
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            LearnerParams(**{field: bad}).validate()
+
+
+def test_astar_clears_its_marks_once_per_stall_period():
+    grid = OccupancyGrid(AstarParams(clear_after=10.0), tool_radius=0.03)
+    grid.mark_contact(np.zeros(2), np.array([1.0, 0.0]))
+    assert not grid.clear_if_stalled(9.0) and grid.blocked.any()
+    assert grid.clear_if_stalled(10.0) and not grid.blocked.any()
+    grid.mark_contact(np.zeros(2))
+    assert not grid.clear_if_stalled(15.0) and grid.blocked.any()
+    assert grid.clear_if_stalled(20.0) and not grid.blocked.any()
+    assert not grid.clear_if_stalled(2.0)   # progress: a new stall starts
+    assert grid.clear_if_stalled(10.5)
+    never = OccupancyGrid(AstarParams(), tool_radius=0.03)
+    never.mark_contact(np.zeros(2))
+    assert not never.clear_if_stalled(1e6) and never.blocked.any()
+    with pytest.raises(ConfigError, match="astar.clear_after must be >= 0"):
+        AstarParams(clear_after=-1.0).validate()
