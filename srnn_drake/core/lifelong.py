@@ -14,8 +14,9 @@ the network's own experience confirmed is consolidated, the spread around it
 fades. With ``forget_spare_for`` the spared radius shrinks to zero as the
 stall goes on: a long stall outweighs the evidence of the stops; with
 ``forget_goal`` the neurons around the active via point (the network's own
-target, free by definition of the task) are never spared. Everything used is intrinsic: the task progress and the stop positions
-the network experienced; no obstacle geometry.
+target, free by definition of the task) are never spared. Everything used
+is intrinsic: the task progress, the via points and the stop positions the
+network experienced; no obstacle geometry.
 """
 
 from __future__ import annotations
@@ -102,4 +103,3 @@ def forgetting(weights: np.ndarray | BandedWeights, initial: np.ndarray | Banded
         near_goal = np.linalg.norm(grid.positions - np.asarray(goal, dtype=float), axis=1)
         targets |= near_goal <= params.forget_goal * grid.spacing
     return relaxation(weights, initial, targets, params.forget_rate)
-
