@@ -198,12 +198,17 @@ def _median(rows, key):
 
 
 def bars(rows: list[dict], baseline: str = "astar") -> str:
-    """Markdown: each acceptance bar of issue 12 (kinematic) per condition, measured value."""
+    """Markdown: each acceptance bar of issue 12 (kinematic) per condition, measured value.
+
+    "LAYOUT vs astar" cells: median throughput as a multiple of the baseline's,
+    median colliding segments minus the baseline's, median collisions per
+    100 s after the first 60 s, stuck runs; ✓ when all four bars hold
+    (≥ 0.85, ≤ +2, ≤ 1, 0).
+    """
     conditions = [c for c in CONDITIONS if any(r["condition"] == c for r in rows)]
-    by = {}
+    by: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
         by.setdefault((r["layout"], r["condition"]), []).append(r)
-    packaged = [l for l in ("e1", "e2") + CROWDED]
     held = sorted({r["layout"] for r in rows if r["layout"].startswith("heldout")})
     lines = ["| bar | " + " | ".join(conditions) + " |", "|---|" + "---|" * len(conditions)]
 
@@ -216,31 +221,37 @@ def bars(rows: list[dict], baseline: str = "astar") -> str:
                 values.append("-")
         lines.append(f"| {name} | " + " | ".join(values) + " |")
 
+    def versus_baseline(c, layout):
+        mine, base = by[layout, c], by[layout, baseline]
+        ratio = _median(mine, "throughput_per_min") / _median(base, "throughput_per_min")
+        extra = _median(mine, "collisions") - _median(base, "collisions")
+        late = _median(mine, "late_per_100s")
+        stuck = sum(r["stuck"] for r in mine)
+        ok = ratio >= 0.85 and extra <= 2 and late <= 1 and not stuck
+        return f"{ratio:.2f}×, {extra:+g}, {late:.2g}, {stuck} {'✓' if ok else '✗'}"
+
+    def within_30s(c):
+        group = by["e3_via_at_old", c]
+        times = [r["first_old_via_s"] for r in group]
+        return f"{sum(t is not None and t <= 30.0 for t in times)}/{len(group)}"
+
+    def removed_ratio(c):
+        after = _median(by["e3_removed", c], "throughput_last100")
+        return f"{after / _median(by['e3_removed_fresh', c], 'throughput_last100'):.2f}×"
+
     for layout in ("e1", "e2"):
         line(f"{layout}: median colliding segments ≤ 2; collision-free last 300 s ≥ 19/20",
-             lambda c, l=layout: f"{_median(by[l, c], 'collisions'):g}; "
-             f"{sum(r['stopped_for_good'] for r in by[l, c])}/{len(by[l, c])}")
+             lambda c, name=layout: f"{_median(by[name, c], 'collisions'):g}; "
+             f"{sum(r['stopped_for_good'] for r in by[name, c])}/{len(by[name, c])}")
     line("e1 1200 s: median collisions after 60 s ≤ 1",
          lambda c: f"{_median(by['e1_1200s', c], 'late_per_100s') * 11.4:.3g}")
-    for group, layouts in (("packaged", packaged), ("held-out", held)):
+    for group, layouts in (("packaged", ("e1", "e2") + CROWDED), ("held-out", held)):
         line(f"{group}: stuck runs (0 on every layout)",
-             lambda c, ls=layouts: str(sum(sum(r["stuck"] for r in by[l, c]) for l in ls)))
+             lambda c, names=layouts: str(sum(r["stuck"] for n in names for r in by[n, c])))
         for layout in layouts:
-            def ratio(c, l=layout):
-                mine, base = by[l, c], by[l, baseline]
-                t = _median(mine, "throughput_per_min") / _median(base, "throughput_per_min")
-                extra = _median(mine, "collisions") - _median(base, "collisions")
-                late = _median(mine, "late_per_100s")
-                ok = t >= 0.85 and extra <= 2 and late <= 1 and \
-                    not any(r["stuck"] for r in mine)
-                return (f"{t:.2f}×, {extra:+g}, {late:.2g}/100 s, "
-                        f"{sum(r['stuck'] for r in mine)} stuck {'✓' if ok else '✗'}")
-            line(f"{layout}: throughput ≥ 0.85 × {baseline}, collisions ≤ {baseline} + 2, "
-                 "≤ 1 per 100 s after 60 s, 0 stuck", ratio)
-    line("e3_via_at_old: reached within 30 s in ≥ 19/20",
-         lambda c: f"{sum(r['first_old_via_s'] is not None and r['first_old_via_s'] <= 30 for r in by['e3_via_at_old', c])}/{len(by['e3_via_at_old', c])}")
-    line("e3_removed: last 100 s ≥ 0.90 × fresh network",
-         lambda c: f"{_median(by['e3_removed', c], 'throughput_last100') / _median(by['e3_removed_fresh', c], 'throughput_last100'):.2f}×")
+            line(f"{layout} vs {baseline}", lambda c, name=layout: versus_baseline(c, name))
+    line("e3_via_at_old: reached within 30 s in ≥ 19/20", within_30s)
+    line("e3_removed: last 100 s ≥ 0.90 × fresh network", removed_ratio)
     line("e3_moved: median colliding segments on it ≤ 3, first → last ≤ 2 s",
          lambda c: f"{_median(by['e3_moved', c], 'obstacle0_collisions'):g}, "
          f"{_median(by['e3_moved', c], 'obstacle0_adaptation_s'):.3g} s")
@@ -274,7 +285,9 @@ def main(argv=None) -> int:
                     writer.writerows(part)
     with open(csv_path, newline="") as f:
         rows = [_parse(row) for row in csv.DictReader(f)]
-    text = table(rows) + "\n" + bars(rows)
+    text = (table(rows) + "\n" + bars(rows) + "\nLAYOUT vs astar: median throughput × "
+            "the baseline's, median colliding segments − the baseline's, median collisions "
+            "per 100 s after 60 s, stuck runs; ✓ when all hold (≥ 0.85, ≤ +2, ≤ 1, 0).\n")
     out.with_suffix(".md").write_text(
         "Command: `PYTHONPATH=$PWD python scripts/lifelong_study.py --seeds S-S --workers 2 "
         f"--conditions ... --out {args.out}` (rows of every invocation appended)\n\n{text}")
