@@ -144,7 +144,7 @@ def _run_seed(job: tuple[str, int]) -> list[dict]:
             extra = "{astar: {initial_occupancy: %s}}" % start
         else:
             start = str(save_model(Path(tmp) / "model.npz", e1.weights,
-                                   e1.scenario.network))
+                                   e1.scenario.network, e1.stops))
             extra = "{initial_model: %s}" % start
         for layout in FROM_E1:
             add(layout, run_kinematic(_scenario(layout, condition, seed, DURATION, extra)))

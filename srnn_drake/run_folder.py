@@ -73,7 +73,7 @@ def write_run_folder(result: RunResult, out: Path) -> Path:
             json.dumps(result.summary, indent=2, default=_json_default) + "\n")
         (tmp / "scenario.yaml").write_text(yaml_dump_typed(scenario))
         if result.weights is not None:
-            save_model(tmp / "model.npz", result.weights, scenario.network)
+            save_model(tmp / "model.npz", result.weights, scenario.network, result.stops)
         if result.occupancy is not None:
             with open(tmp / "occupancy.npz", "wb") as f:
                 np.savez_compressed(f, **result.occupancy.arrays())

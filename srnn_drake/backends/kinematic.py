@@ -21,6 +21,7 @@ from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
 from srnn_drake.core.lifelong import StopMemory, forgetting
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
+from srnn_drake.core.model_io import load_model
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.weights import incoming_mean_change
@@ -41,7 +42,9 @@ class SrnnMethod:
         # started from a saved model.
         self.prior = self.srnn.initial_weights() if self.srnn.learner.forget_rate > 0 else None
         self._rngs = rngs
-        self.stops = StopMemory()
+        # The stop memory continues the saved model's.
+        saved = load_model(scenario.initial_model).stops if scenario.initial_model else []
+        self.stops = StopMemory(list(saved))
 
     def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
         plan, _, _ = self.srnn.plan(self.weights, position, via, self._rngs["planner"],
@@ -198,7 +201,8 @@ def run_kinematic(scenario: Scenario,
     summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
         incoming_change, method.srnn.grid.positions, scenario.obstacles)
     return RunResult(scenario, records, method.initial_weights, method.weights,
-                     incoming_change, method.srnn, summary, np.asarray(leads))
+                     incoming_change, method.srnn, summary, np.asarray(leads),
+                     stops=method.stops.as_array())
 
 
 def astar_summary(grid: OccupancyGrid, contacts_marked: int, blocked_plans: int) -> dict:

@@ -34,6 +34,9 @@ class RunResult:
     extra_files: dict[str, bytes | str] = field(default_factory=dict)
     # The baseline's occupancy grid at the end of the run (occupancy.npz).
     occupancy: OccupancyGrid | None = None
+    # (M, 2) safety-stop positions the network experienced, the saved model's
+    # stop memory (lifelong forgetting spares them); None when not tracked.
+    stops: np.ndarray | None = None
 
 
 class Interruption:

@@ -9,6 +9,10 @@ Format 2 adds ``storage``: "dense" files hold the (K, K) matrix in
 plus ``band_radius``, ``band_far``, ``band_dropped`` and the extra pairs
 ``band_extra_pre``, ``band_extra_post``, ``band_extra_delta`` (see
 ``core/weights.py``). Format 1 files (always dense) still load.
+
+Optional in either format: ``stop_positions`` (M, 2), the safety-stop
+positions the network experienced, which lifelong forgetting spares
+(``core/lifelong.py``); files without it load with none.
 """
 
 from __future__ import annotations
@@ -39,11 +43,16 @@ class SavedModel:
     weights: np.ndarray | BandedWeights
     network: NetworkParams
     format_version: int
+    stops: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 2)))
 
 
 def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
-               network: NetworkParams) -> Path:
-    """Write the model atomically (temporary file, then rename); returns the path."""
+               network: NetworkParams, stops: np.ndarray | None = None) -> Path:
+    """Write the model atomically (temporary file, then rename); returns the path.
+
+    Args:
+        stops: (M, 2) stop positions the network experienced, if any.
+    """
     k = network.grid_size ** 2
     if weights.shape != (k, k):
         raise ValueError(f"weights shape {weights.shape} does not match grid_size "
@@ -56,6 +65,8 @@ def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
                   "band_extra_delta": weights.extra_delta}
     else:
         fields = {"storage": np.array("dense"), "weights": np.asarray(weights)}
+    if stops is not None:
+        fields["stop_positions"] = np.asarray(stops, dtype=float).reshape(-1, 2)
 
     def write(f) -> None:
         np.savez(f, magic=np.array(_MAGIC), format_version=np.array(FORMAT_VERSION),
@@ -131,4 +142,8 @@ def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -
     except (TypeError, ValueError) as exc:
         raise ModelFileError(
             f"model file {path} has unreadable network parameters ({exc})") from None
-    return SavedModel(weights=weights, network=network, format_version=version)
+    stops = np.asarray(fields.get("stop_positions", np.zeros((0, 2))), dtype=float)
+    if stops.ndim != 2 or stops.shape[1] != 2 or not np.all(np.isfinite(stops)):
+        raise ModelFileError(f"model file {path} has stop_positions of shape {stops.shape} "
+                             "(expected (M, 2), finite)")
+    return SavedModel(weights=weights, network=network, format_version=version, stops=stops)

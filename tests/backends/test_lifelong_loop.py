@@ -62,3 +62,12 @@ def test_removed_obstacle_forgetting_reaches_the_via_point_at_its_old_place(tmp_
     reached = first_reach(lifelong, 2)
     assert reached is not None and reached < 60.0
     assert lifelong.summary["via_points_reached"] > default.summary["via_points_reached"]
+
+
+def test_stop_memory_is_returned_and_continues_from_the_saved_model(tmp_path):
+    e1 = run("e1", duration=40.0)
+    stopped = [r.executed[r.stop_step] for r in e1.records if r.stop_step is not None]
+    np.testing.assert_array_equal(e1.stops, stopped)
+    model = save_model(tmp_path / "model.npz", e1.weights, e1.scenario.network, e1.stops)
+    again = run("e1", duration=8.0, model=str(model))
+    np.testing.assert_array_equal(again.stops[:len(stopped)], stopped)

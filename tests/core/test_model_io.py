@@ -56,3 +56,12 @@ def test_missing_truncated_and_foreign_files(saved, tmp_path):
 def test_save_checks_shape(tmp_path):
     with pytest.raises(ValueError, match="does not match grid_size"):
         save_model(tmp_path / "x.npz", np.zeros((4, 4)), NetworkParams(grid_size=5))
+
+
+def test_stop_positions_round_trip_and_default_to_none(tmp_path):
+    network = NetworkParams(grid_size=5)
+    weights = np.zeros((25, 25))
+    stops = np.array([[0.1, 0.2], [-0.3, 0.4]])
+    with_stops = load_model(save_model(tmp_path / "s.npz", weights, network, stops))
+    np.testing.assert_array_equal(with_stops.stops, stops)
+    assert load_model(save_model(tmp_path / "n.npz", weights, network)).stops.shape == (0, 2)
