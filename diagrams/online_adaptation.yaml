@@ -84,6 +84,50 @@ free_space:
   simulation_duration: 200.0
   obstacles: []
 
+# Crowded layouts (issue 12, docs/learning.md "Lifelong learning"): where
+# inhibition that spreads past an obstacle can close the way to a via point.
+# Obstacles on both legs next to the via point (0.6, 0.6) of the E1 square.
+crowd_corner:
+  <<: *e1
+  description: crowded - obstacles on both legs next to the corner via point (0.6, 0.6)
+  obstacles:
+    - {center: [0.6, 0.3], radius: 0.15}
+    - {center: [0.3, 0.6], radius: 0.15}
+
+# Obstacles on both legs next to the apex of the study triangle.
+crowd_apex:
+  <<: *e1
+  description: crowded - obstacles on both legs next to the apex of a triangle
+  via_points: [[-0.7, -0.6], [0.7, -0.6], [0.0, 0.7]]
+  obstacles:
+    - {center: [0.17, 0.39], radius: 0.14}
+    - {center: [-0.17, 0.39], radius: 0.14}
+
+# Two small obstacles on the right edge with a narrow gap between them
+# (0.16 wide; the tool needs 0.06).
+crowd_gap:
+  <<: *e1
+  description: crowded - two small obstacles on the right edge, a narrow gap between them
+  obstacles:
+    - {center: [0.6, 0.2], radius: 0.12}
+    - {center: [0.6, -0.2], radius: 0.12}
+
+# A via point close to an obstacle: 0.09 between the obstacle and the tool
+# at the via point's tolerance.
+crowd_via_near:
+  <<: *e1
+  description: crowded - a via point close to an obstacle
+  obstacles:
+    - {center: [0.6, 0.35], radius: 0.13}
+
+# A centre obstacle where two legs cross (the square visited as a bow tie).
+crowd_centre:
+  <<: *e1
+  description: crowded - a centre obstacle where two legs of a bow tie cross
+  via_points: [[-0.6, -0.6], [0.6, 0.6], [0.6, -0.6], [-0.6, 0.6]]
+  obstacles:
+    - {center: [0.0, 0.0], radius: 0.2}
+
 # E3, lifelong adaptation (issue 12). The three single-change runs are the
 # changed layout itself, started from the same seed's E1 model
 # (`srnn-drake experiment e3` trains E1 and passes it; by hand: --model);
