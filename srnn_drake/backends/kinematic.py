@@ -133,7 +133,6 @@ def run_kinematic(scenario: Scenario,
     phase = timeline.phases[0]
     # The mean incoming-weight change at the end of each phase but the last.
     phase_changes = []
-    retract, retract_speed = scenario.retract()
     step = scenario.planner.step_duration
     segment_duration = scenario.planner.steps * step
     num_segments = int(np.floor(scenario.simulation_duration / segment_duration + 1e-9))
@@ -162,17 +161,8 @@ def run_kinematic(scenario: Scenario,
                     task = restart_loop(task, start_time)
                 phase = now
             active_via = task.active
-            present = phase.present_indices()
-            execution = execute(plan.positions, position, step, phase.present(),
-                                scenario.tool_radius, scenario.kinematic.lag,
-                                scenario.kinematic.noise, rngs["noise"], retract,
-                                retract_speed)
-            if execution.obstacle is not None:
-                execution.obstacle = present[execution.obstacle]
-            update = update_task(task, execution.executed, phase.via_points,
-                                 scenario.via_tolerance,
-                                 times=start_time + step * np.arange(len(execution.executed)),
-                                 timeout=scenario.via_timeout)
+            execution, update = _execute(scenario, phase, plan, position, task, start_time,
+                                         rngs["noise"])
             task = update.state
             position = execution.executed[-1]
             if update.reached_rows:
@@ -198,13 +188,10 @@ def run_kinematic(scenario: Scenario,
             record = SegmentRecord(
                 index=index, start_time=start_time, plan=plan.positions,
                 executed=execution.executed, alpha=alpha, active_via=active_via,
-                stop_step=execution.stop_step,
-                stop_time=(start_time + execution.stop_offset
-                           if execution.stop_offset is not None else None),
+                stop_step=execution.stop_step, stop_time=execution.stop_time(start_time),
                 collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
-                skipped_rows=update.skipped_rows,
-                plan_ms=plan_ms, learn_ms=learn_ms, weight_change_nnz=nnz,
-                weight_change_sum=change_sum)
+                skipped_rows=update.skipped_rows, plan_ms=plan_ms, learn_ms=learn_ms,
+                weight_change_nnz=nnz, weight_change_sum=change_sum)
             plan, plan_ms = next_plan, next_plan_ms
             if progress is not None:
                 progress(index + 1, num_segments)
@@ -213,12 +200,41 @@ def run_kinematic(scenario: Scenario,
             elif on_segment(record, method):
                 break
     wall_time = time.perf_counter() - wall_start
+    return _result(scenario, method, timeline, phase, records, leads, phase_changes,
+                   wall_time, complete=not interruption.interrupted)
+
+
+def _execute(scenario: Scenario, phase, plan: MentalPlan, position: np.ndarray,
+             task: TaskState, start_time: float, rng: np.random.Generator):
+    """The point tool runs ``plan`` among the obstacles in force; the task sees its path.
+
+    Returns (execution, task update); the execution's obstacle is a timeline index.
+    """
+    step = scenario.planner.step_duration
+    retract, retract_speed = scenario.retract()
+    execution = execute(plan.positions, position, step, phase.present(),
+                        scenario.tool_radius, scenario.kinematic.lag,
+                        scenario.kinematic.noise, rng, retract, retract_speed)
+    if execution.obstacle is not None:
+        execution.obstacle = phase.present_indices()[execution.obstacle]
+    update = update_task(task, execution.executed, phase.via_points, scenario.via_tolerance,
+                         times=start_time + step * np.arange(len(execution.executed)),
+                         timeout=scenario.via_timeout)
+    return execution, update
+
+
+def _result(scenario: Scenario, method: "SrnnMethod | AstarMethod", timeline, phase,
+            records: list[SegmentRecord], leads: list[float], phase_changes: list[np.ndarray],
+            wall_time: float, *, complete: bool) -> RunResult:
+    """The summary and the RunResult of a finished (or interrupted) run."""
+    step = scenario.planner.step_duration
+    segment_duration = scenario.planner.steps * step
     summary = summarize(records, phase.via_points, phase.present(), scenario.tool_radius,
                         scenario.start(), len(records) * segment_duration, wall_time, step,
                         timeline=timeline)
     summary["backend"] = "kinematic"
     summary["method"] = scenario.method
-    summary["complete"] = not interruption.interrupted
+    summary["complete"] = complete
     summary["random_seed"] = scenario.random_seed
     if isinstance(method, AstarMethod):
         summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}

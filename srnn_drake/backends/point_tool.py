@@ -27,6 +27,10 @@ class Execution:
     stop_offset: float | None = None
     obstacle: int | None = None
 
+    def stop_time(self, start_time: float) -> float | None:
+        """Simulation time of the stop, for a segment that started at ``start_time``."""
+        return None if self.stop_offset is None else start_time + self.stop_offset
+
 
 def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
             obstacles: Sequence[Obstacle], tool_radius: float, lag: float = 0.0,
