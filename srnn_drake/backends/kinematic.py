@@ -152,14 +152,8 @@ def run_kinematic(scenario: Scenario,
     with interruption:
         for index in range(num_segments):
             start_time = index * segment_duration
-            now = timeline.at(start_time)
-            if now is not phase:
-                if isinstance(method, SrnnMethod):
-                    phase_changes.append(
-                        incoming_mean_change(method.weights, method.initial_weights))
-                if now.via_offset != phase.via_offset:
-                    task = restart_loop(task, start_time)
-                phase = now
+            phase, task = _enter(timeline.at(start_time), phase, task, method, start_time,
+                                 phase_changes)
             active_via = task.active
             execution, update = _execute(scenario, phase, plan, position, task, start_time,
                                          rngs["noise"])
@@ -175,14 +169,12 @@ def run_kinematic(scenario: Scenario,
             # runs bit-identical, independent of wall-clock timing).
             leads.append(estimator.lead())
             tic = time.perf_counter()
-            next_plan = method.plan(position, phase.via_offset + task.active,
-                                    start_time + segment_duration)
+            via = phase.via_offset + task.active  # in the timeline's list of every via point
+            next_plan = method.plan(position, via, start_time + segment_duration)
             next_plan_ms = 1e3 * (time.perf_counter() - tic)
             estimator.record(next_plan_ms / 1e3)
-
             tic = time.perf_counter()
-            alpha, nnz, change_sum = method.learn(plan, execution, stalled_for,
-                                                 phase.via_offset + task.active)
+            alpha, nnz, change_sum = method.learn(plan, execution, stalled_for, via)
             learn_ms = 1e3 * (time.perf_counter() - tic)
 
             record = SegmentRecord(
@@ -202,6 +194,19 @@ def run_kinematic(scenario: Scenario,
     wall_time = time.perf_counter() - wall_start
     return _result(scenario, method, timeline, phase, records, leads, phase_changes,
                    wall_time, complete=not interruption.interrupted)
+
+
+def _enter(now, phase, task: TaskState, method: "SrnnMethod | AstarMethod",
+           start_time: float, phase_changes: list[np.ndarray]) -> tuple:
+    """The phase in force at ``start_time`` and the task in it; at a change of the
+    world, the weight change so far is kept and a new via-point loop restarts."""
+    if now is phase:
+        return phase, task
+    if isinstance(method, SrnnMethod):
+        phase_changes.append(incoming_mean_change(method.weights, method.initial_weights))
+    if now.via_offset != phase.via_offset:
+        task = restart_loop(task, start_time)
+    return now, task
 
 
 def _execute(scenario: Scenario, phase, plan: MentalPlan, position: np.ndarray,
@@ -239,7 +244,7 @@ def _result(scenario: Scenario, method: "SrnnMethod | AstarMethod", timeline, ph
     if isinstance(method, AstarMethod):
         summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}
         summary["astar"] = astar_summary(method.grid, method.contacts_marked,
-                                           method.blocked_plans)
+                                         method.blocked_plans)
         summary["astar"]["clears"] = method.clears
         return RunResult(scenario, records, None, None, None, None, summary,
                          np.asarray(leads), occupancy=method.grid)

@@ -126,6 +126,22 @@ def _score_leg(path, a, b, centers, radii, margin, counts) -> None:
             counts[j][side] += 1
 
 
+def _obstacle_metrics(records: Sequence[SegmentRecord], collisions: list[SegmentRecord],
+                      hit_j, j: int) -> dict:
+    """Collisions and planned hits of obstacle ``j`` (its timeline index)."""
+    own = [r for r in collisions if r.collided_obstacle == j]
+    own_hits = [r.index for r, hits in zip(records, hit_j) if hits]
+    return {
+        "collisions": len(own),
+        "first_collision_time_s": own[0].stop_time if own else None,
+        "last_collision_time_s": own[-1].stop_time if own else None,
+        "adaptation_time_s": (own[-1].stop_time - own[0].stop_time) if own else None,
+        "first_collision_segment": own[0].index if own else None,
+        "planned_hits": len(own_hits),
+        "last_planned_hit_segment": own_hits[-1] if own_hits else None,
+    }
+
+
 def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
               obstacles: Sequence[Obstacle], tool_radius: float,
               start_position: np.ndarray, sim_time: float, wall_time: float,
@@ -162,19 +178,8 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
             for side in count:
                 side_counts[j][side] += count[side]
         leg_start = group[-1].executed[-1]
-    per_obstacle = []
-    for j in range(timeline.slots):
-        own = [r for r in collisions if r.collided_obstacle == j]
-        own_hits = [r.index for r, row in zip(records, hit) if row[j]]
-        per_obstacle.append({
-            "collisions": len(own),
-            "first_collision_time_s": own[0].stop_time if own else None,
-            "last_collision_time_s": own[-1].stop_time if own else None,
-            "adaptation_time_s": (own[-1].stop_time - own[0].stop_time) if own else None,
-            "first_collision_segment": own[0].index if own else None,
-            "planned_hits": len(own_hits),
-            "last_planned_hit_segment": own_hits[-1] if own_hits else None,
-        })
+    per_obstacle = [_obstacle_metrics(records, collisions, hit[:, j] if len(records) else [], j)
+                    for j in range(timeline.slots)]
     after_last = [i for i in hits if last is not None and i > last.index]
     summary = {
         "segments": len(records),
