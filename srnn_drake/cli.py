@@ -119,20 +119,33 @@ def _add_ablate_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
+    from srnn_drake.study.lifelong import CONDITIONS
+
     p = subparsers.add_parser(
-        "experiment", help="the experiments E1 / E2 / E3 over seeds, with figures",
+        "experiment", help="the experiments E1 / E2 / E3 and the lifelong study over seeds",
         description="e1: E1 with and without learning per seed, and the Fig. 3 comparison; "
                     "e2: train E1, save the model, run E2 (second unknown obstacle) from it; "
                     "e3: lifelong adaptation - e3_removed, e3_via_at_old and e3_moved from "
                     "each seed's E1 model and from a fresh network, and the 1200 s "
                     "e3_timeline, judged against issue 12's bars "
-                    "(--duration applies to E1 and the single changes).")
-    p.add_argument("name", choices=["e1", "e2", "e3"])
+                    "(--duration applies to E1 and the single changes); "
+                    "lifelong: the lifelong-learning study of docs/learning.md (kinematic; "
+                    "E1, the runs from its model, a persistent E1 of 3 x --duration, the "
+                    "crowded and held-out layouts; rows merged into OUT.csv, tables in "
+                    "OUT.md). Lifelong conditions: " + ", ".join(CONDITIONS))
+    p.add_argument("name", choices=["e1", "e2", "e3", "lifelong"])
     p.add_argument("--seeds", default="0-4", help="seed range A-B or list (default 0-4)")
-    p.add_argument("--backend", choices=["drake", "kinematic"], default="drake")
-    p.add_argument("--duration", type=float, default=None, help="override simulation_duration")
+    p.add_argument("--backend", choices=["drake", "kinematic"], default=None,
+                   help="execution backend (default: drake; lifelong: kinematic only)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="override simulation_duration (lifelong: default 400)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
-    p.add_argument("--out", default="runs/experiments", help="folder for all runs and tables")
+    p.add_argument("--conditions", default=None,
+                   help="lifelong: comma-separated conditions (default: all)")
+    p.add_argument("--out", default=None,
+                   help="folder for all runs and tables (default runs/experiments); "
+                        "lifelong: path prefix of OUT.csv and OUT.md "
+                        "(default runs/experiments/lifelong)")
 
 
 def _add_sweep_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -266,15 +279,35 @@ def _cmd_ablate(args: argparse.Namespace) -> int:
 def _cmd_experiment(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from srnn_drake.study.experiments import experiment_e1, experiment_e2, experiment_e3
-
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    if args.name == "lifelong":
+        return _experiment_lifelong(args)
+    if args.conditions is not None:
+        raise UsageError(f"--conditions is for experiment lifelong, not {args.name}")
+    from srnn_drake.study.experiments import experiment_e1, experiment_e2, experiment_e3
+
     run = {"e1": experiment_e1, "e2": experiment_e2, "e3": experiment_e3}[args.name]
-    medians = run(Path(args.out), parse_seeds(args.seeds), args.backend, args.workers,
+    out = Path(args.out or "runs/experiments")
+    medians = run(out, parse_seeds(args.seeds), args.backend or "drake", args.workers,
                   args.duration)
     print(json.dumps(medians, indent=2))
-    print(Path(args.out) / f"{args.name}.md")
+    print(out / f"{args.name}.md")
+    return 0
+
+
+def _experiment_lifelong(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from srnn_drake.study.lifelong import CONDITIONS, experiment_lifelong
+
+    if args.backend not in (None, "kinematic"):
+        raise UsageError(f"--backend: experiment lifelong runs on kinematic only, "
+                         f"got {args.backend!r}")
+    seeds = parse_seeds(args.seeds)
+    conditions = args.conditions.split(",") if args.conditions else list(CONDITIONS)
+    print(experiment_lifelong(Path(args.out or "runs/experiments/lifelong"), seeds,
+                              args.workers, args.duration, conditions))
     return 0
 
 
