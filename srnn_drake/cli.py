@@ -144,7 +144,7 @@ def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="lifelong: comma-separated conditions (default: all)")
     p.add_argument("--out", default=None,
                    help="folder for all runs and tables (default runs/experiments); "
-                        "lifelong: path prefix of OUT.csv and OUT.md "
+                        "lifelong: path prefix of OUT.csv and OUT.md, or OUT.md "
                         "(default runs/experiments/lifelong)")
 
 

@@ -324,9 +324,11 @@ def experiment_lifelong(out: Path, seeds: Sequence[int], workers: int = 2,
                         conditions: Sequence[str] = tuple(CONDITIONS)) -> Path:
     """Run the study, merge its rows into OUT.csv, write OUT.md; the Markdown file.
 
-    Rows already in OUT.csv for another (layout, condition, seed) are kept, so
-    the study can be run in parts; a run done again replaces its row.
+    ``out`` is the path prefix, or either file's path. Rows already in OUT.csv
+    for another (layout, condition, seed) are kept, so the study can be run in
+    parts; a run done again replaces its row.
     """
+    out = out.with_suffix("") if out.suffix in (".md", ".csv") else out
     duration = DURATION if duration is None else duration
     rows = run_study(conditions, seeds, duration, workers)
     csv_path, md_path = out.with_name(out.name + ".csv"), out.with_name(out.name + ".md")
@@ -338,7 +340,7 @@ def experiment_lifelong(out: Path, seeds: Sequence[int], workers: int = 2,
     parsed = [parse_row(r) for r in read_rows(csv_path)]
     command = (f"srnn-drake experiment lifelong --seeds {tables.format_seeds(seeds)} "
                f"--conditions {','.join(conditions)} --duration {duration:g} "
-               f"--workers {workers} --out {out}")
+               f"--workers {workers} --out {md_path}")
     text = (table(parsed) + "\n" + bars(parsed) + "\nLAYOUT vs astar: median throughput × "
             "the baseline's, median colliding segments − the baseline's, median collisions "
             "per 100 s after 60 s, stuck runs; ✓ when all hold (≥ 0.85, ≤ +2, ≤ 1, 0).\n")

@@ -24,7 +24,7 @@ def test_lifelong_writes_a_row_per_run_keeps_other_rows_and_tables_them(tmp_path
         writer.writerow({"layout": "e1", "condition": "default", "seed": 7, "collisions": 99})
         writer.writerow({"layout": "e1", "condition": "default", "seed": 0, "collisions": 98})
     assert main(["experiment", "lifelong", "--seeds", "0", "--workers", "1",
-                 "--conditions", "default", "--duration", "61", "--out", str(out)]) == 0
+                 "--conditions", "default", "--duration", "61", "--out", f"{out}.md"]) == 0
     rows = _rows(tmp_path / "study.csv")
     assert [(r["layout"], r["seed"], r["collisions"]) for r in rows[:1]] == [("e1", "7", "99")]
     new = rows[1:]
