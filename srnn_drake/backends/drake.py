@@ -7,7 +7,6 @@ from collections.abc import Callable
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Context, EventStatus
 
 from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.builder import BuildOnlineLoop, OnlineLoop
@@ -21,7 +20,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     """Simulate the closed loop for ``scenario.simulation_duration`` seconds.
 
     One ``AdvanceTo`` per stretch between changes of the scenario's timeline
-    (one in all without events): the Diagram records every segment itself. A monitor
+    (one in all without events): the Diagram records every segment itself. A watcher
     reports finished segments to ``progress`` and ends the run early on
     Ctrl-C or SIGTERM (the summary then says ``"complete": false``).
     """
@@ -37,7 +36,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     if meshcat is not None:
         loop.visualizer.StartRecording(set_transforms_while_recording=False)
     interruption = Interruption()
-    simulator.set_monitor(_Monitor(loop, interruption, progress))
+    loop.segment_logger.set_watcher(_Watcher(loop, interruption, progress))
     wall_start = time.perf_counter()
     with interruption, interruption.deferred():
         simulator.Initialize()
@@ -45,9 +44,12 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         if not interruption.interrupted:
             simulator.AdvancePendingEvents()  # the events of the segment ending now
     wall_time = time.perf_counter() - wall_start
-    simulator.clear_monitor()
+    loop.segment_logger.set_watcher(None)
 
     summary = loop.summary(context, wall_time, complete=not interruption.interrupted)
+    if progress is not None and not interruption.interrupted:
+        # The last segment is in the log only once the run has ended.
+        progress(summary["segments"], summary["segments"])
     final_weights = loop.final_weights(context)
     incoming_change = (None if final_weights is None
                        else incoming_mean_change(final_weights, loop.initial_weights))
@@ -83,7 +85,7 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     for before, now in zip(timeline.phases, timeline.phases[1:]):
         change_time = loop.clock.grid_time(now.start)
         simulator.AdvanceTo(change_time)
-        if context.get_time() < change_time:  # the monitor ended the run
+        if context.get_time() < change_time:  # the watcher ended the run
             return changes
         weights = loop.final_weights(context)
         if weights is not None:
@@ -95,24 +97,21 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     return changes
 
 
-class _Monitor:
-    """Simulator monitor: progress in finished segments, and the stop on a signal."""
+class _Watcher:
+    """Called by the segment logger at every plan step: progress in logged segments, and
+    the stop on a signal (the signal handlers only set the flag)."""
 
     def __init__(self, loop: OnlineLoop, interruption: Interruption,
                  progress: Callable[[int, int], None] | None) -> None:
-        self._clock = loop.clock
         self._interruption = interruption
         self._progress = progress
         self._total = int(loop.scenario.simulation_duration / loop.clock.segment_duration
                           + 1e-9)
         self._reported = 0
-        self._next = loop.clock.segment_duration  # time of the next report
 
-    def __call__(self, context: Context) -> EventStatus:
-        if self._interruption.interrupted:
-            return EventStatus.ReachedTermination(None, "interrupted")
-        if self._progress is not None and context.get_time() >= self._next:
-            self._reported = min(self._total, self._clock.segment_at(context.get_time()))
-            self._next = self._clock.segment_start(self._reported + 1)
-            self._progress(self._reported, self._total)
-        return EventStatus.Succeeded()
+    def __call__(self, logged: int) -> bool:
+        if not self._interruption.interrupted and self._progress is not None \
+                and logged > self._reported:
+            self._reported = logged
+            self._progress(logged, self._total)
+        return self._interruption.interrupted

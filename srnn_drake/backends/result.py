@@ -64,7 +64,7 @@ class Interruption:
 
     @contextlib.contextmanager
     def deferred(self) -> Iterator["Interruption"]:
-        """While inside, SIGINT and SIGTERM only set the flag (checked by a Simulator monitor).
+        """While inside, SIGINT and SIGTERM only set the flag (checked between steps by the driver).
 
         A KeyboardInterrupt raised inside a Drake event handler would abort
         the step half-way; the flag lets the simulator stop between steps.

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from pydrake.common.value import AbstractValue
@@ -95,7 +96,19 @@ class SegmentLogger(LeafSystem):
         self._log = self.DeclareAbstractState(AbstractValue.Make(SegmentLog()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
         self.DeclareForcedUnrestrictedUpdateEvent(self._Step)
+        self.DeclarePeriodicPublishEvent(clock.step_duration, 0.0, self._Watch)
         self.DeclareStateOutputPort("log", self._log)
+        self._watcher: Callable[[int], bool] | None = None
+
+    def set_watcher(self, watcher: Callable[[int], bool] | None) -> None:
+        """``watcher(segments logged so far)`` is called at every plan step; True ends the
+        simulation there.
+
+        The driver's hook for progress reports and for stopping on a signal:
+        at the plan-step rate, not at every plant step as a Simulator monitor
+        would be (one Python call per millisecond cost ~5 % of the loop).
+        """
+        self._watcher = watcher
 
     def Segments(self, context: Context) -> list[LoggedSegment]:
         """Every finished segment in ``context``, the one whose experience is newest included.
@@ -110,6 +123,12 @@ class SegmentLogger(LeafSystem):
         if log.finished is not None and experience.segment == log.finished.segment:
             segments.append(log.finished.logged(experience, float(self._lead.Eval(context)[1])))
         return segments
+
+    def _Watch(self, context: Context) -> EventStatus:
+        logged = len(context.get_abstract_state(self._log).get_value().segments)
+        if self._watcher is not None and self._watcher(logged):
+            return EventStatus.ReachedTermination(self, "stopped by the watcher")
+        return EventStatus.DidNothing()
 
     def _Step(self, context: Context, state: State) -> EventStatus:
         old = context.get_abstract_state(self._log).get_value()
