@@ -80,6 +80,31 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="print only the summary path")
 
 
+def _add_live_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "live", help="run the loop live in Meshcat at real time, obstacles changed by hand",
+        description="Run the online-adaptation loop (drake backend) paced at real time in a "
+                    "Meshcat viewer on localhost; its URL is printed. The Meshcat panel holds "
+                    "sliders for each obstacle's x, y and radius and the buttons 'add "
+                    "obstacle', 'remove obstacle', 'reset network', 'pause' and 'stop'. "
+                    "The stop button, Ctrl-C or SIGTERM end it (exit 0, 130, 130) and the "
+                    "run folder of what ran is written; the changes made are its "
+                    "scenario.yaml's events. Needs DRAKE_ALLOW_NETWORK unset or including "
+                    "'meshcat'.")
+    p.add_argument("--scenario-file", default=None,
+                   help="YAML file of named scenarios, or of one scenario (default: the "
+                        "packaged diagrams/online_adaptation.yaml)")
+    p.add_argument("--scenario", default=None, help="scenario name in the file (default: e1)")
+    p.add_argument("--port", type=int, default=None,
+                   help="Meshcat port on localhost (default: a free one)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="override simulation_duration (s): the run ends there by itself")
+    p.add_argument("--out", default=None,
+                   help="run folder to write (default: runs/<scenario>-seed<N>-<time>)")
+    p.add_argument("--force", action="store_true", help="replace an earlier run folder at --out")
+    p.set_defaults(scenario_text=None, seed=None, no_learning=False, model=None)
+
+
 def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("bench", help="benchmarks (speed, not correctness)")
     p.add_argument("target", choices=["core", "station", "soak", "loop"],
@@ -206,7 +231,7 @@ def make_parser() -> argparse.ArgumentParser:
         description="Online obstacle learning with a stochastic recurrent spiking network.")
     _debug_flag(parser, False)
     subparsers = parser.add_subparsers(dest="command", required=True)
-    for add in (_add_run_parser, _add_bench_parser, _add_ablate_parser,
+    for add in (_add_run_parser, _add_live_parser, _add_bench_parser, _add_ablate_parser,
                 _add_experiment_parser, _add_sweep_parser, _add_report_parser):
         add(subparsers)
     for sub in subparsers.choices.values():
@@ -218,6 +243,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from srnn_drake.run import run_command
 
     return run_command(args)
+
+
+def _cmd_live(args: argparse.Namespace) -> int:
+    from srnn_drake.backends.live import live_command
+
+    if args.port is not None and not 1 <= args.port <= 65535:
+        raise UsageError(f"--port must be in [1, 65535], got {args.port}")
+    return live_command(args)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -309,7 +342,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one ``srnn-drake`` command; bad input is one ``srnn-drake: error:`` line, exit 2."""
     parser = make_parser()
     args = parser.parse_args(argv)
-    handlers = {"run": _cmd_run, "bench": _cmd_bench, "ablate": _cmd_ablate,
+    handlers = {"run": _cmd_run, "live": _cmd_live, "bench": _cmd_bench, "ablate": _cmd_ablate,
                 "experiment": _cmd_experiment, "sweep": _cmd_sweep, "report": _cmd_report}
     try:
         return handlers[args.command](args)

@@ -47,20 +47,33 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     wall_time = time.perf_counter() - wall_start
     simulator.clear_monitor()
 
-    summary = loop.summary(context, wall_time, complete=not interruption.interrupted)
-    final_weights = loop.final_weights(context)
-    incoming_change = (None if final_weights is None
-                       else incoming_mean_change(final_weights, loop.initial_weights))
     files = {}
     if meshcat is not None:
         loop.visualizer.StopRecording()
         loop.visualizer.PublishRecording()
         files["replay.html"] = OpenControls(meshcat.StaticHtml())
+    return collect_result(loop, context, wall_time, not interruption.interrupted, files,
+                          phase_changes)
+
+
+def collect_result(loop: OnlineLoop, context: Context, wall_time: float, complete: bool,
+                   files: dict[str, bytes | str] | None = None,
+                   phase_changes: list[np.ndarray] | None = None) -> RunResult:
+    """The ``RunResult`` of a simulated ``context``: records, summary, weights, logs.
+
+    ``files`` are extra run-folder files; ``phase_changes`` the mean incoming-weight
+    change before each timeline change (``phase_weight_change`` in log.npz).
+    """
+    summary = loop.summary(context, wall_time, complete=complete)
+    final_weights = loop.final_weights(context)
+    incoming_change = (None if final_weights is None
+                       else incoming_mean_change(final_weights, loop.initial_weights))
+    files = dict(files or {})
     files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
     series = loop.series(context)
     if phase_changes and incoming_change is not None:
         series["phase_weight_change"] = np.array(phase_changes + [incoming_change])
-    return RunResult(scenario, loop.records(context), loop.initial_weights, final_weights,
+    return RunResult(loop.scenario, loop.records(context), loop.initial_weights, final_weights,
                      incoming_change, loop.srnn, summary, loop.planning_leads(context),
                      extra_logs=series, extra_files=files,
                      occupancy=loop.occupancy(context))

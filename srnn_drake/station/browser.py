@@ -102,15 +102,19 @@ class Chromium:
                 pass
         self._profile.cleanup()
 
-    def Open(self, url: str) -> None:
-        """A new page at ``url``, offline, at the browser's size; returns once loaded."""
+    def Open(self, url: str, offline: bool = True) -> None:
+        """A new page at ``url`` at the browser's size; returns once loaded.
+
+        ``offline`` emulates a disconnected network (a replay file); a live
+        Meshcat page needs its localhost server, so pass False there.
+        """
         target = self._Send("Target.createTarget", {"url": "about:blank"}, session=False)
         self._session = self._Send("Target.attachToTarget", {
             "targetId": target["targetId"], "flatten": True}, session=False)["sessionId"]
         for domain in ("Page", "Runtime", "Network", "Log"):
             self._Send(f"{domain}.enable")
         self._Send("Network.emulateNetworkConditions", {
-            "offline": True, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1})
+            "offline": offline, "latency": 0, "downloadThroughput": -1, "uploadThroughput": -1})
         width, height = self._size
         self._Send("Emulation.setDeviceMetricsOverride", {
             "width": width, "height": height, "deviceScaleFactor": 1, "mobile": False})

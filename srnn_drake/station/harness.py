@@ -58,21 +58,24 @@ def ReadLogs(loggers: dict[str, VectorLogSink], context: Context) -> dict[str, n
     return out
 
 
-def StartMeshcat() -> Meshcat:
+def StartMeshcat(port: int | None = None) -> Meshcat:
     """A headless Meshcat server bound to localhost only (never all interfaces).
 
-    Raises ConfigError when DRAKE_ALLOW_NETWORK denies meshcat (e.g. "none"):
-    allow it with DRAKE_ALLOW_NETWORK=meshcat, which still forbids package
-    downloads.
+    ``port`` None picks a free port. Raises ConfigError when DRAKE_ALLOW_NETWORK
+    denies meshcat (e.g. "none"): allow it with DRAKE_ALLOW_NETWORK=meshcat,
+    which still forbids package downloads; and when ``port`` cannot be opened.
     """
     try:
-        return Meshcat(MeshcatParams(host="localhost", port=0))
+        return Meshcat(MeshcatParams(host="localhost", port=port or 0))
     except RuntimeError as error:
-        if "DRAKE_ALLOW_NETWORK" not in str(error):
+        if "DRAKE_ALLOW_NETWORK" in str(error):
+            raise ConfigError(
+                "Meshcat is disabled by DRAKE_ALLOW_NETWORK; set DRAKE_ALLOW_NETWORK=meshcat "
+                "(a localhost-only server, no downloads) or run without Meshcat") from None
+        if port is None:
             raise
-        raise ConfigError(
-            "Meshcat is disabled by DRAKE_ALLOW_NETWORK; set DRAKE_ALLOW_NETWORK=meshcat "
-            "(a localhost-only server, no downloads) or run without the replay") from None
+        raise ConfigError(f"--port {port}: Meshcat cannot listen there ({error}); choose a "
+                          "free port in [1024, 65535] or leave --port out") from None
 
 
 @dataclass

@@ -69,6 +69,12 @@ class SrnnLearner(LeafSystem):
         self.DeclareStateOutputPort("weights", self._weights)
         self.DeclareStateOutputPort("experience", self._experience)
 
+    def SetWeights(self, context: Context, weights: np.ndarray | BandedWeights) -> None:
+        """Between ``AdvanceTo`` calls (live mode's reset): the recurrent weights in the
+        root ``context`` become a copy of ``weights`` (e.g. ``Srnn.initial_weights()``)."""
+        mine = self.GetMyMutableContextFromRoot(context)
+        mine.get_mutable_abstract_state(self._weights).set_value(weights.copy())
+
     def _Latch(self, context: Context, state: State) -> None:
         state.get_mutable_discrete_state(self._current).set_value(
             plan_to_vector(self._plan_in.Eval(context)))
