@@ -145,15 +145,15 @@ def with_spare_slots(scenario: Scenario, spare: int) -> Scenario:
     return out
 
 
-def run_live(scenario: Scenario, meshcat: Meshcat, *, chunk: float = CHUNK,
+def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUNK,
              spare_slots: int = SPARE_SLOTS, realtime_rate: float = 1.0,
              controls: MeshcatControls | None = None,
              say: Callable[[str], None] = print) -> tuple[RunResult, str]:
     """Run ``scenario`` live in ``meshcat`` until its duration, the stop button or a signal.
 
-    ``controls`` defaults to the Meshcat panel (anything with ``Read``, ``Show``
-    and ``Close`` will do, e.g. a scripted one in tests); ``realtime_rate`` 0
-    runs as fast as possible. Returns the result and how it ended:
+    ``controls`` defaults to the Meshcat panel; anything with ``Read``, ``Show``
+    and ``Close`` will do (a scripted panel in tests, where ``meshcat`` may be
+    None: nothing is drawn). ``realtime_rate`` 0 runs as fast as possible. Returns the result and how it ended:
     "duration", "stop button" or "signal" (Ctrl-C, SIGTERM).
     """
     if scenario.events:
@@ -169,6 +169,8 @@ def run_live(scenario: Scenario, meshcat: Meshcat, *, chunk: float = CHUNK,
     slots = ObstacleSlots(loop.station, scenario.station_config())
     world = LiveWorld(scenario, slots.count)
     if controls is None:
+        if meshcat is None:
+            raise ConfigError("live mode needs a Meshcat or a control panel, got neither")
         controls = MeshcatControls(meshcat, world.slots)
     end = loop.clock.grid_time(scenario.simulation_duration)
     interruption, ended, paused = Interruption(), "duration", False
@@ -194,7 +196,9 @@ def run_live(scenario: Scenario, meshcat: Meshcat, *, chunk: float = CHUNK,
             if paused:
                 time.sleep(chunk)
                 continue
-            simulator.AdvanceTo(min(context.get_time() + chunk, end))
+            # On the chunk grid (k * chunk), so that change times do not drift.
+            chunks = np.floor(context.get_time() / chunk + 1e-6) + 1
+            simulator.AdvanceTo(min(chunks * chunk, end))
             last_stop = _ReportStop(loop, context, last_stop, say)
             active_wall += time.perf_counter() - tic
         if ended == "duration" and not interruption.interrupted:

@@ -1,0 +1,185 @@
+"""Live mode's driver without a browser: a scripted control panel on the drake backend."""
+
+import copy
+
+import numpy as np
+import pytest
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from srnn_drake.backends.live import LiveWorld, run_live, with_spare_slots
+from srnn_drake.builder import BuildOnlineLoop
+from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.geometry import Obstacle
+from srnn_drake.core.timeline import Event
+from srnn_drake.scenario import Scenario, load_scenario
+from srnn_drake.station.controls import ADD, PAUSE, REMOVE, RESET, STOP, ControlState
+
+MOVED = Obstacle(center=[0.0, -0.6], radius=0.2)  # from the right edge to the bottom one
+
+
+class ScriptedPanel:
+    """The control panel's interface, driven by (read number, what) steps.
+
+    The driver reads once per 0.1 s chunk (and once per pause tick), so read k
+    of a run without pauses happens at k * 0.1 s simulated.
+    """
+
+    def __init__(self, scenario, steps, spare=3):
+        self.sliders = [copy.deepcopy(o) for o in scenario.obstacles]
+        self.sliders += [Obstacle(center=[0.0, 0.0], radius=0.15)] * spare
+        self.steps = list(steps)
+        self.reads = 0
+        self.shown = []
+        self.closed = False
+
+    def Read(self):
+        clicks = {}
+        while self.steps and self.steps[0][0] <= self.reads:
+            _, what = self.steps.pop(0)
+            if isinstance(what, tuple):
+                slot, obstacle = what
+                self.sliders[slot] = obstacle
+            else:
+                clicks[what] = clicks.get(what, 0) + 1
+        self.reads += 1
+        return ControlState(list(self.sliders), clicks)
+
+    def Show(self, slot, obstacle):
+        self.shown.append((slot, obstacle))
+        self.sliders[slot] = obstacle
+
+    def Close(self):
+        self.closed = True
+
+
+def _smoke(duration):
+    scenario = load_scenario(scenario_name="smoke")
+    scenario.simulation_duration = duration
+    return scenario
+
+
+@pytest.fixture(scope="module")
+def moved_run():
+    """12 s of E1 with the obstacle moved to the bottom edge at 1.0 s (mid-segment)."""
+    scenario = _smoke(12.0)
+    panel = ScriptedPanel(scenario, [(10, (0, MOVED))])  # read 10: at 1.0 s
+    result, ended = run_live(scenario, None, controls=panel, realtime_rate=0.0,
+                             say=lambda line: None)
+    return scenario, panel, result, ended
+
+
+def test_an_added_obstacle_stops_the_tool_at_once_not_at_the_segment_boundary(moved_run):
+    scenario, _, first, ended = moved_run
+    assert ended == "duration" and first.summary["complete"] is True
+    # Up to 1.0 s both runs are the same: put a small obstacle at 1.0 s where the
+    # tool will be at 1.4 s, inside the segment 0.8-1.6 s.
+    t, tool = first.extra_logs["time"], first.extra_logs["tool_position"]
+    ahead = Obstacle(center=tool[np.argmin(np.abs(t - 1.4))].tolist(), radius=0.08)
+    scenario = _smoke(2.4)
+    panel = ScriptedPanel(scenario, [(10, (1, ahead)), (10, ADD)])
+    result, _ = run_live(scenario, None, controls=panel, realtime_rate=0.0,
+                         say=lambda line: None)
+    assert [c["action"] for c in result.summary["live"]["changes"]] == ["add"]
+    stop = result.records[1]
+    # Applied at the 1.6 s boundary instead, the stop would come at 1.6 s or later.
+    assert stop.stop_step is not None and 1.0 < stop.stop_time < 1.4
+    p = stop.executed[stop.stop_step]
+    assert np.hypot(*(p - ahead.center)) - ahead.radius < scenario.tool_radius + 0.05
+
+
+def test_the_safety_stop_fires_at_the_new_place(moved_run):
+    _, _, result, _ = moved_run
+    stops = [r for r in result.records if r.stop_step is not None]
+    assert stops, "no safety stop in 12 s"
+    tool = result.scenario.tool_radius
+    for record in stops:
+        p = record.executed[record.stop_step]
+        gap_new = np.hypot(*(p - MOVED.center)) - MOVED.radius
+        gap_old = np.hypot(*(p - [0.6, 0.0])) - 0.2
+        assert -0.01 < gap_new < tool + 0.05, (p, gap_new)
+        assert gap_old > 0.1  # not where the obstacle was
+
+
+def test_the_move_is_recorded_as_a_timeline_event(moved_run):
+    _, _, result, _ = moved_run
+    (change,) = result.summary["live"]["changes"]
+    assert change == {"time": 1.0, "action": "move", "slot": 0, "center": [0.0, -0.6],
+                      "radius": 0.2}
+    (event,) = result.scenario.events
+    assert (event.time, event.move_obstacle, event.center) == (1.0, 0, [0.0, -0.6])
+    # The run folder's scenario.yaml reloads: the move from the 1.6 s boundary.
+    reloaded = yaml_load_typed(schema=Scenario, data=yaml_dump_typed(result.scenario))
+    phases = reloaded.timeline().phases
+    assert [p.start for p in phases] == [0.0, 1.6]
+    assert phases[1].obstacles[0].center == [0.0, -0.6]
+
+
+def test_add_remove_pause_reset_and_stop():
+    scenario = _smoke(4.0)
+    # Reads 6-9 are paused (no advance): read k >= 10 is at 0.6 + (k - 10) * 0.1 s.
+    panel = ScriptedPanel(scenario, [
+        (2, (1, Obstacle(center=[-0.6, 0.0], radius=0.1))), (2, ADD),
+        (5, (0, Obstacle(center=[0.6, -0.6], radius=0.2))),  # on a via point: refused
+        (6, PAUSE), (10, PAUSE), (16, REMOVE), (17, RESET), (24, STOP)])
+    lines = []
+    result, ended = run_live(scenario, None, controls=panel, realtime_rate=0.0,
+                             say=lines.append)
+    assert ended == "stop button" and result.summary["complete"] is False
+    assert panel.closed
+    actions = [(c["action"], c["slot"]) for c in result.summary["live"]["changes"]]
+    assert actions == [("add", 1), ("remove", 1), ("reset_network", None)]
+    assert panel.shown == [(0, Obstacle(center=[0.6, 0.0], radius=0.2))]  # slider put back
+    assert any("not moved: it would cover via point 1" in line for line in lines)
+    # Four paused reads did not advance the simulation (2.4 s without the pause).
+    assert result.summary["live"]["sim_time_advanced_s"] == pytest.approx(2.0, abs=1e-6)
+    # Stopped at 2.0 s: two finished segments. The remove (1.2 s) would take effect
+    # at 1.6 s, after the last finished segment starts (0.8 s): not a rerunnable event.
+    assert result.summary["segments"] == 2
+    assert [e.add_obstacle is not None for e in result.scenario.events] == [True]
+
+
+def test_world_numbers_obstacles_as_the_timeline_does():
+    scenario = _smoke(8.0)
+    world = LiveWorld(scenario, 3)
+    a, b = Obstacle([0.0, 0.2], 0.1), Obstacle([-0.2, 0.0], 0.1)
+    world.add(0.1, 1, a)
+    world.remove(1.0, 0)
+    world.add(1.7, 0, b)  # slot 0 again, but a new obstacle: index 2
+    world.move(2.5, 0, Obstacle([-0.3, 0.0], 0.1))
+    recorded = world.recorded(segments=4)  # 3.2 s: last start 2.4 s
+    assert [(e.time, e.remove_obstacle, e.move_obstacle) for e in recorded.events] == [
+        (0.1, None, None), (1.0, 0, None), (1.7, None, None)]  # the move at 2.5 s -> 3.2 s
+    assert recorded.simulation_duration == pytest.approx(3.2)
+    timeline = recorded.timeline()
+    assert timeline.slots_at(3.0) == [None, a, b]
+
+
+def test_world_refuses_a_placement_on_a_via_point_or_the_tool():
+    world = LiveWorld(_smoke(8.0), 2)
+    assert world.refusal(Obstacle([0.0, 0.0], 0.2), np.array([0.5, 0.5])) is None
+    assert "via point 3" in world.refusal(Obstacle([-0.6, 0.5], 0.2), np.array([0.0, 0.0]))
+    assert "the tool" in world.refusal(Obstacle([0.0, 0.0], 0.2), np.array([0.1, 0.0]))
+
+
+def test_spare_slots_are_parked_station_slots():
+    scenario = with_spare_slots(_smoke(8.0), 3)
+    assert scenario.timeline().slots_at(0.0) == [Obstacle([0.6, 0.0], 0.2), None, None, None]
+
+
+def test_set_weights_replaces_the_learners_weights():
+    loop = BuildOnlineLoop(_smoke(8.0))
+    context = loop.diagram.CreateDefaultContext()
+    changed = loop.initial_weights * 0.5
+    loop.learner.SetWeights(context, changed)
+    np.testing.assert_array_equal(loop.final_weights(context), changed)
+    loop.learner.SetWeights(context, loop.srnn.initial_weights())
+    np.testing.assert_array_equal(loop.final_weights(context), loop.initial_weights)
+
+
+def test_scenario_events_and_a_missing_panel_are_config_errors():
+    scenario = _smoke(8.0)
+    scenario.events = [Event(time=1.0, remove_obstacle=0)]
+    with pytest.raises(ConfigError, match="^events: live mode"):
+        run_live(scenario, None, controls=ScriptedPanel(scenario, []))
+    with pytest.raises(ConfigError, match="needs a Meshcat or a control panel"):
+        run_live(_smoke(8.0), None)
