@@ -1,0 +1,140 @@
+"""``srnn-drake live`` driven from headless Chromium, as a person would drive it.
+
+The test loads the printed URL, looks where the tool is (the newest bead of
+the drawn trail), and moves obstacle 0 from the right edge to the middle of
+the edge farthest from the tool with the page's own slider controllers
+(dat.GUI ``setValue``, which sends the value to the server over Meshcat's
+websocket). It waits until the process reports a safety stop after the
+move, then ends it with SIGINT. The run folder must record the move and a
+stop next to the new place.
+"""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from srnn_drake.core.workspace import Workspace
+from srnn_drake.station.browser import Chromium, FindChromium
+
+pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
+                                reason="needs Debian's chromium (.ci/run installs it)")
+
+RADIUS, OLD_CENTER = 0.2, np.array([0.6, 0.0])
+# Middles of the other edges of E1's square loop, where the obstacle may go.
+TARGETS = np.array([[0.0, -0.6], [0.0, 0.6], [-0.6, 0.0]])
+TOOL_RADIUS = 0.1 / 3  # StationConfig().tool_radius (m) in units of 0.30 m
+
+
+class Lines:
+    """The process's stdout, read on a thread; ``Wait`` for a line matching a pattern."""
+
+    def __init__(self, stream):
+        self.lines = []
+        self._changed = threading.Condition()
+        threading.Thread(target=self._Read, args=(stream,), daemon=True).start()
+
+    def _Read(self, stream):
+        for line in stream:
+            with self._changed:
+                self.lines.append(line.rstrip("\n"))
+                self._changed.notify_all()
+
+    def Wait(self, pattern, timeout, start=0):
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            while True:
+                for i, line in enumerate(self.lines[start:], start):
+                    match = re.search(pattern, line)
+                    if match:
+                        return i, match
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise AssertionError(f"no line matching {pattern!r} in {self.lines}")
+                self._changed.wait(left)
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory):
+    out = tmp_path_factory.mktemp("live") / "run"
+    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
+    with Chromium(1280, 800) as browser:  # started first: it takes a few seconds
+        process = subprocess.Popen(
+            [sys.executable, "-m", "srnn_drake", "live", "--scenario", "smoke",
+             "--duration", "120", "--out", str(out)],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            lines = Lines(process.stdout)
+            _, url = lines.Wait(r"open (http://localhost:\d+)", 60)
+            browser.Open(url.group(1), offline=False)
+            names = browser.Evaluate(
+                "new Promise(done => { const wait = () => {"
+                " if (!viewer.gui_controllers['stop']) { setTimeout(wait, 50); return; }"
+                " done(Object.keys(viewer.gui_controllers)); }; wait(); })")
+            tool_W = browser.Evaluate(
+                "viewer.scene_tree.find(['replay', 'trail', '0']).object.position.toArray()")
+            tool = Workspace().to_normalized(np.array([tool_W]))[0]
+            target = TARGETS[np.argmax(np.linalg.norm(TARGETS - tool, axis=1))]
+            # x first: the obstacle passes the square's centre, away from via points.
+            for axis, value in (("x", target[0]), ("y", target[1])):
+                browser.Evaluate(f"viewer.gui_controllers['obstacle 0 {axis}']"
+                                 f".setValue({value}), null")
+            where = rf"\({target[0]:.2f}, {target[1]:.2f}\)".replace("-0.00", "0.00")
+            moved, _ = lines.Wait(rf"obstacle 0 moved to {where}", 30)
+            lines.Wait(r"safety stop at", 60, start=moved)
+            time.sleep(1.5)  # the stop's segment (0.8 s at real time) ends and is recorded
+            screenshot = browser.Screenshot()
+        finally:
+            process.send_signal(signal.SIGINT)
+            _, err = process.communicate(timeout=60)
+    return dict(out=out, names=names, target=target, tool=tool, lines=lines.lines, returncode=process.returncode,
+                err=err, screenshot=screenshot, log=browser.log)
+
+
+def test_the_panel_has_every_control(live):
+    names = live["names"]
+    for slot in range(4):  # the scenario's obstacle and three spare slots
+        assert {f"obstacle {slot} {a}" for a in ("x", "y", "radius")} <= set(names)
+    assert {"add obstacle", "remove obstacle", "reset network", "pause", "stop"} <= set(names)
+    assert live["log"].errors == []
+
+
+def test_sigint_ends_it_cleanly_with_the_run_folder(live):
+    assert live["returncode"] == 130, live["err"]
+    assert "ended by signal" in live["err"]
+    summary = json.loads((live["out"] / "summary.json").read_text())
+    assert summary["complete"] is False and summary["live"]["ended_by"] == "signal"
+    assert summary["segments"] >= 1
+    assert not list(live["out"].parent.glob(".run.partial-*"))
+
+
+def test_the_slider_move_is_in_the_run_folder(live):
+    summary = json.loads((live["out"] / "summary.json").read_text())
+    moves = [c for c in summary["live"]["changes"] if c["action"] == "move"]
+    target = live["target"]
+    assert moves and moves[-1]["slot"] == 0 and moves[-1]["center"] == pytest.approx(target)
+    events = yaml.safe_load((live["out"] / "scenario.yaml").read_text())["events"]
+    assert events[-1]["move_obstacle"] == 0
+    assert events[-1]["center"] == pytest.approx(target)
+
+
+def test_the_safety_stop_responds_at_the_new_place(live):
+    summary = json.loads((live["out"] / "summary.json").read_text())
+    moved_at = [c for c in summary["live"]["changes"] if c["action"] == "move"][-1]["time"]
+    log = np.load(live["out"] / "log.npz")
+    after = [(s, e) for s, e, t in zip(log["stop_step"], log["executed"], log["stop_time"])
+             if s >= 0 and t > moved_at]
+    assert after, f"no stop after the move at {moved_at} s in the run folder"
+    for step, executed in after:
+        point = executed[step]
+        gap = np.hypot(*(point - live["target"])) - RADIUS
+        assert -0.01 < gap < TOOL_RADIUS + 0.05, (point, live["target"])
+        assert np.hypot(*(point - OLD_CENTER)) - RADIUS > 0.3
