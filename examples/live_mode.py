@@ -1,0 +1,117 @@
+"""Live mode for the docs: a screenshot of the running viewer, and its real-time factor.
+
+``--docs DIR`` starts ``srnn-drake live`` (E1), opens its URL in headless
+Chromium (Debian's ``chromium``) at 1280 x 800 with the controls panel open,
+moves obstacle 0 to the bottom edge with the page's sliders, waits until the
+arm has hit it and writes ``DIR/live_mode.png``; the process is then ended
+with SIGINT.  ``--speed S`` runs S simulated seconds of E1 three ways and
+prints simulated / wall time: the live driver paced at real time, the live
+driver unpaced (0.1 s chunks), and one ``AdvanceTo`` (``run_drake``), the
+latter two without Meshcat.
+
+Examples::
+
+    python examples/live_mode.py --docs docs      # regenerates docs/live_mode.png
+    python examples/live_mode.py --speed 30
+"""
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from srnn_drake.backends.drake import run_drake
+from srnn_drake.backends.live import SPARE_SLOTS, run_live
+from srnn_drake.core.geometry import Obstacle
+from srnn_drake.scenario import load_scenario
+from srnn_drake.station.browser import Chromium
+from srnn_drake.station.controls import PARKED_DEFAULT, ControlState
+
+
+class IdlePanel:
+    """A control panel nobody touches (for timing the driver)."""
+
+    def __init__(self, obstacles: list[Obstacle]) -> None:
+        self._sliders = list(obstacles) + [PARKED_DEFAULT] * SPARE_SLOTS
+
+    def Read(self) -> ControlState:
+        return ControlState(list(self._sliders))
+
+    def Show(self, slot: int, obstacle: Obstacle) -> None:
+        pass
+
+    def Close(self) -> None:
+        pass
+
+
+def Screenshot(docs: Path) -> Path:
+    """``docs/live_mode.png`` of a live E1 run after the arm hit the moved obstacle."""
+    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")
+    runs = tempfile.TemporaryDirectory(prefix="srnn-live-")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "srnn_drake", "live", "--duration", "120", "--out",
+         str(Path(runs.name) / "run")], env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        url = re.search(r"http://localhost:\d+", process.stdout.readline()).group(0)
+        with Chromium(1280, 800) as browser:
+            browser.Open(url, offline=False)
+            time.sleep(1.0)
+            browser.Evaluate("viewer.gui.open(), null")
+            for axis, value in (("x", 0.0), ("y", -0.6)):
+                browser.Evaluate(f"viewer.gui_controllers['obstacle 0 {axis}']"
+                                 f".setValue({value}), null")
+            for line in process.stdout:
+                print(line, end="")
+                if "safety stop" in line:
+                    break
+            time.sleep(2.5)  # the stop marker and the first learned tiles
+            path = docs / "live_mode.png"
+            path.write_bytes(browser.Screenshot())
+    finally:
+        process.send_signal(signal.SIGINT)
+        process.wait(timeout=60)
+        summary = Path(runs.name) / "run" / "summary.json"
+        if summary.exists():
+            live = json.loads(summary.read_text())["live"]
+            print(f"live run with the browser connected: {live['sim_time_advanced_s']:.1f} s "
+                  f"simulated in {live['wall_time_running_s']:.1f} s")
+        runs.cleanup()
+    return path
+
+
+def Speed(duration: float) -> dict[str, float]:
+    """Simulated / wall time of ``duration`` s of E1: paced live, unpaced live, one AdvanceTo."""
+    scenario = load_scenario(scenario_name="e1")
+    scenario.simulation_duration = duration
+    out = {}
+    for name, rate in (("live, paced at 1.0", 1.0), ("live, unpaced", 0.0)):
+        result, _ = run_live(scenario, None, controls=IdlePanel(scenario.obstacles),
+                             realtime_rate=rate, say=lambda line: None)
+        live = result.summary["live"]
+        out[name] = live["sim_time_advanced_s"] / live["wall_time_running_s"]
+    out["one AdvanceTo (run_drake)"] = run_drake(scenario).summary["realtime_factor"]
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--docs", type=Path, default=None, help="write DIR/live_mode.png")
+    parser.add_argument("--speed", type=float, default=None, metavar="S",
+                        help="time S simulated seconds three ways")
+    args = parser.parse_args()
+    if args.docs is not None:
+        print(Screenshot(args.docs))
+    if args.speed is not None:
+        for name, factor in Speed(args.speed).items():
+            print(f"{name:>28}: {factor:.2f} x real time")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
