@@ -183,3 +183,19 @@ def test_scenario_events_and_a_missing_panel_are_config_errors():
         run_live(scenario, None, controls=ScriptedPanel(scenario, []))
     with pytest.raises(ConfigError, match="needs a Meshcat or a control panel"):
         run_live(_smoke(8.0), None)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--port", "70000"], "--port must be in [1, 65535], got 70000"),
+    (["--duration", "-1"], "simulation_duration must be > 0 s"),
+    ([], "Meshcat is disabled by DRAKE_ALLOW_NETWORK"),  # the tests run with it "none"
+])
+def test_bad_live_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, message):
+    from srnn_drake.cli import main
+
+    monkeypatch.setenv("DRAKE_ALLOW_NETWORK", "none")
+    out = tmp_path / "run"
+    assert main(["live", "--scenario", "smoke", "--out", str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+    assert not out.exists()
