@@ -4,4 +4,5 @@
 (``backends/drake.py``). ``kinematic``: a 2-D point tool that follows the plan
 and stops at obstacles (``backends/kinematic.py``, ``backends/point_tool.py``),
 in seconds instead of minutes. ``network_setup`` builds what both start from.
+``live`` runs the Drake Diagram at real time in Meshcat, obstacles changed by hand.
 """

@@ -209,6 +209,9 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
     segments = len(loop.planning_leads(context))
     recorded = dc.replace(loop, scenario=world.recorded(segments))
     result = collect_result(recorded, context, active_wall, complete=ended == "duration")
+    # Simulated time advanced (with the unfinished segment) over wall time running.
+    result.summary["realtime_factor"] = (context.get_time() / active_wall if active_wall > 0
+                                         else None)
     result.summary["live"] = {
         "ended_by": ended, "chunk_s": chunk, "spare_slots": spare_slots,
         "target_realtime_rate": realtime_rate, "sim_time_advanced_s": context.get_time(),

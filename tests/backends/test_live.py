@@ -199,3 +199,29 @@ def test_bad_live_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch, ar
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and message in err, err
     assert not out.exists()
+
+
+def test_sigterm_ends_the_cli_cleanly(tmp_path):
+    """The real command on a free port (no browser): SIGTERM, exit 130, the folder written."""
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only
+    process = subprocess.Popen(
+        [sys.executable, "-m", "srnn_drake", "live", "--scenario", "smoke", "--duration",
+         "60", "--out", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True)
+    assert "open http://localhost:" in process.stdout.readline()
+    time.sleep(2.0)  # paced at real time: two segments
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and summary["live"]["ended_by"] == "signal"
+    assert 1 <= summary["segments"] <= 4
+    assert 0.8 < summary["realtime_factor"] < 1.05  # paced at real time
