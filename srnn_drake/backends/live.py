@@ -153,7 +153,8 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
 
     ``controls`` defaults to the Meshcat panel; anything with ``Read``, ``Show``
     and ``Close`` will do (a scripted panel in tests, where ``meshcat`` may be
-    None: nothing is drawn). ``realtime_rate`` 0 runs as fast as possible. Returns the result and how it ended:
+    None: nothing is drawn). ``realtime_rate`` 0 runs as fast as possible.
+    Returns the result and how it ended:
     "duration", "stop button" or "signal" (Ctrl-C, SIGTERM).
     """
     if scenario.events:

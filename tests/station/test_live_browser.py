@@ -94,8 +94,10 @@ def live(tmp_path_factory):
             screenshot = browser.Screenshot()
         finally:
             process.send_signal(signal.SIGINT)
-            _, err = process.communicate(timeout=60)
-    return dict(out=out, names=names, target=target, tool=tool, lines=lines.lines, returncode=process.returncode,
+            process.wait(timeout=60)  # stdout stays with the reader thread
+            err = process.stderr.read()
+    return dict(out=out, names=names, target=target, tool=tool, lines=lines.lines,
+                returncode=process.returncode,
                 err=err, screenshot=screenshot, log=browser.log)
 
 
