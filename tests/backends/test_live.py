@@ -225,3 +225,16 @@ def test_sigterm_ends_the_cli_cleanly(tmp_path):
     assert summary["complete"] is False and summary["live"]["ended_by"] == "signal"
     assert 1 <= summary["segments"] <= 4
     assert 0.8 < summary["realtime_factor"] < 1.05  # paced at real time
+
+
+def test_reset_puts_the_learned_weights_back_to_the_prior():
+    scenario = _smoke(12.0)
+    # E1 learns at 8.0 s (contact at 7.3 s); reset at 9.0 s, stop at 9.1 s (before the
+    # next learning at the 9.6 s boundary).
+    panel = ScriptedPanel(scenario, [(90, RESET), (91, STOP)])
+    result, ended = run_live(scenario, None, controls=panel, realtime_rate=0.0,
+                             say=lambda line: None)
+    assert ended == "stop button"
+    assert result.summary["learning_segments"] >= 1  # there was something to undo
+    assert [c["action"] for c in result.summary["live"]["changes"]] == ["reset_network"]
+    np.testing.assert_array_equal(result.weights, result.initial_weights)
