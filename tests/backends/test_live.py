@@ -238,3 +238,19 @@ def test_reset_puts_the_learned_weights_back_to_the_prior():
     assert result.summary["learning_segments"] >= 1  # there was something to undo
     assert [c["action"] for c in result.summary["live"]["changes"]] == ["reset_network"]
     np.testing.assert_array_equal(result.weights, result.initial_weights)
+
+
+def test_pacing_restarts_after_a_pause():
+    """Without ``ResetStatistics`` on resume the Simulator catches up (1 s in ~0.16 s)."""
+    import time
+
+    class Stamped(ScriptedPanel):
+        def Read(self):
+            self.stamps = getattr(self, "stamps", []) + [time.perf_counter()]
+            return super().Read()
+
+    scenario = _smoke(1.6)
+    panel = Stamped(scenario, [(2, PAUSE), (12, PAUSE)])  # ten reads paused: 1 s of wall
+    run_live(scenario, None, controls=panel, realtime_rate=1.0, say=lambda line: None)
+    assert panel.stamps[12] - panel.stamps[2] > 0.9
+    assert panel.stamps[22] - panel.stamps[12] > 0.9  # 1 s simulated after the resume
