@@ -7,6 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Context
 
 from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.builder import BuildOnlineLoop, OnlineLoop
@@ -46,23 +47,37 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     wall_time = time.perf_counter() - wall_start
     loop.segment_logger.set_watcher(None)
 
-    summary = loop.summary(context, wall_time, complete=not interruption.interrupted)
-    if progress is not None and not interruption.interrupted:
-        # The last segment is in the log only once the run has ended.
-        progress(summary["segments"], summary["segments"])
-    final_weights = loop.final_weights(context)
-    incoming_change = (None if final_weights is None
-                       else incoming_mean_change(final_weights, loop.initial_weights))
     files = {}
     if meshcat is not None:
         loop.visualizer.StopRecording()
         loop.visualizer.PublishRecording()
         files["replay.html"] = OpenControls(meshcat.StaticHtml())
+    result = collect_result(loop, context, wall_time, not interruption.interrupted, files,
+                            phase_changes)
+    if progress is not None and not interruption.interrupted:
+        # The last segment is in the log only once the run has ended.
+        progress(result.summary["segments"], result.summary["segments"])
+    return result
+
+
+def collect_result(loop: OnlineLoop, context: Context, wall_time: float, complete: bool,
+                   files: dict[str, bytes | str] | None = None,
+                   phase_changes: list[np.ndarray] | None = None) -> RunResult:
+    """The ``RunResult`` of a simulated ``context``: records, summary, weights, logs.
+
+    ``files`` are extra run-folder files; ``phase_changes`` the mean incoming-weight
+    change before each timeline change (``phase_weight_change`` in log.npz).
+    """
+    summary = loop.summary(context, wall_time, complete=complete)
+    final_weights = loop.final_weights(context)
+    incoming_change = (None if final_weights is None
+                       else incoming_mean_change(final_weights, loop.initial_weights))
+    files = dict(files or {})
     files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
     series = loop.series(context)
     if phase_changes and incoming_change is not None:
         series["phase_weight_change"] = np.array(phase_changes + [incoming_change])
-    return RunResult(scenario, loop.records(context), loop.initial_weights, final_weights,
+    return RunResult(loop.scenario, loop.records(context), loop.initial_weights, final_weights,
                      incoming_change, loop.srnn, summary, loop.planning_leads(context),
                      extra_logs=series, extra_files=files,
                      occupancy=loop.occupancy(context))
