@@ -215,7 +215,7 @@ def test_sigterm_ends_the_cli_cleanly(tmp_path):
     process = subprocess.Popen(
         [sys.executable, "-m", "srnn_drake", "live", "--scenario", "smoke", "--duration",
          "60", "--out", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True)
+        text=True, cwd=tmp_path)  # cwd: import the installed package, not the source tree
     assert "open http://localhost:" in process.stdout.readline()
     time.sleep(2.0)  # paced at real time: two segments
     process.send_signal(signal.SIGTERM)

@@ -70,7 +70,8 @@ def live(tmp_path_factory):
         process = subprocess.Popen(
             [sys.executable, "-m", "srnn_drake", "live", "--scenario", "smoke",
              "--duration", "120", "--out", str(out)],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            cwd=out.parent)  # cwd: import the installed package, not the source tree
         try:
             lines = Lines(process.stdout)
             _, url = lines.Wait(r"open (http://localhost:\d+)", 60)

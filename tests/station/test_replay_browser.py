@@ -36,7 +36,8 @@ def replay(tmp_path_factory):
     run = subprocess.run(
         [sys.executable, "-m", "srnn_drake", "run", "--html", "--scenario", "smoke",
          "--duration", "10", "--out", str(out), "--quiet"],
-        env=env, capture_output=True, text=True, timeout=300)
+        env=env, capture_output=True, text=True, timeout=300,
+        cwd=out.parent)  # cwd: import the installed package, not the source tree
     assert run.returncode == 0, run.stderr
     log = dict(np.load(out / "log.npz"))
     ws = Workspace()
