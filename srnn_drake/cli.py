@@ -37,6 +37,26 @@ def _scenario_list() -> str:
     return "\n".join(f"  {name:<{width}}  {text}" for name, text in descriptions.items())
 
 
+def _add_scenario_args(p: argparse.ArgumentParser) -> None:
+    """--scenario-file and --scenario, shared by run and live."""
+    p.add_argument("--scenario-file", default=None,
+                   help="YAML file of named scenarios, or of one scenario such as a run "
+                        "folder's scenario.yaml (default: the packaged "
+                        "diagrams/online_adaptation.yaml)")
+    p.add_argument("--scenario", default=None,
+                   help="scenario name in the file (default: e1; leave out for a "
+                        "one-scenario file)")
+
+
+def _add_out_args(p: argparse.ArgumentParser) -> None:
+    """--out and --force, shared by run and live."""
+    p.add_argument("--out", default=None,
+                   help="run folder to write (default: runs/<scenario>-seed<N>-<time>); an "
+                        "existing run folder there is an error unless --force")
+    p.add_argument("--force", action="store_true",
+                   help="replace an earlier run folder at --out (never any other folder)")
+
+
 def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "run",
@@ -57,13 +77,7 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--html", action="store_true",
                    help="record a Meshcat replay into replay.html (drake backend; needs "
                         "DRAKE_ALLOW_NETWORK unset or including 'meshcat')")
-    p.add_argument("--scenario-file", default=None,
-                   help="YAML file of named scenarios, or of one scenario such as a run "
-                        "folder's scenario.yaml (default: the packaged "
-                        "diagrams/online_adaptation.yaml)")
-    p.add_argument("--scenario", default=None,
-                   help="scenario name in the file (default: e1; leave out for a "
-                        "one-scenario file)")
+    _add_scenario_args(p)
     p.add_argument("--scenario-text", default=None,
                    help="YAML overrides applied on top of the scenario, e.g. "
                         "'{learner: {replays: 5}}'")
@@ -72,11 +86,7 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="override simulation_duration (s)")
     p.add_argument("--no-learning", action="store_true", help="disable the learner")
     p.add_argument("--model", default=None, help="initial model .npz (overrides initial_model)")
-    p.add_argument("--out", default=None,
-                   help="run folder to write (default: runs/<scenario>-seed<N>-<time>); an "
-                        "existing run folder there is an error unless --force")
-    p.add_argument("--force", action="store_true",
-                   help="replace an earlier run folder at --out (never any other folder)")
+    _add_out_args(p)
     p.add_argument("--quiet", action="store_true", help="print only the summary path")
 
 
@@ -91,17 +101,12 @@ def _add_live_parser(subparsers: argparse._SubParsersAction) -> None:
                     "run folder of what ran is written; the changes made are its "
                     "scenario.yaml's events. Needs DRAKE_ALLOW_NETWORK unset or including "
                     "'meshcat'.")
-    p.add_argument("--scenario-file", default=None,
-                   help="YAML file of named scenarios, or of one scenario (default: the "
-                        "packaged diagrams/online_adaptation.yaml)")
-    p.add_argument("--scenario", default=None, help="scenario name in the file (default: e1)")
+    _add_scenario_args(p)
     p.add_argument("--port", type=int, default=None,
                    help="Meshcat port on localhost (default: a free one)")
     p.add_argument("--duration", type=float, default=None,
                    help="override simulation_duration (s): the run ends there by itself")
-    p.add_argument("--out", default=None,
-                   help="run folder to write (default: runs/<scenario>-seed<N>-<time>)")
-    p.add_argument("--force", action="store_true", help="replace an earlier run folder at --out")
+    _add_out_args(p)
     p.set_defaults(scenario_text=None, seed=None, no_learning=False, model=None)
 
 
