@@ -9,6 +9,7 @@ safety stops itself) takes the place of the planner and the learner.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,10 +66,15 @@ class OnlineLoop:
     visualizer: MeshcatVisualizer | None = None
     replay_drawer: LeafSystem | None = None
 
+    @functools.cached_property
+    def timeline(self) -> Timeline:
+        """The scenario's timeline (built and validated once)."""
+        return self.scenario.timeline()
+
     def records(self, context: Context) -> list[SegmentRecord]:
         """Every finished segment, as the metrics read it."""
         scenario = self.scenario
-        timeline = scenario.timeline()
+        timeline = self.timeline
         logger_context = self.segment_logger.GetMyContextFromRoot(context)
         records = []
         for logged in self.segment_logger.Segments(logger_context):
@@ -121,16 +127,23 @@ class OnlineLoop:
 
         ``wall_time`` (s) is the caller's measurement (None: not measured).
         """
+        return self.summarize(context, self.records(context), self.series(context),
+                              self.final_weights(context), wall_time, complete)
+
+    def summarize(self, context: Context, records: list[SegmentRecord],
+                  series: dict[str, np.ndarray], weights: np.ndarray | BandedWeights | None,
+                  wall_time: float | None = None, complete: bool = True) -> dict:
+        """:meth:`summary` from the records, series and final weights already read from
+        ``context`` (a caller that keeps them reads each once)."""
         scenario = self.scenario
-        records = self.records(context)
         sim_time = len(records) * self.clock.segment_duration
         via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
-        timeline = scenario.timeline()
+        timeline = self.timeline
         summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
                             scenario.start(), sim_time, wall_time, self.clock.step_duration,
                             timeline=timeline)
         task = self.task.GetOutputPort("task").Eval(self.task.GetMyContextFromRoot(context))
-        distance = self.series(context)["obstacle_distance"][:, 0]
+        distance = series["obstacle_distance"][:, 0]
         summary.update({
             "backend": "drake",
             "complete": complete,
@@ -150,7 +163,7 @@ class OnlineLoop:
                 self.occupancy(context), self.planner.ContactsMarked(planner_context),
                 self.planner.BlockedPlans(planner_context))
         else:
-            change = incoming_mean_change(self.final_weights(context), self.initial_weights)
+            change = incoming_mean_change(weights, self.initial_weights)
             summary["weight_change_near_obstacles"] = weight_change_near_obstacles(
                 change, self.srnn.grid.positions, timeline.every_obstacle())
         return summary
@@ -193,10 +206,10 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     builder = DiagramBuilder()
     station_config = scenario.station_config()
     # One obstacle slot per obstacle the timeline ever has; absent ones parked.
-    station = builder.AddNamedSystem("station", MakeStation(
-        station_config, scenario.timeline().slots_at(0.0)))
-    # The task and the planners know every via-point loop of the timeline.
     timeline = scenario.timeline()
+    station = builder.AddNamedSystem("station", MakeStation(
+        station_config, timeline.slots_at(0.0)))
+    # The task and the planners know every via-point loop of the timeline.
     all_via_points, first = timeline.all_via_points, timeline.phases[0]
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
         all_via_points, scenario.via_tolerance, clock, scenario.via_timeout,

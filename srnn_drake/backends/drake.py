@@ -68,16 +68,16 @@ def collect_result(loop: OnlineLoop, context: Context, wall_time: float, complet
     ``files`` are extra run-folder files; ``phase_changes`` the mean incoming-weight
     change before each timeline change (``phase_weight_change`` in log.npz).
     """
-    summary = loop.summary(context, wall_time, complete=complete)
+    records, series = loop.records(context), loop.series(context)
     final_weights = loop.final_weights(context)
+    summary = loop.summarize(context, records, series, final_weights, wall_time, complete)
     incoming_change = (None if final_weights is None
                        else incoming_mean_change(final_weights, loop.initial_weights))
     files = dict(files or {})
     files["diagram.dot"] = loop.diagram.GetGraphvizString(max_depth=1)
-    series = loop.series(context)
     if phase_changes and incoming_change is not None:
         series["phase_weight_change"] = np.array(phase_changes + [incoming_change])
-    return RunResult(loop.scenario, loop.records(context), loop.initial_weights, final_weights,
+    return RunResult(loop.scenario, records, loop.initial_weights, final_weights,
                      incoming_change, loop.srnn, summary, loop.planning_leads(context),
                      extra_logs=series, extra_files=files,
                      occupancy=loop.occupancy(context))
@@ -93,7 +93,7 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     only; the learning from the segment ending there may still be pending).
     """
     scenario = loop.scenario
-    timeline = scenario.timeline()
+    timeline = loop.timeline
     slots = ObstacleSlots(loop.station, scenario.station_config())
     context = simulator.get_mutable_context()
     changes = []
@@ -120,8 +120,7 @@ class _Watcher:
                  progress: Callable[[int, int], None] | None) -> None:
         self._interruption = interruption
         self._progress = progress
-        self._total = int(loop.scenario.simulation_duration / loop.clock.segment_duration
-                          + 1e-9)
+        self._total = loop.clock.segment_at(loop.scenario.simulation_duration)
         self._reported = 0
 
     def __call__(self, logged: int) -> bool:

@@ -10,6 +10,7 @@ single changes from each seed's E1 model and from a fresh network, and the
 
 from __future__ import annotations
 
+import functools
 import json
 from pathlib import Path
 
@@ -218,13 +219,14 @@ def experiment_e3(out: Path, seeds: list[int], backend: str, workers: int,
     return verdicts
 
 
-def _new_via_points(name: str) -> list[int]:
+@functools.cache
+def _new_via_points(name: str) -> tuple[int, ...]:
     """Indices of the via points of each phase's loop that E1 does not have."""
     from srnn_drake.scenario import load_scenario
 
     e1 = load_scenario(scenario_name="e1").via_points
-    return [next((k for k, v in enumerate(p.via_points.tolist()) if v not in e1), -1)
-            for p in load_scenario(scenario_name=name).timeline().phases]
+    return tuple(next((k for k, v in enumerate(p.via_points.tolist()) if v not in e1), -1)
+                 for p in load_scenario(scenario_name=name).timeline().phases)
 
 
 def _first_reach(row: dict, phase: int, via: int) -> float | None:

@@ -37,6 +37,8 @@ class ReplayDrawer(LeafSystem):
             "weights", AbstractValue.Make(np.zeros((1, 1))))
         self.DeclareInitializationPublishEvent(self._Start)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._Draw)
+        # A cache of the last map drawn (not state: the drawing is a side effect).
+        self._drawn_weights = self._drawn_change = None
 
     def _Start(self, context: Context) -> None:
         self._scene.Start(context.get_time())
@@ -53,5 +55,9 @@ class ReplayDrawer(LeafSystem):
         if self._task.HasValue(context):
             frame.active_via = int(self._task.Eval(context)[0])
         if self._weights.HasValue(context) and self._prior is not None:
-            frame.incoming_change = incoming_mean_change(self._weights.Eval(context), self._prior)
+            weights = self._weights.Eval(context)
+            if weights is not self._drawn_weights:  # the learner replaces them when it learns
+                self._drawn_weights = weights
+                self._drawn_change = incoming_mean_change(weights, self._prior)
+            frame.incoming_change = self._drawn_change
         self._scene.Update(frame)
