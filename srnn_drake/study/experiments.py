@@ -220,7 +220,7 @@ def experiment_e3(out: Path, seeds: list[int], backend: str, workers: int,
 
 
 @functools.cache
-def _new_via_points(name: str) -> tuple[int, ...]:
+def new_via_points(name: str) -> tuple[int, ...]:
     """Indices of the via points of each phase's loop that E1 does not have."""
     from srnn_drake.scenario import load_scenario
 
@@ -265,7 +265,7 @@ def _e3_verdicts(rows: dict, seeds: list[int]) -> dict:
     ratio = late["from_e1"] / late["fresh"] if late["fresh"] else None
     verdicts = {
         "e3_via_at_old": _reached_in_time(runs("e3_via_at_old", "from_e1"), 0,
-                                          _new_via_points("e3_via_at_old")[0]),
+                                          new_via_points("e3_via_at_old")[0]),
         "e3_removed": {"late_throughput_from_e1": late["from_e1"],
                        "late_throughput_fresh": late["fresh"], "ratio": ratio,
                        "measured": f"last 100 s: median {number(late['from_e1'])} /min from "
@@ -277,7 +277,7 @@ def _e3_verdicts(rows: dict, seeds: list[int]) -> dict:
     }
     timeline = runs("e3_timeline", "fresh")
     if timeline:
-        new = _new_via_points("e3_timeline")
+        new = new_via_points("e3_timeline")
         verdicts["e3_timeline"] = {
             "e1_phase": _learned(timeline, 0, 0),
             "moved_phase": _learned(timeline, 1, 0),
@@ -300,7 +300,7 @@ def _write_e3(out: Path, rows: dict, verdicts: dict, seeds: list[int], backend: 
         phase, s = row["phases"][0], row["summary"]
         lines.append([name, seed, condition, s["collisions"], number(s["throughput_per_min"]),
                       number(phase["throughput_late_per_min"]),
-                      number(_first_reach(row, 0, _new_via_points(name)[0]), 1),
+                      number(_first_reach(row, 0, new_via_points(name)[0]), 1),
                       number(s["adaptation_time_s"])])
     text = [f"# E3, lifelong adaptation ({backend} backend, seeds {tables.format_seeds(seeds)})",
             "", "Single changes, each from the seed's E1 model (`from_e1`) and from a fresh "
@@ -308,7 +308,7 @@ def _write_e3(out: Path, rows: dict, verdicts: dict, seeds: list[int], backend: 
     timeline = [(seed, row) for (name, seed, _), row in sorted(rows.items())
                 if name == "e3_timeline"]
     if timeline:
-        new = _new_via_points("e3_timeline")
+        new = new_via_points("e3_timeline")
         header = ["seed", "phase from (s)", "collisions", "per obstacle", "adaptation (s)",
                   "throughput /min", "last 100 s /min", "new via first reached (s)"]
         lines = [[seed, number(p["start_s"], 0), p["collisions"],

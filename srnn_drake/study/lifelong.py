@@ -24,6 +24,8 @@ from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.files import atomic_write_text
 from srnn_drake.study import tables
 from srnn_drake.study.engine import RunSpec, require_ok, run_specs
+from srnn_drake.study.experiments import (MOVED_ADAPTATION_S, MOVED_COLLISIONS,
+                                          REACH_WITHIN_S, REMOVED_RATIO, new_via_points)
 from srnn_drake.study.tables import MISSING, median, median_iqr
 
 if TYPE_CHECKING:  # the backends import pydrake; the CLI parser imports this
@@ -156,7 +158,7 @@ def row_metrics(result: RunResult, layout: str) -> dict:
             t = r.start_time + result.scenario.planner.step_duration * row_index
             reach_times.append(t)
             if layout == "e3_via_at_old" and first_old is None \
-                    and record_via_at(r, row_index, via) == 2:
+                    and record_via_at(r, row_index, via) == new_via_points(layout)[0]:
                 first_old = t
     row["throughput_last100"] = (sum(t >= end - LAST_WINDOW_S for t in reach_times)
                                  * (60.0 / LAST_WINDOW_S))
@@ -284,12 +286,13 @@ def bars(rows: list[dict], baseline: str = BASELINE) -> str:
                                               for r in by[n, c])))
         for layout in layouts:
             line(f"{layout} vs {baseline}", lambda c, name=layout: versus_baseline(c, name))
-    line("e3_via_at_old: reached within 30 s in ≥ 19/20",
-         lambda c: tables.count([_within(r["first_old_via_s"], 30.0)
+    line(f"e3_via_at_old: reached within {REACH_WITHIN_S:g} s in ≥ 19/20",
+         lambda c: tables.count([_within(r["first_old_via_s"], REACH_WITHIN_S)
                                  for r in by["e3_via_at_old", c]]))
-    line("e3_removed: last 100 s ≥ 0.90 × fresh network",
+    line(f"e3_removed: last 100 s ≥ {REMOVED_RATIO:.2f} × fresh network",
          lambda c: f"{_ratio(by['e3_removed', c], by['e3_removed_fresh', c]):.2f}×")
-    line("e3_moved: median colliding segments on it ≤ 3, first → last ≤ 2 s",
+    line(f"e3_moved: median colliding segments on it ≤ {MOVED_COLLISIONS}, first → last "
+         f"≤ {MOVED_ADAPTATION_S:g} s",
          lambda c: f"{_of(by['e3_moved', c], 'obstacle0_collisions'):g}, "
          f"{_of(by['e3_moved', c], 'obstacle0_adaptation_s'):.3g} s")
     return tables.markdown_table(["bar", *conditions], lines) + "\n"
