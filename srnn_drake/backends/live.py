@@ -29,7 +29,7 @@ from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.builder import BuildOnlineLoop, OnlineLoop
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle, inside_any
-from srnn_drake.core.timeline import Event
+from srnn_drake.core.timeline import Event, effective_time
 from srnn_drake.scenario import Scenario
 from srnn_drake.station.controls import (ADD, PAUSE, REMOVE, RESET, STOP, ControlState,
                                          MeshcatControls)
@@ -123,7 +123,7 @@ class LiveWorld:
         scenario.simulation_duration = max(segments, 1) * segment
         last_start = (max(segments, 1) - 1) * segment
         scenario.events = [copy.deepcopy(e) for e in self._events
-                           if np.ceil(e.time / segment - 1e-9) * segment <= last_start + 1e-9]
+                           if effective_time(e.time, segment) <= last_start + 1e-9]
         return scenario
 
     def _Record(self, change: LiveChange, event: Event) -> None:

@@ -186,13 +186,18 @@ def _loop_offset(loops: list[np.ndarray], via_points: np.ndarray) -> int:
     return offset
 
 
+def effective_time(time: float, segment: float) -> float:
+    """The segment boundary at which an event at ``time`` takes effect: the first at or after it."""
+    return float(np.ceil(time / segment - 1e-9) * segment)
+
+
 def _effective_time(name: str, event: Event, segment: float, last_start: float,
                     duration: float) -> float:
     """The segment boundary at which ``event`` takes effect."""
     if not 0 <= event.time < duration:  # NaN fails too
         raise ConfigError(f"{name}.time must be in [0, simulation_duration = {duration:g}) s, "
                           f"got {event.time}")
-    start = float(np.ceil(event.time / segment - 1e-9) * segment)
+    start = effective_time(event.time, segment)
     if start > last_start + 1e-9:
         raise ConfigError(f"{name}.time = {event.time:g} s takes effect at the segment boundary "
                           f"{start:g} s, after the last segment starts ({last_start:g} s); "
