@@ -240,6 +240,10 @@ def _check_moved_keys(data: object, where: str) -> None:
         for key, new in MOVED_KEYS.items():
             if key in data:
                 raise ConfigError(f"{where}: {key} was replaced by {new}")
+        station = data.get("station")
+        if isinstance(station, dict) and "time_step" in station:
+            raise ConfigError(f"{where}: station.time_step was replaced by "
+                              "station.plant.time_step (s)")
 
 
 def default_scenario_file() -> Path:

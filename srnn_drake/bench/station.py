@@ -27,9 +27,9 @@ from pydrake.trajectories import PiecewisePolynomial
 from srnn_drake.bench.core import add_verdict
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.station.controller import MakeController
-from srnn_drake.station.station import (AddLwr, AddScene, AddSimulationPlant, FilterWristCollisions,
-                                MakeControlPlant, MakeIk, StationConfig)
+from srnn_drake.station.station import (AddArmControl, AddLwr, AddScene, AddSimulationPlant,
+                                        FilterWristCollisions, MakeControlPlant, MakeIk,
+                                        StationConfig)
 from srnn_drake.station.harness import BuildPlanDiagram, ReadLogs
 from srnn_drake.systems.plan_source import loop_path, plans_along
 
@@ -315,8 +315,10 @@ def joint_path(config: StationConfig, path: np.ndarray) -> np.ndarray:
 def BuildBaselineDiagram(config: StationConfig, times: np.ndarray, knots: np.ndarray,
                          obstacles=()):
     """The C++-only reference: the station's plant and scene (with ``obstacles``)
-    + its inverse-dynamics controller (``MakeController``), driven by C++ TrajectorySources of a C2
-    cubic through the joint ``knots`` (rows) at ``times``.  No Python system."""
+    + its joint control (``AddArmControl``: the inverse-dynamics controller, or
+    PD in the plant + feed-forward, as ``config.plant`` says), driven by C++
+    TrajectorySources of a C2 cubic through the joint ``knots`` (rows) at
+    ``times``.  No Python system."""
     traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
         np.asarray(times, float), np.asarray(knots, float).T, np.zeros(7), np.zeros(7))
     control_plant = MakeControlPlant(config)
@@ -328,14 +330,10 @@ def BuildBaselineDiagram(config: StationConfig, times: np.ndarray, knots: np.nda
     FilterWristCollisions(plant, scene_graph, arm,
                           whole_arm=not config.scene.arm_self_collision)
     plant.SetDefaultPositions(arm, knots[0])
-    controller = builder.AddSystem(MakeController(control_plant, config.controller))
     state_source = builder.AddSystem(TrajectorySource(traj, output_derivative_order=1))
     accel_source = builder.AddSystem(TrajectorySource(traj.derivative(2)))
-    builder.Connect(state_source.get_output_port(), controller.GetInputPort("desired_state"))
-    builder.Connect(accel_source.get_output_port(),
-                    controller.GetInputPort("desired_acceleration"))
-    builder.Connect(plant.get_state_output_port(arm), controller.GetInputPort("estimated_state"))
-    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
+    AddArmControl(builder, plant, arm, control_plant, config, state_source.get_output_port(),
+                  accel_source.get_output_port(), knots[0])
     return builder.Build()
 
 

@@ -130,6 +130,65 @@ class SceneConfig:
     friction: float = 0.5
 
 
+# How the arm's joint torques are made (``PlantConfig.actuation``).
+ACTUATION = ("inverse_dynamics", "pd_in_plant")
+# MultibodyPlant discrete contact approximations (``PlantConfig``); all but
+# "tamsi" use Drake's SAP solver, which PD-controlled actuators need.
+CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap", "tamsi")
+CONTACT_MODELS = ("point", "hydroelastic_with_fallback")
+#: Largest plant time step accepted (s): the safety stop and the tracker's
+#: reference run at 5 ms; a step longer than 10 ms would skip whole checks.
+MAX_TIME_STEP = 0.01
+
+
+@dataclass
+class PlantConfig:
+    """The simulated MultibodyPlant: time step, contact, and who closes the PD loop.
+
+    ``actuation``:
+      - "inverse_dynamics" (default): the C++ inverse-dynamics controller
+        computes tau = M(q) (a_d + kp e + kd de) + c(q, v) from the state at
+        the start of each step (explicit feedback).
+      - "pd_in_plant": the PD part moves into the plant as PD-controlled
+        joint actuators (JointActuator.set_controller_gains, desired state on
+        the plant's desired_state input port), integrated implicitly by the
+        SAP solver, as Drake recommends for stiff position control at larger
+        steps; the inverse-dynamics model supplies only the feed-forward
+        M(q) a_d + c(q, v).  Torque gains are the acceleration gains
+        (ControllerGains) times the diagonal of the mass matrix (reflected
+        rotor inertia included) at the start pose.
+    """
+
+    # MultibodyPlant time step (s), 0 < time_step <= MAX_TIME_STEP.
+    time_step: float = 0.001
+    actuation: str = "inverse_dynamics"
+    # Drake's default ("lagged"); "sap", "similar" and "lagged" use the SAP solver.
+    discrete_contact_approximation: str = "lagged"
+    # No geometry has hydroelastic properties, so "hydroelastic_with_fallback"
+    # computes point contact too, only more slowly (docs/station.md).
+    contact_model: str = "point"
+
+    def validate(self) -> None:
+        """Raises ConfigError for values the plant cannot use."""
+        if not 0 < self.time_step <= MAX_TIME_STEP:
+            raise ConfigError(f"station.plant.time_step must be in (0, {MAX_TIME_STEP}] s, "
+                              f"got {self.time_step}")
+        if self.actuation not in ACTUATION:
+            raise ConfigError(f"station.plant.actuation must be one of {list(ACTUATION)}, "
+                              f"got {self.actuation!r}")
+        if self.discrete_contact_approximation not in CONTACT_APPROXIMATIONS:
+            raise ConfigError(
+                "station.plant.discrete_contact_approximation must be one of "
+                f"{list(CONTACT_APPROXIMATIONS)}, got {self.discrete_contact_approximation!r}")
+        if self.contact_model not in CONTACT_MODELS:
+            raise ConfigError(f"station.plant.contact_model must be one of "
+                              f"{list(CONTACT_MODELS)}, got {self.contact_model!r}")
+        if self.actuation == "pd_in_plant" and self.discrete_contact_approximation == "tamsi":
+            raise ConfigError("station.plant.actuation 'pd_in_plant' needs the SAP solver: "
+                              "discrete_contact_approximation must be one of "
+                              "['lagged', 'similar', 'sap'], got 'tamsi'")
+
+
 @dataclass
 class StationConfig:
     """Everything ``MakeStation`` needs besides the obstacles.
@@ -140,8 +199,8 @@ class StationConfig:
 
     # The workspace plane and the normalized <-> metres mapping.
     workspace: Workspace = field(default_factory=Workspace)
-    # MultibodyPlant time step (s).
-    time_step: float = 0.001
+    # The MultibodyPlant: time step, contact approximation, actuation.
+    plant: PlantConfig = field(default_factory=PlantConfig)
     # The tool stick on the flange, along the flange z axis (m, kg).  Its
     # radius is the only tool radius: the kinematic backend, the metrics
     # (planned hits) and A* use it in normalized units (Scenario.tool_radius).
@@ -159,8 +218,7 @@ class StationConfig:
     def validate(self) -> None:
         """Raises ConfigError for values the station cannot use."""
         self.workspace.validate()
-        if not self.time_step > 0:
-            raise ConfigError(f"time_step must be > 0, got {self.time_step}")
+        self.plant.validate()
         for name in ("kp", "ki", "kd"):
             gains = getattr(self.controller, name)
             if len(gains) != 7 or min(gains) < 0:

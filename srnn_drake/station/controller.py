@@ -45,6 +45,33 @@ class PdInverseDynamicsController(Diagram):
         builder.BuildInto(self)
 
 
+class FeedForwardController(Diagram):
+    """The inverse-dynamics feed-forward alone: tau_ff = ID(q, v, a_d) = M(q) a_d + c(q, v).
+
+    For PD-controlled actuators in the plant (``PlantConfig.actuation =
+    "pd_in_plant"``), where the plant closes the PD loop itself.  Ports:
+    ``estimated_state``, ``desired_acceleration`` in, ``actuation`` out.
+    """
+
+    def __init__(self, control_plant: MultibodyPlant) -> None:
+        super().__init__()
+        self._control_plant = control_plant  # keeps the plant alive
+        builder = DiagramBuilder()
+        dynamics = builder.AddNamedSystem("inverse_dynamics", InverseDynamics(control_plant))
+        builder.ExportInput(dynamics.get_input_port_estimated_state(), "estimated_state")
+        builder.ExportInput(dynamics.get_input_port_desired_acceleration(),
+                            "desired_acceleration")
+        builder.ExportOutput(dynamics.get_output_port_generalized_force(), "actuation")
+        builder.BuildInto(self)
+
+
+def MakeFeedForward(control_plant: MultibodyPlant) -> Diagram:
+    """A ``FeedForwardController`` named ``controller``."""
+    controller = FeedForwardController(control_plant)
+    controller.set_name("controller")
+    return controller
+
+
 def MakeController(control_plant: MultibodyPlant, gains: ControllerGains) -> Diagram:
     """The station's inverse-dynamics controller, named ``controller``.
 

@@ -21,17 +21,18 @@ from pydrake.geometry import (AddContactMaterial, Box, CollisionFilterDeclaratio
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, ContactModel,
-                                     CoulombFriction, MultibodyPlant)
+                                     CoulombFriction, DiscreteContactApproximation,
+                                     MultibodyPlant)
 from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex,
-                                    SpatialInertia)
+                                    PdControllerGains, SpatialInertia)
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
-from srnn_drake.station.controller import MakeController
+from srnn_drake.station.controller import MakeController, MakeFeedForward
 from srnn_drake.station.obstacles import ObstacleGeometry
-from srnn_drake.station.config import SceneConfig, StationConfig
+from srnn_drake.station.config import ControllerGains, SceneConfig, StationConfig
 from srnn_drake.systems.cartesian_tracker import CartesianTracker
 from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
 from srnn_drake.station.ik import ToolIk
@@ -167,17 +168,73 @@ def FilterWristCollisions(plant: MultibodyPlant, scene_graph: SceneGraph,
         CollisionFilterDeclaration().ExcludeWithin(ids))
 
 
+_CONTACT_MODELS = {"point": ContactModel.kPoint,
+                   "hydroelastic_with_fallback": ContactModel.kHydroelasticWithFallback}
+
+
 def AddSimulationPlant(builder: DiagramBuilder,
                        config: StationConfig) -> tuple[MultibodyPlant, SceneGraph]:
-    """The discrete plant + SceneGraph, point contact.
+    """The discrete plant + SceneGraph as ``config.plant`` says (default: 1 ms, point contact).
 
     No geometry has hydroelastic properties, so the default
     hydroelastic-with-fallback model computes point contact anyway; asking
     for point contact directly skips the attempt (~12 % of a step, measured).
     """
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=config.time_step)
-    plant.set_contact_model(ContactModel.kPoint)
+    plant_config = config.plant
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=plant_config.time_step)
+    plant.set_contact_model(_CONTACT_MODELS[plant_config.contact_model])
+    plant.set_discrete_contact_approximation(
+        getattr(DiscreteContactApproximation,
+                "k" + plant_config.discrete_contact_approximation.capitalize()))
     return plant, scene_graph
+
+
+def PlantPdGains(control_plant: MultibodyPlant, q: np.ndarray,
+                 gains: ControllerGains) -> tuple[np.ndarray, np.ndarray]:
+    """Joint-torque PD gains (N m/rad, N m s/rad) for PD-controlled actuators.
+
+    The acceleration gains of ``gains`` times the diagonal of the mass
+    matrix (reflected rotor inertia included) at the pose ``q``: the same
+    stiffness per joint as the inverse-dynamics law at that pose, without
+    the off-diagonal coupling of M(q).
+    """
+    context = control_plant.CreateDefaultContext()
+    control_plant.SetPositions(context, q)
+    m = np.diag(control_plant.CalcMassMatrix(context))
+    return np.asarray(gains.kp, float) * m, np.asarray(gains.kd, float) * m
+
+
+def AddArmControl(builder: DiagramBuilder, plant: MultibodyPlant, arm: ModelInstanceIndex,
+                  control_plant: MultibodyPlant, config: StationConfig,
+                  desired_state: OutputPort, desired_acceleration: OutputPort,
+                  q_gains: np.ndarray) -> tuple[Diagram, OutputPort]:
+    """Closes the joint loop as ``config.plant.actuation`` says; returns
+    (controller, commanded torque port).
+
+    "inverse_dynamics": ``MakeController`` (feedback and feed-forward) into
+    the plant's actuation input.  "pd_in_plant": PD-controlled actuators
+    (gains ``PlantPdGains`` at the pose ``q_gains``), the desired state on
+    the plant's desired-state input, and ``MakeFeedForward`` on its actuation
+    input; the torque port is the plant's net actuation (PD + feed-forward,
+    effort-limited).  Call after ``plant.Finalize()``.
+    """
+    state = plant.get_state_output_port(arm)
+    if config.plant.actuation == "pd_in_plant":
+        kp, kd = PlantPdGains(control_plant, q_gains, config.controller)
+        for i, index in enumerate(plant.GetJointActuatorIndices(arm)):
+            plant.get_joint_actuator(index).set_controller_gains(PdControllerGains(
+                p=float(kp[i]), d=float(kd[i])))
+        controller = builder.AddSystem(MakeFeedForward(control_plant))
+        builder.Connect(desired_state, plant.get_desired_state_input_port(arm))
+        torque = plant.get_net_actuation_output_port(arm)
+    else:
+        controller = builder.AddSystem(MakeController(control_plant, config.controller))
+        builder.Connect(desired_state, controller.GetInputPort("desired_state"))
+        torque = controller.GetOutputPort("actuation")
+    builder.Connect(state, controller.GetInputPort("estimated_state"))
+    builder.Connect(desired_acceleration, controller.GetInputPort("desired_acceleration"))
+    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
+    return controller, torque
 
 
 def MakeControlPlant(config: StationConfig) -> MultibodyPlant:
@@ -251,13 +308,12 @@ def MakeStation(config: StationConfig | None = None,
         raise ConfigError(f"initial_position {config.initial_position} is not reachable")
     plant.SetDefaultPositions(arm, start.q)
 
-    controller = builder.AddSystem(MakeController(control_plant, config.controller))
     tool_frame = control_plant.GetFrameByName(TOOL_TIP_FRAME)
     tracker = builder.AddNamedSystem("tracker", CartesianTracker(
         ik, ws, control_plant.num_positions(),
         update_period=config.tracker.update_period,
         reference_period=config.tracker.reference_period,
-        plant_time_step=config.time_step))
+        plant_time_step=config.plant.time_step))
     watched = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY, arm))
     safety = builder.AddNamedSystem("safety_stop", ContactSafetyStop(
         scene_ids, watched_ids=watched if config.safety.watch_tool_only else None,
@@ -266,14 +322,11 @@ def MakeStation(config: StationConfig | None = None,
     tool = builder.AddNamedSystem("tool_position", ToolPosition(control_plant, tool_frame, ws))
 
     state = plant.get_state_output_port(arm)
-    builder.Connect(state, controller.GetInputPort("estimated_state"))
+    _, torque = AddArmControl(builder, plant, arm, control_plant, config,
+                              tracker.GetOutputPort("desired_state"),
+                              tracker.GetOutputPort("desired_acceleration"), start.q)
     builder.Connect(state, tracker.GetInputPort("measured_state"))
     builder.Connect(state, tool.GetInputPort("arm_state"))
-    builder.Connect(tracker.GetOutputPort("desired_state"),
-                    controller.GetInputPort("desired_state"))
-    builder.Connect(tracker.GetOutputPort("desired_acceleration"),
-                    controller.GetInputPort("desired_acceleration"))
-    builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port(arm))
     builder.Connect(scene_graph.get_query_output_port(), safety.GetInputPort("query_object"))
     if config.safety.enabled:
         builder.Connect(safety.GetOutputPort("stop"), tracker.GetInputPort("stop"))
@@ -281,7 +334,7 @@ def MakeStation(config: StationConfig | None = None,
         never = builder.AddNamedSystem("no_stop", ConstantVectorSource([0.0]))
         builder.Connect(never.get_output_port(), tracker.GetInputPort("stop"))
 
-    _ExportPorts(builder, plant, scene_graph, tracker, safety, tool, controller, state)
+    _ExportPorts(builder, plant, scene_graph, tracker, safety, tool, torque, state)
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
@@ -289,7 +342,7 @@ def MakeStation(config: StationConfig | None = None,
 
 def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
                  tracker: CartesianTracker, safety: ContactSafetyStop, tool: ToolPosition,
-                 controller: Diagram, state: OutputPort) -> None:
+                 torque: OutputPort, state: OutputPort) -> None:
     """The station's exported ports (listed in ``MakeStation``'s docstring)."""
     builder.ExportInput(tracker.GetInputPort("mental_plan"), "mental_plan")
     builder.ExportInput(safety.GetInputPort("reset"), "reset")
@@ -299,7 +352,7 @@ def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sc
         builder.ExportOutput(safety.GetOutputPort(port), port)
     builder.ExportOutput(safety.GetOutputPort("distance"), "obstacle_distance")
     builder.ExportOutput(state, "arm_state")
-    builder.ExportOutput(controller.GetOutputPort("actuation"), "arm_torque")
+    builder.ExportOutput(torque, "arm_torque")
     builder.ExportOutput(tracker.GetOutputPort("desired_state"), "desired_state")
     builder.ExportOutput(tracker.GetOutputPort("desired_acceleration"),
                          "desired_acceleration")
