@@ -125,6 +125,10 @@ def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="segments to run (soak; default 20000)")
     p.add_argument("--duration", type=float, default=60.0,
                    help="simulated seconds per run (loop; default 60)")
+    p.add_argument("--plant", default=None, metavar="YAML",
+                   help="loop, station: the plant configuration measured, as a YAML "
+                        "mapping of station.plant fields, e.g. '{time_step: 0.002, "
+                        "actuation: pd_in_plant}' (default: the scenario's / today's)")
     p.add_argument("--profile", action=argparse.BooleanOptionalAction, default=True,
                    help="also profile one loop run with cProfile (loop; default on)")
 
@@ -271,6 +275,25 @@ def _cmd_live(args: argparse.Namespace) -> int:
     return live_command(args)
 
 
+def _plant_option(args: argparse.Namespace):
+    """``--plant`` as a validated PlantConfig, or None."""
+    if args.plant is None:
+        return None
+    from pydrake.common.yaml import yaml_load_typed
+
+    from srnn_drake.station.config import PlantConfig
+
+    try:
+        plant = yaml_load_typed(schema=PlantConfig, data=args.plant, defaults=PlantConfig())
+    except Exception as exc:  # the YAML parser raises several types
+        raise UsageError(f"--plant {args.plant!r}: {' '.join(str(exc).split())}") from None
+    try:
+        plant.validate()
+    except ConfigError as exc:
+        raise UsageError(f"--plant: {exc}") from None
+    return plant
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     if args.target == "core":
         from srnn_drake.bench.core import bench_core, format_core_table
@@ -292,12 +315,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         if not args.duration > 0:
             raise UsageError(f"--duration must be > 0, got {args.duration}")
-        result = bench_loop(args.duration, profile=args.profile)
+        result = bench_loop(args.duration, profile=args.profile, plant=_plant_option(args))
         print(json.dumps(result, indent=2) if args.json else format_loop_table(result))
         return 0
     from srnn_drake.bench.station import bench_station, format_station_table
+    from srnn_drake.station.config import StationConfig
 
-    result = bench_station()
+    plant = _plant_option(args)
+    result = bench_station(config=None if plant is None else StationConfig(plant=plant))
     print(json.dumps(result, indent=2) if args.json else format_station_table(result))
     return 0
 

@@ -26,6 +26,7 @@ the Python systems somewhat; the wall times above come from unprofiled runs.
 
 from __future__ import annotations
 
+import copy
 import cProfile
 import os
 import pstats
@@ -36,16 +37,22 @@ import numpy as np
 from srnn_drake.bench.core import add_verdict
 from srnn_drake.bench.station import BuildBaselineDiagram, joint_path, time_baseline
 from srnn_drake.scenario import Scenario, load_scenario
+from srnn_drake.station.config import PlantConfig
 
-#: Targets from issue 7.
-TARGETS = {"loop_over_baseline": ("<=", 1.6), "realtime_factor": (">=", 15.0)}
+#: Targets from issue 7 (wall) and issue 15 (CPU).
+TARGETS = {"loop_over_baseline": ("<=", 1.6), "realtime_factor": (">=", 15.0),
+           "loop_over_baseline_cpu": ("<=", 1.4),
+           "loop_cpu_per_sim_s_over_reference": ("<=", 0.7)}
 
 
-def e1_scenario(duration: float, seed: int = 0) -> Scenario:
-    """The packaged E1 scenario (learning on), ``duration`` simulated seconds."""
+def e1_scenario(duration: float, seed: int = 0, plant: PlantConfig | None = None) -> Scenario:
+    """The packaged E1 scenario (learning on), ``duration`` simulated seconds;
+    ``plant`` replaces ``station.plant`` (default: the scenario's own)."""
     scenario = load_scenario(scenario_name="e1")
     scenario.simulation_duration = float(duration)
     scenario.random_seed = seed
+    if plant is not None:
+        scenario.station.plant = copy.deepcopy(plant)
     scenario.visualization.figures = False
     scenario.validate()
     return scenario
@@ -71,14 +78,18 @@ def run_loop(scenario: Scenario):
     return result, float(result.summary["wall_time_s"]), cpu
 
 
-def build_baseline(scenario: Scenario, result) -> tuple[object, dict]:
-    """The C++-only Diagram following the tool path ``result`` recorded."""
+def build_baseline(scenario: Scenario, result,
+                   plant: PlantConfig | None = None) -> tuple[object, dict]:
+    """The C++-only Diagram following the tool path ``result`` recorded, with
+    ``scenario``'s plant configuration or ``plant`` instead."""
     logs = result.extra_logs
     times = np.asarray(logs["time"], float)
     path = np.asarray(logs["tool_position"], float)
     times, first = np.unique(np.round(times, 9), return_index=True)
     path = path[first]
-    config = scenario.station
+    config = copy.deepcopy(scenario.station)
+    if plant is not None:
+        config.plant = copy.deepcopy(plant)
     config.initial_position = list(map(float, path[0]))
     tic = time.perf_counter()
     knots = joint_path(config, path)
@@ -114,24 +125,38 @@ def _profile_loop(scenario: Scenario, top: int) -> tuple[list[dict], float]:
 
 
 def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True,
-               top: int = 25, seed: int = 0) -> dict:
-    """Loop vs C++ baseline; returns a JSON-ready dict."""
+               top: int = 25, seed: int = 0, plant: PlantConfig | None = None) -> dict:
+    """Loop vs C++ baseline (the loop's own plant configuration) and vs the
+    reference (the same baseline Diagram at today's default ``PlantConfig()``);
+    returns a JSON-ready dict.  ``plant`` replaces the scenario's
+    ``station.plant`` for the loop and the baseline."""
     start = time.perf_counter()
-    loop_walls, base_walls, loop_cpus, base_cpus = [], [], [], []
-    first, info, baseline, sim = None, {}, None, float(duration)
+    loop_walls, base_walls, loop_cpus, base_cpus, ref_cpus = [], [], [], [], []
+    first, info, baseline, reference, sim = None, {}, None, None, float(duration)
+    own = e1_scenario(duration, seed, plant).station.plant
+    separate_reference = own != PlantConfig()
     for _ in range(repeats):
-        result, wall, cpu = run_loop(e1_scenario(duration, seed))
+        result, wall, cpu = run_loop(e1_scenario(duration, seed, plant))
         loop_walls.append(wall)
         loop_cpus.append(cpu)
         if baseline is None:
             # Whole segments only: the loop simulates floor(duration / 0.8 s) of them.
             first, sim = result, float(result.summary["sim_time_s"])
-            baseline, info = build_baseline(e1_scenario(duration, seed), result)
+            baseline, info = build_baseline(e1_scenario(duration, seed, plant), result)
+            if separate_reference:
+                reference, _ = build_baseline(e1_scenario(duration, seed), result,
+                                              PlantConfig())
         cpu0 = time.process_time()
         base_walls.append(time_baseline(baseline, sim))
         base_cpus.append(time.process_time() - cpu0)
+        if reference is not None:
+            cpu0 = time.process_time()
+            time_baseline(reference, sim)
+            ref_cpus.append(time.process_time() - cpu0)
     loop_wall, base_wall = min(loop_walls), min(base_walls)
     loop_cpu, base_cpu = _min(loop_cpus), min(base_cpus)
+    # Today's configuration: the baseline *is* the reference (same Diagram).
+    ref_cpu = min(ref_cpus) if ref_cpus else base_cpu
     out = {
         "sim_s": sim,
         "loop_wall_s": loop_wall, "baseline_wall_s": base_wall,
@@ -140,17 +165,29 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
         "loop_over_baseline": loop_wall / base_wall,
         "loop_cpu_s": loop_cpu, "baseline_cpu_s": base_cpu,
         "loop_over_baseline_cpu": None if loop_cpu is None else loop_cpu / base_cpu,
+        "reference_cpu_s": ref_cpu,
+        "loop_cpu_per_sim_s": None if loop_cpu is None else loop_cpu / sim,
+        "reference_cpu_per_sim_s": ref_cpu / sim,
+        "loop_cpu_per_sim_s_over_reference": (
+            None if loop_cpu is None else (loop_cpu / sim) / (ref_cpu / sim)),
+        "reference_is_baseline": not separate_reference,
+        "plant": {"time_step": own.time_step, "actuation": own.actuation,
+                  "discrete_contact_approximation": own.discrete_contact_approximation,
+                  "contact_model": own.contact_model},
         "loop_wall_runs_s": loop_walls, "baseline_wall_runs_s": base_walls,
         "loop_cpu_runs_s": loop_cpus, "baseline_cpu_runs_s": base_cpus,
+        "reference_cpu_runs_s": ref_cpus or base_cpus,
         "repeats": repeats, "seed": seed,
         "loop_summary": {k: first.summary.get(k) for k in (
             "segments", "collisions", "via_points_reached", "laps", "max_penetration_mm")},
         **info,
     }
     if profile:
-        entries, total = _profile_loop(e1_scenario(duration, seed), top)
+        entries, total = _profile_loop(e1_scenario(duration, seed, plant), top)
         out["profile"] = {"total_s": total, "top_cumulative": entries}
-    return add_verdict(out, TARGETS, start)
+    # One segment has no CPU time (run_loop): no verdict on the CPU ratios then.
+    targets = {k: v for k, v in TARGETS.items() if out[k] is not None}
+    return add_verdict(out, targets, start)
 
 
 def format_loop_table(result: dict) -> str:
@@ -165,6 +202,12 @@ def format_loop_table(result: dict) -> str:
         f"(target {result['targets']['loop_over_baseline']}); CPU time: loop "
         f"{result['loop_cpu_s'] or float('nan'):.2f} s, baseline {result['baseline_cpu_s']:.2f} s, "
         f"ratio {result['loop_over_baseline_cpu'] or float('nan'):.3f}",
+        f"  loop CPU per simulated s {result['loop_cpu_per_sim_s'] or float('nan'):.4f} s, "
+        f"reference (1 ms plant, inverse dynamics, C++ sources) "
+        f"{result['reference_cpu_per_sim_s']:.4f} s: loop_cpu_per_sim_s_over_reference "
+        f"{result['loop_cpu_per_sim_s_over_reference'] or float('nan'):.3f} (target "
+        f"{TARGETS['loop_cpu_per_sim_s_over_reference'][0]} "
+        f"{TARGETS['loop_cpu_per_sim_s_over_reference'][1]:g})",
         f"  load average {result['environment']['load_average_1min']:.2f} on "
         f"{result['environment']['cpus']} CPUs"]
     profile = result.get("profile")

@@ -6,19 +6,33 @@ import numpy as np
 
 from srnn_drake.bench.loop import bench_loop, build_baseline, e1_scenario, format_loop_table
 from srnn_drake.cli import main
+from srnn_drake.station.config import PlantConfig
 
 
 def test_bench_loop_keys_and_ratios():
     result = bench_loop(2.0, repeats=1, profile=True, top=5)
     for key in ("loop_wall_s", "baseline_wall_s", "sim_s", "realtime_factor",
                 "baseline_realtime_factor", "loop_over_baseline", "loop_cpu_s",
-                "baseline_cpu_s", "loop_over_baseline_cpu"):
+                "baseline_cpu_s", "loop_over_baseline_cpu", "reference_cpu_s",
+                "loop_cpu_per_sim_s", "reference_cpu_per_sim_s",
+                "loop_cpu_per_sim_s_over_reference"):
         assert np.isfinite(result[key]) and result[key] > 0, key
+    # Today's plant configuration: the baseline is the reference, so the two
+    # CPU ratios are one number.
+    assert result["reference_is_baseline"]
+    assert result["reference_cpu_runs_s"] == result["baseline_cpu_runs_s"]
+    assert result["loop_cpu_per_sim_s_over_reference"] == (
+        (result["loop_cpu_s"] / result["sim_s"]) / (result["baseline_cpu_s"] / result["sim_s"]))
+    assert result["plant"] == {"time_step": 0.001, "actuation": "inverse_dynamics",
+                               "discrete_contact_approximation": "lagged",
+                               "contact_model": "point"}
     assert result["sim_s"] == 1.6  # two whole 0.8 s segments
     top = result["profile"]["top_cumulative"]
     assert len(top) == 5 and all(row["cumtime_s"] >= 0 for row in top)
     assert top[0]["cumtime_s"] >= top[-1]["cumtime_s"]
-    assert set(result["met"]) == {"loop_over_baseline", "realtime_factor"}
+    assert set(result["met"]) == {"loop_over_baseline", "realtime_factor",
+                                  "loop_over_baseline_cpu",
+                                  "loop_cpu_per_sim_s_over_reference"}
     json.dumps(result)
     assert "loop_over_baseline" in format_loop_table(result)
 
@@ -40,3 +54,39 @@ def test_cli_bench_loop_json(capsys):
     assert main(["bench", "loop", "--json", "--duration", "0.8", "--no-profile"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["loop_over_baseline"] > 0 and "profile" not in out
+
+
+def test_bench_loop_other_plant_measures_the_reference_separately():
+    """With a plant configuration other than today's, the baseline is built with
+    the loop's configuration and the reference (today's 1 ms inverse-dynamics
+    plant) is timed alongside it: two different denominators."""
+    plant = PlantConfig(time_step=0.002)
+    result = bench_loop(1.6, repeats=2, profile=False, plant=plant)
+    assert not result["reference_is_baseline"]
+    assert result["plant"]["time_step"] == 0.002
+    assert len(result["reference_cpu_runs_s"]) == len(result["baseline_cpu_runs_s"]) == 2
+    assert result["reference_cpu_s"] == min(result["reference_cpu_runs_s"])
+    assert result["baseline_cpu_s"] == min(result["baseline_cpu_runs_s"])
+    sim = result["sim_s"]
+    assert np.isclose(result["loop_cpu_per_sim_s_over_reference"],
+                      (result["loop_cpu_s"] / sim) / (result["reference_cpu_s"] / sim))
+    assert np.isclose(result["loop_over_baseline_cpu"],
+                      result["loop_cpu_s"] / result["baseline_cpu_s"])
+    # The reference's time per simulated second is reported on its own.
+    assert np.isclose(result["reference_cpu_per_sim_s"], result["reference_cpu_s"] / sim)
+    assert plant == PlantConfig(time_step=0.002)  # not modified
+
+
+def test_cli_bench_loop_plant_option(capsys):
+    assert main(["bench", "loop", "--json", "--duration", "0.8", "--no-profile",
+                 "--plant", "{time_step: 0.002, actuation: pd_in_plant}"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["plant"]["time_step"] == 0.002 and out["plant"]["actuation"] == "pd_in_plant"
+    assert out["loop_cpu_per_sim_s_over_reference"] is None  # one segment: no CPU time
+    assert "loop_cpu_per_sim_s_over_reference" not in out["met"]
+
+
+def test_cli_bench_plant_option_names_the_field(capsys):
+    assert main(["bench", "loop", "--plant", "{time_step: 0.05}"]) == 2
+    err = capsys.readouterr().err
+    assert "station.plant.time_step" in err and "0.01" in err
