@@ -112,10 +112,12 @@ def _add_live_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("bench", help="benchmarks (speed, not correctness)")
-    p.add_argument("target", choices=["core", "station", "soak", "loop"],
+    p.add_argument("target", choices=["core", "station", "soak", "loop", "plant"],
                    help="what to benchmark (soak: a long kinematic run checking NaN/inf, "
                         "weight bounds and memory; loop: the E1 closed loop against the "
-                        "C++-only physics)")
+                        "C++-only physics; plant: the plant-configuration study)")
+    p.add_argument("--configs", default=None, metavar="A,B",
+                   help="plant: which configurations of bench.plant.CONFIGS (default all)")
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--repetitions", type=int, default=200,
                    help="repetitions per measurement (core; default 200)")
@@ -317,6 +319,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             raise UsageError(f"--duration must be > 0, got {args.duration}")
         result = bench_loop(args.duration, profile=args.profile, plant=_plant_option(args))
         print(json.dumps(result, indent=2) if args.json else format_loop_table(result))
+        return 0
+    if args.target == "plant":
+        from srnn_drake.bench.plant import CONFIGS, bench_plant, format_plant_table
+
+        names = args.configs.split(",") if args.configs else list(CONFIGS)
+        unknown = [n for n in names if n not in CONFIGS]
+        if unknown:
+            raise UsageError(f"--configs: unknown {unknown}; choose from {list(CONFIGS)}")
+        if not args.duration > 0:
+            raise UsageError(f"--duration must be > 0, got {args.duration}")
+        result = bench_plant(names, duration=args.duration, progress=None if args.json else (
+            lambda row: print(f"  {row['name']} done", file=sys.stderr, flush=True)))
+        print(json.dumps(result, indent=2) if args.json else format_plant_table(result))
         return 0
     from srnn_drake.bench.station import bench_station, format_station_table
     from srnn_drake.station.config import StationConfig

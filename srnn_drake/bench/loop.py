@@ -39,6 +39,12 @@ from srnn_drake.bench.station import BuildBaselineDiagram, joint_path, time_base
 from srnn_drake.scenario import Scenario, load_scenario
 from srnn_drake.station.config import PlantConfig
 
+#: The reference physics of ``loop_cpu_per_sim_s_over_reference`` (issue 15):
+#: the plant configuration before issue 15 (1 ms, C++ inverse dynamics, point
+#: contact), fixed here so the ratio keeps its meaning when defaults move.
+REFERENCE_PLANT = PlantConfig(time_step=0.001, actuation="inverse_dynamics",
+                              discrete_contact_approximation="lagged", contact_model="point")
+
 #: Targets from issue 7 (wall) and issue 15 (CPU).
 TARGETS = {"loop_over_baseline": ("<=", 1.6), "realtime_factor": (">=", 15.0),
            "loop_over_baseline_cpu": ("<=", 1.4),
@@ -127,14 +133,14 @@ def _profile_loop(scenario: Scenario, top: int) -> tuple[list[dict], float]:
 def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True,
                top: int = 25, seed: int = 0, plant: PlantConfig | None = None) -> dict:
     """Loop vs C++ baseline (the loop's own plant configuration) and vs the
-    reference (the same baseline Diagram at today's default ``PlantConfig()``);
-    returns a JSON-ready dict.  ``plant`` replaces the scenario's
-    ``station.plant`` for the loop and the baseline."""
+    reference (the same baseline Diagram with ``REFERENCE_PLANT``); returns a
+    JSON-ready dict.  ``plant`` replaces the scenario's ``station.plant`` for
+    the loop and the baseline."""
     start = time.perf_counter()
     loop_walls, base_walls, loop_cpus, base_cpus, ref_cpus = [], [], [], [], []
     first, info, baseline, reference, sim = None, {}, None, None, float(duration)
     own = e1_scenario(duration, seed, plant).station.plant
-    separate_reference = own != PlantConfig()
+    separate_reference = own != REFERENCE_PLANT
     for _ in range(repeats):
         result, wall, cpu = run_loop(e1_scenario(duration, seed, plant))
         loop_walls.append(wall)
@@ -145,7 +151,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
             baseline, info = build_baseline(e1_scenario(duration, seed, plant), result)
             if separate_reference:
                 reference, _ = build_baseline(e1_scenario(duration, seed), result,
-                                              PlantConfig())
+                                              REFERENCE_PLANT)
         cpu0 = time.process_time()
         base_walls.append(time_baseline(baseline, sim))
         base_cpus.append(time.process_time() - cpu0)
@@ -155,7 +161,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
             ref_cpus.append(time.process_time() - cpu0)
     loop_wall, base_wall = min(loop_walls), min(base_walls)
     loop_cpu, base_cpu = _min(loop_cpus), min(base_cpus)
-    # Today's configuration: the baseline *is* the reference (same Diagram).
+    # The loop at the reference configuration: the baseline *is* the reference.
     ref_cpu = min(ref_cpus) if ref_cpus else base_cpu
     out = {
         "sim_s": sim,

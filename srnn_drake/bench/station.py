@@ -183,8 +183,8 @@ def approach_obstacle(center, radius: float, direction, speed: float, run_up: fl
     The plan starts ``run_up`` (normalized) short of the surface and runs
     through the obstacle's centre; the simulation ends ``settle`` s after the
     nominal contact.  The signed distance from SceneGraph is checked after
-    every simulator step (1 kHz, the plant step), so the minimum is the true
-    deepest point of the approach at that resolution.
+    every simulator step (at least every plant step, where the state
+    changes), so the minimum is the true deepest point of the approach.
     """
     center, direction = np.asarray(center, float), np.asarray(direction, float)
     ws = (base or StationConfig()).workspace
@@ -287,7 +287,7 @@ def format_stress_table(result: dict) -> str:
     head = (f"{'speed m/s':>9}  {'stopped':>7}  {'penetration mm min/med/max':>27}  "
             f"{'signed distance mm min/med/max':>31}  {'tool m/s min/max':>16}")
     title = (f"{result['placements']} placements (seed {result['seed']}); signed "
-             "distance robot-obstacle checked every 1 ms step")
+             "distance robot-obstacle checked at every simulator step")
     lines = [title, head]
     for speed, s in result["speeds"].items():
         p, d = s["penetration_mm"], s["signed_distance_mm"]

@@ -159,8 +159,12 @@ class PlantConfig:
         rotor inertia included) at the start pose.
     """
 
-    # MultibodyPlant time step (s), 0 < time_step <= MAX_TIME_STEP.
-    time_step: float = 0.001
+    # MultibodyPlant time step (s), 0 < time_step <= MAX_TIME_STEP.  5 ms is
+    # the period of the safety check and of the tracker's reference samples:
+    # the largest step on whose ticks every such event falls, so each check
+    # sees a new plant state.  It costs ~1/5 of the 1 ms plant and meets the
+    # tracking and stop bars (docs/speed.md, "Plant configuration study").
+    time_step: float = 0.005
     actuation: str = "inverse_dynamics"
     # Drake's default ("lagged"); "sap", "similar" and "lagged" use the SAP solver.
     discrete_contact_approximation: str = "lagged"
@@ -223,6 +227,8 @@ class StationConfig:
             gains = getattr(self.controller, name)
             if len(gains) != 7 or min(gains) < 0:
                 raise ConfigError(f"controller.{name} must be 7 numbers >= 0, got {gains}")
+        if self.plant.actuation == "inverse_dynamics":
+            self._check_explicit_feedback()
         if not (self.tool_length > 0 and self.tool_radius > 0 and self.tool_mass > 0):
             raise ConfigError("tool_length, tool_radius and tool_mass must be > 0")
         self.safety.validate()
@@ -236,3 +242,19 @@ class StationConfig:
             raise ConfigError(
                 "scene.obstacle_front must be < tool_length - safety.margin, so that "
                 "only the tool stick can reach an obstacle")
+
+    def _check_explicit_feedback(self) -> None:
+        """The inverse-dynamics feedback is explicit: the plant step holds the
+        torque computed at its start.  With the model exact, each joint's error
+        then follows v+ = v - h (kp e + kd v), e+ = e + h v+, stable only for
+        h kd < 2 and h^2 kp < 4 - 2 h kd; we ask for half of both bounds
+        (h kd < 1, h^2 kp < 1; the defaults give 0.3 and 0.0225 at 5 ms)."""
+        h = self.plant.time_step
+        kp, kd = max(self.controller.kp), max(self.controller.kd)
+        if not (h * kd < 1.0 and h * h * kp < 1.0):
+            raise ConfigError(
+                "station.plant.time_step is too long for controller gains with "
+                "actuation 'inverse_dynamics' (explicit feedback): need time_step * kd < 1 "
+                f"and time_step^2 * kp < 1, got {h * kd:.3g} and {h * h * kp:.3g} "
+                f"(time_step {h}, max kd {kd}, max kp {kp}); use a shorter step or "
+                "actuation 'pd_in_plant'")

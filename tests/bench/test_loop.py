@@ -1,10 +1,12 @@
 """`srnn-drake bench loop`: structure of the result (no timing assertions)."""
 
+import copy
 import json
 
 import numpy as np
 
-from srnn_drake.bench.loop import bench_loop, build_baseline, e1_scenario, format_loop_table
+from srnn_drake.bench.loop import (REFERENCE_PLANT, bench_loop, build_baseline, e1_scenario,
+                                   format_loop_table)
 from srnn_drake.cli import main
 from srnn_drake.station.config import PlantConfig
 
@@ -17,16 +19,18 @@ def test_bench_loop_keys_and_ratios():
                 "loop_cpu_per_sim_s", "reference_cpu_per_sim_s",
                 "loop_cpu_per_sim_s_over_reference"):
         assert np.isfinite(result[key]) and result[key] > 0, key
-    # Today's plant configuration: the baseline is the reference, so the two
-    # CPU ratios are one number.
-    assert result["reference_is_baseline"]
-    assert result["reference_cpu_runs_s"] == result["baseline_cpu_runs_s"]
-    assert result["loop_cpu_per_sim_s_over_reference"] == (
-        (result["loop_cpu_s"] / result["sim_s"]) / (result["baseline_cpu_s"] / result["sim_s"]))
-    assert result["plant"] == {"time_step": 0.001, "actuation": "inverse_dynamics",
-                               "discrete_contact_approximation": "lagged",
-                               "contact_model": "point"}
-    assert result["sim_s"] == 1.6  # two whole 0.8 s segments
+    # The default plant is not the reference's: the reference is timed on its
+    # own, alternating with the baseline, and is today's 1 ms plant.
+    assert not result["reference_is_baseline"]
+    assert len(result["reference_cpu_runs_s"]) == len(result["baseline_cpu_runs_s"]) == 1
+    sim = result["sim_s"]
+    assert np.isclose(result["loop_cpu_per_sim_s_over_reference"],
+                      (result["loop_cpu_s"] / sim) / (result["reference_cpu_s"] / sim))
+    assert np.isclose(result["loop_over_baseline_cpu"],
+                      result["loop_cpu_s"] / result["baseline_cpu_s"])
+    assert np.isclose(result["reference_cpu_per_sim_s"], result["reference_cpu_s"] / sim)
+    assert result["plant"] == dict(PlantConfig().__dict__)
+    assert REFERENCE_PLANT.time_step == 0.001 and REFERENCE_PLANT.actuation == "inverse_dynamics"
     top = result["profile"]["top_cumulative"]
     assert len(top) == 5 and all(row["cumtime_s"] >= 0 for row in top)
     assert top[0]["cumtime_s"] >= top[-1]["cumtime_s"]
@@ -56,25 +60,20 @@ def test_cli_bench_loop_json(capsys):
     assert out["loop_over_baseline"] > 0 and "profile" not in out
 
 
-def test_bench_loop_other_plant_measures_the_reference_separately():
-    """With a plant configuration other than today's, the baseline is built with
-    the loop's configuration and the reference (today's 1 ms inverse-dynamics
-    plant) is timed alongside it: two different denominators."""
-    plant = PlantConfig(time_step=0.002)
+def test_bench_loop_at_the_reference_plant_reuses_the_baseline():
+    """With the reference's own plant configuration the baseline Diagram is
+    the reference: both CPU ratios are then one number, from the same runs."""
+    plant = copy.deepcopy(REFERENCE_PLANT)
     result = bench_loop(1.6, repeats=2, profile=False, plant=plant)
-    assert not result["reference_is_baseline"]
-    assert result["plant"]["time_step"] == 0.002
-    assert len(result["reference_cpu_runs_s"]) == len(result["baseline_cpu_runs_s"]) == 2
-    assert result["reference_cpu_s"] == min(result["reference_cpu_runs_s"])
-    assert result["baseline_cpu_s"] == min(result["baseline_cpu_runs_s"])
-    sim = result["sim_s"]
+    assert result["reference_is_baseline"]
+    assert result["plant"]["time_step"] == 0.001
+    assert result["reference_cpu_runs_s"] == result["baseline_cpu_runs_s"]
+    assert len(result["baseline_cpu_runs_s"]) == 2
+    assert result["reference_cpu_s"] == result["baseline_cpu_s"] == min(
+        result["baseline_cpu_runs_s"])
     assert np.isclose(result["loop_cpu_per_sim_s_over_reference"],
-                      (result["loop_cpu_s"] / sim) / (result["reference_cpu_s"] / sim))
-    assert np.isclose(result["loop_over_baseline_cpu"],
-                      result["loop_cpu_s"] / result["baseline_cpu_s"])
-    # The reference's time per simulated second is reported on its own.
-    assert np.isclose(result["reference_cpu_per_sim_s"], result["reference_cpu_s"] / sim)
-    assert plant == PlantConfig(time_step=0.002)  # not modified
+                      result["loop_over_baseline_cpu"])
+    assert plant == REFERENCE_PLANT  # not modified
 
 
 def test_cli_bench_loop_plant_option(capsys):

@@ -3,7 +3,8 @@
 Fifty seeded placements (centre, radius, approach direction, run-up) per
 speed; a straight-line plan drives the tool through the obstacle and the
 stop must latch with at most 3 mm penetration, the penetration being the
-deepest SceneGraph signed distance (robot vs obstacle) over every 1 ms step.
+deepest SceneGraph signed distance (robot vs obstacle) over every plant step
+(station.plant.time_step, 5 ms by default).
 
 Speeds: 0.25 m/s (issue 4), the fastest mental plans (99.9th percentile of
 the per-step length of sampled SRNN plans, see PLAN_STEP_P999_* in
@@ -21,8 +22,10 @@ from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.workspace import Workspace
 from srnn_drake.scenario import load_scenario
+from srnn_drake.station.config import StationConfig
 
 HALF_SIZE = Workspace().half_size
+TIME_STEP = StationConfig().plant.time_step
 PLACEMENTS = 50
 MAX_PENETRATION_MM = 3.0
 SPEEDS = {
@@ -66,7 +69,8 @@ def test_stop_latches_and_penetration_is_small(stress, speed):
     assert len(rows) == PLACEMENTS
     for row in rows:
         assert row["stopped"], row
-        assert row["checks"] >= 0.95 * row["end_time"] / 0.001, row  # every 1 ms step
+        # Checked at every plant step (the state changes only there).
+        assert row["checks"] >= 0.95 * row["end_time"] / TIME_STEP, row
         # The deepest point came well before the end: the tool had come to rest.
         assert row["min_time"] < row["end_time"] - 0.05, row
         # The tool reached (close to) the commanded speed before the stop.
