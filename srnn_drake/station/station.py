@@ -2,12 +2,14 @@
 
 ``MakeStation(config, obstacles)`` returns a named Diagram in the style of
 Drake's hardware_sim / manipulation ``MakeHardwareStation``: a discrete
-(1 ms) MultibodyPlant + SceneGraph with the arm welded to the world, a board
-behind the workspace plane and cylinders crossing it (the obstacles); a C++
-InverseDynamicsController on a control-only plant with acceleration
-feed-forward; the CartesianTracker, the ContactSafetyStop and the
-ToolPosition systems; and exported ports (see ``MakeStation``). The
-configuration is in ``station_config``, the controller in ``controller``.
+MultibodyPlant + SceneGraph (``station.plant``; 5 ms step by default) with
+the arm welded to the world, a board behind the workspace plane and
+cylinders crossing it (the obstacles); a C++ InverseDynamicsController on a
+control-only plant with acceleration feed-forward (or PD-controlled
+actuators in the plant plus that feed-forward, ``AddArmControl``); the
+CartesianTracker, the ContactSafetyStop and the ToolPosition systems; and
+exported ports (see ``MakeStation``). The configuration is in
+``station.config``, the controller in ``station.controller``.
 """
 
 import contextlib
@@ -174,7 +176,7 @@ _CONTACT_MODELS = {"point": ContactModel.kPoint,
 
 def AddSimulationPlant(builder: DiagramBuilder,
                        config: StationConfig) -> tuple[MultibodyPlant, SceneGraph]:
-    """The discrete plant + SceneGraph as ``config.plant`` says (default: 1 ms, point contact).
+    """The discrete plant + SceneGraph as ``config.plant`` says (default: 5 ms, point contact).
 
     No geometry has hydroelastic properties, so the default
     hydroelastic-with-fallback model computes point contact anyway; asking
