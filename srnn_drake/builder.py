@@ -97,7 +97,8 @@ class OnlineLoop:
         return records
 
     def planning_leads(self, context: Context) -> np.ndarray:
-        """The planning lead (s) in use at the end of each finished segment."""
+        """Per finished segment, the lead (s) its measured planning times called for
+        (mean + 3 std; the loop itself plans ``scheduler.lead`` ahead)."""
         logger_context = self.segment_logger.GetMyContextFromRoot(context)
         return np.array([s.lead for s in self.segment_logger.Segments(logger_context)])
 
@@ -132,16 +133,18 @@ class OnlineLoop:
 
     def summarize(self, context: Context, records: list[SegmentRecord],
                   series: dict[str, np.ndarray], weights: np.ndarray | BandedWeights | None,
-                  wall_time: float | None = None, complete: bool = True) -> dict:
+                  wall_time: float | None = None, complete: bool = True,
+                  cpu_time: float | None = None) -> dict:
         """:meth:`summary` from the records, series and final weights already read from
-        ``context`` (a caller that keeps them reads each once)."""
+        ``context`` (a caller that keeps them reads each once); ``cpu_time`` (s) is the
+        caller's CPU-time measurement of the simulation (None: not measured)."""
         scenario = self.scenario
         sim_time = len(records) * self.clock.segment_duration
         via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
         timeline = self.timeline
         summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
                             scenario.start(), sim_time, wall_time, self.clock.step_duration,
-                            timeline=timeline)
+                            timeline=timeline, cpu_time=cpu_time)
         task = self.task.GetOutputPort("task").Eval(self.task.GetMyContextFromRoot(context))
         distance = series["obstacle_distance"][:, 0]
         summary.update({
@@ -214,19 +217,19 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
         all_via_points, scenario.via_tolerance, clock, scenario.via_timeout,
         loop=(first.via_offset, len(first.via_points))))
-    scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
-        clock, scenario.scheduler.tick, scenario.scheduler.min_lead))
+    lead = scenario.scheduler.lead
+    scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(clock, lead))
     srnn = weights = learner = None
     if scenario.method == "astar":
         planner = builder.AddNamedSystem("astar_planner", AstarPlanner(
             initial_grid(scenario.astar, scenario.tool_radius),  # the file is read here
-            all_via_points, clock, scenario.scheduler.tick,
+            all_via_points, clock, lead,
             max_contacts=int(np.ceil(scenario.simulation_duration
                                      / clock.segment_duration)) + 1))
     else:
         srnn, weights = make_network(scenario)
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
-            srnn, seeds["planner"], clock, scenario.scheduler.tick))
+            srnn, seeds["planner"], clock, lead))
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
             srnn, weights, seeds["learner"], clock))
     segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))
@@ -260,7 +263,6 @@ def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
     builder.Connect(tool, task.GetInputPort("tool_position"))
     builder.Connect(tool, planner.GetInputPort("tool_position"))
     builder.Connect(task.GetOutputPort("task"), planner.GetInputPort("task"))
-    builder.Connect(scheduler.GetOutputPort("plan_request"), planner.GetInputPort("plan_request"))
     builder.Connect(planner.GetOutputPort("planning_time"), scheduler.GetInputPort("planning_time"))
     builder.Connect(planner.GetOutputPort("mental_plan"), station.GetInputPort("mental_plan"))
     builder.Connect(scheduler.GetOutputPort("segment_index"), station.GetInputPort("reset"))

@@ -23,7 +23,7 @@ INTERRUPTED = 130
 
 HEADLINE = ("segments", "collisions", "learning_segments", "first_collision_time_s",
             "adaptation_time_s", "via_points_reached", "laps", "throughput_per_min",
-            "detours", "wall_time_s", "realtime_factor", "max_penetration_mm",
+            "detours", "wall_time_s", "cpu_time_s", "realtime_factor", "max_penetration_mm",
             "plan_ms_median", "learn_ms_median_learning_segments")
 
 

@@ -31,6 +31,8 @@ MOVED_KEYS = {
     "tool_radius": "station.tool_radius (metres; normalized units are derived from it)",
     "start_position": "station.initial_position (normalized units)",
     "safety": "station.safety (post_stop; retract_distance and retract_speed now in m, m/s)",
+    "scheduler.min_lead": "scheduler.lead (a fixed lead in s; no measured lead in simulation)",
+    "scheduler.tick": "scheduler.lead (the planners run once per segment, not on a tick)",
 }
 
 
@@ -62,13 +64,13 @@ class KinematicConfig:
 class SchedulerConfig:
     """Segment timing of the Drake loop (DESIGN §3)."""
 
-    # Period (s) at which the scheduler and the planner look at the clock.
-    tick: float = 0.01
-    # Smallest planning lead (s). The tracker takes a new plan up within its
-    # update period, so a plan must exist a little before its start; and
-    # with a floor above the measured mean + 3 std (a few ms here) the lead,
-    # hence the run, does not depend on wall-clock noise: one plan step.
-    min_lead: float = 0.05
+    # Planning lead (s): segment k + 1 is planned this long before it starts,
+    # from the arm's position then. Simulated time stands still while the
+    # planner runs, so the lead is fixed, not measured (runs do not depend
+    # on the machine's load); the lead a real-time arm would need (mean + 3
+    # std of the measured planning times, a few ms here) is logged beside it.
+    # It must exceed the tracker's update period, which takes the plan up.
+    lead: float = 0.04
 
 
 @dc.dataclass
@@ -207,9 +209,6 @@ class Scenario:
             value = getattr(self.kinematic, name)
             if not 0 <= value < np.inf:
                 raise ConfigError(f"kinematic.{name} must be >= 0, got {value}")
-        if not (self.scheduler.tick > 0 and self.scheduler.min_lead >= self.scheduler.tick):
-            raise ConfigError("scheduler.tick must be > 0 and scheduler.min_lead >= tick, got "
-                              f"{self.scheduler.tick} and {self.scheduler.min_lead}")
         self.station_config().validate()
         self.network.validate()
         self.planner.validate()
@@ -217,7 +216,12 @@ class Scenario:
         if self.method not in METHODS:
             raise ConfigError(f"method must be one of {list(METHODS)}, got {self.method!r}")
         self.astar.validate()
+        update = self.station.tracker.update_period
         segment = self.planner.steps * self.planner.step_duration
+        if not update < self.scheduler.lead < segment:
+            raise ConfigError(
+                f"scheduler.lead must be in ({update:g}, {segment:g}) s (above "
+                f"station.tracker.update_period, below one segment), got {self.scheduler.lead}")
         if self.simulation_duration < segment - 1e-9:
             raise ConfigError(
                 f"simulation_duration must be at least one segment (planner.steps * "
@@ -238,7 +242,9 @@ def _check_moved_keys(data: object, where: str) -> None:
     """Name the new field when a scenario mapping uses a key that has moved."""
     if isinstance(data, dict):
         for key, new in MOVED_KEYS.items():
-            if key in data:
+            section, _, field = key.rpartition(".")
+            mapping = data.get(section) if section else data
+            if isinstance(mapping, dict) and field in mapping:
                 raise ConfigError(f"{where}: {key} was replaced by {new}")
 
 

@@ -11,7 +11,7 @@ os.environ.setdefault("DRAKE_ALLOW_NETWORK", "none")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 # Wall-clock measurements: the only run-folder outputs allowed to differ between runs.
-TIMING = re.compile(r"wall|_ms(_|$)|lead|realtime_factor")
+TIMING = re.compile(r"wall|cpu_time|_ms(_|$)|lead|realtime_factor")
 
 
 def run_folder_contents(folder):

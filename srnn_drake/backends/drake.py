@@ -38,13 +38,14 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         loop.visualizer.StartRecording(set_transforms_while_recording=False)
     interruption = Interruption()
     loop.segment_logger.set_watcher(_Watcher(loop, interruption, progress))
-    wall_start = time.perf_counter()
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
     with interruption, interruption.deferred():
         simulator.Initialize()
         phase_changes = _simulate(simulator, loop)
         if not interruption.interrupted:
             simulator.AdvancePendingEvents()  # the events of the segment ending now
     wall_time = time.perf_counter() - wall_start
+    cpu_time = time.process_time() - cpu_start
     loop.segment_logger.set_watcher(None)
 
     files = {}
@@ -53,7 +54,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         loop.visualizer.PublishRecording()
         files["replay.html"] = OpenControls(meshcat.StaticHtml())
     result = collect_result(loop, context, wall_time, not interruption.interrupted, files,
-                            phase_changes)
+                            phase_changes, cpu_time)
     if progress is not None and not interruption.interrupted:
         # The last segment is in the log only once the run has ended.
         progress(result.summary["segments"], result.summary["segments"])
@@ -62,15 +63,18 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
 
 def collect_result(loop: OnlineLoop, context: Context, wall_time: float, complete: bool,
                    files: dict[str, bytes | str] | None = None,
-                   phase_changes: list[np.ndarray] | None = None) -> RunResult:
+                   phase_changes: list[np.ndarray] | None = None,
+                   cpu_time: float | None = None) -> RunResult:
     """The ``RunResult`` of a simulated ``context``: records, summary, weights, logs.
 
     ``files`` are extra run-folder files; ``phase_changes`` the mean incoming-weight
-    change before each timeline change (``phase_weight_change`` in log.npz).
+    change before each timeline change (``phase_weight_change`` in log.npz);
+    ``wall_time`` and ``cpu_time`` the simulation's measured cost (s).
     """
     records, series = loop.records(context), loop.series(context)
     final_weights = loop.final_weights(context)
-    summary = loop.summarize(context, records, series, final_weights, wall_time, complete)
+    summary = loop.summarize(context, records, series, final_weights, wall_time, complete,
+                             cpu_time)
     incoming_change = (None if final_weights is None
                        else incoming_mean_change(final_weights, loop.initial_weights))
     files = dict(files or {})

@@ -143,7 +143,7 @@ def run_kinematic(scenario: Scenario,
     records: list[SegmentRecord] = []
     leads = []
 
-    tic = time.perf_counter()
+    tic, cpu_start = time.perf_counter(), time.process_time()
     plan = method.plan(position, phase.via_offset + task.active, 0.0)
     estimator.record(time.perf_counter() - tic)
     plan_ms = 1e3 * (time.perf_counter() - tic)
@@ -192,8 +192,9 @@ def run_kinematic(scenario: Scenario,
             elif on_segment(record, method):
                 break
     wall_time = time.perf_counter() - wall_start
+    cpu_time = time.process_time() - cpu_start
     return _result(scenario, method, timeline, phase, records, leads, phase_changes,
-                   wall_time, complete=not interruption.interrupted)
+                   wall_time, cpu_time, complete=not interruption.interrupted)
 
 
 def _enter(now, phase, task: TaskState, method: "SrnnMethod | AstarMethod",
@@ -230,13 +231,13 @@ def _execute(scenario: Scenario, phase, plan: MentalPlan, position: np.ndarray,
 
 def _result(scenario: Scenario, method: "SrnnMethod | AstarMethod", timeline, phase,
             records: list[SegmentRecord], leads: list[float], phase_changes: list[np.ndarray],
-            wall_time: float, *, complete: bool) -> RunResult:
+            wall_time: float, cpu_time: float, *, complete: bool) -> RunResult:
     """The summary and the RunResult of a finished (or interrupted) run."""
     step = scenario.planner.step_duration
     segment_duration = scenario.planner.steps * step
     summary = summarize(records, phase.via_points, phase.present(), scenario.tool_radius,
                         scenario.start(), len(records) * segment_duration, wall_time, step,
-                        timeline=timeline)
+                        timeline=timeline, cpu_time=cpu_time)
     summary["backend"] = "kinematic"
     summary["method"] = scenario.method
     summary["complete"] = complete

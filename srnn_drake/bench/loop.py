@@ -54,21 +54,15 @@ def e1_scenario(duration: float, seed: int = 0) -> Scenario:
 def run_loop(scenario: Scenario):
     """One closed-loop run; returns (RunResult, wall seconds, CPU seconds).
 
-    Wall seconds are ``run_drake``'s own.  CPU seconds (this process) are
-    measured between the ends of the first and the last segment and scaled
-    to all segments (None for a single segment): on a loaded machine they
-    estimate the unloaded wall time better than the wall time does.
+    Both are ``run_drake``'s own measurements of the simulation
+    (``Initialize`` + ``AdvanceTo``; summary ``wall_time_s``, ``cpu_time_s``).
+    CPU seconds are this process's: on a loaded machine they estimate the
+    unloaded wall time better than the wall time does.
     """
     from srnn_drake.backends.drake import run_drake
 
-    marks = []
-    result = run_drake(scenario, progress=lambda done, total: marks.append(
-        (done, time.process_time())))
-    cpu = None
-    if len(marks) >= 2:
-        (d0, c0), (d1, c1) = marks[0], marks[-1]
-        cpu = (c1 - c0) * d1 / (d1 - d0)
-    return result, float(result.summary["wall_time_s"]), cpu
+    result = run_drake(scenario)
+    return result, float(result.summary["wall_time_s"]), float(result.summary["cpu_time_s"])
 
 
 def build_baseline(scenario: Scenario, result) -> tuple[object, dict]:

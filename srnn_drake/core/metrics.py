@@ -145,8 +145,12 @@ def _obstacle_metrics(records: Sequence[SegmentRecord], collisions: list[Segment
 def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
               obstacles: Sequence[Obstacle], tool_radius: float,
               start_position: np.ndarray, sim_time: float, wall_time: float,
-              step_duration: float, timeline: Timeline | None = None) -> dict:
+              step_duration: float, timeline: Timeline | None = None,
+              cpu_time: float | None = None) -> dict:
     """The run's ``summary.json`` metrics from its segment records.
+
+    ``wall_time`` and ``cpu_time`` (this process's CPU seconds) are the
+    caller's measurements of the simulation (None: not measured).
 
     With a ``timeline`` (obstacles and via points that change during the run)
     ``via_points`` and ``obstacles`` are not used: each segment is measured
@@ -185,6 +189,7 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "segments": len(records),
         "sim_time_s": sim_time,
         "wall_time_s": wall_time,
+        "cpu_time_s": cpu_time,
         "collisions": len(collisions),
         "learning_segments": sum(1 for r in records if np.any(r.alpha > 0.0)),
         "first_collision_time_s": first.stop_time if first else None,

@@ -102,6 +102,10 @@ class SegmentClock:
         """k T."""
         return segment * self.segment_duration
 
+    def plan_time(self, segment: int, lead: float) -> float:
+        """When ``segment`` is planned: ``lead`` (s) before its start (segment 0 at 0)."""
+        return max(0.0, self.segment_start(segment) - lead)
+
     def grid_time(self, time: float) -> float:
         """``time`` moved onto the plan-step grid as Drake computes its event times.
 

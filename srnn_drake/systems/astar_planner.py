@@ -14,6 +14,7 @@ from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.experience import Experience
 from srnn_drake.core.plan import plan_from_vector, plan_to_vector
+from srnn_drake.systems.segment_scheduler import declare_planning_event
 
 
 class AstarPlanner(LeafSystem):
@@ -23,7 +24,6 @@ class AstarPlanner(LeafSystem):
 
         name: AstarPlanner
         input_ports:
-        - plan_request
         - tool_position
         - task
         - stop_time
@@ -33,15 +33,15 @@ class AstarPlanner(LeafSystem):
         - occupancy
         - experience
 
-    ``plan_request``, ``tool_position``, ``task``, ``mental_plan`` and
-    ``planning_time`` are those of :class:`SrnnPlanner`: segment k is planned
-    when the request reaches k, from the actual tool position to the active
-    via point, due from ``k * segment_duration`` (segment 0 in the
-    initialization event). There are no weights: at every scheduler tick, a
-    new safety stop (``stop_time``, the station's latch time, NaN when not
-    stopped) is marked in the occupancy grid at the tool position, moving
-    along the executing plan's step at the stop, before any plan of that
-    tick, so the next plan already avoids it (docs/baseline.md).
+    ``tool_position``, ``task``, ``mental_plan`` and ``planning_time`` are
+    those of :class:`SrnnPlanner`: segment k is planned ``lead`` before its
+    start, from the actual tool position to the active via point, due from
+    ``k * segment_duration`` (segment 0 in the initialization event). There
+    are no weights: at every plan step, and before each plan, a new safety
+    stop (``stop_time``, the station's latch time, NaN when not stopped) is
+    marked in the occupancy grid at the tool position, moving along the
+    executing plan's step at the stop, so the next plan already avoids it
+    (docs/baseline.md).
 
     The grid starts as ``start`` (empty, or one a previous run saved; the
     builder reads the file). ``occupancy`` is its depth per cell (n * n,
@@ -60,7 +60,7 @@ class AstarPlanner(LeafSystem):
     _LATCH_DELAY = 0.001
 
     def __init__(self, start: OccupancyGrid, via_points: np.ndarray, clock: SegmentClock,
-                 tick: float, max_contacts: int) -> None:
+                 lead: float, max_contacts: int) -> None:
         super().__init__()
         self._params = start.params
         self._tool_radius = start.tool_radius
@@ -68,7 +68,7 @@ class AstarPlanner(LeafSystem):
         self._clock = clock
         self._steps, self._dt = clock.steps, clock.step_duration
         self._max_contacts = int(max_contacts)
-        self._request = self.DeclareVectorInputPort("plan_request", 1)
+        self._lead = float(lead)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._task = self.DeclareVectorInputPort("task", 4)
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
@@ -89,8 +89,7 @@ class AstarPlanner(LeafSystem):
         self._finished = self.DeclareDiscreteState(np.concatenate(
             [[-1.0, -1.0, np.nan], plan_to_vector(empty), np.zeros(2 * (self._steps + 1))]))
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(tick, 0.0, self._Update)
-        self.DeclareForcedDiscreteUpdateEvent(self._Update)
+        declare_planning_event(self, clock, self._lead, self._Update)
         self.DeclarePeriodicDiscreteUpdateEvent(clock.step_duration, 0.0, self._Step)
         self.DeclarePeriodicDiscreteUpdateEvent(clock.segment_duration, self._LATCH_DELAY,
                                                 self._Latch)
@@ -142,25 +141,36 @@ class AstarPlanner(LeafSystem):
         self._Plan(context, discrete_state, grid, 0)
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
-        grid = None
-        stop = float(self._stop_time.Eval(context)[0])
-        last, count, blocked_plans = context.get_discrete_state(self._marked).get_value()
-        if not math.isnan(stop) and (math.isnan(last) or stop != last):
-            grid = self.Grid(context)
-            touched = grid.mark_contact(self._tool.Eval(context),
-                                        self._DirectionAt(context, stop))
-            discrete_state.set_value(self._depth, grid.depth)
-            discrete_state.set_value(self._marked, [stop, count + 1, blocked_plans])
-            if count < self._max_contacts:
-                contacts = context.get_discrete_state(self._contacts).get_value().copy()
-                contacts[2 * int(count):2 * int(count) + 2] = touched
-                discrete_state.set_value(self._contacts, contacts)
+        """Plans the next segment when it is due (after marking a new stop)."""
+        grid = self._MarkStop(context, discrete_state)
         made = int(context.get_discrete_state(self._made).GetAtIndex(0))
-        if int(self._request.Eval(context)[0]) >= made:
+        if context.get_time() >= self._clock.plan_time(made, self._lead) - 1e-9:
             if grid is None:
                 grid = OccupancyGrid(self._params, self._tool_radius,
                                      context.get_discrete_state(self._depth).get_value())
             self._Plan(context, discrete_state, grid, made)
+
+    def _MarkStop(self, context: Context, discrete_state: DiscreteValues
+                  ) -> OccupancyGrid | None:
+        """Marks a safety stop not marked yet; returns the grid with it (None: no new stop).
+
+        Computed from ``context`` alone, so the plan-step and the planning
+        event may both mark the same stop at one time and write the same.
+        """
+        stop = float(self._stop_time.Eval(context)[0])
+        last, count, _ = context.get_discrete_state(self._marked).get_value()
+        if math.isnan(stop) or (not math.isnan(last) and stop == last):
+            return None
+        blocked_plans = discrete_state.get_value(self._marked)[2]  # a plan's count kept
+        grid = self.Grid(context)
+        touched = grid.mark_contact(self._tool.Eval(context), self._DirectionAt(context, stop))
+        discrete_state.set_value(self._depth, grid.depth)
+        discrete_state.set_value(self._marked, [stop, count + 1, blocked_plans])
+        if count < self._max_contacts:
+            contacts = context.get_discrete_state(self._contacts).get_value().copy()
+            contacts[2 * int(count):2 * int(count) + 2] = touched
+            discrete_state.set_value(self._contacts, contacts)
+        return grid
 
     def _DirectionAt(self, context: Context, stop: float) -> np.ndarray:
         """The executing plan's step at time ``stop`` (zero before the plan began)."""
@@ -186,6 +196,7 @@ class AstarPlanner(LeafSystem):
 
     def _Step(self, context: Context, discrete_state: DiscreteValues) -> None:
         """Record the tool at this plan step; at a boundary, first close the ending segment."""
+        self._MarkStop(context, discrete_state)
         segment, row = divmod(self._clock.step_at(context.get_time()), self._steps)
         tool = self._tool.Eval(context)
         rows = context.get_discrete_state(self._rows).get_value().copy()

@@ -22,7 +22,7 @@ class LoggedSegment:
     plan_seconds: float      # wall time of the plan
     reached_rows: tuple[int, ...] = ()
     skipped_rows: tuple[int, ...] = ()
-    lead: float = 0.0        # planning lead in use when the segment ended (s)
+    lead: float = 0.0        # lead the measured planning times called for then (s)
 
 
 @dataclass(frozen=True)
@@ -80,7 +80,8 @@ class SegmentLogger(LeafSystem):
     via point and wall time from ``planning_time`` ([plans made, seconds,
     via]); the finished segment is logged once the recorder's
     ``experience`` (the learner's, or the A* planner's) shows it, one step
-    later, with the ``lead`` ([plans, lead s]) then in use. ``log`` is the
+    later, with the lead the planning times then called for (``lead`` =
+    [plans, lead in use, mean + 3 std], the scheduler's). ``log`` is the
     :class:`SegmentLog`; :meth:`Segments` adds the last segment, whose
     experience appears at the very end.
     """
@@ -92,7 +93,7 @@ class SegmentLogger(LeafSystem):
             "experience", AbstractValue.Make(Experience()))
         self._planning = self.DeclareVectorInputPort("planning_time", 3)
         self._task = self.DeclareVectorInputPort("task", 4)
-        self._lead = self.DeclareVectorInputPort("lead", 2)
+        self._lead = self.DeclareVectorInputPort("lead", 3)
         self._log = self.DeclareAbstractState(AbstractValue.Make(SegmentLog()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
         self.DeclareForcedUnrestrictedUpdateEvent(self._Step)
@@ -121,7 +122,7 @@ class SegmentLogger(LeafSystem):
         segments = list(log.segments)
         experience = self._experience.Eval(context)
         if log.finished is not None and experience.segment == log.finished.segment:
-            segments.append(log.finished.logged(experience, float(self._lead.Eval(context)[1])))
+            segments.append(log.finished.logged(experience, float(self._lead.Eval(context)[2])))
         return segments
 
     def _Watch(self, context: Context) -> EventStatus:
@@ -140,7 +141,7 @@ class SegmentLogger(LeafSystem):
                 step // self._clock.steps, int(via), float(seconds)))
         experience = self._experience.Eval(context)
         if log.finished is not None and experience.segment == log.finished.segment:
-            entry = log.finished.logged(experience, float(self._lead.Eval(context)[1]))
+            entry = log.finished.logged(experience, float(self._lead.Eval(context)[2]))
             log = dataclasses.replace(log, segments=log.segments + (entry,), finished=None)
         if log is old:
             return EventStatus.DidNothing()

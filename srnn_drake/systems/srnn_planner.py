@@ -1,4 +1,4 @@
-"""SrnnPlanner: samples mental plans from the network on the scheduler's request."""
+"""SrnnPlanner: samples a mental plan from the network once per segment."""
 
 from __future__ import annotations
 
@@ -12,16 +12,16 @@ from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.timing import SegmentClock
+from srnn_drake.systems.segment_scheduler import declare_planning_event
 
 
 class SrnnPlanner(LeafSystem):
-    """Plans segment k when ``plan_request`` reaches k.
+    """Plans segment k at ``lead`` before its start (``SegmentClock.plan_time``).
 
     .. pydrake_system::
 
         name: SrnnPlanner
         input_ports:
-        - plan_request
         - tool_position
         - task
         - weights
@@ -32,19 +32,19 @@ class SrnnPlanner(LeafSystem):
     The plan starts from the actual tool position, aims at the active via
     point (``task`` = [active index, reached, activated at, skipped]), and is due from
     ``k * segment_duration`` on. Segment 0 is planned in the initialization
-    event. The plan and the bookkeeping are discrete state (so polling for
-    requests copies no abstract state), and segment k draws from its own
-    child of the scenario seed. ``planning_time`` is [plans made, wall
+    event; the others in one periodic event per segment. The plan and the
+    bookkeeping are discrete state, and segment k draws from its own child
+    of the scenario seed. ``planning_time`` is [plans made, wall
     seconds of the last one, its via point] for the scheduler and the logs.
     """
 
     def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, clock: SegmentClock,
-                 tick: float) -> None:
+                 lead: float) -> None:
         super().__init__()
         self._srnn = srnn
         self._seed = seed
         self._clock = clock
-        self._request = self.DeclareVectorInputPort("plan_request", 1)
+        self._lead = float(lead)
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._task = self.DeclareVectorInputPort("task", 4)
         # Dense (K, K) array or BandedWeights: both are Python objects here.
@@ -54,8 +54,7 @@ class SrnnPlanner(LeafSystem):
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
-        self.DeclarePeriodicDiscreteUpdateEvent(tick, 0.0, self._Update)
-        self.DeclareForcedDiscreteUpdateEvent(self._Update)
+        declare_planning_event(self, clock, self._lead, self._Update)
         self.DeclareAbstractOutputPort(
             "mental_plan", lambda: AbstractValue.Make(empty), self._CalcPlan,
             prerequisites_of_calc={self.discrete_state_ticket(self._plan)})
@@ -69,7 +68,7 @@ class SrnnPlanner(LeafSystem):
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
         made = int(context.get_discrete_state(self._made).GetAtIndex(0))
-        if int(self._request.Eval(context)[0]) >= made:
+        if context.get_time() >= self._clock.plan_time(made, self._lead) - 1e-9:
             self._Plan(context, discrete_state, segment=made)
 
     def _Plan(self, context: Context, discrete_state: DiscreteValues, segment: int) -> None:

@@ -20,7 +20,7 @@ def scenario(duration=40.0, text="{}", seed=0):
 
 def metrics(result):
     return {k: v for k, v in result.summary.items()
-            if k not in ("wall_time_s", "plan_ms_median", "learn_ms_median",
+            if k not in ("wall_time_s", "cpu_time_s", "plan_ms_median", "learn_ms_median",
                          "learn_ms_median_learning_segments")}
 
 

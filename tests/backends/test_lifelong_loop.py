@@ -25,7 +25,7 @@ def run(name, text="{}", duration=40.0, seed=0, model=None):
 def comparable(result):
     """The summary without its wall-clock timings."""
     return json.dumps({k: v for k, v in result.summary.items()
-                       if not re.search(r"wall|_ms(_|$)", k)})
+                       if not re.search(r"wall|cpu_time|_ms(_|$)", k)})
 
 
 @pytest.mark.parametrize("text", [OFF, "{learner: {preset: lifelong, forget_rate: 0.0}}"])

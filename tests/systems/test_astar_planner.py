@@ -12,23 +12,22 @@ from srnn_drake.scenario import load_scenario
 from srnn_drake.systems.astar_planner import AstarPlanner
 
 VIA = np.array([[-0.6, -0.6], [0.6, -0.6]])
-STEP, STEPS, TICK = 0.05, 16, 0.01
+STEP, STEPS, LEAD = 0.05, 16, 0.04
 CLOCK = SegmentClock(STEP, STEPS)
 
 
 def make_context(tool=(-0.6, -0.6), via=1):
-    planner = AstarPlanner(OccupancyGrid(AstarParams(), 0.03), VIA, CLOCK, tick=TICK,
+    planner = AstarPlanner(OccupancyGrid(AstarParams(), 0.03), VIA, CLOCK, lead=LEAD,
                            max_contacts=4)
     context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(context, list(tool))
     planner.GetInputPort("task").FixValue(context, [float(via), 0.0, 0.0, 0.0])
-    planner.GetInputPort("plan_request").FixValue(context, [0.0])
     planner.GetInputPort("stop_time").FixValue(context, [np.nan])
     planner.ExecuteInitializationEvents(context)
     return planner, context
 
 
-def test_plans_from_the_tool_position_on_request():
+def test_plans_from_the_tool_position_at_the_lead_before_each_segment():
     planner, context = make_context()
     first = planner.GetOutputPort("mental_plan").Eval(context)
     np.testing.assert_allclose(first.positions[0], [-0.6, -0.6])
@@ -38,9 +37,10 @@ def test_plans_from_the_tool_position_on_request():
     np.testing.assert_allclose(np.diff(first.positions[:, 0]), AstarParams().speed)
     made = planner.GetOutputPort("planning_time").Eval(context)
     assert made[0] == 1 and made[1] > 0 and made[2] == 1
-    planner.ExecuteForcedEvents(context)  # no new request: nothing changes
+    context.SetTime(0.75)
+    planner.ExecuteForcedEvents(context)  # segment 1 not due before 0.8 - lead
     assert planner.GetOutputPort("mental_plan").Eval(context).start_time == 0.0
-    planner.GetInputPort("plan_request").FixValue(context, [1.0])
+    context.SetTime(0.76)
     planner.GetInputPort("tool_position").FixValue(context, [0.0, -0.6])
     planner.ExecuteForcedEvents(context)
     second = planner.GetOutputPort("mental_plan").Eval(context)
@@ -54,7 +54,7 @@ def test_a_safety_stop_is_marked_once_and_the_next_plan_goes_around():
     simulator = Simulator(planner, context)
     simulator.AdvanceTo(0.4)  # segment 0 (heading +x) is executing
     assert not planner.GetOutputPort("occupancy").Eval(context).any()
-    # Stopped at (0.0, -0.6) at t = 0.4: marked by the tick at 0.4, once.
+    # Stopped at (0.0, -0.6) at t = 0.4: marked by the plan step at 0.4, once.
     planner.GetInputPort("tool_position").FixValue(context, [0.0, -0.6])
     planner.GetInputPort("stop_time").FixValue(context, [0.4])
     simulator.AdvanceTo(0.405)
@@ -68,8 +68,7 @@ def test_a_safety_stop_is_marked_once_and_the_next_plan_goes_around():
     assert len(planner.Grid(context).contacts) == 1
     np.testing.assert_array_equal(planner.GetOutputPort("occupancy").Eval(context), depth)
     # The next plan backs off, then detours instead of heading straight on.
-    planner.GetInputPort("plan_request").FixValue(context, [1.0])
-    planner.ExecuteForcedEvents(context)
+    simulator.AdvanceTo(0.77)
     plan = planner.GetOutputPort("mental_plan").Eval(context)
     assert plan.positions[1, 0] < 0.0
     assert np.abs(plan.positions[:, 1] + 0.6).max() > 0.1
@@ -103,7 +102,7 @@ def test_starts_from_a_saved_occupancy_grid(tmp_path):
     grid.mark_contact([0.0, -0.6], [1.0, 0.0])
     np.savez(tmp_path / "occupancy.npz", **grid.arrays())
     params = AstarParams(initial_occupancy=str(tmp_path / "occupancy.npz"))
-    planner = AstarPlanner(initial_grid(params, 0.03), VIA, CLOCK, tick=TICK,
+    planner = AstarPlanner(initial_grid(params, 0.03), VIA, CLOCK, lead=LEAD,
                            max_contacts=4)
     context = planner.CreateDefaultContext()
     np.testing.assert_array_equal(planner.GetOutputPort("occupancy").Eval(context), grid.depth)

@@ -42,12 +42,11 @@ def test_learner_updates_banded_weights_and_the_planner_plans_from_them():
     assert isinstance(weights, BandedWeights) and weights != initial
     assert initial == srnn.initial_weights()  # the caller's copy is untouched
 
-    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, tick=0.01)
+    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, lead=0.04)
     planner_context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(planner_context, [-0.6, -0.6])
     planner.GetInputPort("task").FixValue(planner_context, [0.0, 0.0, 0.0, 0.0])
     planner.GetInputPort("weights").FixValue(planner_context, AbstractValue.Make(weights))
-    planner.GetInputPort("plan_request").FixValue(planner_context, [0.0])
     planner.ExecuteInitializationEvents(planner_context)
     first = planner.GetOutputPort("mental_plan").Eval(planner_context)
     np.testing.assert_allclose(first.positions[0], [-0.6, -0.6])

@@ -54,31 +54,30 @@ def test_via_point_task_skips_after_the_timeout():
     np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [1, 0, 2.0, 1])
 
 
-def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
-    scheduler = SegmentScheduler(CLOCK, tick=0.01, min_lead=0.02)
+def test_scheduler_counts_segments_and_records_planning_times_at_segment_starts():
+    scheduler = SegmentScheduler(CLOCK, lead=0.04)
     context = scheduler.CreateDefaultContext()
     scheduler.GetInputPort("planning_time").FixValue(context, [1.0, 0.002, 0.0])
-    context.SetTime(0.5)
     scheduler.ExecuteForcedEvents(context)
-    assert scheduler.GetOutputPort("plan_request").Eval(context)[0] == 0
-    lead = scheduler.GetOutputPort("lead").Eval(context)[1]
-    assert lead == pytest.approx(0.02)  # 2 ms of planning -> one tick + one tick
-    context.SetTime(0.8 - lead)
-    scheduler.ExecuteForcedEvents(context)
-    assert scheduler.GetOutputPort("plan_request").Eval(context)[0] == 1
+    np.testing.assert_allclose(scheduler.GetOutputPort("lead").Eval(context), [1, 0.04, 0.002])
+    scheduler.GetInputPort("planning_time").FixValue(context, [2.0, 0.004, 0.0])
     context.SetTime(0.8)
     scheduler.ExecuteForcedEvents(context)
     assert scheduler.GetOutputPort("segment_index").Eval(context)[0] == 1
+    plans, lead, needed = scheduler.GetOutputPort("lead").Eval(context)
+    # mean + 3 std of 2 and 4 ms; the lead in use stays the fixed one
+    assert (plans, lead) == (2, 0.04) and needed == pytest.approx(0.003 + 3 * np.sqrt(2e-6))
+    scheduler.ExecuteForcedEvents(context)  # the same plan again: nothing recorded
+    assert scheduler.GetOutputPort("lead").Eval(context)[0] == 2
 
 
-def test_planner_plans_from_the_tool_position_on_request():
+def test_planner_plans_each_segment_once_at_the_lead_before_it_starts():
     srnn = make_srnn()
-    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, tick=0.01)
+    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, lead=0.04)
     context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(context, [-0.6, -0.6])
     planner.GetInputPort("task").FixValue(context, [1.0, 0.0, 0.0, 0.0])
     planner.GetInputPort("weights").FixValue(context, AbstractValue.Make(srnn.initial_weights()))
-    planner.GetInputPort("plan_request").FixValue(context, [0.0])
     planner.ExecuteInitializationEvents(context)
     first = planner.GetOutputPort("mental_plan").Eval(context)
     np.testing.assert_allclose(first.positions[0], [-0.6, -0.6])
@@ -86,11 +85,23 @@ def test_planner_plans_from_the_tool_position_on_request():
     assert first.positions[-1, 0] > -0.6  # heads for via point 1 at (0.6, -0.6)
     made = planner.GetOutputPort("planning_time").Eval(context)
     assert made[0] == 1 and made[1] > 0 and made[2] == 1
-    planner.ExecuteForcedEvents(context)  # no new request: nothing changes
-    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == 0.0
-    planner.GetInputPort("plan_request").FixValue(context, [1.0])
+    context.SetTime(0.75)  # before 0.8 - lead: segment 1 is not due yet
     planner.ExecuteForcedEvents(context)
-    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == pytest.approx(0.8)
+    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == 0.0
+    planner.GetInputPort("tool_position").FixValue(context, [-0.5, -0.6])
+    context.SetTime(0.76)
+    planner.ExecuteForcedEvents(context)
+    second = planner.GetOutputPort("mental_plan").Eval(context)
+    assert second.start_time == pytest.approx(0.8)
+    np.testing.assert_allclose(second.positions[0], [-0.5, -0.6])
+    planner.ExecuteForcedEvents(context)  # made already: a repeat plans nothing
+    assert planner.GetOutputPort("planning_time").Eval(context)[0] == 2
+
+
+def test_planning_event_fires_once_per_segment_at_the_lead():
+    planner = SrnnPlanner(make_srnn(), np.random.SeedSequence(3), CLOCK, lead=0.04)
+    timing = planner.GetUniquePeriodicDiscreteUpdateAttribute()  # no 10 ms poll any more
+    assert (timing.period_sec(), timing.offset_sec()) == pytest.approx((0.8, 0.76))
 
 
 def test_plan_vector_round_trip():

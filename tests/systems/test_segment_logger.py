@@ -30,7 +30,7 @@ def at(logger, context, time, *, planning=None, task=None, experience=None):
 def logger_and_context():
     logger = SegmentLogger(CLOCK)
     context = logger.CreateDefaultContext()
-    logger.GetInputPort("lead").FixValue(context, [1.0, 0.05])
+    logger.GetInputPort("lead").FixValue(context, [1.0, 0.04, 0.003])
     at(logger, context, 0.0, planning=[1.0, 0.002, 0.0], task=[0.0, 0.0, 0.0, 0.0],
        experience=-1)
     return logger, context
@@ -46,7 +46,7 @@ def test_a_segment_is_logged_with_its_plan_and_the_live_task_switches(logger_and
     (logged,) = logger.GetOutputPort("log").Eval(context).segments
     assert logged.experience.segment == 0
     assert (logged.active_via, logged.plan_seconds) == (0, 0.002)
-    assert (logged.reached_rows, logged.skipped_rows, logged.lead) == ((1,), (), 0.05)
+    assert (logged.reached_rows, logged.skipped_rows, logged.lead) == ((1,), (), 0.003)
     assert logger.Segments(context) == [logged]
 
 
