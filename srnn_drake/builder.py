@@ -21,6 +21,7 @@ from srnn_drake.backends.kinematic import astar_summary
 from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
+from srnn_drake.core.model_io import load_model
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.timeline import Timeline
@@ -108,6 +109,12 @@ class OnlineLoop:
             return None
         port = self.learner.GetOutputPort("weights")
         return port.Eval(self.learner.GetMyContextFromRoot(context)).copy()
+
+    def stops(self, context: Context) -> np.ndarray | None:
+        """The learner's stop memory in ``context`` ((M, 2); None for the baseline)."""
+        if self.learner is None:
+            return None
+        return self.learner.Stops(self.learner.GetMyContextFromRoot(context))
 
     def occupancy(self, context: Context) -> OccupancyGrid | None:
         """The baseline's occupancy grid in ``context`` (None for the SRNN)."""
@@ -230,8 +237,10 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
         srnn, weights = make_network(scenario)
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
             srnn, seeds["planner"], clock, lead))
+        # The stop memory continues the saved model's (lifelong forgetting spares it).
+        stops = load_model(scenario.initial_model).stops if scenario.initial_model else None
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
-            srnn, weights, seeds["learner"], clock))
+            srnn, weights, seeds["learner"], clock, stops))
     segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))
     _Connect(builder, station, task, scheduler, planner, learner, segment_logger)
     loggers = {name: LogVectorOutput(station.GetOutputPort(name), builder, LOG_PERIOD)
@@ -275,6 +284,7 @@ def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
         builder.Connect(learner.GetOutputPort("weights"), planner.GetInputPort("weights"))
         builder.Connect(planner.GetOutputPort("mental_plan"), learner.GetInputPort("mental_plan"))
         builder.Connect(station.GetOutputPort("stop_time"), learner.GetInputPort("stop_time"))
+        builder.Connect(task.GetOutputPort("task"), learner.GetInputPort("task"))
     builder.Connect(recorder.GetOutputPort("experience"),
                     segment_logger.GetInputPort("experience"))
     builder.Connect(planner.GetOutputPort("planning_time"),

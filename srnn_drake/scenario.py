@@ -160,9 +160,6 @@ class Scenario:
         if backend == "drake" and safety.post_stop != "hold":
             raise ConfigError(f"station.safety.post_stop = {safety.post_stop!r} needs the "
                               "kinematic backend; the drake backend allows only 'hold'")
-        if backend == "drake" and self.method == "srnn" and self.learner.resolved().forget_rate > 0:
-            raise ConfigError("learner.forget_rate > 0 (progress-gated forgetting, e.g. preset "
-                              "'lifelong') needs the kinematic backend; on drake allowed: 0")
         if backend == "drake" and self.method == "astar" and self.astar.clear_after > 0:
             raise ConfigError("astar.clear_after > 0 needs the kinematic backend; on drake "
                               "allowed: 0 (never clear)")

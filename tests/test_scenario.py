@@ -153,8 +153,6 @@ def test_one_tool_radius_one_start_one_safety_section():
      "station.safety.enabled = false needs the drake backend"),
     ("{visualization: {meshcat: true}}", "kinematic",
      "visualization.meshcat = true needs the drake backend"),
-    ("{learner: {preset: lifelong}}", "drake",
-     r"learner.forget_rate > 0 .* needs the kinematic backend"),
     ("{method: astar, astar: {clear_after: 10.0}}", "drake",
      "astar.clear_after > 0 needs the kinematic backend"),
 ])

@@ -84,7 +84,7 @@ def collect_result(loop: OnlineLoop, context: Context, wall_time: float, complet
     return RunResult(loop.scenario, records, loop.initial_weights, final_weights,
                      incoming_change, loop.srnn, summary, loop.planning_leads(context),
                      extra_logs=series, extra_files=files,
-                     occupancy=loop.occupancy(context))
+                     occupancy=loop.occupancy(context), stops=loop.stops(context))
 
 
 def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:

@@ -8,6 +8,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, LeafSystem, State
 
 from srnn_drake.core.experience import Experience
+from srnn_drake.core.lifelong import forgetting
 from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
@@ -25,6 +26,7 @@ class SrnnLearner(LeafSystem):
         - mental_plan
         - tool_position
         - stop_time
+        - task (optional)
         output_ports:
         - weights
         - experience
@@ -40,14 +42,28 @@ class SrnnLearner(LeafSystem):
     ``network.weight_storage`` selects; each update replaces the value by an
     updated copy). With learning disabled the dissonance is still computed
     and logged. ``experience`` is the last closed segment.
+
+    Lifelong forgetting (``learner.forget_rate`` > 0, core/lifelong.py)
+    follows the CD update of each closed segment, as on the kinematic
+    backend: the stall is the time since the ``task`` ([active, reached,
+    activated at, skipped]) last counted a reached via point, the stop memory
+    (``stops``: the saved model's, then every stop position experienced) is
+    abstract state, and the active via point is the goal. Off, the task is
+    not read and the run is the default's bit for bit.
     """
 
     _LATCH_DELAY = 0.001
 
     def __init__(self, srnn: Srnn, initial_weights: np.ndarray | BandedWeights,
-                 seed: np.random.SeedSequence, clock: SegmentClock) -> None:
+                 seed: np.random.SeedSequence, clock: SegmentClock,
+                 stops: np.ndarray | None = None) -> None:
+        """Args:
+            stops: (M, 2) stop positions experienced before this run (a saved model's).
+        """
         super().__init__()
         self._srnn = srnn
+        # Forgetting relaxes toward the untrained prior, also from a saved model.
+        self._prior = srnn.initial_weights() if srnn.learner.forget_rate > 0 else None
         self._seed = seed
         self._clock = clock
         self._steps = clock.steps
@@ -55,12 +71,17 @@ class SrnnLearner(LeafSystem):
             "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
+        self._task = self.DeclareVectorInputPort("task", 4)
         self._weights = self.DeclareAbstractState(AbstractValue.Make(initial_weights.copy()))
         # The executing plan as discrete state: abstract state is copied at every step.
         self._current = self.DeclareDiscreteState(
             plan_to_vector(MentalPlan(np.zeros((self._steps + 1, 2)))))
         self._experience = self.DeclareAbstractState(AbstractValue.Make(Experience()))
         self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
+        self._stops = self.DeclareAbstractState(AbstractValue.Make(
+            np.zeros((0, 2)) if stops is None else np.asarray(stops, float).reshape(-1, 2)))
+        # [via points reached so far, time of the last one (s)]
+        self._progress = self.DeclareDiscreteState([0.0, 0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
         # The planner makes plan i before segment i starts; it is latched just
         # after the start, when the planner's output is certainly plan i.
@@ -75,6 +96,10 @@ class SrnnLearner(LeafSystem):
         mine = self.GetMyMutableContextFromRoot(context)
         mine.get_mutable_abstract_state(self._weights).set_value(weights.copy())
 
+    def Stops(self, context: Context) -> np.ndarray:
+        """(M, 2) stop positions experienced (the saved model's first), in ``context``."""
+        return context.get_abstract_state(self._stops).get_value().copy()
+
     def _Latch(self, context: Context, state: State) -> None:
         state.get_mutable_discrete_state(self._current).set_value(
             plan_to_vector(self._plan_in.Eval(context)))
@@ -88,6 +113,11 @@ class SrnnLearner(LeafSystem):
             self._Learn(context, state, segment - 1, rows.reshape(-1, 2).copy())
         rows[2 * row:2 * row + 2] = tool
         state.get_mutable_discrete_state(self._rows).set_value(rows)
+        if self._prior is not None and self._task.HasValue(context):
+            _, reached, activated_at, _ = self._task.Eval(context)
+            if reached > context.get_discrete_state(self._progress).GetAtIndex(0):
+                state.get_mutable_discrete_state(self._progress).set_value(
+                    [reached, activated_at])
 
     def _Learn(self, context: Context, state: State, segment: int,
                executed: np.ndarray) -> None:
@@ -102,6 +132,8 @@ class SrnnLearner(LeafSystem):
             weights = weights.copy()
             result.change.apply(weights)
             state.get_mutable_abstract_state(self._weights).set_value(weights)
+        if self._prior is not None:
+            self._Forget(context, state, weights, executed, stop_step)
         seconds = time.perf_counter() - tic
         state.get_mutable_abstract_state(self._experience).set_value(Experience(
             segment=segment, plan=plan.positions, executed=executed,
@@ -109,3 +141,19 @@ class SrnnLearner(LeafSystem):
             stop_time=None if stop_step is None else stop,
             weight_change_nnz=result.change.nnz,
             weight_change_sum=float(result.change.delta.sum()), learn_seconds=seconds))
+
+    def _Forget(self, context: Context, state: State, weights: np.ndarray | BandedWeights,
+                executed: np.ndarray, stop_step: int | None) -> None:
+        """This segment's progress-gated forgetting, after its CD update (``weights``)."""
+        stops = context.get_abstract_state(self._stops).get_value()
+        if stop_step is not None:
+            stops = np.vstack([stops, executed[stop_step]])
+            state.get_mutable_abstract_state(self._stops).set_value(stops)
+        last_reach = context.get_discrete_state(self._progress).GetAtIndex(1)
+        via = int(self._task.Eval(context)[0]) if self._task.HasValue(context) else 0
+        change = forgetting(weights, self._prior, self._srnn.grid, self._srnn.learner, stops,
+                            context.get_time() - last_reach, self._srnn.via_points[via])
+        if change.nnz:
+            weights = weights.copy()
+            change.apply(weights)
+            state.get_mutable_abstract_state(self._weights).set_value(weights)

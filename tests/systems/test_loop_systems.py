@@ -189,3 +189,35 @@ def test_learner_rows_are_the_tool_at_each_plan_step_of_every_segment():
         times = CLOCK.segment_start(segment) + 0.05 * np.arange(17)
         np.testing.assert_allclose(experience.executed[:, 0], times / 10, atol=1e-12,
                                    err_msg=f"segment {segment}")
+
+
+def test_learner_forgets_toward_the_prior_while_the_task_stalls_and_spares_the_stops():
+    """Drake-side lifelong forgetting: 0.08 per segment once no via point for 10 s."""
+    srnn = Srnn(NetworkParams(weight_storage="dense"), PlannerParams(),
+                LearnerParams(preset="lifelong"), VIA, np.random.default_rng(0))
+    prior = srnn.initial_weights()
+    grid = srnn.grid
+    far = int(np.argmin(np.linalg.norm(grid.positions - [0.8, 0.8], axis=1)))
+    near = int(np.argmin(np.linalg.norm(grid.positions - [-0.8, -0.8], axis=1)))
+    learned = prior.copy()
+    learned[:, [far, near]] -= 1.0  # inhibition learned earlier
+    builder = DiagramBuilder()
+    learner = builder.AddSystem(SrnnLearner(
+        srnn, learned, np.random.SeedSequence(0), CLOCK,
+        stops=grid.positions[[near]]))  # a stop the saved model experienced
+    plan = MentalPlan(np.tile([0.1, 0.0], (17, 1)), 0.0, 0.05)  # the tool follows it
+    for port, value in (("mental_plan", None), ("tool_position", [0.1, 0.0]),
+                        ("stop_time", [np.nan]), ("task", [0.0, 0.0, 0.0, 0.0])):
+        source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan))
+                                   if value is None else ConstantVectorSource(value))
+        builder.Connect(source.get_output_port(), learner.GetInputPort(port))
+    simulator = Simulator(builder.Build())
+    context = learner.GetMyContextFromRoot(simulator.get_context())
+    simulator.AdvanceTo(9.61)  # segments ending by 9.6 s: stalled < 10 s, nothing forgotten
+    np.testing.assert_array_equal(learner.GetOutputPort("weights").Eval(context), learned)
+    simulator.AdvanceTo(12.01)  # the segments ending at 10.4, 11.2 and 12.0 s forget
+    weights = learner.GetOutputPort("weights").Eval(context)
+    np.testing.assert_allclose(weights[:, far] - prior[:, far], -(0.92 ** 3), rtol=1e-12)
+    np.testing.assert_array_equal(weights[:, near], learned[:, near])  # spared
+    assert learner.GetOutputPort("experience").Eval(context).alpha.max() == 0.0
+    np.testing.assert_allclose(learner.Stops(context), grid.positions[[near]])
