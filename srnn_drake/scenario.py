@@ -160,9 +160,6 @@ class Scenario:
         if backend == "drake" and safety.post_stop != "hold":
             raise ConfigError(f"station.safety.post_stop = {safety.post_stop!r} needs the "
                               "kinematic backend; the drake backend allows only 'hold'")
-        if backend == "drake" and self.method == "astar" and self.astar.clear_after > 0:
-            raise ConfigError("astar.clear_after > 0 needs the kinematic backend; on drake "
-                              "allowed: 0 (never clear)")
         if backend == "kinematic" and not safety.enabled:
             raise ConfigError("station.safety.enabled = false needs the drake backend; the "
                               "kinematic tool always stops at obstacles (allowed: true)")

@@ -153,8 +153,6 @@ def test_one_tool_radius_one_start_one_safety_section():
      "station.safety.enabled = false needs the drake backend"),
     ("{visualization: {meshcat: true}}", "kinematic",
      "visualization.meshcat = true needs the drake backend"),
-    ("{method: astar, astar: {clear_after: 10.0}}", "drake",
-     "astar.clear_after > 0 needs the kinematic backend"),
 ])
 def test_options_a_backend_cannot_honour_are_errors(text, backend, message):
     scenario = load_scenario(scenario_name="e1", scenario_text=text)

@@ -149,8 +149,9 @@ class OccupancyGrid:
         if depth is not None:
             self.depth[:] = np.clip(np.asarray(depth, dtype=float).ravel(), 0.0, 1.0)
         self.contacts: list[np.ndarray] = []
-        # Clears made during the current stall (see clear_if_stalled).
-        self._stall_clears = 0
+        # Clears made during the current stall (see clear_if_stalled); public so
+        # that a framework holding the grid as numbers can keep it too.
+        self.stall_clears = 0
 
     @property
     def blocked(self) -> np.ndarray:
@@ -167,11 +168,11 @@ class OccupancyGrid:
         if after <= 0.0:
             return False
         if stalled_for < after:
-            self._stall_clears = 0
+            self.stall_clears = 0
             return False
-        if stalled_for < after * (self._stall_clears + 1):
+        if stalled_for < after * (self.stall_clears + 1):
             return False
-        self._stall_clears += 1
+        self.stall_clears += 1
         self.depth[:] = 0.0
         return True
 

@@ -43,8 +43,11 @@ class AstarPlanner(LeafSystem):
     executing plan's step at the stop, so the next plan already avoids it
     (docs/baseline.md).
 
-    The grid starts as ``start`` (empty, or one a previous run saved; the
-    builder reads the file). ``occupancy`` is its depth per cell (n * n,
+    With ``astar.clear_after`` > 0 the marks are cleared at a segment end once
+    no via point has been reached (``task``) for that long, and again after
+    each further such period (``OccupancyGrid.clear_if_stalled``, as on the
+    kinematic backend). The grid starts as ``start`` (empty, or one a
+    previous run saved; the builder reads the file). ``occupancy`` is its depth per cell (n * n,
     0 = free). With no learner in the Diagram, this system also samples the
     executed rows as the learner would: one update per plan step (the segment
     clock's grid) records the tool position and, at a boundary, first closes
@@ -79,6 +82,8 @@ class AstarPlanner(LeafSystem):
         # [stop time last marked (NaN: none), contacts marked in this run, plans
         # through blocked cells (no free route found)]
         self._marked = self.DeclareDiscreteState([np.nan, 0.0, 0.0])
+        # [via points reached so far, time of the last one (s), clears in this stall]
+        self._progress = self.DeclareDiscreteState([0.0, 0.0, 0.0])
         # The touched points marked in this run; those of the initial grid are kept here.
         self._initial_contacts = [c.copy() for c in start.contacts]
         self._contacts = self.DeclareDiscreteState(np.full(2 * self._max_contacts, np.nan))
@@ -200,6 +205,8 @@ class AstarPlanner(LeafSystem):
         segment, row = divmod(self._clock.step_at(context.get_time()), self._steps)
         tool = self._tool.Eval(context)
         rows = context.get_discrete_state(self._rows).get_value().copy()
+        if self._params.clear_after > 0:
+            self._ClearIfStalled(context, discrete_state, at_segment_end=row == 0 and segment > 0)
         if row == 0 and segment > 0:
             rows[-2:] = tool  # row T, also row 0 of the next segment
             stop = float(self._stop_time.Eval(context)[0])
@@ -210,6 +217,22 @@ class AstarPlanner(LeafSystem):
                  context.get_discrete_state(self._current).get_value(), rows]))
         rows[2 * row:2 * row + 2] = tool
         discrete_state.set_value(self._rows, rows)
+
+    def _ClearIfStalled(self, context: Context, discrete_state: DiscreteValues,
+                        at_segment_end: bool) -> None:
+        """Tracks the task's progress; at a segment end clears the marks of a long stall."""
+        reached_seen, last_reach, clears = context.get_discrete_state(self._progress).value()
+        _, reached, activated_at, _ = self._task.Eval(context)
+        if reached > reached_seen:
+            reached_seen, last_reach = reached, activated_at
+        if at_segment_end:
+            grid = OccupancyGrid(self._params, self._tool_radius,
+                                 discrete_state.get_value(self._depth).copy())
+            grid.stall_clears = int(clears)
+            if grid.clear_if_stalled(context.get_time() - last_reach):
+                discrete_state.set_value(self._depth, grid.depth)
+            clears = grid.stall_clears
+        discrete_state.set_value(self._progress, [reached_seen, last_reach, clears])
 
     def _Latch(self, context: Context, discrete_state: DiscreteValues) -> None:
         discrete_state.set_value(self._current, context.get_discrete_state(self._plan).get_value())

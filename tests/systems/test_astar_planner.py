@@ -107,3 +107,19 @@ def test_starts_from_a_saved_occupancy_grid(tmp_path):
     context = planner.CreateDefaultContext()
     np.testing.assert_array_equal(planner.GetOutputPort("occupancy").Eval(context), grid.depth)
     assert len(planner.Grid(context).contacts) == 1 and planner.ContactsMarked(context) == 0
+
+
+def test_clear_after_clears_the_marks_at_the_segment_end_of_a_long_stall():
+    planner = AstarPlanner(OccupancyGrid(AstarParams(clear_after=2.0), 0.03), VIA, CLOCK,
+                           lead=LEAD, max_contacts=4)
+    context = planner.CreateDefaultContext()
+    planner.GetInputPort("tool_position").FixValue(context, [0.0, -0.6])
+    planner.GetInputPort("task").FixValue(context, [1.0, 0.0, 0.0, 0.0])  # never reached
+    planner.GetInputPort("stop_time").FixValue(context, [0.3])
+    planner.ExecuteInitializationEvents(context)
+    simulator = Simulator(planner, context)
+    simulator.AdvanceTo(2.39)  # stalled 1.6 s at the last segment end: marks kept
+    assert planner.GetOutputPort("occupancy").Eval(context).any()
+    simulator.AdvanceTo(2.41)  # the segment end at 2.4 s: stalled 2.4 >= 2 s
+    assert not planner.GetOutputPort("occupancy").Eval(context).any()
+    assert planner.ContactsMarked(context) == 1  # cleared cells, the contact still counted
