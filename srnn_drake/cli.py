@@ -221,10 +221,15 @@ def _add_report_parser(subparsers: argparse._SubParsersAction) -> None:
         "report", help="turn sweeps into report.md with tables and figures",
         description="Aggregate one or more sweep folders into a Markdown report with the "
                     "median [IQR] tables, box plots, learning curves and the paper's numbers.")
-    p.add_argument("sweeps", nargs="+", help="sweep folders (from srnn-drake sweep)")
+    p.add_argument("sweeps", nargs="*", help="sweep folders (from srnn-drake sweep)")
     p.add_argument("--out", default=None,
                    help="report folder (default: the first sweep folder)")
     p.add_argument("--title", default="Evaluation report", help="report title")
+    p.add_argument("--lifelong", default=None, metavar="CSV",
+                   help="also report this `srnn-drake experiment lifelong` CSV: the crowded, "
+                        "held-out and E3 layouts, each SRNN condition beside the A* baseline")
+    p.add_argument("--e3", default=None, metavar="MD",
+                   help="also include this `srnn-drake experiment e3` result (its .md)")
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -372,8 +377,14 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
     from srnn_drake.study.report import report_command
 
+    if not (args.sweeps or args.lifelong or args.e3):
+        raise UsageError("report needs sweep folders, --lifelong or --e3")
+    if not (args.sweeps or args.out):
+        raise UsageError("--out is required when no sweep folder is given")
     return report_command([Path(s) for s in args.sweeps],
-                          Path(args.out) if args.out else None, args.title)
+                          Path(args.out) if args.out else None, args.title,
+                          lifelong=Path(args.lifelong) if args.lifelong else None,
+                          e3=Path(args.e3) if args.e3 else None)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

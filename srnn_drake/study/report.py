@@ -189,12 +189,42 @@ def headline_table(sweeps: Sequence[tuple[Path, dict, list[dict]]]) -> str:
     return "\n".join(lines)
 
 
-def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
-    """Write ``report.md`` and its figures for the given sweep folders."""
+def lifelong_section(path: Path) -> list[str]:
+    """The report's lifelong part from an ``experiment lifelong`` CSV: bars, then medians."""
+    from srnn_drake.study.lifelong import bars, parse_row, read_rows, table
+
+    rows = [parse_row(r) for r in read_rows(path)]
+    if not rows:
+        raise ConfigError(f"--lifelong {path}: no such study CSV, or it has no rows "
+                          "(make one with srnn-drake experiment lifelong)")
+    seeds = sorted({int(r["seed"]) for r in rows})
+    return ["## Lifelong learning: crowded, held-out and E3 layouts beside the A* baseline", "",
+            f"Kinematic backend, seeds {seeds[0]}-{seeds[-1]}, from `{portable_path(path)}` "
+            "(`srnn-drake experiment lifelong`; every condition and layout in docs/learning.md "
+            "section 6). LAYOUT vs astar: median throughput × the baseline's, median colliding "
+            "segments − the baseline's, median collisions per 100 s after 60 s, stuck runs; "
+            "✓ when all hold (≥ 0.85, ≤ +2, ≤ 1, 0).", "", bars(rows), "",
+            "Median [IQR] per layout and condition:", "", table(rows), ""]
+
+
+def e3_section(path: Path) -> list[str]:
+    """An ``experiment e3`` result, its headings moved one level down."""
+    if not path.is_file():
+        raise ConfigError(f"--e3 {path}: no such file (make it with srnn-drake experiment e3)")
+    lines = path.read_text().splitlines()
+    return [("#" + line) if line.startswith("#") else line for line in lines] + [""]
+
+
+def report_command(sweeps: Sequence[Path], out: Path | None, title: str, *,
+                   lifelong: Path | None = None, e3: Path | None = None) -> int:
+    """Write ``report.md`` and its figures for the given sweep folders (and, optionally,
+    a lifelong study's CSV and an E3 result)."""
     for folder in sweeps:
         if not (folder / "sweep.json").exists():
             raise ConfigError(f"{folder} is not a sweep folder (no sweep.json); "
                               "make one with srnn-drake sweep")
+    extra = (([lifelong_section(lifelong)] if lifelong else [])
+             + ([e3_section(e3)] if e3 else []))
     out = out or sweeps[0]
     (out / "figures").mkdir(parents=True, exist_ok=True)
     loaded = []
@@ -203,13 +233,16 @@ def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
         if not rows:
             raise ConfigError(f"sweep {folder} has no runs yet")
         loaded.append((folder, read_manifest(folder), rows))
-    command = ("srnn-drake report " + " ".join(portable_path(s) for s in sweeps)
-               + f" --out {portable_path(out)}")
+    words = (["srnn-drake", "report", *map(portable_path, sweeps), "--out", portable_path(out)]
+             + (["--lifelong", portable_path(lifelong)] if lifelong else [])
+             + (["--e3", portable_path(e3)] if e3 else []))
+    command = " ".join(words)
     parts = [f"# {title}", "",
              "Every number below was measured by the sweeps listed with each section; the "
              "paper's numbers are from " + PAPER + ". Regenerate the runs with the sweep "
-             "commands and this report with:", "", f"    {command}", "",
-             "## Headline: the paper beside our runs", "", headline_table(loaded)]
+             "commands and this report with:", "", f"    {command}", ""]
+    if loaded:
+        parts += ["## Headline: the paper beside our runs", "", headline_table(loaded)]
     for folder, manifest, rows in loaded:
         name = folder.name
         label = f"{manifest.get('scenario')}, {manifest.get('backend')} backend"
@@ -232,6 +265,8 @@ def report_command(sweeps: Sequence[Path], out: Path | None, title: str) -> int:
         if failed:
             parts += ["Failed runs:", ""] + [f"- {r['label']} seed {r['seed']}: {r['error']}"
                                              for r in failed] + [""]
+    for section in extra:
+        parts += section
     atomic_write_text(out / "report.md", "\n".join(parts))
     print(out / "report.md")
     return 0

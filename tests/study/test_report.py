@@ -70,3 +70,48 @@ def test_recorded_commands_are_relative_to_the_folder_they_ran_from(tmp_path, fa
     assert command == ("srnn-drake sweep --scenario e2 --scenario-file my.yaml --seeds 0 "
                        "--conditions full --backend kinematic --duration 20 "
                        "--model-from runs/e1 --out runs/e2")
+
+
+def test_report_adds_the_lifelong_study_and_e3_beside_the_baseline(tmp_path, fake_run):
+    """--lifelong: the study's bars and medians, each SRNN condition beside A*; --e3 included."""
+    from pathlib import Path
+
+    e1, out = tmp_path / "e1", tmp_path / "report"
+    make_sweep(e1, "e1", fake_run)
+    study = Path(__file__).parents[2] / "docs" / "learning" / "lifelong_seeds_0-19.csv"
+    e3 = tmp_path / "e3.md"
+    e3.write_text("# E3, lifelong adaptation\n\n| run | seed |\n|---|---|\n| e3_moved | 0 |\n")
+    assert main(["report", str(e1), "--out", str(out), "--lifelong", str(study),
+                 "--e3", str(e3)]) == 0
+    text = (out / "report.md").read_text()
+    from srnn_drake.core.files import portable_path
+
+    assert f"--lifelong {portable_path(study)} --e3 {portable_path(e3)}" in text
+    assert "## Lifelong learning: crowded, held-out and E3 layouts beside the A* baseline" in text
+    for layout in ("crowd_corner", "crowd_apex", "crowd_gap", "crowd_via_near", "crowd_centre",
+                   "heldout_0"):
+        assert f"| {layout} vs astar |" in text, layout  # the bar, per condition
+        assert f"| {layout} | astar |" in text and f"| {layout} | default |" in text
+    assert "| e3_via_at_old: reached within 30 s" in text
+    assert "\n## E3, lifelong adaptation\n" in text  # its heading one level down
+
+
+def test_report_lifelong_and_e3_inputs_that_do_not_exist_are_one_line_errors(tmp_path, fake_run,
+                                                                             capsys):
+    e1 = tmp_path / "e1"
+    make_sweep(e1, "e1", fake_run)
+    assert main(["report", str(e1), "--lifelong", str(tmp_path / "none.csv")]) == 2
+    assert "--lifelong" in capsys.readouterr().err
+    assert main(["report", str(e1), "--e3", str(tmp_path / "none.md")]) == 2
+    assert "--e3" in capsys.readouterr().err
+
+
+def test_report_of_the_lifelong_study_alone_needs_an_out_folder(tmp_path, capsys):
+    from pathlib import Path
+
+    study = Path(__file__).parents[2] / "docs" / "learning" / "lifelong_seeds_0-19.csv"
+    assert main(["report", "--lifelong", str(study)]) == 2
+    assert "--out is required" in capsys.readouterr().err
+    assert main(["report", "--lifelong", str(study), "--out", str(tmp_path / "r")]) == 0
+    text = (tmp_path / "r" / "report.md").read_text()
+    assert "| crowd_corner vs astar |" in text and "Headline" not in text
