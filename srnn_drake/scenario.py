@@ -240,6 +240,10 @@ def _check_moved_keys(data: object, where: str) -> None:
             mapping = data.get(section) if section else data
             if isinstance(mapping, dict) and field in mapping:
                 raise ConfigError(f"{where}: {key} was replaced by {new}")
+        station = data.get("station")
+        if isinstance(station, dict) and "time_step" in station:
+            raise ConfigError(f"{where}: station.time_step was replaced by "
+                              "station.plant.time_step (s)")
 
 
 def default_scenario_file() -> Path:
