@@ -16,6 +16,20 @@ from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.weights import BandedWeights
 
 
+class _Shared:
+    """A state value the learner never changes in place (it stores a changed copy
+    instead), so Drake's copy of the state before every unrestricted update can
+    share it: the 225 x 225 weights were copied 20 times per second otherwise."""
+
+    __slots__ = ("value",)
+
+    def __init__(self, value) -> None:
+        self.value = value
+
+    def __deepcopy__(self, memo: dict) -> "_Shared":
+        return self
+
+
 class SrnnLearner(LeafSystem):
     """Samples the executed tool path at the plan's steps and applies the CD update.
 
@@ -72,14 +86,15 @@ class SrnnLearner(LeafSystem):
         self._tool = self.DeclareVectorInputPort("tool_position", 2)
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
         self._task = self.DeclareVectorInputPort("task", 4)
-        self._weights = self.DeclareAbstractState(AbstractValue.Make(initial_weights.copy()))
+        self._weights = self.DeclareAbstractState(
+            AbstractValue.Make(_Shared(initial_weights.copy())))
         # The executing plan as discrete state: abstract state is copied at every step.
         self._current = self.DeclareDiscreteState(
             plan_to_vector(MentalPlan(np.zeros((self._steps + 1, 2)))))
         self._experience = self.DeclareAbstractState(AbstractValue.Make(Experience()))
         self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
-        self._stops = self.DeclareAbstractState(AbstractValue.Make(
-            np.zeros((0, 2)) if stops is None else np.asarray(stops, float).reshape(-1, 2)))
+        self._stops = self.DeclareAbstractState(AbstractValue.Make(_Shared(
+            np.zeros((0, 2)) if stops is None else np.asarray(stops, float).reshape(-1, 2))))
         # [via points reached so far, time of the last one (s)]
         self._progress = self.DeclareDiscreteState([0.0, 0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
@@ -87,18 +102,23 @@ class SrnnLearner(LeafSystem):
         # after the start, when the planner's output is certainly plan i.
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.segment_duration, self._LATCH_DELAY,
                                                     self._Latch)
-        self.DeclareStateOutputPort("weights", self._weights)
+        self.DeclareAbstractOutputPort(
+            "weights", lambda: AbstractValue.Make(initial_weights.copy()), self._CalcWeights,
+            prerequisites_of_calc={self.abstract_state_ticket(self._weights)})
         self.DeclareStateOutputPort("experience", self._experience)
 
     def SetWeights(self, context: Context, weights: np.ndarray | BandedWeights) -> None:
         """Between ``AdvanceTo`` calls (live mode's reset): the recurrent weights in the
         root ``context`` become a copy of ``weights`` (e.g. ``Srnn.initial_weights()``)."""
         mine = self.GetMyMutableContextFromRoot(context)
-        mine.get_mutable_abstract_state(self._weights).set_value(weights.copy())
+        mine.get_mutable_abstract_state(self._weights).set_value(_Shared(weights.copy()))
 
     def Stops(self, context: Context) -> np.ndarray:
         """(M, 2) stop positions experienced (the saved model's first), in ``context``."""
-        return context.get_abstract_state(self._stops).get_value().copy()
+        return context.get_abstract_state(self._stops).get_value().value.copy()
+
+    def _CalcWeights(self, context: Context, output: AbstractValue) -> None:
+        output.set_value(context.get_abstract_state(self._weights).get_value().value)
 
     def _Latch(self, context: Context, state: State) -> None:
         state.get_mutable_discrete_state(self._current).set_value(
@@ -127,11 +147,11 @@ class SrnnLearner(LeafSystem):
         rng = np.random.default_rng(segment_seed(self._seed, segment))
         tic = time.perf_counter()
         result = self._srnn.learn(plan.positions, executed, rng, stop_step)
-        weights = context.get_abstract_state(self._weights).get_value()
+        weights = context.get_abstract_state(self._weights).get_value().value
         if result.change.nnz:
             weights = weights.copy()
             result.change.apply(weights)
-            state.get_mutable_abstract_state(self._weights).set_value(weights)
+            state.get_mutable_abstract_state(self._weights).set_value(_Shared(weights))
         if self._prior is not None:
             self._Forget(context, state, weights, executed, stop_step)
         seconds = time.perf_counter() - tic
@@ -145,10 +165,10 @@ class SrnnLearner(LeafSystem):
     def _Forget(self, context: Context, state: State, weights: np.ndarray | BandedWeights,
                 executed: np.ndarray, stop_step: int | None) -> None:
         """This segment's progress-gated forgetting, after its CD update (``weights``)."""
-        stops = context.get_abstract_state(self._stops).get_value()
+        stops = context.get_abstract_state(self._stops).get_value().value
         if stop_step is not None:
             stops = np.vstack([stops, executed[stop_step]])
-            state.get_mutable_abstract_state(self._stops).set_value(stops)
+            state.get_mutable_abstract_state(self._stops).set_value(_Shared(stops))
         last_reach = context.get_discrete_state(self._progress).GetAtIndex(1)
         via = int(self._task.Eval(context)[0]) if self._task.HasValue(context) else 0
         change = forgetting(weights, self._prior, self._srnn.grid, self._srnn.learner, stops,
@@ -156,4 +176,4 @@ class SrnnLearner(LeafSystem):
         if change.nnz:
             weights = weights.copy()
             change.apply(weights)
-            state.get_mutable_abstract_state(self._weights).set_value(weights)
+            state.get_mutable_abstract_state(self._weights).set_value(_Shared(weights))
