@@ -98,11 +98,6 @@ def build_baseline(scenario: Scenario, result,
     return diagram, {"path_samples": int(len(times)), "path_ik_s": ik_seconds}
 
 
-def _min(values):
-    values = [v for v in values if v is not None]
-    return min(values) if values else None
-
-
 def _profile_loop(scenario: Scenario, top: int) -> tuple[list[dict], float]:
     profiler = cProfile.Profile()
     profiler.enable()
@@ -154,7 +149,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
             time_baseline(reference, sim)
             ref_cpus.append(time.process_time() - cpu0)
     loop_wall, base_wall = min(loop_walls), min(base_walls)
-    loop_cpu, base_cpu = _min(loop_cpus), min(base_cpus)
+    loop_cpu, base_cpu = min(loop_cpus), min(base_cpus)
     # The loop at the reference configuration: the baseline *is* the reference.
     ref_cpu = min(ref_cpus) if ref_cpus else base_cpu
     out = {
@@ -164,12 +159,11 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
         "baseline_realtime_factor": sim / base_wall,
         "loop_over_baseline": loop_wall / base_wall,
         "loop_cpu_s": loop_cpu, "baseline_cpu_s": base_cpu,
-        "loop_over_baseline_cpu": None if loop_cpu is None else loop_cpu / base_cpu,
+        "loop_over_baseline_cpu": loop_cpu / base_cpu,
         "reference_cpu_s": ref_cpu,
-        "loop_cpu_per_sim_s": None if loop_cpu is None else loop_cpu / sim,
+        "loop_cpu_per_sim_s": loop_cpu / sim,
         "reference_cpu_per_sim_s": ref_cpu / sim,
-        "loop_cpu_per_sim_s_over_reference": (
-            None if loop_cpu is None else (loop_cpu / sim) / (ref_cpu / sim)),
+        "loop_cpu_per_sim_s_over_reference": loop_cpu / ref_cpu,
         "reference_is_baseline": not separate_reference,
         "plant": {"time_step": own.time_step, "actuation": own.actuation,
                   "discrete_contact_approximation": own.discrete_contact_approximation,
@@ -185,9 +179,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
     if profile:
         entries, total = _profile_loop(e1_scenario(duration, seed, plant), top)
         out["profile"] = {"total_s": total, "top_cumulative": entries}
-    # One segment has no CPU time (run_loop): no verdict on the CPU ratios then.
-    targets = {k: v for k, v in TARGETS.items() if out[k] is not None}
-    return add_verdict(out, targets, start)
+    return add_verdict(out, TARGETS, start)
 
 
 def format_loop_table(result: dict) -> str:
@@ -200,12 +192,12 @@ def format_loop_table(result: dict) -> str:
         f"{result['baseline_realtime_factor']:6.2f}",
         f"  loop_over_baseline {result['loop_over_baseline']:.3f}  "
         f"(target {result['targets']['loop_over_baseline']}); CPU time: loop "
-        f"{result['loop_cpu_s'] or float('nan'):.2f} s, baseline {result['baseline_cpu_s']:.2f} s, "
-        f"ratio {result['loop_over_baseline_cpu'] or float('nan'):.3f}",
-        f"  loop CPU per simulated s {result['loop_cpu_per_sim_s'] or float('nan'):.4f} s, "
+        f"{result['loop_cpu_s']:.2f} s, baseline {result['baseline_cpu_s']:.2f} s, "
+        f"ratio {result['loop_over_baseline_cpu']:.3f}",
+        f"  loop CPU per simulated s {result['loop_cpu_per_sim_s']:.4f} s, "
         f"reference (1 ms plant, inverse dynamics, C++ sources) "
         f"{result['reference_cpu_per_sim_s']:.4f} s: loop_cpu_per_sim_s_over_reference "
-        f"{result['loop_cpu_per_sim_s_over_reference'] or float('nan'):.3f} (target "
+        f"{result['loop_cpu_per_sim_s_over_reference']:.3f} (target "
         f"{TARGETS['loop_cpu_per_sim_s_over_reference'][0]} "
         f"{TARGETS['loop_cpu_per_sim_s_over_reference'][1]:g})",
         f"  load average {result['environment']['load_average_1min']:.2f} on "

@@ -81,8 +81,11 @@ def test_cli_bench_loop_plant_option(capsys):
                  "--plant", "{time_step: 0.002, actuation: pd_in_plant}"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["plant"]["time_step"] == 0.002 and out["plant"]["actuation"] == "pd_in_plant"
-    assert out["loop_cpu_per_sim_s_over_reference"] is None  # one segment: no CPU time
-    assert "loop_cpu_per_sim_s_over_reference" not in out["met"]
+    # The loop's CPU time is the simulation's own (summary cpu_time_s), even for one segment.
+    assert out["loop_cpu_s"] > 0 and out["reference_cpu_s"] > 0
+    assert np.isclose(out["loop_cpu_per_sim_s_over_reference"],
+                      out["loop_cpu_s"] / out["reference_cpu_s"])
+    assert "loop_cpu_per_sim_s_over_reference" in out["met"]
 
 
 def test_cli_bench_plant_option_names_the_field(capsys):
