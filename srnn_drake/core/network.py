@@ -58,6 +58,94 @@ def _gumbel_argmax(u: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.argmax(u, axis=1)
 
 
+# The dense sampler's tables stay in the normal floating-point range (no zero
+# probabilities) while max(w) - min(w) plus the context drive's range is at
+# most this many nats; beyond it, draws fall back to the Gumbel-max reference.
+DENSE_TABLE_SPREAD = 700.0
+
+
+def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps: int,
+               rate: float, block: int, rng: np.random.Generator) -> np.ndarray:
+    """WTA chains on dense weights, exactly: the inverse CDF in two levels.
+
+    P(post = k | pre = z, y) is proportional to exp(w[z, k]) exp(ctx_k(y)),
+    the product of two tables, exp(w - max w) (once per call) and exp(ctx)
+    of every distinct context spike pattern drawn, so a draw needs no exp or
+    log. A draw takes two uniforms: the first picks a block of ``block``
+    consecutive neurons (a grid row) by the inverse CDF of the block sums, the
+    second the neuron within the block by the inverse CDF of its entries; so
+    P(k) = (block mass / total) (q_k / block mass). The context spikes and
+    the uniforms of all steps are drawn up front. Weights or drives spanning
+    more than ``DENSE_TABLE_SPREAD`` nats use the Gumbel-max reference.
+    """
+    samples, neurons = first.size, theta.shape[0]
+    size = weights.shape[1]
+    blocks = size // block
+    if blocks * block != size:
+        raise ValueError(f"dense weights of {size} columns do not split into rows of {block}")
+    spiking = rng.random((steps, samples, neurons)) < rate
+    uniform = rng.random((2, steps, samples))
+    pattern, drive = _distinct_drive(spiking.reshape(-1, neurons), theta)
+    w_max = weights.max()
+    spread = w_max - weights.min() + drive.max() - drive.min()
+    if not spread <= DENSE_TABLE_SPREAD:  # also NaN
+        return _gumbel_wta(weights, theta, first, steps, rate, rng)
+    pattern = pattern.reshape(steps, samples)
+    drive -= drive.max()
+    ectx = np.exp(drive, out=drive)  # (distinct patterns, K) in (0, 1]
+    ew = weights - w_max
+    np.exp(ew, out=ew)  # (K, K) in (0, 1]
+    ones = np.ones(block)
+    in_block = np.triu(np.ones((block, block)))  # q @ in_block: cumulative sums
+    of_blocks = np.triu(np.ones((blocks, blocks)))
+    base = np.arange(samples) * blocks  # each sample's first row in the (S * blocks) axis
+    spikes = np.empty((samples, steps + 1), dtype=np.intp)
+    spikes[:, 0] = first
+    for t in range(steps):
+        q = ew.take(spikes[:, t], axis=0)
+        q *= ectx.take(pattern[t], axis=0)
+        q = q.reshape(samples * blocks, block)
+        cdf = (q @ ones).reshape(samples, blocks) @ of_blocks
+        b = (cdf > (uniform[0, t] * cdf[:, -1])[:, None]).argmax(axis=1)
+        b += base
+        cdf = q.take(b, axis=0) @ in_block
+        c = (cdf > (uniform[1, t] * cdf[:, -1])[:, None]).argmax(axis=1)
+        b -= base
+        b *= block
+        b += c
+        spikes[:, t + 1] = b
+    return spikes
+
+
+def _gumbel_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps: int,
+                rate: float, rng: np.random.Generator) -> np.ndarray:
+    """WTA chains on dense weights by Gumbel-max over all K neurons (the reference)."""
+    samples = first.size
+    spikes = np.empty((samples, steps + 1), dtype=np.intp)
+    spikes[:, 0] = first
+    for t in range(1, steps + 1):
+        u = weights[spikes[:, t - 1]]
+        u += _context_drive(theta, rate, samples, rng)
+        spikes[:, t] = _gumbel_argmax(u, rng)
+    return spikes
+
+
+def _distinct_drive(spiking: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index of each row's spike pattern among the distinct ones, and their drives theta^T y."""
+    neurons = theta.shape[0]
+    if neurons > MAX_PATTERN_BITS:
+        distinct, index = np.unique(spiking, axis=0, return_inverse=True)
+        return index.ravel(), distinct.astype(float) @ theta
+    code = (spiking @ (1 << np.arange(neurons))).astype(np.intp)
+    present = np.zeros(2 ** neurons, dtype=bool)
+    present[code] = True
+    distinct = np.flatnonzero(present)
+    lookup = np.empty(2 ** neurons, dtype=np.intp)
+    lookup[distinct] = np.arange(distinct.size)
+    y = (distinct[:, None] >> np.arange(neurons)) & 1
+    return lookup[code], y.astype(float) @ theta
+
+
 def _context_drive(theta: np.ndarray, rate: float, samples: int,
                    rng: np.random.Generator) -> np.ndarray:
     """theta^T y_t for independent context spikes y ~ Bernoulli(rate), (S, K)."""
@@ -252,12 +340,8 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
         sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
         counts[:, history + 1:] = 1.0
     elif network.spiking == "wta":
-        spikes = np.empty((samples, steps + 1), dtype=np.intp)
-        spikes[:, 0] = first
-        for t in range(1, steps + 1):
-            u = weights[spikes[:, t - 1]]
-            u += _context_drive(theta, network.context_rate, samples, rng)
-            spikes[:, t] = _gumbel_argmax(u, rng)
+        spikes = _dense_wta(np.asarray(weights, dtype=float), theta, first, steps,
+                            network.context_rate, grid.n, rng)
         sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
         counts[:, history + 1:] = 1.0
     else:
