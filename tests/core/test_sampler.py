@@ -1,0 +1,118 @@
+"""The dense WTA sampler (issue 15) draws exactly softmax(w[z] + theta^T y).
+
+The two-level inverse-CDF sampler consumes the random stream differently
+from the Gumbel-max reference, so it is checked statistically: one step
+from every neuron of a learned-looking 15 x 15 network, counts against the
+exact transition distribution (chi-square at the 1e-4 level), with a control
+showing the same test rejects a distribution that is slightly off.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from srnn_drake.core import network
+from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
+from srnn_drake.core.srnn import Srnn
+
+TARGET = np.array([0.6, 0.6])
+DRAWS_PER_NEURON = 400
+
+
+def chi2_upper(dof: int, z: float = 3.72) -> float:
+    """Wilson-Hilferty chi-square quantile; z = 3.72 is the one-sided 1e-4 level."""
+    a = 2.0 / (9.0 * dof)
+    return dof * (1.0 - a + z * math.sqrt(a)) ** 3
+
+
+def chi2(counts: np.ndarray, expected: np.ndarray) -> tuple[float, int]:
+    """Pearson statistic and its degrees of freedom, cells below 5 expected pooled."""
+    keep = expected >= 5
+    obs = np.append(counts[keep], counts[~keep].sum())
+    exp = np.append(expected[keep], expected[~keep].sum())
+    used = exp > 0
+    return float(((obs[used] - exp[used]) ** 2 / exp[used]).sum()), int(used.sum()) - 1
+
+
+def transition(weights: np.ndarray, theta: np.ndarray, rate: float) -> np.ndarray:
+    """P(post | pre) (K, K) under WTA, averaged over every context spike pattern."""
+    neurons = theta.shape[0]
+    out = np.zeros(weights.shape)
+    for index in range(2 ** neurons):
+        y = (index >> np.arange(neurons)) & 1
+        u = weights + y @ theta
+        p = np.exp(u - u.max(axis=1, keepdims=True))
+        out += np.prod(np.where(y == 1, rate, 1.0 - rate)) * p / p.sum(axis=1, keepdims=True)
+    return out
+
+
+def learned_network(spread_entry: float | None = None):
+    """A 15 x 15 dense network whose weights look learned (noise, a suppressed patch)."""
+    params = NetworkParams(grid_size=15)
+    srnn = Srnn(params, PlannerParams(), LearnerParams(), [TARGET], np.random.default_rng(0))
+    weights = srnn.initial_weights()
+    weights = weights + np.random.default_rng(1).normal(0.0, 1.0, weights.shape)
+    weights[:, 100:110] -= 6.0  # an inhibited region, as after collisions
+    if spread_entry is not None:
+        weights[3, 4] = spread_entry  # beyond DENSE_TABLE_SPREAD: the Gumbel reference
+    return srnn, weights
+
+
+def one_step_counts(sampler, srnn, weights, seed=2):
+    """Counts of (pre, post) after one step from every neuron, DRAWS_PER_NEURON each."""
+    size = srnn.grid.size
+    first = np.repeat(np.arange(size), DRAWS_PER_NEURON)
+    spikes = sampler(weights, srnn.context_weights[0], first, 2,
+                     srnn.network.context_rate, np.random.default_rng(seed))
+    return np.bincount(first * size + spikes[:, 1], minlength=size * size).reshape(size, size)
+
+
+def dense(weights, theta, first, steps, rate, rng):
+    return network._dense_wta(weights, theta, first, steps, rate, 15, rng)
+
+
+def test_dense_sampler_draws_the_exact_transition_distribution():
+    """Every row of the learned network: chi-square per pre neuron's row and pooled."""
+    srnn, weights = learned_network()
+    counts = one_step_counts(dense, srnn, weights)
+    exact = transition(weights, srnn.context_weights[0], srnn.network.context_rate)
+    expected = DRAWS_PER_NEURON * exact
+    stat, dof = chi2(counts.ravel(), expected.ravel())
+    assert stat < chi2_upper(dof), (stat, dof)
+    # The post-synaptic marginal (where the chain goes), the test's most sensitive view.
+    stat, dof = chi2(counts.sum(axis=0), expected.sum(axis=0))
+    assert stat < chi2_upper(dof), (stat, dof)
+    # Control: the same test rejects a model whose context drive is half as strong, so
+    # a sampler with that error would fail it.
+    wrong = DRAWS_PER_NEURON * transition(weights, 0.5 * srnn.context_weights[0],
+                                          srnn.network.context_rate)
+    stat, dof = chi2(counts.ravel(), wrong.ravel())
+    assert stat > chi2_upper(dof), (stat, dof)
+
+
+def test_beyond_the_table_spread_the_gumbel_reference_draws_it():
+    srnn, weights = learned_network(spread_entry=-800.0)
+    counts = one_step_counts(dense, srnn, weights)
+    assert counts[3, 4] == 0
+    expected = DRAWS_PER_NEURON * transition(weights, srnn.context_weights[0],
+                                             srnn.network.context_rate)
+    stat, dof = chi2(counts.sum(axis=0), expected.sum(axis=0))
+    assert stat < chi2_upper(dof), (stat, dof)
+
+
+@pytest.mark.parametrize("weights", ["initial", "learned"])
+def test_dense_and_gumbel_samplers_agree_over_whole_segments(weights):
+    """Per-step spike positions over 16 steps: the new sampler against the Gumbel reference."""
+    srnn, learned = learned_network()
+    w = srnn.initial_weights() if weights == "initial" else learned
+    first = np.full(4000, srnn.grid.nearest(np.array([-0.6, -0.6])))
+    theta, rate = srnn.context_weights[0], srnn.network.context_rate
+    a = dense(w, theta, first, 16, rate, np.random.default_rng(3))
+    b = network._gumbel_wta(w, theta, first, 16, rate, np.random.default_rng(4))
+    for t in (1, 4, 16):  # two-sample chi-square on the neuron occupied at step t
+        ca = np.bincount(a[:, t], minlength=srnn.grid.size)
+        cb = np.bincount(b[:, t], minlength=srnn.grid.size)
+        keep = (ca + cb) >= 10
+        stat = (((ca[keep] - cb[keep]) ** 2) / (ca[keep] + cb[keep])).sum()
+        assert stat < chi2_upper(int(keep.sum()) - 1), (t, stat)
