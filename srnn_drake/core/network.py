@@ -15,6 +15,7 @@ neuron, so a draw costs O(stencil) instead of O(K).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -65,18 +66,20 @@ DENSE_TABLE_SPREAD = 700.0
 
 
 def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps: int,
-               rate: float, block: int, rng: np.random.Generator) -> np.ndarray:
+               rate: float, block: int, rng: np.random.Generator,
+               tables: ContextTables | None = None) -> np.ndarray:
     """WTA chains on dense weights, exactly: the inverse CDF in two levels.
 
     P(post = k | pre = z, y) is proportional to exp(w[z, k]) exp(ctx_k(y)),
-    the product of two tables, exp(w - max w) (once per call) and exp(ctx)
-    of every distinct context spike pattern drawn, so a draw needs no exp or
-    log. A draw takes two uniforms: the first picks a block of ``block``
-    consecutive neurons (a grid row) by the inverse CDF of the block sums, the
-    second the neuron within the block by the inverse CDF of its entries; so
-    P(k) = (block mass / total) (q_k / block mass). The context spikes and
-    the uniforms of all steps are drawn up front. Weights or drives spanning
-    more than ``DENSE_TABLE_SPREAD`` nats use the Gumbel-max reference.
+    the product of two tables: exp(w - max w) (once per call) and exp(ctx) of
+    the context spike patterns (``tables``, or computed here for the distinct
+    patterns drawn), so a draw needs no exp or log. A draw takes two
+    uniforms: the first picks a block of ``block`` consecutive neurons (a
+    grid row) by the inverse CDF of the block sums, the second the neuron
+    within that block by the inverse CDF of its entries, so P(k) = (block
+    mass / total) (q_k / block mass). The context spikes and the uniforms of
+    all steps are drawn up front. Weights and drives spanning more than
+    ``DENSE_TABLE_SPREAD`` nats (or not finite) use the Gumbel-max reference.
     """
     samples, neurons = first.size, theta.shape[0]
     size = weights.shape[1]
@@ -85,25 +88,28 @@ def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps:
         raise ValueError(f"dense weights of {size} columns do not split into rows of {block}")
     spiking = rng.random((steps, samples, neurons)) < rate
     uniform = rng.random((2, steps, samples))
-    pattern, drive = _distinct_drive(spiking.reshape(-1, neurons), theta)
+    if tables is not None and len(tables.groups) == 1:  # exp(ctx) of every pattern
+        pattern = _pattern_codes(spiking)
+        ectx = tables.groups[0][2].reshape(-1, size + 1)  # column K: off-grid slots, unused
+        span = tables.drive_span
+    else:
+        pattern, ectx = _distinct_drive(spiking.reshape(-1, neurons), theta)
+        pattern = pattern.reshape(steps, samples)
+        span = ectx.max() - ectx.min()
+        ectx -= ectx.max()
+        np.exp(ectx, out=ectx)  # (distinct patterns, K) in (0, 1]
     w_max = weights.max()
-    spread = w_max - weights.min() + drive.max() - drive.min()
-    if not spread <= DENSE_TABLE_SPREAD:  # also NaN
+    if not w_max - weights.min() + span <= DENSE_TABLE_SPREAD:  # also NaN
         return _gumbel_wta(weights, theta, first, steps, rate, rng)
-    pattern = pattern.reshape(steps, samples)
-    drive -= drive.max()
-    ectx = np.exp(drive, out=drive)  # (distinct patterns, K) in (0, 1]
     ew = weights - w_max
     np.exp(ew, out=ew)  # (K, K) in (0, 1]
-    ones = np.ones(block)
-    in_block = np.triu(np.ones((block, block)))  # q @ in_block: cumulative sums
-    of_blocks = np.triu(np.ones((blocks, blocks)))
+    ones, in_block, of_blocks = _block_sums(block, blocks)
     base = np.arange(samples) * blocks  # each sample's first row in the (S * blocks) axis
     spikes = np.empty((samples, steps + 1), dtype=np.intp)
     spikes[:, 0] = first
     for t in range(steps):
         q = ew.take(spikes[:, t], axis=0)
-        q *= ectx.take(pattern[t], axis=0)
+        q *= ectx.take(pattern[t], axis=0)[:, :size]
         q = q.reshape(samples * blocks, block)
         cdf = (q @ ones).reshape(samples, blocks) @ of_blocks
         b = (cdf > (uniform[0, t] * cdf[:, -1])[:, None]).argmax(axis=1)
@@ -115,6 +121,20 @@ def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps:
         b += c
         spikes[:, t + 1] = b
     return spikes
+
+
+@lru_cache(maxsize=8)
+def _block_sums(block: int, blocks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ones, upper-triangular ones of block, of blocks): sums and cumulative sums by matmul."""
+    out = (np.ones(block), np.triu(np.ones((block, block))), np.triu(np.ones((blocks, blocks))))
+    for array in out:
+        array.flags.writeable = False
+    return out
+
+
+def _pattern_codes(spiking: np.ndarray) -> np.ndarray:
+    """Pattern index sum_j y_j 2^j of each spike pattern (last axis: context neurons)."""
+    return (spiking @ (2.0 ** np.arange(spiking.shape[-1]))).astype(np.intp)
 
 
 def _gumbel_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps: int,
@@ -136,7 +156,7 @@ def _distinct_drive(spiking: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray,
     if neurons > MAX_PATTERN_BITS:
         distinct, index = np.unique(spiking, axis=0, return_inverse=True)
         return index.ravel(), distinct.astype(float) @ theta
-    code = (spiking @ (1 << np.arange(neurons))).astype(np.intp)
+    code = _pattern_codes(spiking)
     present = np.zeros(2 ** neurons, dtype=bool)
     present[code] = True
     distinct = np.flatnonzero(present)
@@ -175,6 +195,7 @@ class ContextTables:
     theta: np.ndarray
     groups: list[tuple[int, int, np.ndarray]]  # (first neuron, bits, flat table)
     partition: np.ndarray | None
+    drive_span: float = 0.0  # max - min of theta^T y over all patterns and neurons
 
     @classmethod
     def build(cls, theta: np.ndarray) -> ContextTables:
@@ -190,7 +211,9 @@ class ContextTables:
                 table[a:a + 64, :size] = np.exp(patterns[a:a + 64].astype(float)
                                                 @ theta[lo:lo + bits])
             groups.append((lo, bits, table.ravel()))
-        tables = cls(theta, groups, None)
+        span = float(np.maximum(theta, 0.0).sum(axis=0).max()
+                     - np.minimum(theta, 0.0).sum(axis=0).min())
+        tables = cls(theta, groups, None, span)
         if neurons <= MAX_PATTERN_BITS:
             every = np.arange(size)[None, :]
             indices = np.arange(2 ** neurons)
@@ -328,36 +351,55 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
         r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
         first = rng.choice(grid.size, size=samples, p=r)
 
+    if network.spiking == "wta":
+        if banded:
+            tables = tables if tables is not None else ContextTables.build(theta)
+            spikes = _banded_wta(weights, tables, first, steps, network.context_rate, rng)
+        else:
+            spikes = _dense_wta(np.asarray(weights, dtype=float), theta, first, steps,
+                                network.context_rate, grid.n, rng, tables)
+        decoded = _decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
+        return SegmentSamples(decoded=decoded, spikes=spikes)
+
     length = history + 1 + steps
     sums = np.zeros((samples, length, 2))
     counts = np.zeros((samples, length))
     sums[:, :history + 1] = start
     counts[:, :history + 1] = 1.0
-
-    if network.spiking == "wta" and banded:
-        tables = tables if tables is not None else ContextTables.build(theta)
-        spikes = _banded_wta(weights, tables, first, steps, network.context_rate, rng)
-        sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
-        counts[:, history + 1:] = 1.0
-    elif network.spiking == "wta":
-        spikes = _dense_wta(np.asarray(weights, dtype=float), theta, first, steps,
-                            network.context_rate, grid.n, rng)
-        sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
-        counts[:, history + 1:] = 1.0
-    else:
-        spikes = None
-        v = np.zeros((samples, grid.size))
-        v[np.arange(samples), first] = 1.0
-        for t in range(1, steps + 1):
-            recurrent = _banded_input(weights, v) if banded else v @ weights
-            u = recurrent + _context_drive(theta, network.context_rate, samples, rng)
-            v = (rng.random(u.shape) < 1.0 / (1.0 + np.exp(-u))).astype(float)
-            sums[:, history + t] = v @ grid.positions
-            counts[:, history + t] = v.sum(axis=1)
+    v = np.zeros((samples, grid.size))
+    v[np.arange(samples), first] = 1.0
+    for t in range(1, steps + 1):
+        recurrent = _banded_input(weights, v) if banded else v @ weights
+        u = recurrent + _context_drive(theta, network.context_rate, samples, rng)
+        v = (rng.random(u.shape) < 1.0 / (1.0 + np.exp(-u))).astype(float)
+        sums[:, history + t] = v @ grid.positions
+        counts[:, history + t] = v.sum(axis=1)
 
     decoded = decode(sums, counts, network.decode_width)[:, history:]
     decoded[:, 0] = start
-    return SegmentSamples(decoded=decoded, spikes=spikes)
+    return SegmentSamples(decoded=decoded, spikes=None)
+
+
+def _decode_wta(start: np.ndarray, positions: np.ndarray, width: float) -> np.ndarray:
+    """``decode`` of one spike per step, bit for bit: (S, T + 1, 2), row 0 the start.
+
+    With every count 1 the window's normalizer is the kernel's sum, so only
+    the T + 1 output steps are filtered (same products, same order of sums).
+    """
+    g = causal_kernel(width)
+    history = len(g) - 1
+    samples, steps = positions.shape[:2]
+    xy = np.empty((samples, history + 1 + steps, 2))
+    xy[:, :history + 1] = start
+    xy[:, history + 1:] = positions
+    out = g[0] * xy[:, history:]
+    norm = g[0]
+    for tau in range(1, history + 1):
+        out += g[tau] * xy[:, history - tau:xy.shape[1] - tau]
+        norm += g[tau]
+    out /= norm
+    out[:, 0] = start
+    return out
 
 
 def plan_from_samples(samples: SegmentSamples, planner: PlannerParams,

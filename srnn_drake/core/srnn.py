@@ -48,7 +48,7 @@ class Srnn:
         return initial_weights(self.grid, self.network)
 
     def context_tables(self, via_index: int) -> ContextTables:
-        """The (cached) context tables of one via point, for the banded sampler."""
+        """The (cached) context tables of one via point, for the WTA samplers."""
         if via_index not in self._tables:
             self._tables[via_index] = ContextTables.build(self.context_weights[via_index])
         return self._tables[via_index]
@@ -61,7 +61,7 @@ class Srnn:
         Returns:
             The mental plan, the raw samples and the mask of kept samples.
         """
-        tables = self.context_tables(via_index) if isinstance(weights, BandedWeights) else None
+        tables = self.context_tables(via_index)
         samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
                                  self.network, self.planner, rng, tables)
         plan, keep = plan_from_samples(samples, self.planner, start_time)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from srnn_drake.core import network
+from srnn_drake.core.decoding import decode
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.srnn import Srnn
 
@@ -68,14 +69,20 @@ def one_step_counts(sampler, srnn, weights, seed=2):
     return np.bincount(first * size + spikes[:, 1], minlength=size * size).reshape(size, size)
 
 
-def dense(weights, theta, first, steps, rate, rng):
-    return network._dense_wta(weights, theta, first, steps, rate, 15, rng)
+def dense(weights, theta, first, steps, rate, rng, tables=None):
+    return network._dense_wta(weights, theta, first, steps, rate, 15, rng, tables)
 
 
-def test_dense_sampler_draws_the_exact_transition_distribution():
-    """Every row of the learned network: chi-square per pre neuron's row and pooled."""
+@pytest.mark.parametrize("tables", [False, True])
+def test_dense_sampler_draws_the_exact_transition_distribution(tables):
+    """Every row of the learned network: chi-square of all (pre, post) cells and of post.
+
+    ``tables``: exp(ctx) from the cached ContextTables (as ``Srnn.plan``
+    passes them) or computed for the distinct patterns drawn.
+    """
     srnn, weights = learned_network()
-    counts = one_step_counts(dense, srnn, weights)
+    cached = srnn.context_tables(0) if tables else None
+    counts = one_step_counts(lambda *a: dense(*a, tables=cached), srnn, weights)
     exact = transition(weights, srnn.context_weights[0], srnn.network.context_rate)
     expected = DRAWS_PER_NEURON * exact
     stat, dof = chi2(counts.ravel(), expected.ravel())
@@ -116,3 +123,17 @@ def test_dense_and_gumbel_samplers_agree_over_whole_segments(weights):
         keep = (ca + cb) >= 10
         stat = (((ca[keep] - cb[keep]) ** 2) / (ca[keep] + cb[keep])).sum()
         assert stat < chi2_upper(int(keep.sum()) - 1), (t, stat)
+
+
+def test_wta_decoding_is_decode_bit_for_bit():
+    srnn, weights = learned_network()
+    start = np.array([-0.55, -0.6])
+    samples = network.sample_segment(weights, srnn.grid, srnn.context_weights[0], start,
+                                     srnn.network, srnn.planner, np.random.default_rng(5))
+    history = len(network.causal_kernel(srnn.network.decode_width)) - 1
+    sums = np.concatenate([np.broadcast_to(start, (samples.spikes.shape[0], history, 2)),
+                           srnn.grid.positions[samples.spikes]], axis=1)
+    sums[:, history] = start
+    reference = decode(sums, np.ones(sums.shape[:2]), srnn.network.decode_width)[:, history:]
+    reference[:, 0] = start
+    np.testing.assert_array_equal(samples.decoded, reference)
