@@ -50,8 +50,10 @@ def _network_bytes(srnn: Srnn, weights) -> dict:
     """Bytes the network holds: one copy of the weights, shared tables, context."""
     weights_bytes = memory_bytes(weights)
     shared = weights.stencil.nbytes if isinstance(weights, BandedWeights) else 0
-    tables = sum(t.nbytes for _, _, t in srnn.context_tables(0).groups) \
-        if isinstance(weights, BandedWeights) else 0
+    cached = srnn.context_tables(0)  # both samplers use them (the dense one: every_pattern)
+    tables = sum(t.nbytes for _, _, t in cached.groups)
+    if not isinstance(weights, BandedWeights) and cached.every_pattern is not None:
+        tables += cached.every_pattern.nbytes
     context = sum(theta.nbytes for theta in srnn.context_weights)
     return {"weights_mb": weights_bytes / 2 ** 20, "stencil_mb": shared / 2 ** 20,
             "context_mb": (tables * len(srnn.context_weights) + context) / 2 ** 20,

@@ -5,8 +5,11 @@ state neuron spikes per step, drawn from softmax(u_t); under Bernoulli
 spiking each neuron spikes with sigmoid(u_t). Everything is vectorized over
 the S samples; randomness comes only from the given Generator.
 
-Dense (K, K) weights use the reference sampler: v @ W is the row gather
-W[z_prev] and each draw is a Gumbel-max over all K neurons. Banded weights
+Dense (K, K) weights: v @ W is the row gather W[z_prev], and each draw is
+the inverse CDF of exp(W[z_prev]) exp(ctx) in two levels (grid row, then
+neuron), from tables exponentiated once per segment (``_dense_wta``); the
+Gumbel-max over all K neurons (``_gumbel_wta``) is the reference it is
+tested against and the fallback for extreme weight ranges. Banded weights
 (``core/weights.py``) draw from the same distribution by the inverse CDF on
 the stencil around z_prev plus one exact "far" bucket for every other
 neuron, so a draw costs O(stencil) instead of O(K).
@@ -15,7 +18,7 @@ neuron, so a draw costs O(stencil) instead of O(K).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -87,10 +90,10 @@ def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps:
     if blocks * block != size:
         raise ValueError(f"dense weights of {size} columns do not split into rows of {block}")
     spiking = rng.random((steps, samples, neurons)) < rate
-    uniform = rng.random((2, steps, samples))
-    if tables is not None and len(tables.groups) == 1:  # exp(ctx) of every pattern
+    uniform = rng.random((2, steps, samples))[..., None]
+    if tables is not None and tables.every_pattern is not None:
         pattern = _pattern_codes(spiking)
-        ectx = tables.groups[0][2].reshape(-1, size + 1)  # column K: off-grid slots, unused
+        ectx = tables.every_pattern
         span = tables.drive_span
     else:
         pattern, ectx = _distinct_drive(spiking.reshape(-1, neurons), theta)
@@ -101,26 +104,35 @@ def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps:
     w_max = weights.max()
     if not w_max - weights.min() + span <= DENSE_TABLE_SPREAD:  # also NaN
         return _gumbel_wta(weights, theta, first, steps, rate, rng)
-    ew = weights - w_max
-    np.exp(ew, out=ew)  # (K, K) in (0, 1]
+    # exp(w - max w) of the whole matrix when that is no more exps than the
+    # draws' rows (K <= S * T); else of the gathered rows, step by step (the
+    # same values either way).
+    whole = size <= samples * steps
+    if whole:
+        ew = weights - w_max
+        np.exp(ew, out=ew)  # (K, K) in (0, 1]
     ones, in_block, of_blocks = _block_sums(block, blocks)
     base = np.arange(samples) * blocks  # each sample's first row in the (S * blocks) axis
-    spikes = np.empty((samples, steps + 1), dtype=np.intp)
-    spikes[:, 0] = first
+    spikes = np.empty((steps + 1, samples), dtype=np.intp)
+    spikes[0] = first
     for t in range(steps):
-        q = ew.take(spikes[:, t], axis=0)
-        q *= ectx.take(pattern[t], axis=0)[:, :size]
+        if whole:
+            q = ew.take(spikes[t], axis=0)
+        else:
+            q = weights.take(spikes[t], axis=0)
+            q -= w_max
+            np.exp(q, out=q)
+        q *= ectx.take(pattern[t], axis=0)
         q = q.reshape(samples * blocks, block)
         cdf = (q @ ones).reshape(samples, blocks) @ of_blocks
-        b = (cdf > (uniform[0, t] * cdf[:, -1])[:, None]).argmax(axis=1)
+        b = (cdf > uniform[0, t] * cdf[:, -1:]).argmax(axis=1)
         b += base
         cdf = q.take(b, axis=0) @ in_block
-        c = (cdf > (uniform[1, t] * cdf[:, -1])[:, None]).argmax(axis=1)
-        b -= base
+        c = (cdf > uniform[1, t] * cdf[:, -1:]).argmax(axis=1)
         b *= block
-        b += c
-        spikes[:, t + 1] = b
-    return spikes
+        b += c  # the flat index into q: sample * K + neuron
+        np.subtract(b, base * block, out=spikes[t + 1])
+    return spikes.T.copy()
 
 
 @lru_cache(maxsize=8)
@@ -221,6 +233,13 @@ class ContextTables:
                 tables.exp_drive(indices[a:a + 64], every).sum(axis=1)
                 for a in range(0, len(indices), 64)])
         return tables
+
+    @cached_property
+    def every_pattern(self) -> np.ndarray | None:
+        """(2^N, K) exp(ctx) of every pattern, contiguous (one group only; else None)."""
+        if len(self.groups) != 1:
+            return None
+        return self.groups[0][2].reshape(-1, self.theta.shape[1] + 1)[:, :-1].copy()
 
     def exp_drive(self, pattern: np.ndarray, posts: np.ndarray) -> np.ndarray:
         """exp(ctx) of pattern[s] at neurons posts[s, ...] (0 at post = K)."""
@@ -332,14 +351,15 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
     """Forward-sample S segments of T steps from ``start`` under context ``theta``.
 
     Args:
-        weights: recurrent weights w[pre, post]: a dense (K, K) array (the
-            reference: Gumbel-max over all K per draw) or ``BandedWeights``
+        weights: recurrent weights w[pre, post]: a dense (K, K) array
+            (two-level inverse CDF over all K per draw) or ``BandedWeights``
             (the same distribution, drawn from the stencil plus a far bucket).
         grid: the state-neuron grid.
         theta: (N, K) weights of the active via point's context neurons.
         start: actual tool position (2,); the decoder history starts there too.
         tables: ``ContextTables.build(theta)``, if the caller caches it
-            (banded weights only; built here when missing).
+            (banded weights build it here when missing; the dense sampler
+            then computes exp(ctx) of the patterns it draws).
     """
     banded = isinstance(weights, BandedWeights)
     start = np.asarray(start, dtype=float).reshape(2)

@@ -137,3 +137,18 @@ def test_wta_decoding_is_decode_bit_for_bit():
     reference = decode(sums, np.ones(sums.shape[:2]), srnn.network.decode_width)[:, history:]
     reference[:, 0] = start
     np.testing.assert_array_equal(samples.decoded, reference)
+
+
+def test_large_dense_grids_exponentiate_row_by_row_and_stay_exact():
+    """K = 900 > S * T: exp of the gathered rows per step; one pre neuron, 24 000 draws."""
+    params = NetworkParams(grid_size=30, weight_storage="dense")
+    srnn = Srnn(params, PlannerParams(), LearnerParams(), [TARGET], np.random.default_rng(0))
+    weights = srnn.initial_weights() + np.random.default_rng(1).normal(0.0, 1.0, (900, 900))
+    theta, rate, pre = srnn.context_weights[0], params.context_rate, 31
+    rng = np.random.default_rng(2)
+    draws = np.concatenate([
+        network._dense_wta(weights, theta, np.full(200, pre), 2, rate, 30, rng)[:, 1]
+        for _ in range(120)])
+    expected = draws.size * transition(weights[pre:pre + 1], theta, rate)[0]
+    stat, dof = chi2(np.bincount(draws, minlength=900), expected)
+    assert stat < chi2_upper(dof), (stat, dof)
