@@ -4,7 +4,7 @@ The two-level inverse-CDF sampler consumes the random stream differently
 from the Gumbel-max reference, so it is checked statistically: one step
 from every neuron of a learned-looking 15 x 15 network, counts against the
 exact transition distribution (chi-square at the 1e-4 level), with a control
-showing the same test rejects a distribution that is slightly off.
+showing the same test rejects the model with its context drive halved.
 """
 
 import math
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from srnn_drake.core import network
-from srnn_drake.core.decoding import decode
+from srnn_drake.core.decoding import causal_kernel, decode
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.srnn import Srnn
 
@@ -98,10 +98,13 @@ def test_dense_sampler_draws_the_exact_transition_distribution(tables):
     assert stat > chi2_upper(dof), (stat, dof)
 
 
-def test_beyond_the_table_spread_the_gumbel_reference_draws_it():
+def test_beyond_the_table_spread_the_gumbel_reference_draws_it(monkeypatch):
+    calls = []
+    gumbel = network._gumbel_wta
+    monkeypatch.setattr(network, "_gumbel_wta", lambda *a: calls.append(1) or gumbel(*a))
     srnn, weights = learned_network(spread_entry=-800.0)
     counts = one_step_counts(dense, srnn, weights)
-    assert counts[3, 4] == 0
+    assert calls == [1] and counts[3, 4] == 0
     expected = DRAWS_PER_NEURON * transition(weights, srnn.context_weights[0],
                                              srnn.network.context_rate)
     stat, dof = chi2(counts.sum(axis=0), expected.sum(axis=0))
@@ -130,7 +133,7 @@ def test_wta_decoding_is_decode_bit_for_bit():
     start = np.array([-0.55, -0.6])
     samples = network.sample_segment(weights, srnn.grid, srnn.context_weights[0], start,
                                      srnn.network, srnn.planner, np.random.default_rng(5))
-    history = len(network.causal_kernel(srnn.network.decode_width)) - 1
+    history = len(causal_kernel(srnn.network.decode_width)) - 1
     sums = np.concatenate([np.broadcast_to(start, (samples.spikes.shape[0], history, 2)),
                            srnn.grid.positions[samples.spikes]], axis=1)
     sums[:, history] = start
