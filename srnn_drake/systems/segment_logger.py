@@ -97,7 +97,6 @@ class SegmentLogger(LeafSystem):
         self._log = self.DeclareAbstractState(AbstractValue.Make(SegmentLog()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
         self.DeclareForcedUnrestrictedUpdateEvent(self._Step)
-        self.DeclarePeriodicPublishEvent(clock.step_duration, 0.0, self._Watch)
         self.DeclareStateOutputPort("log", self._log)
         self._watcher: Callable[[int], bool] | None = None
 
@@ -125,12 +124,6 @@ class SegmentLogger(LeafSystem):
             segments.append(log.finished.logged(experience, float(self._lead.Eval(context)[2])))
         return segments
 
-    def _Watch(self, context: Context) -> EventStatus:
-        logged = len(context.get_abstract_state(self._log).get_value().segments)
-        if self._watcher is not None and self._watcher(logged):
-            return EventStatus.ReachedTermination(self, "stopped by the watcher")
-        return EventStatus.DidNothing()
-
     def _Step(self, context: Context, state: State) -> EventStatus:
         old = context.get_abstract_state(self._log).get_value()
         log = self._Switches(context, old)
@@ -143,10 +136,12 @@ class SegmentLogger(LeafSystem):
         if log.finished is not None and experience.segment == log.finished.segment:
             entry = log.finished.logged(experience, float(self._lead.Eval(context)[2]))
             log = dataclasses.replace(log, segments=log.segments + (entry,), finished=None)
-        if log is old:
-            return EventStatus.DidNothing()
-        state.get_mutable_abstract_state(self._log).set_value(log)
-        return EventStatus.Succeeded()
+        if log is not old:
+            state.get_mutable_abstract_state(self._log).set_value(log)
+        # The driver's watcher, in the same event (the update above still applies).
+        if self._watcher is not None and self._watcher(len(log.segments)):
+            return EventStatus.ReachedTermination(self, "stopped by the watcher")
+        return EventStatus.DidNothing() if log is old else EventStatus.Succeeded()
 
     def _Switches(self, context: Context, log: SegmentLog, end_of_run: bool = False
                   ) -> SegmentLog:
