@@ -21,6 +21,7 @@ from srnn_drake.backends.kinematic import astar_summary
 from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
+from srnn_drake.core.model_io import load_model
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.timeline import Timeline
@@ -97,7 +98,8 @@ class OnlineLoop:
         return records
 
     def planning_leads(self, context: Context) -> np.ndarray:
-        """The planning lead (s) in use at the end of each finished segment."""
+        """Per finished segment, the lead (s) its measured planning times called for
+        (mean + 3 std; the loop itself plans ``scheduler.lead`` ahead)."""
         logger_context = self.segment_logger.GetMyContextFromRoot(context)
         return np.array([s.lead for s in self.segment_logger.Segments(logger_context)])
 
@@ -107,6 +109,12 @@ class OnlineLoop:
             return None
         port = self.learner.GetOutputPort("weights")
         return port.Eval(self.learner.GetMyContextFromRoot(context)).copy()
+
+    def stops(self, context: Context) -> np.ndarray | None:
+        """The learner's stop memory in ``context`` ((M, 2); None for the baseline)."""
+        if self.learner is None:
+            return None
+        return self.learner.Stops(self.learner.GetMyContextFromRoot(context))
 
     def occupancy(self, context: Context) -> OccupancyGrid | None:
         """The baseline's occupancy grid in ``context`` (None for the SRNN)."""
@@ -132,16 +140,18 @@ class OnlineLoop:
 
     def summarize(self, context: Context, records: list[SegmentRecord],
                   series: dict[str, np.ndarray], weights: np.ndarray | BandedWeights | None,
-                  wall_time: float | None = None, complete: bool = True) -> dict:
+                  wall_time: float | None = None, complete: bool = True,
+                  cpu_time: float | None = None) -> dict:
         """:meth:`summary` from the records, series and final weights already read from
-        ``context`` (a caller that keeps them reads each once)."""
+        ``context`` (a caller that keeps them reads each once); ``cpu_time`` (s) is the
+        caller's CPU-time measurement of the simulation (None: not measured)."""
         scenario = self.scenario
         sim_time = len(records) * self.clock.segment_duration
         via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
         timeline = self.timeline
         summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
                             scenario.start(), sim_time, wall_time, self.clock.step_duration,
-                            timeline=timeline)
+                            timeline=timeline, cpu_time=cpu_time)
         task = self.task.GetOutputPort("task").Eval(self.task.GetMyContextFromRoot(context))
         distance = series["obstacle_distance"][:, 0]
         summary.update({
@@ -214,21 +224,23 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     task = builder.AddNamedSystem("via_point_task", ViaPointTask(
         all_via_points, scenario.via_tolerance, clock, scenario.via_timeout,
         loop=(first.via_offset, len(first.via_points))))
-    scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(
-        clock, scenario.scheduler.tick, scenario.scheduler.min_lead))
+    lead = scenario.scheduler.lead
+    scheduler = builder.AddNamedSystem("segment_scheduler", SegmentScheduler(clock, lead))
     srnn = weights = learner = None
     if scenario.method == "astar":
         planner = builder.AddNamedSystem("astar_planner", AstarPlanner(
             initial_grid(scenario.astar, scenario.tool_radius),  # the file is read here
-            all_via_points, clock, scenario.scheduler.tick,
+            all_via_points, clock, lead,
             max_contacts=int(np.ceil(scenario.simulation_duration
                                      / clock.segment_duration)) + 1))
     else:
         srnn, weights = make_network(scenario)
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
-            srnn, seeds["planner"], clock, scenario.scheduler.tick))
+            srnn, seeds["planner"], clock, lead))
+        # The stop memory continues the saved model's (lifelong forgetting spares it).
+        stops = load_model(scenario.initial_model).stops if scenario.initial_model else None
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
-            srnn, weights, seeds["learner"], clock))
+            srnn, weights, seeds["learner"], clock, stops))
     segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))
     _Connect(builder, station, task, scheduler, planner, learner, segment_logger)
     loggers = {name: LogVectorOutput(station.GetOutputPort(name), builder, LOG_PERIOD)
@@ -260,7 +272,6 @@ def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
     builder.Connect(tool, task.GetInputPort("tool_position"))
     builder.Connect(tool, planner.GetInputPort("tool_position"))
     builder.Connect(task.GetOutputPort("task"), planner.GetInputPort("task"))
-    builder.Connect(scheduler.GetOutputPort("plan_request"), planner.GetInputPort("plan_request"))
     builder.Connect(planner.GetOutputPort("planning_time"), scheduler.GetInputPort("planning_time"))
     builder.Connect(planner.GetOutputPort("mental_plan"), station.GetInputPort("mental_plan"))
     builder.Connect(scheduler.GetOutputPort("segment_index"), station.GetInputPort("reset"))
@@ -273,6 +284,7 @@ def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
         builder.Connect(learner.GetOutputPort("weights"), planner.GetInputPort("weights"))
         builder.Connect(planner.GetOutputPort("mental_plan"), learner.GetInputPort("mental_plan"))
         builder.Connect(station.GetOutputPort("stop_time"), learner.GetInputPort("stop_time"))
+        builder.Connect(task.GetOutputPort("task"), learner.GetInputPort("task"))
     builder.Connect(recorder.GetOutputPort("experience"),
                     segment_logger.GetInputPort("experience"))
     builder.Connect(planner.GetOutputPort("planning_time"),

@@ -80,6 +80,10 @@ def test_unknown_scenario_and_file(tmp_path):
     ("{tool_radius: 0.03}", "tool_radius was replaced by station.tool_radius"),
     ("{start_position: [0, 0]}", "start_position was replaced by station.initial_position"),
     ("{safety: {post_stop: retract}}", "safety was replaced by station.safety"),
+    ("{scheduler: {min_lead: 0.05}}", "scheduler.min_lead was replaced by scheduler.lead"),
+    ("{scheduler: {tick: 0.01}}", "scheduler.tick was replaced by scheduler.lead"),
+    ("{scheduler: {lead: 0.005}}", r"scheduler.lead must be in \(0.01, 0.8\) s"),
+    ("{scheduler: {lead: 0.8}}", r"scheduler.lead must be in \(0.01, 0.8\) s"),
     ("{learner: {threshold: 0}}", r"learner.threshold must be in \(0, alpha_max=0.2\]"),
     ("{learner: {preset: fancy}}", "learner.preset must be one of"),
     ("{network: {spiking: relu}}", "network.spiking must be one of"),
@@ -149,10 +153,6 @@ def test_one_tool_radius_one_start_one_safety_section():
      "station.safety.enabled = false needs the drake backend"),
     ("{visualization: {meshcat: true}}", "kinematic",
      "visualization.meshcat = true needs the drake backend"),
-    ("{learner: {preset: lifelong}}", "drake",
-     r"learner.forget_rate > 0 .* needs the kinematic backend"),
-    ("{method: astar, astar: {clear_after: 10.0}}", "drake",
-     "astar.clear_after > 0 needs the kinematic backend"),
 ])
 def test_options_a_backend_cannot_honour_are_errors(text, backend, message):
     scenario = load_scenario(scenario_name="e1", scenario_text=text)

@@ -67,21 +67,15 @@ def e1_scenario(duration: float, seed: int = 0, plant: PlantConfig | None = None
 def run_loop(scenario: Scenario):
     """One closed-loop run; returns (RunResult, wall seconds, CPU seconds).
 
-    Wall seconds are ``run_drake``'s own.  CPU seconds (this process) are
-    measured between the ends of the first and the last segment and scaled
-    to all segments (None for a single segment): on a loaded machine they
-    estimate the unloaded wall time better than the wall time does.
+    Both are ``run_drake``'s own measurements of the simulation
+    (``Initialize`` + ``AdvanceTo``; summary ``wall_time_s``, ``cpu_time_s``).
+    CPU seconds are this process's: on a loaded machine they estimate the
+    unloaded wall time better than the wall time does.
     """
     from srnn_drake.backends.drake import run_drake
 
-    marks = []
-    result = run_drake(scenario, progress=lambda done, total: marks.append(
-        (done, time.process_time())))
-    cpu = None
-    if len(marks) >= 2:
-        (d0, c0), (d1, c1) = marks[0], marks[-1]
-        cpu = (c1 - c0) * d1 / (d1 - d0)
-    return result, float(result.summary["wall_time_s"]), cpu
+    result = run_drake(scenario)
+    return result, float(result.summary["wall_time_s"]), float(result.summary["cpu_time_s"])
 
 
 def build_baseline(scenario: Scenario, result,
@@ -102,11 +96,6 @@ def build_baseline(scenario: Scenario, result,
     ik_seconds = time.perf_counter() - tic
     diagram = BuildBaselineDiagram(config, times, knots, scenario.obstacles)
     return diagram, {"path_samples": int(len(times)), "path_ik_s": ik_seconds}
-
-
-def _min(values):
-    values = [v for v in values if v is not None]
-    return min(values) if values else None
 
 
 def _profile_loop(scenario: Scenario, top: int) -> tuple[list[dict], float]:
@@ -160,7 +149,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
             time_baseline(reference, sim)
             ref_cpus.append(time.process_time() - cpu0)
     loop_wall, base_wall = min(loop_walls), min(base_walls)
-    loop_cpu, base_cpu = _min(loop_cpus), min(base_cpus)
+    loop_cpu, base_cpu = min(loop_cpus), min(base_cpus)
     # The loop at the reference configuration: the baseline *is* the reference.
     ref_cpu = min(ref_cpus) if ref_cpus else base_cpu
     out = {
@@ -170,12 +159,11 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
         "baseline_realtime_factor": sim / base_wall,
         "loop_over_baseline": loop_wall / base_wall,
         "loop_cpu_s": loop_cpu, "baseline_cpu_s": base_cpu,
-        "loop_over_baseline_cpu": None if loop_cpu is None else loop_cpu / base_cpu,
+        "loop_over_baseline_cpu": loop_cpu / base_cpu,
         "reference_cpu_s": ref_cpu,
-        "loop_cpu_per_sim_s": None if loop_cpu is None else loop_cpu / sim,
+        "loop_cpu_per_sim_s": loop_cpu / sim,
         "reference_cpu_per_sim_s": ref_cpu / sim,
-        "loop_cpu_per_sim_s_over_reference": (
-            None if loop_cpu is None else (loop_cpu / sim) / (ref_cpu / sim)),
+        "loop_cpu_per_sim_s_over_reference": loop_cpu / ref_cpu,
         "reference_is_baseline": not separate_reference,
         "plant": {"time_step": own.time_step, "actuation": own.actuation,
                   "discrete_contact_approximation": own.discrete_contact_approximation,
@@ -191,9 +179,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
     if profile:
         entries, total = _profile_loop(e1_scenario(duration, seed, plant), top)
         out["profile"] = {"total_s": total, "top_cumulative": entries}
-    # One segment has no CPU time (run_loop): no verdict on the CPU ratios then.
-    targets = {k: v for k, v in TARGETS.items() if out[k] is not None}
-    return add_verdict(out, targets, start)
+    return add_verdict(out, TARGETS, start)
 
 
 def format_loop_table(result: dict) -> str:
@@ -206,12 +192,12 @@ def format_loop_table(result: dict) -> str:
         f"{result['baseline_realtime_factor']:6.2f}",
         f"  loop_over_baseline {result['loop_over_baseline']:.3f}  "
         f"(target {result['targets']['loop_over_baseline']}); CPU time: loop "
-        f"{result['loop_cpu_s'] or float('nan'):.2f} s, baseline {result['baseline_cpu_s']:.2f} s, "
-        f"ratio {result['loop_over_baseline_cpu'] or float('nan'):.3f}",
-        f"  loop CPU per simulated s {result['loop_cpu_per_sim_s'] or float('nan'):.4f} s, "
+        f"{result['loop_cpu_s']:.2f} s, baseline {result['baseline_cpu_s']:.2f} s, "
+        f"ratio {result['loop_over_baseline_cpu']:.3f}",
+        f"  loop CPU per simulated s {result['loop_cpu_per_sim_s']:.4f} s, "
         f"reference (1 ms plant, inverse dynamics, C++ sources) "
         f"{result['reference_cpu_per_sim_s']:.4f} s: loop_cpu_per_sim_s_over_reference "
-        f"{result['loop_cpu_per_sim_s_over_reference'] or float('nan'):.3f} (target "
+        f"{result['loop_cpu_per_sim_s_over_reference']:.3f} (target "
         f"{TARGETS['loop_cpu_per_sim_s_over_reference'][0]} "
         f"{TARGETS['loop_cpu_per_sim_s_over_reference'][1]:g})",
         f"  load average {result['environment']['load_average_1min']:.2f} on "

@@ -5,8 +5,11 @@ state neuron spikes per step, drawn from softmax(u_t); under Bernoulli
 spiking each neuron spikes with sigmoid(u_t). Everything is vectorized over
 the S samples; randomness comes only from the given Generator.
 
-Dense (K, K) weights use the reference sampler: v @ W is the row gather
-W[z_prev] and each draw is a Gumbel-max over all K neurons. Banded weights
+Dense (K, K) weights: v @ W is the row gather W[z_prev], and each draw is
+the inverse CDF of exp(W[z_prev]) exp(ctx) in two levels (grid row, then
+neuron), from tables exponentiated once per segment (``_dense_wta``); the
+Gumbel-max over all K neurons (``_gumbel_wta``) is the reference it is
+tested against and the fallback for extreme weight ranges. Banded weights
 (``core/weights.py``) draw from the same distribution by the inverse CDF on
 the stencil around z_prev plus one exact "far" bucket for every other
 neuron, so a draw costs O(stencil) instead of O(K).
@@ -15,6 +18,7 @@ neuron, so a draw costs O(stencil) instead of O(K).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -58,6 +62,122 @@ def _gumbel_argmax(u: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.argmax(u, axis=1)
 
 
+# The dense sampler's tables stay in the normal floating-point range (no zero
+# probabilities) while max(w) - min(w) plus the context drive's range is at
+# most this many nats; beyond it, draws fall back to the Gumbel-max reference.
+DENSE_TABLE_SPREAD = 700.0
+
+
+def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps: int,
+               rate: float, block: int, rng: np.random.Generator,
+               tables: ContextTables | None = None) -> np.ndarray:
+    """WTA chains on dense weights, exactly: the inverse CDF in two levels.
+
+    P(post = k | pre = z, y) is proportional to exp(w[z, k]) exp(ctx_k(y)),
+    the product of two tables: exp(w - max w) (once per call) and exp(ctx) of
+    the context spike patterns (``tables``, or computed here for the distinct
+    patterns drawn), so a draw needs no exp or log. A draw takes two
+    uniforms: the first picks a block of ``block`` consecutive neurons (a
+    grid row) by the inverse CDF of the block sums, the second the neuron
+    within that block by the inverse CDF of its entries, so P(k) = (block
+    mass / total) (q_k / block mass). The context spikes and the uniforms of
+    all steps are drawn up front. Weights and drives spanning more than
+    ``DENSE_TABLE_SPREAD`` nats (or not finite) use the Gumbel-max reference.
+    """
+    samples, neurons = first.size, theta.shape[0]
+    size = weights.shape[1]
+    blocks = size // block
+    if blocks * block != size:
+        raise ValueError(f"dense weights of {size} columns do not split into rows of {block}")
+    spiking = rng.random((steps, samples, neurons)) < rate
+    uniform = rng.random((2, steps, samples))[..., None]
+    if tables is not None and tables.every_pattern is not None:
+        pattern = _pattern_codes(spiking)
+        ectx = tables.every_pattern
+        span = tables.drive_span
+    else:
+        pattern, ectx = _distinct_drive(spiking.reshape(-1, neurons), theta)
+        pattern = pattern.reshape(steps, samples)
+        span = ectx.max() - ectx.min()
+        ectx -= ectx.max()
+        np.exp(ectx, out=ectx)  # (distinct patterns, K) in (0, 1]
+    w_max = weights.max()
+    if not w_max - weights.min() + span <= DENSE_TABLE_SPREAD:  # also NaN
+        return _gumbel_wta(weights, theta, first, steps, rate, rng)
+    # exp(w - max w) of the whole matrix when that is no more exps than the
+    # draws' rows (K <= S * T); else of the gathered rows, step by step (the
+    # same values either way).
+    whole = size <= samples * steps
+    if whole:
+        ew = weights - w_max
+        np.exp(ew, out=ew)  # (K, K) in (0, 1]
+    ones, in_block, of_blocks = _block_sums(block, blocks)
+    base = np.arange(samples) * blocks  # each sample's first row in the (S * blocks) axis
+    spikes = np.empty((steps + 1, samples), dtype=np.intp)
+    spikes[0] = first
+    for t in range(steps):
+        if whole:
+            q = ew.take(spikes[t], axis=0)
+        else:
+            q = weights.take(spikes[t], axis=0)
+            q -= w_max
+            np.exp(q, out=q)
+        q *= ectx.take(pattern[t], axis=0)
+        q = q.reshape(samples * blocks, block)
+        cdf = (q @ ones).reshape(samples, blocks) @ of_blocks
+        b = (cdf > uniform[0, t] * cdf[:, -1:]).argmax(axis=1)
+        b += base
+        cdf = q.take(b, axis=0) @ in_block
+        c = (cdf > uniform[1, t] * cdf[:, -1:]).argmax(axis=1)
+        b *= block
+        b += c  # the flat index into q: sample * K + neuron
+        np.subtract(b, base * block, out=spikes[t + 1])
+    return spikes.T.copy()
+
+
+@lru_cache(maxsize=8)
+def _block_sums(block: int, blocks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(ones, upper-triangular ones of block, of blocks): sums and cumulative sums by matmul."""
+    out = (np.ones(block), np.triu(np.ones((block, block))), np.triu(np.ones((blocks, blocks))))
+    for array in out:
+        array.flags.writeable = False
+    return out
+
+
+def _pattern_codes(spiking: np.ndarray) -> np.ndarray:
+    """Pattern index sum_j y_j 2^j of each spike pattern (last axis: context neurons)."""
+    return (spiking @ (2.0 ** np.arange(spiking.shape[-1]))).astype(np.intp)
+
+
+def _gumbel_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps: int,
+                rate: float, rng: np.random.Generator) -> np.ndarray:
+    """WTA chains on dense weights by Gumbel-max over all K neurons (the reference)."""
+    samples = first.size
+    spikes = np.empty((samples, steps + 1), dtype=np.intp)
+    spikes[:, 0] = first
+    for t in range(1, steps + 1):
+        u = weights[spikes[:, t - 1]]
+        u += _context_drive(theta, rate, samples, rng)
+        spikes[:, t] = _gumbel_argmax(u, rng)
+    return spikes
+
+
+def _distinct_drive(spiking: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index of each row's spike pattern among the distinct ones, and their drives theta^T y."""
+    neurons = theta.shape[0]
+    if neurons > MAX_PATTERN_BITS:
+        distinct, index = np.unique(spiking, axis=0, return_inverse=True)
+        return index.ravel(), distinct.astype(float) @ theta
+    code = _pattern_codes(spiking)
+    present = np.zeros(2 ** neurons, dtype=bool)
+    present[code] = True
+    distinct = np.flatnonzero(present)
+    lookup = np.empty(2 ** neurons, dtype=np.intp)
+    lookup[distinct] = np.arange(distinct.size)
+    y = (distinct[:, None] >> np.arange(neurons)) & 1
+    return lookup[code], y.astype(float) @ theta
+
+
 def _context_drive(theta: np.ndarray, rate: float, samples: int,
                    rng: np.random.Generator) -> np.ndarray:
     """theta^T y_t for independent context spikes y ~ Bernoulli(rate), (S, K)."""
@@ -87,6 +207,7 @@ class ContextTables:
     theta: np.ndarray
     groups: list[tuple[int, int, np.ndarray]]  # (first neuron, bits, flat table)
     partition: np.ndarray | None
+    drive_span: float = 0.0  # max - min of theta^T y over all patterns and neurons
 
     @classmethod
     def build(cls, theta: np.ndarray) -> ContextTables:
@@ -102,7 +223,9 @@ class ContextTables:
                 table[a:a + 64, :size] = np.exp(patterns[a:a + 64].astype(float)
                                                 @ theta[lo:lo + bits])
             groups.append((lo, bits, table.ravel()))
-        tables = cls(theta, groups, None)
+        span = float(np.maximum(theta, 0.0).sum(axis=0).max()
+                     - np.minimum(theta, 0.0).sum(axis=0).min())
+        tables = cls(theta, groups, None, span)
         if neurons <= MAX_PATTERN_BITS:
             every = np.arange(size)[None, :]
             indices = np.arange(2 ** neurons)
@@ -110,6 +233,13 @@ class ContextTables:
                 tables.exp_drive(indices[a:a + 64], every).sum(axis=1)
                 for a in range(0, len(indices), 64)])
         return tables
+
+    @cached_property
+    def every_pattern(self) -> np.ndarray | None:
+        """(2^N, K) exp(ctx) of every pattern, contiguous (one group only; else None)."""
+        if len(self.groups) != 1:
+            return None
+        return self.groups[0][2].reshape(-1, self.theta.shape[1] + 1)[:, :-1].copy()
 
     def exp_drive(self, pattern: np.ndarray, posts: np.ndarray) -> np.ndarray:
         """exp(ctx) of pattern[s] at neurons posts[s, ...] (0 at post = K)."""
@@ -221,14 +351,15 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
     """Forward-sample S segments of T steps from ``start`` under context ``theta``.
 
     Args:
-        weights: recurrent weights w[pre, post]: a dense (K, K) array (the
-            reference: Gumbel-max over all K per draw) or ``BandedWeights``
+        weights: recurrent weights w[pre, post]: a dense (K, K) array
+            (two-level inverse CDF over all K per draw) or ``BandedWeights``
             (the same distribution, drawn from the stencil plus a far bucket).
         grid: the state-neuron grid.
         theta: (N, K) weights of the active via point's context neurons.
         start: actual tool position (2,); the decoder history starts there too.
         tables: ``ContextTables.build(theta)``, if the caller caches it
-            (banded weights only; built here when missing).
+            (banded weights build it here when missing; the dense sampler
+            then computes exp(ctx) of the patterns it draws).
     """
     banded = isinstance(weights, BandedWeights)
     start = np.asarray(start, dtype=float).reshape(2)
@@ -240,40 +371,55 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
         r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
         first = rng.choice(grid.size, size=samples, p=r)
 
+    if network.spiking == "wta":
+        if banded:
+            tables = tables if tables is not None else ContextTables.build(theta)
+            spikes = _banded_wta(weights, tables, first, steps, network.context_rate, rng)
+        else:
+            spikes = _dense_wta(np.asarray(weights, dtype=float), theta, first, steps,
+                                network.context_rate, grid.n, rng, tables)
+        decoded = _decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
+        return SegmentSamples(decoded=decoded, spikes=spikes)
+
     length = history + 1 + steps
     sums = np.zeros((samples, length, 2))
     counts = np.zeros((samples, length))
     sums[:, :history + 1] = start
     counts[:, :history + 1] = 1.0
-
-    if network.spiking == "wta" and banded:
-        tables = tables if tables is not None else ContextTables.build(theta)
-        spikes = _banded_wta(weights, tables, first, steps, network.context_rate, rng)
-        sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
-        counts[:, history + 1:] = 1.0
-    elif network.spiking == "wta":
-        spikes = np.empty((samples, steps + 1), dtype=np.intp)
-        spikes[:, 0] = first
-        for t in range(1, steps + 1):
-            u = weights[spikes[:, t - 1]]
-            u += _context_drive(theta, network.context_rate, samples, rng)
-            spikes[:, t] = _gumbel_argmax(u, rng)
-        sums[:, history + 1:] = grid.positions[spikes[:, 1:]]
-        counts[:, history + 1:] = 1.0
-    else:
-        spikes = None
-        v = np.zeros((samples, grid.size))
-        v[np.arange(samples), first] = 1.0
-        for t in range(1, steps + 1):
-            recurrent = _banded_input(weights, v) if banded else v @ weights
-            u = recurrent + _context_drive(theta, network.context_rate, samples, rng)
-            v = (rng.random(u.shape) < 1.0 / (1.0 + np.exp(-u))).astype(float)
-            sums[:, history + t] = v @ grid.positions
-            counts[:, history + t] = v.sum(axis=1)
+    v = np.zeros((samples, grid.size))
+    v[np.arange(samples), first] = 1.0
+    for t in range(1, steps + 1):
+        recurrent = _banded_input(weights, v) if banded else v @ weights
+        u = recurrent + _context_drive(theta, network.context_rate, samples, rng)
+        v = (rng.random(u.shape) < 1.0 / (1.0 + np.exp(-u))).astype(float)
+        sums[:, history + t] = v @ grid.positions
+        counts[:, history + t] = v.sum(axis=1)
 
     decoded = decode(sums, counts, network.decode_width)[:, history:]
     decoded[:, 0] = start
-    return SegmentSamples(decoded=decoded, spikes=spikes)
+    return SegmentSamples(decoded=decoded, spikes=None)
+
+
+def _decode_wta(start: np.ndarray, positions: np.ndarray, width: float) -> np.ndarray:
+    """``decode`` of one spike per step, bit for bit: (S, T + 1, 2), row 0 the start.
+
+    With every count 1 the window's normalizer is the kernel's sum, so only
+    the T + 1 output steps are filtered (same products, same order of sums).
+    """
+    g = causal_kernel(width)
+    history = len(g) - 1
+    samples, steps = positions.shape[:2]
+    xy = np.empty((samples, history + 1 + steps, 2))
+    xy[:, :history + 1] = start
+    xy[:, history + 1:] = positions
+    out = g[0] * xy[:, history:]
+    norm = g[0]
+    for tau in range(1, history + 1):
+        out += g[tau] * xy[:, history - tau:xy.shape[1] - tau]
+        norm += g[tau]
+    out /= norm
+    out[:, 0] = start
+    return out
 
 
 def plan_from_samples(samples: SegmentSamples, planner: PlannerParams,

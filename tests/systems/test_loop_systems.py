@@ -54,31 +54,30 @@ def test_via_point_task_skips_after_the_timeout():
     np.testing.assert_array_equal(task.GetOutputPort("task").Eval(context), [1, 0, 2.0, 1])
 
 
-def test_scheduler_requests_the_next_plan_a_lead_before_the_segment_ends():
-    scheduler = SegmentScheduler(CLOCK, tick=0.01, min_lead=0.02)
+def test_scheduler_counts_segments_and_records_planning_times_at_segment_starts():
+    scheduler = SegmentScheduler(CLOCK, lead=0.04)
     context = scheduler.CreateDefaultContext()
     scheduler.GetInputPort("planning_time").FixValue(context, [1.0, 0.002, 0.0])
-    context.SetTime(0.5)
     scheduler.ExecuteForcedEvents(context)
-    assert scheduler.GetOutputPort("plan_request").Eval(context)[0] == 0
-    lead = scheduler.GetOutputPort("lead").Eval(context)[1]
-    assert lead == pytest.approx(0.02)  # 2 ms of planning -> one tick + one tick
-    context.SetTime(0.8 - lead)
-    scheduler.ExecuteForcedEvents(context)
-    assert scheduler.GetOutputPort("plan_request").Eval(context)[0] == 1
+    np.testing.assert_allclose(scheduler.GetOutputPort("lead").Eval(context), [1, 0.04, 0.002])
+    scheduler.GetInputPort("planning_time").FixValue(context, [2.0, 0.004, 0.0])
     context.SetTime(0.8)
     scheduler.ExecuteForcedEvents(context)
     assert scheduler.GetOutputPort("segment_index").Eval(context)[0] == 1
+    plans, lead, needed = scheduler.GetOutputPort("lead").Eval(context)
+    # mean + 3 std of 2 and 4 ms; the lead in use stays the fixed one
+    assert (plans, lead) == (2, 0.04) and needed == pytest.approx(0.003 + 3 * np.sqrt(2e-6))
+    scheduler.ExecuteForcedEvents(context)  # the same plan again: nothing recorded
+    assert scheduler.GetOutputPort("lead").Eval(context)[0] == 2
 
 
-def test_planner_plans_from_the_tool_position_on_request():
+def test_planner_plans_each_segment_once_at_the_lead_before_it_starts():
     srnn = make_srnn()
-    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, tick=0.01)
+    planner = SrnnPlanner(srnn, np.random.SeedSequence(3), CLOCK, lead=0.04)
     context = planner.CreateDefaultContext()
     planner.GetInputPort("tool_position").FixValue(context, [-0.6, -0.6])
     planner.GetInputPort("task").FixValue(context, [1.0, 0.0, 0.0, 0.0])
     planner.GetInputPort("weights").FixValue(context, AbstractValue.Make(srnn.initial_weights()))
-    planner.GetInputPort("plan_request").FixValue(context, [0.0])
     planner.ExecuteInitializationEvents(context)
     first = planner.GetOutputPort("mental_plan").Eval(context)
     np.testing.assert_allclose(first.positions[0], [-0.6, -0.6])
@@ -86,11 +85,23 @@ def test_planner_plans_from_the_tool_position_on_request():
     assert first.positions[-1, 0] > -0.6  # heads for via point 1 at (0.6, -0.6)
     made = planner.GetOutputPort("planning_time").Eval(context)
     assert made[0] == 1 and made[1] > 0 and made[2] == 1
-    planner.ExecuteForcedEvents(context)  # no new request: nothing changes
-    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == 0.0
-    planner.GetInputPort("plan_request").FixValue(context, [1.0])
+    context.SetTime(0.75)  # before 0.8 - lead: segment 1 is not due yet
     planner.ExecuteForcedEvents(context)
-    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == pytest.approx(0.8)
+    assert planner.GetOutputPort("mental_plan").Eval(context).start_time == 0.0
+    planner.GetInputPort("tool_position").FixValue(context, [-0.5, -0.6])
+    context.SetTime(0.76)
+    planner.ExecuteForcedEvents(context)
+    second = planner.GetOutputPort("mental_plan").Eval(context)
+    assert second.start_time == pytest.approx(0.8)
+    np.testing.assert_allclose(second.positions[0], [-0.5, -0.6])
+    planner.ExecuteForcedEvents(context)  # made already: a repeat plans nothing
+    assert planner.GetOutputPort("planning_time").Eval(context)[0] == 2
+
+
+def test_planning_event_fires_once_per_segment_at_the_lead():
+    planner = SrnnPlanner(make_srnn(), np.random.SeedSequence(3), CLOCK, lead=0.04)
+    timing = planner.GetUniquePeriodicDiscreteUpdateAttribute()  # no 10 ms poll any more
+    assert (timing.period_sec(), timing.offset_sec()) == pytest.approx((0.8, 0.76))
 
 
 def test_plan_vector_round_trip():
@@ -178,3 +189,35 @@ def test_learner_rows_are_the_tool_at_each_plan_step_of_every_segment():
         times = CLOCK.segment_start(segment) + 0.05 * np.arange(17)
         np.testing.assert_allclose(experience.executed[:, 0], times / 10, atol=1e-12,
                                    err_msg=f"segment {segment}")
+
+
+def test_learner_forgets_toward_the_prior_while_the_task_stalls_and_spares_the_stops():
+    """Drake-side lifelong forgetting: 0.08 per segment once no via point for 10 s."""
+    srnn = Srnn(NetworkParams(weight_storage="dense"), PlannerParams(),
+                LearnerParams(preset="lifelong"), VIA, np.random.default_rng(0))
+    prior = srnn.initial_weights()
+    grid = srnn.grid
+    far = int(np.argmin(np.linalg.norm(grid.positions - [0.8, 0.8], axis=1)))
+    near = int(np.argmin(np.linalg.norm(grid.positions - [-0.8, -0.8], axis=1)))
+    learned = prior.copy()
+    learned[:, [far, near]] -= 1.0  # inhibition learned earlier
+    builder = DiagramBuilder()
+    learner = builder.AddSystem(SrnnLearner(
+        srnn, learned, np.random.SeedSequence(0), CLOCK,
+        stops=grid.positions[[near]]))  # a stop the saved model experienced
+    plan = MentalPlan(np.tile([0.1, 0.0], (17, 1)), 0.0, 0.05)  # the tool follows it
+    for port, value in (("mental_plan", None), ("tool_position", [0.1, 0.0]),
+                        ("stop_time", [np.nan]), ("task", [0.0, 0.0, 0.0, 0.0])):
+        source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan))
+                                   if value is None else ConstantVectorSource(value))
+        builder.Connect(source.get_output_port(), learner.GetInputPort(port))
+    simulator = Simulator(builder.Build())
+    context = learner.GetMyContextFromRoot(simulator.get_context())
+    simulator.AdvanceTo(9.61)  # segments ending by 9.6 s: stalled < 10 s, nothing forgotten
+    np.testing.assert_array_equal(learner.GetOutputPort("weights").Eval(context), learned)
+    simulator.AdvanceTo(12.01)  # the segments ending at 10.4, 11.2 and 12.0 s forget
+    weights = learner.GetOutputPort("weights").Eval(context)
+    np.testing.assert_allclose(weights[:, far] - prior[:, far], -(0.92 ** 3), rtol=1e-12)
+    np.testing.assert_array_equal(weights[:, near], learned[:, near])  # spared
+    assert learner.GetOutputPort("experience").Eval(context).alpha.max() == 0.0
+    np.testing.assert_allclose(learner.Stops(context), grid.positions[[near]])
