@@ -273,6 +273,7 @@ def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
         builder.Connect(learner.GetOutputPort("weights"), planner.GetInputPort("weights"))
         builder.Connect(planner.GetOutputPort("mental_plan"), learner.GetInputPort("mental_plan"))
         builder.Connect(station.GetOutputPort("stop_time"), learner.GetInputPort("stop_time"))
+        builder.Connect(station.GetOutputPort("stop_time"), planner.GetInputPort("stop_time"))
     builder.Connect(recorder.GetOutputPort("experience"),
                     segment_logger.GetInputPort("experience"))
     builder.Connect(planner.GetOutputPort("planning_time"),

@@ -46,14 +46,21 @@ class SrnnMethod:
         # The stop memory continues the saved model's.
         saved = load_model(scenario.initial_model).stops if scenario.initial_model else []
         self.stops = StopMemory(list(saved))
+        # The direction of the step the safety stop halted in the last segment
+        # (None: it ended without a stop), for ``planner.start_after_stop``.
+        self._stopped: np.ndarray | None = None
 
     def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
         plan, _, _ = self.srnn.plan(self.weights, position, via, self._rngs["planner"],
-                                    start_time)
+                                    start_time, self._stopped)
         return plan
 
     def observe(self, plan: MentalPlan, execution: Execution, stalled_for: float) -> None:
-        """Nothing: the network learns from a segment only after the next plan."""
+        """Keeps the stopped step's direction for the next plan (the network
+        learns from a segment only after the next plan)."""
+        k = execution.stop_step
+        self._stopped = (None if k is None
+                         else plan.positions[k] - execution.executed[k - 1])
 
     def learn(self, plan: MentalPlan, execution: Execution, stalled_for: float,
               via: int) -> tuple[np.ndarray, int, float]:

@@ -217,7 +217,8 @@ def _banded_input(weights: BandedWeights, v: np.ndarray) -> np.ndarray:
 def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: np.ndarray,
                    start: np.ndarray, network: NetworkParams, planner: PlannerParams,
                    rng: np.random.Generator,
-                   tables: ContextTables | None = None) -> SegmentSamples:
+                   tables: ContextTables | None = None,
+                   stopped: np.ndarray | None = None) -> SegmentSamples:
     """Forward-sample S segments of T steps from ``start`` under context ``theta``.
 
     Args:
@@ -229,16 +230,15 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
         start: actual tool position (2,); the decoder history starts there too.
         tables: ``ContextTables.build(theta)``, if the caller caches it
             (banded weights only; built here when missing).
+        stopped: the direction of the step the safety stop halted, when the
+            last segment ended in a stop (None otherwise); used only with
+            ``planner.start_after_stop: not_ahead`` (``start_neurons``).
     """
     banded = isinstance(weights, BandedWeights)
     start = np.asarray(start, dtype=float).reshape(2)
     samples, steps = int(planner.samples), int(planner.steps)
     history = len(causal_kernel(network.decode_width)) - 1
-    if planner.start == "nearest":
-        first = np.full(samples, grid.nearest(start))
-    else:
-        r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
-        first = rng.choice(grid.size, size=samples, p=r)
+    first = start_neurons(grid, start, network, planner, rng, stopped)
 
     length = history + 1 + steps
     sums = np.zeros((samples, length, 2))
@@ -274,6 +274,48 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
     decoded = decode(sums, counts, network.decode_width)[:, history:]
     decoded[:, 0] = start
     return SegmentSamples(decoded=decoded, spikes=spikes)
+
+
+def not_ahead(grid: StateGrid, position: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """(K,) bool: the neurons not ahead of ``position`` along ``direction``.
+
+    A neuron p is ahead when (p - position) . direction > 0: the side the
+    stopped step was heading into. With a zero direction no neuron is ahead.
+    """
+    direction = np.asarray(direction, dtype=float).reshape(2)
+    return (grid.positions - np.asarray(position, dtype=float).reshape(2)) @ direction <= 0.0
+
+
+def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
+                  planner: PlannerParams, rng: np.random.Generator,
+                  stopped: np.ndarray | None = None) -> np.ndarray:
+    """The first spike of each of the S chains, (S,).
+
+    ``planner.start``: the neuron nearest to ``start`` ("nearest") or one
+    drawn per sample from the position's responsibilities ("responsibility").
+    With ``planner.start_after_stop: not_ahead`` and a stopped step's
+    direction ``stopped``, only neurons not ahead of the tool along that
+    direction are eligible (the nearest of them, or the responsibilities
+    renormalized over them): the chain does not start on the side the tool
+    was just stopped from entering. ``same`` (the default) ignores ``stopped``.
+    """
+    samples = int(planner.samples)
+    eligible = None
+    if planner.start_after_stop == "not_ahead" and stopped is not None:
+        eligible = not_ahead(grid, start, stopped)
+        if not eligible.any():
+            eligible = None
+    if planner.start == "nearest":
+        if eligible is None:
+            return np.full(samples, grid.nearest(start))
+        candidates = np.nonzero(eligible)[0]
+        distance = np.linalg.norm(grid.positions[candidates] - start, axis=1)
+        return np.full(samples, candidates[np.argmin(distance)])
+    r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
+    if eligible is not None and r[eligible].sum() > 0.0:
+        r = np.where(eligible, r, 0.0)
+        r = r / r.sum()
+    return rng.choice(grid.size, size=samples, p=r)
 
 
 def plan_from_samples(samples: SegmentSamples, planner: PlannerParams,

@@ -18,6 +18,7 @@ REPLAY_MODES = ("sampled", "expected")
 METRICS = ("squared_l2", "l2")
 DATA_AFTER_STOP = ("keep", "drop", "first")
 START_MODES = ("nearest", "responsibility")
+START_AFTER_STOP = ("same", "not_ahead")
 WEIGHT_STORAGES = ("auto", "dense", "banded")
 
 
@@ -105,6 +106,11 @@ class PlannerParams:
     # How the chain starts at the actual position: the "nearest" neuron, or a
     # spike drawn from the position's "responsibility" per sample.
     start: str = "nearest"
+    # The first plan after a segment that ended in a safety stop: "same" as
+    # any other (the default, the paper), or "not_ahead": the start neuron is
+    # chosen only among the neurons not ahead of the tool along the step the
+    # stop halted (core/network.py: start_neurons).
+    start_after_stop: str = "same"
     # Samples whose direction is within this angle of the reference are averaged.
     rejection_angle_deg: float = 90.0
     # The reference minimizes the mean angle to this fraction of the others.
@@ -118,6 +124,7 @@ class PlannerParams:
         _check(self.step_duration > 0,
                f"planner.step_duration must be > 0, got {self.step_duration}")
         _check_choice("planner.start", self.start, START_MODES)
+        _check_choice("planner.start_after_stop", self.start_after_stop, START_AFTER_STOP)
         _check(0 < self.rejection_angle_deg <= 180,
                f"planner.rejection_angle_deg must be in (0, 180], got {self.rejection_angle_deg}")
         _check(0 < self.rejection_fraction <= 1,

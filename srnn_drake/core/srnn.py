@@ -54,16 +54,20 @@ class Srnn:
         return self._tables[via_index]
 
     def plan(self, weights: np.ndarray | BandedWeights, start: np.ndarray, via_index: int,
-             rng: np.random.Generator,
-             start_time: float = 0.0) -> tuple[MentalPlan, SegmentSamples, np.ndarray]:
+             rng: np.random.Generator, start_time: float = 0.0,
+             stopped: np.ndarray | None = None
+             ) -> tuple[MentalPlan, SegmentSamples, np.ndarray]:
         """Sample a segment toward via point ``via_index`` and average the kept samples.
+
+        ``stopped``: the direction of the step a safety stop halted in the
+        segment that just ended (None: no stop); see ``network.start_neurons``.
 
         Returns:
             The mental plan, the raw samples and the mask of kept samples.
         """
         tables = self.context_tables(via_index) if isinstance(weights, BandedWeights) else None
         samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
-                                 self.network, self.planner, rng, tables)
+                                 self.network, self.planner, rng, tables, stopped)
         plan, keep = plan_from_samples(samples, self.planner, start_time)
         return plan, samples, keep
 

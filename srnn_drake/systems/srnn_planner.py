@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -25,6 +26,7 @@ class SrnnPlanner(LeafSystem):
         - tool_position
         - task
         - weights
+        - stop_time
         output_ports:
         - mental_plan
         - planning_time
@@ -36,6 +38,10 @@ class SrnnPlanner(LeafSystem):
     requests copies no abstract state), and segment k draws from its own
     child of the scenario seed. ``planning_time`` is [plans made, wall
     seconds of the last one, its via point] for the scheduler and the logs.
+    ``stop_time`` (the station's latch time, NaN when not stopped) is read
+    only with ``planner.start_after_stop: not_ahead``: a stop within the
+    executing segment gives the next plan the direction of the step it
+    halted (the executing plan's row at the stop minus the tool position).
     """
 
     def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, clock: SegmentClock,
@@ -50,6 +56,7 @@ class SrnnPlanner(LeafSystem):
         # Dense (K, K) array or BandedWeights: both are Python objects here.
         self._weights = self.DeclareAbstractInputPort(
             "weights", AbstractValue.Make(np.zeros((1, 1))))
+        self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
         empty = MentalPlan(np.zeros((clock.steps + 1, 2)), 0.0, clock.step_duration)
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
@@ -76,8 +83,28 @@ class SrnnPlanner(LeafSystem):
         rng = np.random.default_rng(segment_seed(self._seed, segment))
         via = int(self._task.Eval(context)[0])
         tic = time.perf_counter()
-        plan, _, _ = self._srnn.plan(self._weights.Eval(context), self._tool.Eval(context),
-                                     via, rng, start_time=self._clock.segment_start(segment))
+        tool = self._tool.Eval(context)
+        plan, _, _ = self._srnn.plan(self._weights.Eval(context), tool, via, rng,
+                                     start_time=self._clock.segment_start(segment),
+                                     stopped=self._Stopped(context, tool))
         seconds = time.perf_counter() - tic
         discrete_state.set_value(self._plan, plan_to_vector(plan))
         discrete_state.set_value(self._made, [float(segment + 1), seconds, float(via)])
+
+    def _Stopped(self, context: Context, tool: np.ndarray) -> np.ndarray | None:
+        """The direction of the step a stop halted in the executing segment, or None.
+
+        The executing plan is still this system's state (the next one is
+        being made now); a stop latched within it halted its row at the stop.
+        """
+        if self._srnn.planner.start_after_stop == "same" or not self._stop_time.HasValue(context):
+            return None
+        stop = float(self._stop_time.Eval(context)[0])
+        executing = plan_from_vector(context.get_discrete_state(self._plan).get_value())
+        if math.isnan(stop) or not (executing.start_time - 1e-9 <= stop
+                                    <= executing.start_time + self._clock.segment_duration):
+            return None
+        k = min(self._clock.steps,
+                max(1, math.ceil((stop - executing.start_time) / self._clock.step_duration
+                                 - 1e-9)))
+        return executing.positions[k] - tool

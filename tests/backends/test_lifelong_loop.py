@@ -73,3 +73,25 @@ def test_stop_memory_is_returned_and_continues_from_the_saved_model(tmp_path):
     model = save_model(tmp_path / "model.npz", e1.weights, e1.scenario.network, e1.stops)
     again = run("e1", duration=8.0, model=str(model))
     np.testing.assert_array_equal(again.stops[:len(stopped)], stopped)
+
+
+def early_stops(result):
+    """Segments whose safety stop fired at their first step."""
+    return sum(1 for r in result.records if r.stop_step is not None and r.stop_step <= 1)
+
+
+def test_start_after_stop_same_is_bit_identical_to_the_default():
+    default = run("crowd_apex", seed=1)
+    same = run("crowd_apex", "{planner: {start_after_stop: same}}", seed=1)
+    np.testing.assert_array_equal(same.weights, default.weights)
+    assert comparable(same) == comparable(default)
+
+
+def test_not_ahead_start_frees_the_rim_trap():
+    """crowd_apex seed 1: the default stops at step 1 nearly every segment after its first
+    contact (the start neuron lies inside the obstacle); starting behind the stop does not."""
+    default = run("crowd_apex", seed=1)
+    freed = run("crowd_apex", "{planner: {start_after_stop: not_ahead}}", seed=1)
+    assert early_stops(default) >= 30
+    assert early_stops(freed) <= 2
+    assert freed.summary["via_points_reached"] > default.summary["via_points_reached"]
