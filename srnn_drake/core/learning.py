@@ -131,6 +131,18 @@ def data_step_mask(steps: int, stop_step: int | None, mode: str) -> np.ndarray:
     return t <= last
 
 
+def model_step_mask(mental: np.ndarray, stop: np.ndarray, stop_step: int,
+                    reach: float) -> np.ndarray:
+    """Which model (plan) transitions t = 1..T take part after a stop, shape (T,).
+
+    Those up to the stop step, and later ones whose planned position lies
+    within ``reach`` (normalized units) of the stop position.
+    """
+    t = np.arange(1, len(mental))
+    near = np.linalg.norm(np.asarray(mental)[1:] - np.asarray(stop), axis=1) <= reach
+    return (t <= stop_step) | near
+
+
 def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
           network: NetworkParams, params: LearnerParams, rng: np.random.Generator,
           stop_step: int | None = None) -> LearningResult:
@@ -159,6 +171,9 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
     width = (params.responsibility_width or network.recurrent_width) * grid.spacing
     rate = params.eta * alpha
     data_rate = rate * data_step_mask(steps, stop_step, params.data_after_stop)
+    if params.model_reach > 0.0 and stop_step is not None:
+        rate = rate * model_step_mask(mental, executed[stop_step], stop_step,
+                                      params.model_reach * grid.spacing)
     if params.replay_mode == "expected":
         change = _expected_change(mental, executed, data_rate, rate, grid, width, params,
                                   local=storage_of(network) == "banded")

@@ -143,7 +143,7 @@ PRESETS: dict[str, dict] = {
 # the forgetting switches, shared by "paper" and "default"; "lifelong" is the
 # default plus progress-gated forgetting away from experienced stops.
 FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0,
-                      forget_spare_for=0.0, forget_goal=0.0)
+                      forget_spare_for=0.0, forget_goal=0.0, model_reach=0.0)
 PRESETS["paper"].update(FORGETTING_OFF)
 PRESETS["default"].update(FORGETTING_OFF)
 PRESETS["lifelong"] = dict(PRESETS["default"], forget_rate=0.08, forget_after=10.0,
@@ -215,6 +215,11 @@ class LearnerParams:
     # Neurons within forget_goal grid spacings (>= 0; 0 = none) of the active
     # via point are never spared: the network's own target is free space.
     forget_goal: Optional[float] = None
+    # Locality of the model term after a safety stop (core/learning.py): the
+    # planned steps after the stop step take part only while the plan stays
+    # within model_reach grid spacings (> 0; 0 = every step, the paper) of the
+    # stop position.
+    model_reach: Optional[float] = None
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -259,3 +264,5 @@ class LearnerParams:
                f"learner.forget_spare_for must be >= 0 s, got {params.forget_spare_for}")
         _check(params.forget_goal >= 0,
                f"learner.forget_goal must be >= 0 grid spacings, got {params.forget_goal}")
+        _check(params.model_reach >= 0,
+               f"learner.model_reach must be >= 0 grid spacings, got {params.model_reach}")

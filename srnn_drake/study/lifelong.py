@@ -41,6 +41,13 @@ CONDITIONS: dict[str, str] = {
     "lifelong_5s": "{learner: {preset: lifelong, forget_after: 5.0, forget_rate: 0.16}}",
     "forget_global": "{learner: {preset: lifelong, forget_spare: 0.0}}",
     "forget_always": "{learner: {preset: lifelong, forget_after: 0.0, forget_rate: 0.01}}",
+    # Issue 12, second round: the start after a stop (the rim trap) and a
+    # model term local to the stop (the spread of the inhibition).
+    "rim": "{planner: {start_after_stop: not_ahead}}",
+    "rim_reach": "{learner: {model_reach: 1.5}, planner: {start_after_stop: not_ahead}}",
+    "lifelong_rim": "{learner: {preset: lifelong}, planner: {start_after_stop: not_ahead}}",
+    "lifelong_rim_reach_goal": ("{learner: {preset: lifelong, model_reach: 1.5, forget_goal: 1.5}, "
+                                "planner: {start_after_stop: not_ahead}}"),
     "astar": "{method: astar}",
     "astar_clear": "{method: astar, astar: {clear_after: 10.0}}",
 }

@@ -80,11 +80,14 @@ def early_stops(result):
     return sum(1 for r in result.records if r.stop_step is not None and r.stop_step <= 1)
 
 
-def test_start_after_stop_same_is_bit_identical_to_the_default():
+@pytest.mark.parametrize("text", ["{planner: {start_after_stop: same}}",
+                                  "{learner: {model_reach: 0.0}}",
+                                  "{learner: {preset: lifelong, forget_rate: 0.0, model_reach: 0.0}}"])
+def test_rim_and_reach_off_values_are_bit_identical_to_the_default(text):
     default = run("crowd_apex", seed=1)
-    same = run("crowd_apex", "{planner: {start_after_stop: same}}", seed=1)
-    np.testing.assert_array_equal(same.weights, default.weights)
-    assert comparable(same) == comparable(default)
+    off = run("crowd_apex", text, seed=1)
+    np.testing.assert_array_equal(off.weights, default.weights)
+    assert comparable(off) == comparable(default)
 
 
 def test_not_ahead_start_frees_the_rim_trap():

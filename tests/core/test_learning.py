@@ -149,3 +149,31 @@ def test_constant_gating_learns_every_step_regardless_of_dissonance():
     assert not np.array_equal(result.alpha, gated.alpha)
     with pytest.raises(ConfigError, match="constant_alpha"):
         LearnerParams(gating="constant", constant_alpha=0.5).validate()
+
+
+def test_model_reach_keeps_only_the_plan_near_the_stop():
+    from srnn_drake.core.learning import model_step_mask
+
+    mental = np.column_stack([np.linspace(0.0, 0.8, 17), np.zeros(17)])
+    mask = model_step_mask(mental, stop=np.array([0.2, 0.0]), stop_step=4, reach=0.21)
+    # Rows 1..4 (up to the stop) and the later rows within 0.21 of (0.2, 0): x <= 0.41.
+    np.testing.assert_array_equal(mask, mental[1:, 0] <= 0.41 + 1e-12)
+
+
+def test_model_reach_zero_is_the_paper_and_default_rule():
+    from srnn_drake.core.grid import StateGrid
+
+    grid, network = StateGrid(15), NetworkParams()
+    mental = np.column_stack([np.linspace(-0.5, 0.5, 17), np.zeros(17)])
+    executed = mental.copy()
+    executed[6:] = executed[5]
+    rng = np.random.default_rng(0)
+    base = learn(mental, executed, grid, network, LearnerParams(), rng, stop_step=5)
+    off = learn(mental, executed, grid, network, LearnerParams(model_reach=0.0), rng, 5)
+    local = learn(mental, executed, grid, network, LearnerParams(model_reach=1.5), rng, 5)
+    np.testing.assert_array_equal(base.change.dense(), off.change.dense())
+    # Beyond the reach plus the truncated learning width (3 x 1.5 spacings).
+    far = grid.positions[:, 0] > executed[5, 0] + 1.5 * grid.spacing * (1 + 3) + 1e-9
+    # The far end of the blocked plan is inhibited by the default rule only.
+    assert base.change.dense()[:, far].sum() < 0.0
+    assert local.change.dense()[:, far].sum() == 0.0
