@@ -285,6 +285,7 @@ def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
         builder.Connect(planner.GetOutputPort("mental_plan"), learner.GetInputPort("mental_plan"))
         builder.Connect(station.GetOutputPort("stop_time"), learner.GetInputPort("stop_time"))
         builder.Connect(task.GetOutputPort("task"), learner.GetInputPort("task"))
+        builder.Connect(station.GetOutputPort("stop_time"), planner.GetInputPort("stop_time"))
     builder.Connect(recorder.GetOutputPort("experience"),
                     segment_logger.GetInputPort("experience"))
     builder.Connect(planner.GetOutputPort("planning_time"),
