@@ -55,7 +55,8 @@ class SrnnLearner(LeafSystem):
     planner: a dense array or ``BandedWeights``, as
     ``network.weight_storage`` selects; each update replaces the value by an
     updated copy). With learning disabled the dissonance is still computed
-    and logged. ``experience`` is the last closed segment.
+    and logged. ``experience`` is the last closed segment; :meth:`Stops` the
+    stop positions experienced (the saved model's first).
 
     Lifelong forgetting (``learner.forget_rate`` > 0, core/lifelong.py)
     follows the CD update of each closed segment, as on the kinematic
@@ -152,8 +153,12 @@ class SrnnLearner(LeafSystem):
             weights = weights.copy()
             result.change.apply(weights)
             state.get_mutable_abstract_state(self._weights).set_value(_Shared(weights))
+        stops = context.get_abstract_state(self._stops).get_value().value
+        if stop_step is not None:  # kept with forgetting off too: model.npz carries it
+            stops = np.vstack([stops, executed[stop_step]])
+            state.get_mutable_abstract_state(self._stops).set_value(_Shared(stops))
         if self._prior is not None:
-            self._Forget(context, state, weights, executed, stop_step)
+            self._Forget(context, state, weights, stops)
         seconds = time.perf_counter() - tic
         state.get_mutable_abstract_state(self._experience).set_value(Experience(
             segment=segment, plan=plan.positions, executed=executed,
@@ -163,12 +168,9 @@ class SrnnLearner(LeafSystem):
             weight_change_sum=float(result.change.delta.sum()), learn_seconds=seconds))
 
     def _Forget(self, context: Context, state: State, weights: np.ndarray | BandedWeights,
-                executed: np.ndarray, stop_step: int | None) -> None:
-        """This segment's progress-gated forgetting, after its CD update (``weights``)."""
-        stops = context.get_abstract_state(self._stops).get_value().value
-        if stop_step is not None:
-            stops = np.vstack([stops, executed[stop_step]])
-            state.get_mutable_abstract_state(self._stops).set_value(_Shared(stops))
+                stops: np.ndarray) -> None:
+        """This segment's progress-gated forgetting, after its CD update (``weights``),
+        sparing the neurons near ``stops``."""
         last_reach = context.get_discrete_state(self._progress).GetAtIndex(1)
         via = int(self._task.Eval(context)[0]) if self._task.HasValue(context) else 0
         change = forgetting(weights, self._prior, self._srnn.grid, self._srnn.learner, stops,

@@ -28,9 +28,12 @@ def test_forgetting_on_drake_off_is_the_default_and_on_relaxes_the_weights():
     on = run("{learner: {preset: lifelong}}")
     np.testing.assert_array_equal(off.weights, default.weights)
     assert comparable(off) == comparable(default)
-    # The stop memory is every stop position the learner experienced.
-    stopped = [r.executed[r.stop_step] for r in on.records if r.stop_step is not None]
-    np.testing.assert_allclose(on.stops, np.reshape(stopped, (-1, 2)))
+    # The stop memory is every stop position the learner experienced, forgetting on or off
+    # (model.npz carries it into a later run, as on the kinematic backend).
+    for result in (on, default):
+        stopped = [r.executed[r.stop_step] for r in result.records if r.stop_step is not None]
+        assert stopped
+        np.testing.assert_allclose(result.stops, np.reshape(stopped, (-1, 2)))
     # Same run until the first stall of 10 s; after it the weights differ.
     assert not np.array_equal(on.weights, default.weights)
     assert on.records[0].plan.tolist() == default.records[0].plan.tolist()
