@@ -14,11 +14,11 @@ def test_shortened_soak_stays_finite_and_bounded():
     assert result["nonfinite_segment"] is None
     assert [w["segments"] for w in result["windows"]] == [250, 500, 750, 1000]
     assert result["learning_segments"] > 20 and result["collisions"] >= 1  # it did learn
-    # Learning moves weights (the initial maximum is 14) but not without bound: repeated
-    # stops at one place deepen the inhibition (1000 segments, seeds 0-5, both samplers:
-    # 14.1-81.2, the deepest after 12 collisions); a runaway would leave the range the
-    # exact sampler handles (700 nats) long before the end.
-    assert result["initial_max_abs_weight"] < result["max_abs_weight"] < 10 * 14.0
+    # Learning moves weights (the initial maximum is 14) but not without bound: the inhibition
+    # deepens only with repeated stops, by at most one initial range per colliding segment
+    # (60 soak seeds, both samplers: at most 5.6 per collision, docs/speed.md "The soak").
+    initial = result["initial_max_abs_weight"]
+    assert initial < result["max_abs_weight"] <= initial + initial * result["collisions"]
     assert result["memory_bounded"], result["windows"]
     assert result["via_points_reached"] > 0
 
