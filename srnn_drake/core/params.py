@@ -18,6 +18,7 @@ REPLAY_MODES = ("sampled", "expected")
 METRICS = ("squared_l2", "l2")
 DATA_AFTER_STOP = ("keep", "drop", "first")
 START_MODES = ("nearest", "responsibility")
+START_AFTER_STOP = ("same", "not_ahead")
 WEIGHT_STORAGES = ("auto", "dense", "banded")
 
 
@@ -105,6 +106,11 @@ class PlannerParams:
     # How the chain starts at the actual position: the "nearest" neuron, or a
     # spike drawn from the position's "responsibility" per sample.
     start: str = "nearest"
+    # The first plan after a segment that ended in a safety stop: "same" as
+    # any other (the default, the paper), or "not_ahead": the start neuron is
+    # chosen only among the neurons not ahead of the tool along the step the
+    # stop halted (core/network.py: start_neurons).
+    start_after_stop: str = "same"
     # Samples whose direction is within this angle of the reference are averaged.
     rejection_angle_deg: float = 90.0
     # The reference minimizes the mean angle to this fraction of the others.
@@ -118,6 +124,7 @@ class PlannerParams:
         _check(self.step_duration > 0,
                f"planner.step_duration must be > 0, got {self.step_duration}")
         _check_choice("planner.start", self.start, START_MODES)
+        _check_choice("planner.start_after_stop", self.start_after_stop, START_AFTER_STOP)
         _check(0 < self.rejection_angle_deg <= 180,
                f"planner.rejection_angle_deg must be in (0, 180], got {self.rejection_angle_deg}")
         _check(0 < self.rejection_fraction <= 1,
@@ -136,7 +143,7 @@ PRESETS: dict[str, dict] = {
 # the forgetting switches, shared by "paper" and "default"; "lifelong" is the
 # default plus progress-gated forgetting away from experienced stops.
 FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0,
-                      forget_spare_for=0.0, forget_goal=0.0)
+                      forget_spare_for=0.0, forget_goal=0.0, model_reach=0.0)
 PRESETS["paper"].update(FORGETTING_OFF)
 PRESETS["default"].update(FORGETTING_OFF)
 PRESETS["lifelong"] = dict(PRESETS["default"], forget_rate=0.08, forget_after=10.0,
@@ -208,6 +215,11 @@ class LearnerParams:
     # Neurons within forget_goal grid spacings (>= 0; 0 = none) of the active
     # via point are never spared: the network's own target is free space.
     forget_goal: Optional[float] = None
+    # Locality of the model term after a safety stop (core/learning.py): the
+    # planned steps after the stop step take part only while the plan stays
+    # within model_reach grid spacings (> 0; 0 = every step, the paper) of the
+    # stop position.
+    model_reach: Optional[float] = None
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -252,3 +264,5 @@ class LearnerParams:
                f"learner.forget_spare_for must be >= 0 s, got {params.forget_spare_for}")
         _check(params.forget_goal >= 0,
                f"learner.forget_goal must be >= 0 grid spacings, got {params.forget_goal}")
+        _check(params.model_reach >= 0,
+               f"learner.model_reach must be >= 0 grid spacings, got {params.model_reach}")

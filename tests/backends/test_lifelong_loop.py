@@ -73,3 +73,29 @@ def test_stop_memory_is_returned_and_continues_from_the_saved_model(tmp_path):
     model = save_model(tmp_path / "model.npz", e1.weights, e1.scenario.network, e1.stops)
     again = run("e1", duration=8.0, model=str(model))
     np.testing.assert_array_equal(again.stops[:len(stopped)], stopped)
+
+
+def early_stops(result):
+    """Segments whose safety stop fired at their first step."""
+    return sum(1 for r in result.records if r.stop_step is not None and r.stop_step <= 1)
+
+
+@pytest.mark.parametrize("text", ["{planner: {start_after_stop: same}}",
+                                  "{learner: {model_reach: 0.0}}",
+                                  "{learner: {preset: lifelong, forget_rate: 0.0, model_reach: 0.0}}"])
+def test_rim_and_reach_off_values_are_bit_identical_to_the_default(text):
+    default = run("crowd_apex", seed=1)
+    off = run("crowd_apex", text, seed=1)
+    np.testing.assert_array_equal(off.weights, default.weights)
+    assert comparable(off) == comparable(default)
+
+
+def test_not_ahead_start_frees_the_rim_trap():
+    """crowd_apex seed 5 (40 s; seeds 0-11 scanned with the exact dense sampler: seed 5 the
+    one trapped, 48 early stops): the default stops at step 1 nearly every segment after its
+    first contact (the start neuron lies inside the obstacle); starting behind it does not."""
+    default = run("crowd_apex", seed=5)
+    freed = run("crowd_apex", "{planner: {start_after_stop: not_ahead}}", seed=5)
+    assert early_stops(default) >= 30
+    assert early_stops(freed) <= 2
+    assert freed.summary["via_points_reached"] > default.summary["via_points_reached"]
