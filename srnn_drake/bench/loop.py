@@ -145,9 +145,7 @@ def bench_loop(duration: float = 60.0, *, repeats: int = 2, profile: bool = True
         base_walls.append(time_baseline(baseline, sim))
         base_cpus.append(time.process_time() - cpu0)
         if reference is not None:
-            cpu0 = time.process_time()
-            time_baseline(reference, sim)
-            ref_cpus.append(time.process_time() - cpu0)
+            ref_cpus.append(time_baseline(reference, sim, clock=time.process_time))
     loop_wall, base_wall = min(loop_walls), min(base_walls)
     loop_cpu, base_cpu = min(loop_cpus), min(base_cpus)
     # The loop at the reference configuration: the baseline *is* the reference.

@@ -11,8 +11,8 @@ For each named ``PlantConfig`` (``CONFIGS``), in one process:
   simulated time.
 - **loop CPU**: the E1 closed loop (learning on, seed 0) with that plant,
   twice, between the two reference runs above: loop CPU per simulated second
-  over the reference's (``run_loop``'s CPU time: first to last segment,
-  scaled to all segments).
+  over the reference's (``run_loop``'s CPU time: the simulation's own,
+  ``summary.cpu_time_s``).
 - **E1 summary** of the first loop run: collisions, via points, learning
   segments, closest obstacle distance, deepest penetration.
 - **tracking**: ``measure_tracking`` (free space, circle + figure-eight +
@@ -35,7 +35,7 @@ import numpy as np
 from srnn_drake.bench.core import add_verdict
 from srnn_drake.bench.loop import REFERENCE_PLANT, build_baseline, e1_scenario, run_loop
 from srnn_drake.bench.station import (PLAN_STEP_P999_TRAINED, STEP, measure_stop_stress,
-                                      measure_tracking)
+                                      measure_tracking, time_baseline)
 from srnn_drake.station.config import PlantConfig, StationConfig
 
 #: The configurations of the study; "reference" is the plant before issue 15
@@ -69,15 +69,8 @@ STRESS_SPEED = PLAN_STEP_P999_TRAINED * StationConfig().workspace.half_size / ST
 
 
 def physics_cpu(diagram, duration: float) -> float:
-    """CPU seconds (this process) of ``AdvanceTo(duration)`` on a fresh,
-    initialized Simulator (the build and ``Initialize`` not counted)."""
-    from pydrake.systems.analysis import Simulator
-
-    simulator = Simulator(diagram)
-    simulator.Initialize()
-    start = time.process_time()
-    simulator.AdvanceTo(duration)
-    return time.process_time() - start
+    """CPU seconds (this process) of ``AdvanceTo(duration)`` (``time_baseline``'s rule)."""
+    return time_baseline(diagram, duration, clock=time.process_time)
 
 
 def _summary(result) -> dict:

@@ -337,13 +337,15 @@ def BuildBaselineDiagram(config: StationConfig, times: np.ndarray, knots: np.nda
     return builder.Build()
 
 
-def time_baseline(diagram, duration: float) -> float:
-    """Wall time (s) of ``AdvanceTo(duration)`` on a fresh Simulator."""
+def time_baseline(diagram, duration: float, clock=time.perf_counter) -> float:
+    """Seconds of ``AdvanceTo(duration)`` on a fresh, initialized Simulator (the build
+    and ``Initialize`` not counted): wall time, or CPU time with
+    ``clock=time.process_time``."""
     simulator = Simulator(diagram)
     simulator.Initialize()
-    start = time.perf_counter()
+    start = clock()
     simulator.AdvanceTo(duration)
-    return time.perf_counter() - start
+    return clock() - start
 
 
 def _baseline_wall(config: StationConfig, path: np.ndarray, duration: float) -> float:
