@@ -98,3 +98,15 @@ def advance(state: TaskState, positions: np.ndarray, via_points: np.ndarray,
     """
     result = update_task(state, positions, via_points, tolerance, times, timeout)
     return result.state, result.reached_rows
+
+
+def last_reach(seen: float, last: float, task: np.ndarray) -> tuple[float, float]:
+    """(via points reached, time of the last reach) after one look at a task vector
+    [active, reached, activated at, skipped] (``ViaPointTask``'s ``task`` port): a
+    reach activates the next via point, so its time is that activation time.
+
+    For the systems that measure a stall (no via point reached for a while) and
+    keep these two numbers as their state; a skip is not progress.
+    """
+    _, reached, activated_at, _ = task
+    return (float(reached), float(activated_at)) if reached > seen else (seen, last)

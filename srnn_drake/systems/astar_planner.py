@@ -11,6 +11,7 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 
 from srnn_drake.core.astar import OccupancyGrid
 from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.task import last_reach
 from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.experience import Experience
 from srnn_drake.core.plan import plan_from_vector, plan_to_vector
@@ -221,18 +222,16 @@ class AstarPlanner(LeafSystem):
     def _ClearIfStalled(self, context: Context, discrete_state: DiscreteValues,
                         at_segment_end: bool) -> None:
         """Tracks the task's progress; at a segment end clears the marks of a long stall."""
-        reached_seen, last_reach, clears = context.get_discrete_state(self._progress).value()
-        _, reached, activated_at, _ = self._task.Eval(context)
-        if reached > reached_seen:
-            reached_seen, last_reach = reached, activated_at
+        reached_seen, reached_at, clears = context.get_discrete_state(self._progress).value()
+        reached_seen, reached_at = last_reach(reached_seen, reached_at, self._task.Eval(context))
         if at_segment_end:
             grid = OccupancyGrid(self._params, self._tool_radius,
                                  discrete_state.get_value(self._depth).copy())
             grid.stall_clears = int(clears)
-            if grid.clear_if_stalled(context.get_time() - last_reach):
+            if grid.clear_if_stalled(context.get_time() - reached_at):
                 discrete_state.set_value(self._depth, grid.depth)
             clears = grid.stall_clears
-        discrete_state.set_value(self._progress, [reached_seen, last_reach, clears])
+        discrete_state.set_value(self._progress, [reached_seen, reached_at, clears])
 
     def _Latch(self, context: Context, discrete_state: DiscreteValues) -> None:
         discrete_state.set_value(self._current, context.get_discrete_state(self._plan).get_value())

@@ -12,6 +12,7 @@ from srnn_drake.core.lifelong import forgetting
 from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.task import last_reach
 from srnn_drake.core.timing import SegmentClock
 from srnn_drake.core.weights import BandedWeights
 
@@ -135,10 +136,10 @@ class SrnnLearner(LeafSystem):
         rows[2 * row:2 * row + 2] = tool
         state.get_mutable_discrete_state(self._rows).set_value(rows)
         if self._prior is not None and self._task.HasValue(context):
-            _, reached, activated_at, _ = self._task.Eval(context)
-            if reached > context.get_discrete_state(self._progress).GetAtIndex(0):
-                state.get_mutable_discrete_state(self._progress).set_value(
-                    [reached, activated_at])
+            seen, last = context.get_discrete_state(self._progress).get_value()
+            progress = last_reach(seen, last, self._task.Eval(context))
+            if progress != (seen, last):
+                state.get_mutable_discrete_state(self._progress).set_value(progress)
 
     def _Learn(self, context: Context, state: State, segment: int,
                executed: np.ndarray) -> None:
@@ -171,10 +172,10 @@ class SrnnLearner(LeafSystem):
                 stops: np.ndarray) -> None:
         """This segment's progress-gated forgetting, after its CD update (``weights``),
         sparing the neurons near ``stops``."""
-        last_reach = context.get_discrete_state(self._progress).GetAtIndex(1)
+        reached_at = context.get_discrete_state(self._progress).GetAtIndex(1)
         via = int(self._task.Eval(context)[0]) if self._task.HasValue(context) else 0
         change = forgetting(weights, self._prior, self._srnn.grid, self._srnn.learner, stops,
-                            context.get_time() - last_reach, self._srnn.via_points[via])
+                            context.get_time() - reached_at, self._srnn.via_points[via])
         if change.nnz:
             weights = weights.copy()
             change.apply(weights)

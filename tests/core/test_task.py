@@ -53,3 +53,11 @@ def test_timeout_counts_from_activation_and_zero_or_none_never_skips():
 def test_a_timeout_needs_times():
     with pytest.raises(ValueError, match="needs the times"):
         update_task(TaskState(), np.zeros((1, 2)), VIA, 0.1, timeout=1.0)
+
+
+def test_last_reach_moves_only_on_a_reach_not_on_a_skip():
+    from srnn_drake.core.task import last_reach
+
+    assert last_reach(0.0, 0.0, [0, 0, 0.0, 0]) == (0.0, 0.0)
+    assert last_reach(0.0, 0.0, [1, 1, 2.5, 0]) == (1.0, 2.5)  # reached at 2.5 s
+    assert last_reach(1.0, 2.5, [2, 1, 9.0, 1]) == (1.0, 2.5)  # a skip at 9 s is no progress
