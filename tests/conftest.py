@@ -36,6 +36,16 @@ def _assert_same_run(a, b):
         assert arrays_a[key].tobytes() == arrays_b[key].tobytes(), key
 
 
+def untimed_summary(result) -> str:
+    """A RunResult's summary without its timing keys (TIMING), as JSON text to compare."""
+    return json.dumps({k: v for k, v in result.summary.items() if not TIMING.search(k)})
+
+
+@pytest.fixture
+def untimed():
+    return untimed_summary
+
+
 @pytest.fixture
 def contents():
     """contents(folder) -> (metrics without timings, {file:array: array})."""

@@ -1,18 +1,9 @@
 """Lifelong forgetting on the Drake backend: off is the default bit for bit; on, it forgets."""
 
-import json
-import re
-
 import numpy as np
 
 from srnn_drake.backends.drake import run_drake
 from srnn_drake.scenario import load_scenario
-
-
-def comparable(result):
-    """The summary without its wall-clock timings."""
-    return json.dumps({k: v for k, v in result.summary.items()
-                       if not re.search(r"wall|cpu_time|_ms(_|$)|realtime", k)})
 
 
 def run(text="{}", duration=16.0):
@@ -22,12 +13,12 @@ def run(text="{}", duration=16.0):
     return run_drake(s)
 
 
-def test_forgetting_on_drake_off_is_the_default_and_on_relaxes_the_weights():
+def test_forgetting_on_drake_off_is_the_default_and_on_relaxes_the_weights(untimed):
     default = run()
     off = run("{learner: {preset: lifelong, forget_rate: 0.0}}")
     on = run("{learner: {preset: lifelong}}")
     np.testing.assert_array_equal(off.weights, default.weights)
-    assert comparable(off) == comparable(default)
+    assert untimed(off) == untimed(default)
     # The stop memory is every stop position the learner experienced, forgetting on or off
     # (model.npz carries it into a later run, as on the kinematic backend).
     for result in (on, default):

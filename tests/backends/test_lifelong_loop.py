@@ -1,6 +1,5 @@
 """Lifelong switches in the kinematic loop: off values change nothing; recovery after a change."""
 
-import json
 import re
 
 import numpy as np
@@ -22,23 +21,17 @@ def run(name, text="{}", duration=40.0, seed=0, model=None):
     return run_kinematic(s)
 
 
-def comparable(result):
-    """The summary without its wall-clock timings."""
-    return json.dumps({k: v for k, v in result.summary.items()
-                       if not re.search(r"wall|cpu_time|_ms(_|$)", k)})
-
-
 @pytest.mark.parametrize("text", [OFF, "{learner: {preset: lifelong, forget_rate: 0.0}}"])
-def test_forgetting_off_is_bit_identical_to_the_default(text):
+def test_forgetting_off_is_bit_identical_to_the_default(text, untimed):
     default, off = run("crowd_corner"), run("crowd_corner", text)
     np.testing.assert_array_equal(off.weights, default.weights)
-    assert comparable(off) == comparable(default)
+    assert untimed(off) == untimed(default)
 
 
-def test_astar_clear_after_zero_is_bit_identical_to_the_default():
+def test_astar_clear_after_zero_is_bit_identical_to_the_default(untimed):
     default = run("crowd_corner", "{method: astar}")
     off = run("crowd_corner", "{method: astar, astar: {clear_after: 0.0}}")
-    assert comparable(off) == comparable(default)
+    assert untimed(off) == untimed(default)
     np.testing.assert_array_equal(off.occupancy.depth, default.occupancy.depth)
 
 
@@ -83,11 +76,11 @@ def early_stops(result):
 @pytest.mark.parametrize("text", ["{planner: {start_after_stop: same}}",
                                   "{learner: {model_reach: 0.0}}",
                                   "{learner: {preset: lifelong, forget_rate: 0.0, model_reach: 0.0}}"])
-def test_rim_and_reach_off_values_are_bit_identical_to_the_default(text):
+def test_rim_and_reach_off_values_are_bit_identical_to_the_default(text, untimed):
     default = run("crowd_apex", seed=1)
     off = run("crowd_apex", text, seed=1)
     np.testing.assert_array_equal(off.weights, default.weights)
-    assert comparable(off) == comparable(default)
+    assert untimed(off) == untimed(default)
 
 
 def test_not_ahead_start_frees_the_rim_trap():
