@@ -21,7 +21,6 @@ from srnn_drake.backends.kinematic import astar_summary
 from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
-from srnn_drake.core.model_io import load_model
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.timeline import Timeline
@@ -234,11 +233,10 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
             max_contacts=int(np.ceil(scenario.simulation_duration
                                      / clock.segment_duration)) + 1))
     else:
-        srnn, weights = make_network(scenario)
+        srnn, weights, stops = make_network(scenario)
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
             srnn, seeds["planner"], clock, lead))
         # The stop memory continues the saved model's (lifelong forgetting spares it).
-        stops = load_model(scenario.initial_model).stops if scenario.initial_model else None
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
             srnn, weights, seeds["learner"], clock, stops))
     segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))

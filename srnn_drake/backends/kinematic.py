@@ -21,7 +21,6 @@ from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
 from srnn_drake.core.lifelong import StopMemory, forgetting
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
-from srnn_drake.core.model_io import load_model
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
 from srnn_drake.core.timeline import restart_loop
@@ -37,15 +36,14 @@ class SrnnMethod:
     """The spiking network: plans by sampling, learns after the next plan is made."""
 
     def __init__(self, scenario: Scenario, rngs: dict[str, np.random.Generator]) -> None:
-        self.srnn, self.weights = make_network(scenario)
+        self.srnn, self.weights, saved_stops = make_network(scenario)
         self.initial_weights = self.weights.copy()
         # Forgetting relaxes toward the untrained prior, also when the run
         # started from a saved model.
         self.prior = self.srnn.initial_weights() if self.srnn.learner.forget_rate > 0 else None
         self._rngs = rngs
         # The stop memory continues the saved model's.
-        saved = load_model(scenario.initial_model).stops if scenario.initial_model else []
-        self.stops = StopMemory(list(saved))
+        self.stops = StopMemory(list(saved_stops))
         # The direction of the step the safety stop halted in the last segment
         # (None: it ended without a stop), for ``planner.start_after_stop``.
         self._stopped: np.ndarray | None = None

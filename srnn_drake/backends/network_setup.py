@@ -24,8 +24,11 @@ def make_rngs(seed: int) -> dict[str, np.random.Generator]:
     return {name: np.random.default_rng(child) for name, child in seed_sequences(seed).items()}
 
 
-def make_network(scenario: Scenario) -> tuple[Srnn, np.ndarray | BandedWeights]:
-    """The scenario's network and the weights it starts from (its model file, if any).
+def make_network(scenario: Scenario
+                 ) -> tuple[Srnn, np.ndarray | BandedWeights, np.ndarray]:
+    """The scenario's network, the weights it starts from and the stop positions it
+    experienced before ((M, 2), lifelong forgetting spares them): its model file's
+    (read once), or the untrained prior and none.
 
     Context neurons are made for the via points of every loop of the timeline.
     """
@@ -33,8 +36,6 @@ def make_network(scenario: Scenario) -> tuple[Srnn, np.ndarray | BandedWeights]:
                 scenario.timeline().all_via_points,
                 make_rngs(scenario.random_seed)["context"])
     if scenario.initial_model:
-        saved = load_model(scenario.initial_model, scenario.network.grid_size).weights
-        weights = as_storage(saved, scenario.network).copy()
-    else:
-        weights = srnn.initial_weights()
-    return srnn, weights
+        saved = load_model(scenario.initial_model, scenario.network.grid_size)
+        return srnn, as_storage(saved.weights, scenario.network).copy(), saved.stops
+    return srnn, srnn.initial_weights(), np.zeros((0, 2))

@@ -52,7 +52,7 @@ def test_soak_runs_the_real_loop_from_the_scenarios_model(tmp_path):
     from srnn_drake.core.model_io import save_model
 
     scenario = bench_soak.soak_scenario()
-    _, weights = make_network(scenario)
+    _, weights, _ = make_network(scenario)
     model = save_model(tmp_path / "model.npz", 1.5 * weights, scenario.network)
     scenario.initial_model = str(model)
     result = bench_soak.soak(segments=10, every=5, scenario=scenario)
