@@ -161,6 +161,10 @@ class OnlineLoop:
             "max_penetration_mm": (float(max(0.0, -distance.min()) * 1e3)
                                    if distance.size else 0.0),
             "min_obstacle_distance_mm": float(distance.min() * 1e3) if distance.size else None,
+            # Safety checks that saw the tool approach faster than
+            # station.safety.max_tool_speed (then it stopped skipping checks).
+            "safety_speed_violations": int(self.station.GetOutputPort(
+                "safety_speed_violations").Eval(self.station.GetMyContextFromRoot(context))[0]),
             "via_points_reached_live": int(task[1]),
             "via_points_skipped_live": int(task[3]),
             "method": scenario.method,

@@ -51,6 +51,11 @@ class SafetyConfig:
     # all-pairs signed-distance query applies the margin to every geometry
     # (~70 us per check instead of ~15 us).
     watch_tool_only: bool = True
+    # The fastest any point of the tool can move (m/s), for skipping checks
+    # while the tool is far from everything (ContactSafetyStop); 0 = query
+    # at every period.  A faster approach seen by a check is counted
+    # (summary safety_speed_violations) and ends skipping for the run.
+    max_tool_speed: float = 2.0
     # After a reset inside the margin, a further approach by this much (m)
     # stops again (see ContactSafetyStop).
     rearm_slack: float = 0.001
@@ -70,6 +75,9 @@ class SafetyConfig:
         if not (self.margin > 0 and self.period > 0):
             raise ConfigError("safety.margin and safety.period must be > 0, got "
                               f"{self.margin} and {self.period}")
+        if not 0 <= self.max_tool_speed < float("inf"):
+            raise ConfigError(
+                f"safety.max_tool_speed must be >= 0 m/s (0 = no skipping), got {self.max_tool_speed}")
         if self.post_stop not in POST_STOP:
             raise ConfigError(f"safety.post_stop must be one of {list(POST_STOP)}, "
                               f"got {self.post_stop!r}")

@@ -5,7 +5,8 @@ cylinder in the station (collision geometry ``obstacle_i`` and its visual
 ``obstacle_i_visual``); an absent one is parked far behind the board, where
 nothing can touch it. ``ObstacleSlots.apply`` moves, resizes, parks and
 unparks them in a running simulation with ``SceneGraph.ChangeShape`` on the
-simulation Context, so the safety stop's next query sees the change at once.
+simulation Context, so the safety stop's next check (made a full query, not a
+skipped one) sees the change at once.
 Call it between ``AdvanceTo`` calls (a timeline driver, a live user).
 """
 
@@ -57,6 +58,7 @@ class ObstacleSlots:
         """Finds every ``obstacle_i`` (and its visual) of ``station`` (a ``MakeStation``)."""
         self._config = config
         self._scene_graph: SceneGraph = station.GetSubsystemByName("scene_graph")
+        self._safety = station.GetSubsystemByName("safety_stop")
         plant: MultibodyPlant = station.GetSubsystemByName("plant")
         self._source = plant.get_source_id()
         inspector = self._scene_graph.model_inspector()
@@ -81,3 +83,4 @@ class ObstacleSlots:
             pose, shape = ObstacleGeometry(self._config, obstacle)
             for geometry in ids:
                 self._scene_graph.ChangeShape(scene_context, self._source, geometry, shape, pose)
+        self._safety.ResetSkipping(self._safety.GetMyMutableContextFromRoot(context))

@@ -284,7 +284,8 @@ def MakeStation(config: StationConfig | None = None,
     Exported output ports:
       - ``tool_position`` (2, normalized) and ``tool_position_W`` (3, m).
       - ``stop`` (1), ``stop_time`` (1), ``contact_point`` (2, normalized),
-        ``contact_point_W`` (3), ``obstacle_distance`` (1, m).
+        ``contact_point_W`` (3), ``obstacle_distance`` (1, m),
+        ``safety_speed_violations`` (1, see ``SafetyConfig.max_tool_speed``).
       - ``arm_state`` (14: q, v), ``arm_torque`` (7, commanded),
         ``desired_state`` (14), ``desired_acceleration`` (7).
       - ``query_object`` (for visualizers), ``contact_results``.
@@ -319,7 +320,8 @@ def MakeStation(config: StationConfig | None = None,
     safety = builder.AddNamedSystem("safety_stop", ContactSafetyStop(
         scene_ids, watched_ids=watched if config.safety.watch_tool_only else None,
         margin=config.safety.margin, period=config.safety.period,
-        rearm_slack=config.safety.rearm_slack, workspace=ws))
+        rearm_slack=config.safety.rearm_slack, max_tool_speed=config.safety.max_tool_speed,
+        workspace=ws))
     tool = builder.AddNamedSystem("tool_position", ToolPosition(
         plant.GetFrameByName(TOOL_TIP_FRAME), ws))
 
@@ -353,6 +355,7 @@ def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sc
     for port in ("stop", "stop_time", "contact_point", "contact_point_W"):
         builder.ExportOutput(safety.GetOutputPort(port), port)
     builder.ExportOutput(safety.GetOutputPort("distance"), "obstacle_distance")
+    builder.ExportOutput(safety.GetOutputPort("speed_violations"), "safety_speed_violations")
     builder.ExportOutput(state, "arm_state")
     builder.ExportOutput(torque, "arm_torque")
     builder.ExportOutput(tracker.GetOutputPort("desired_state"), "desired_state")

@@ -33,6 +33,7 @@ class ContactSafetyStop(LeafSystem):
         - contact_point_W
         - contact_point
         - distance
+        - speed_violations
 
     - ``query_object``: SceneGraph's query output.
     - ``reset`` (1, optional): a segment counter.  Whenever its value differs
@@ -50,6 +51,17 @@ class ContactSafetyStop(LeafSystem):
     counts as distance 0; without, one all-pairs query covers every
     geometry (general, ~10x more expensive).
 
+    With ``max_tool_speed`` v > 0 (m/s), a check that finds every watched
+    pair farther than the query distance q (``margin + 0.002``) by a gap g
+    skips the queries of the next g / v seconds: the tool cannot come within
+    q sooner, so the skipped checks would have reported exactly what the
+    last one did (outputs unchanged; the board is a watched pair too, which
+    keeps every skip short).  Contacts of the rest of the arm are seen at
+    the next full check.  A full check that finds the distance shrunk faster
+    than v since the previous one counts a ``speed_violations`` (1) and ends
+    skipping for the rest of the run.  ``ResetSkipping`` makes the next
+    check a full one (call it after moving obstacles).
+
     Latch rule: stop when the distance d < threshold.  The threshold is
     ``margin``, except right after a reset while the arm still lies inside
     the margin (it was stopped there): then it is ``d_reset - rearm_slack``,
@@ -61,7 +73,7 @@ class ContactSafetyStop(LeafSystem):
     def __init__(self, obstacle_ids: Iterable[GeometryId], *,
                  watched_ids: Iterable[GeometryId] | None = None,
                  margin: float = 0.01, period: float = 0.004,
-                 rearm_slack: float = 0.001,
+                 rearm_slack: float = 0.001, max_tool_speed: float = 0.0,
                  workspace: Workspace | None = None) -> None:
         super().__init__()
         self._obstacles = frozenset(obstacle_ids)
@@ -72,6 +84,8 @@ class ContactSafetyStop(LeafSystem):
         # lets the broad phase cull everything else (measured ~4x cheaper).
         self._query_distance = float(margin) + 0.002
         self._rearm_slack = float(rearm_slack)
+        # Skipping needs the true distance of every pair: tool pairs only.
+        self._max_speed = float(max_tool_speed) if self._pairs is not None else 0.0
         self._workspace = workspace
         self._nan3, self._nan2 = np.full(3, np.nan), np.full(2, np.nan)
         self._query = self.DeclareAbstractInputPort(
@@ -85,6 +99,10 @@ class ContactSafetyStop(LeafSystem):
         # [last reset value seen, current threshold, last distance written]
         self._internal = self.DeclareDiscreteState(
             [np.nan, self._margin, self._query_distance])
+        # [time before which checks skip, nearest pair distance at the last
+        # full check, its time]
+        self._skip = self.DeclareDiscreteState([-np.inf, np.inf, np.nan])
+        self._violations = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
         self.DeclareStateOutputPort("stop", self._stop)
@@ -92,14 +110,20 @@ class ContactSafetyStop(LeafSystem):
         self.DeclareStateOutputPort("contact_point_W", self._point_W)
         self.DeclareStateOutputPort("contact_point", self._point)
         self.DeclareStateOutputPort("distance", self._distance)
+        self.DeclareStateOutputPort("speed_violations", self._violations)
 
     @property
     def margin(self) -> float:
         """Stop distance (m)."""
         return self._margin
 
-    def _Closest(self, query: QueryObject) -> tuple[float, np.ndarray]:
-        """Smallest robot-obstacle signed distance and the obstacle-side point."""
+    def ResetSkipping(self, context: Context) -> None:
+        """Makes the next check a full query (e.g. after obstacles moved)."""
+        context.SetDiscreteState(int(self._skip), [-np.inf, np.inf, np.nan])
+
+    def _Closest(self, query: QueryObject) -> tuple[float, np.ndarray, float]:
+        """Smallest robot-obstacle signed distance (capped at the query distance),
+        the obstacle-side point, and the watched pairs' true smallest distance."""
         if self._pairs is not None:
             return self._ClosestWatched(query)
         best, point = self._query_distance, self._nan3
@@ -114,7 +138,7 @@ class ContactSafetyStop(LeafSystem):
                 point = query.GetPoseInWorld(pair.id_A) @ pair.p_ACa
             else:
                 point = query.GetPoseInWorld(pair.id_B) @ pair.p_BCb
-        return best, point
+        return best, point, best
 
     def _ClosestWatched(self, query: QueryObject) -> tuple[float, np.ndarray]:
         """Watched geometries by pair queries, the rest by any contact at all.
@@ -123,32 +147,41 @@ class ContactSafetyStop(LeafSystem):
         (measured); any penetration elsewhere (the arm touching an obstacle,
         the board or itself) counts as distance 0.
         """
-        best, best_pair = self._query_distance, None
+        best, best_pair, nearest = self._query_distance, None, np.inf
         for watched, obstacle in self._pairs:
             pair = query.ComputeSignedDistancePairClosestPoints(watched, obstacle)
+            nearest = min(nearest, pair.distance)
             if pair.distance < best:
                 best, best_pair = pair.distance, pair
         if best_pair is not None:
             point = query.GetPoseInWorld(best_pair.id_B) @ best_pair.p_BCb
             if best_pair.id_A in self._obstacles:
                 point = query.GetPoseInWorld(best_pair.id_A) @ best_pair.p_ACa
-            return best, point
+            return best, point, nearest
         if query.HasCollisions():
             for contact in query.ComputePointPairPenetration():
-                return min(best, -contact.depth), 0.5 * (contact.p_WCa + contact.p_WCb)
-        return best, self._nan3
+                depth = -contact.depth
+                return min(best, depth), 0.5 * (contact.p_WCa + contact.p_WCb), depth
+        return best, self._nan3, nearest
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
         # Reads and writes of discrete state cost ~5 us each through pydrake:
         # read two groups, write only what changed.
-        stop = context.get_discrete_state(self._stop).GetAtIndex(0) > 0.5
         last_reset, threshold, last_distance = \
             context.get_discrete_state(self._internal).value()
         reset_value = (self._reset.Eval(context)[0] if self._reset.HasValue(context)
                        else last_reset)
-        distance, point = self._Closest(self._query.Eval(context))
         reset = not (reset_value == last_reset
                      or (np.isnan(reset_value) and np.isnan(last_reset)))
+        t = context.get_time()
+        if self._max_speed > 0:
+            skip_until, last_nearest, last_time = context.get_discrete_state(self._skip).value()
+            if t < skip_until and not reset:
+                return
+        distance, point, nearest = self._Closest(self._query.Eval(context))
+        if self._max_speed > 0:
+            self._PlanSkip(context, discrete_state, t, nearest, last_nearest, last_time)
+        stop = context.get_discrete_state(self._stop).GetAtIndex(0) > 0.5
         old_threshold = threshold
         if reset:
             stop = False
@@ -161,7 +194,7 @@ class ContactSafetyStop(LeafSystem):
             threshold = self._margin
         if not stop and distance < threshold:
             discrete_state.set_value(self._stop, [1.0])
-            discrete_state.set_value(self._stop_time, [context.get_time()])
+            discrete_state.set_value(self._stop_time, [t])
             discrete_state.set_value(self._point_W, point)
             if self._workspace is not None:
                 discrete_state.set_value(self._point, self._workspace.to_normalized(point))
@@ -169,3 +202,15 @@ class ContactSafetyStop(LeafSystem):
             discrete_state.set_value(self._distance, [distance])
         if reset or threshold != old_threshold or distance != last_distance:
             discrete_state.set_value(self._internal, [reset_value, threshold, distance])
+
+    def _PlanSkip(self, context: Context, discrete_state: DiscreteValues, t: float,
+                  nearest: float, last_nearest: float, last_time: float) -> None:
+        """After a full check: until when the next checks may skip; counts a
+        distance that shrank faster than ``max_tool_speed`` (then never skips)."""
+        violations = context.get_discrete_state(self._violations).GetAtIndex(0)
+        if last_nearest - nearest > self._max_speed * (t - last_time) + 1e-9:
+            violations += 1
+            discrete_state.set_value(self._violations, [violations])
+        gap = nearest - self._query_distance
+        skip_until = t + gap / self._max_speed if 0 < gap < np.inf and violations == 0 else -np.inf
+        discrete_state.set_value(self._skip, [skip_until, nearest, t])

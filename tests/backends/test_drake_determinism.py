@@ -38,3 +38,15 @@ def test_drake_runs_and_continued_runs_are_bit_identical(tmp_path, contents, ass
     # The loaded model mattered: same seed and duration, other plans.
     _, second_arrays = contents(second[0])
     assert not np.array_equal(arrays["log.npz:plan"], second_arrays["log.npz:plan"])
+
+
+def test_skipped_safety_checks_change_nothing(tmp_path, contents, assert_same_run):
+    """station.safety.max_tool_speed only skips checks that could not have seen
+    the tool within the query distance: with it (the default) and without it
+    (0, a query every period) the run is bit-identical, stops included."""
+    skipping = run(tmp_path / "skipping")
+    every = run(tmp_path / "every", "--scenario-text",
+                SCENARIO[:-1] + ", station: {safety: {max_tool_speed: 0.0}}}")
+    assert_same_run(skipping, every)
+    metrics, _ = contents(skipping)
+    assert metrics["collisions"] >= 1 and metrics["safety_speed_violations"] == 0

@@ -105,3 +105,63 @@ def test_reset_inside_margin_lets_the_arm_leave_but_not_approach(rig):
     assert check(rig, ctx, 0.2)[0] == 0.0
     place_tool(rig, nearer, ctx)  # approaching further than at the reset
     assert check(rig, ctx, 0.3)[0] == 1.0
+
+
+@pytest.fixture(scope="module")
+def skipping_rig():
+    """The tool-pair rig with checks that skip at a 1 m/s speed bound."""
+    config = StationConfig()
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.001)
+    arm = AddLwr(plant, config)
+    board, obstacles = AddScene(plant, config, [OBSTACLE])
+    plant.Finalize()
+    FilterWristCollisions(plant, scene_graph, arm)
+    stop = builder.AddSystem(ContactSafetyStop(
+        [board] + obstacles, margin=0.01, max_tool_speed=1.0,
+        watched_ids=plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY)),
+        workspace=config.workspace))
+    builder.Connect(scene_graph.get_query_output_port(), stop.GetInputPort("query_object"))
+    builder.ExportInput(stop.GetInputPort("reset"), "reset")
+    return config, builder.Build(), plant, stop, MakeIk(config)
+
+
+def test_checks_skip_while_the_tool_cannot_reach_the_margin(skipping_rig):
+    """A far tool lets the next checks skip for (gap - query distance) / speed; a
+    tool that moved faster than the bound is caught at the next full check, counted,
+    and from then on every check queries."""
+    _, diagram, _, stop, _ = skipping_rig
+    ctx = diagram.CreateDefaultContext()
+    diagram.GetInputPort("reset").FixValue(ctx, [0.0])
+    place_tool(skipping_rig, -0.5, ctx)
+    stopped, _, stop_ctx = check(skipping_rig, ctx, 0.0)
+    assert stopped == 0.0
+    skip_until, nearest, _ = stop_ctx.get_discrete_state(stop._skip).value()
+    # The nearest pair is the board or the obstacle, some centimetres away.
+    assert 0.02 < nearest < 0.3
+    assert skip_until == pytest.approx(nearest - 0.012, abs=1e-12)  # 1 m/s
+    place_tool(skipping_rig, 0.0, ctx)  # teleported next to the obstacle: too fast
+    assert check(skipping_rig, ctx, 0.5 * skip_until)[0] == 0.0  # skipped
+    assert stop.GetOutputPort("speed_violations").Eval(stop_ctx)[0] == 0
+    x_near = 0.1 - StationConfig().workspace.to_units(StationConfig().tool_radius + 0.006)
+    place_tool(skipping_rig, x_near, ctx)
+    assert check(skipping_rig, ctx, skip_until)[0] == 1.0  # the full check latches
+    assert stop.GetOutputPort("speed_violations").Eval(stop_ctx)[0] == 1
+    # After a violation no check skips, however far the tool is.
+    diagram.GetInputPort("reset").FixValue(ctx, [1.0])
+    place_tool(skipping_rig, -0.5, ctx)
+    assert check(skipping_rig, ctx, 1.0)[0] == 0.0
+    place_tool(skipping_rig, x_near, ctx)
+    assert check(skipping_rig, ctx, 1.005)[0] == 1.0
+
+
+def test_reset_skipping_makes_the_next_check_a_full_one(skipping_rig):
+    config, diagram, _, stop, _ = skipping_rig
+    ctx = diagram.CreateDefaultContext()
+    diagram.GetInputPort("reset").FixValue(ctx, [0.0])
+    place_tool(skipping_rig, -0.5, ctx)
+    _, _, stop_ctx = check(skipping_rig, ctx, 0.0)
+    place_tool(skipping_rig, 0.1 - config.workspace.to_units(config.tool_radius + 0.006), ctx)
+    stop.ResetSkipping(stop_ctx)  # e.g. an obstacle was moved next to the tool
+    assert check(skipping_rig, ctx, 0.005)[0] == 1.0
+    assert stop.GetOutputPort("speed_violations").Eval(stop_ctx)[0] == 0
