@@ -311,6 +311,7 @@ def MakeStation(config: StationConfig | None = None,
         raise ConfigError(f"initial_position {config.initial_position} is not reachable")
     plant.SetDefaultPositions(arm, start.q)
 
+    tool_frame = control_plant.GetFrameByName(TOOL_TIP_FRAME)
     tracker = builder.AddNamedSystem("tracker", CartesianTracker(
         ik, ws, control_plant.num_positions(),
         update_period=config.tracker.update_period,
@@ -322,15 +323,14 @@ def MakeStation(config: StationConfig | None = None,
         margin=config.safety.margin, period=config.safety.period,
         rearm_slack=config.safety.rearm_slack, max_tool_speed=config.safety.max_tool_speed,
         workspace=ws))
-    tool = builder.AddNamedSystem("tool_position", ToolPosition(
-        plant.GetFrameByName(TOOL_TIP_FRAME), ws))
+    tool = builder.AddNamedSystem("tool_position", ToolPosition(control_plant, tool_frame, ws))
 
     state = plant.get_state_output_port(arm)
     _, torque = AddArmControl(builder, plant, arm, control_plant, config,
                               tracker.GetOutputPort("desired_state"),
                               tracker.GetOutputPort("desired_acceleration"), start.q)
     builder.Connect(state, tracker.GetInputPort("measured_state"))
-    builder.Connect(plant.get_body_poses_output_port(), tool.GetInputPort("body_poses"))
+    builder.Connect(state, tool.GetInputPort("arm_state"))
     builder.Connect(scene_graph.get_query_output_port(), safety.GetInputPort("query_object"))
     if config.safety.enabled:
         builder.Connect(safety.GetOutputPort("stop"), tracker.GetInputPort("stop"))

@@ -1,10 +1,9 @@
-"""ToolPosition: the tool tip in the workspace plane, from the plant's body poses."""
+"""ToolPosition: the tool tip in the workspace plane, from the arm's state."""
 
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
@@ -12,47 +11,49 @@ from srnn_drake.core.workspace import Workspace
 
 
 class ToolPosition(LeafSystem):
-    """The tool tip, in metres and in normalized units, from the body poses.
+    """Forward kinematics of the tool tip, in metres and in normalized units.
 
     .. pydrake_system::
 
         name: ToolPosition
         input_ports:
-        - body_poses
+        - arm_state
         output_ports:
         - tool_position
         - tool_position_W
 
-    ``body_poses`` is the simulation plant's ``body_poses`` output: the plant
-    computes its kinematics once per step in C++, so the tip costs one pose
-    product here instead of a second forward kinematics in Python.
     ``tool_position`` (2) is the tip projected into the workspace plane in
     normalized units (what the learner and the task see); ``tool_position_W``
     (3) is the tip in the world frame (m).  Both are computed only when
     pulled (loggers, the learner), never per step unless someone asks.
     """
 
-    def __init__(self, tool_frame: Frame, workspace: Workspace) -> None:
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame,
+                 workspace: Workspace) -> None:
         super().__init__()
-        # The tip as a fixed offset on its body (tool_frame belongs to the
-        # plant whose body poses arrive on the input).
-        self._body = int(tool_frame.body().index())
-        self._p_BT = tool_frame.GetFixedPoseInBodyFrame().translation().copy()
+        self._plant = plant
+        # Scratch context for kinematics: overwritten before every use.
+        self._plant_context = plant.CreateDefaultContext()
+        self._frame = tool_frame
+        self._workspace = workspace
         # Workspace.to_normalized, with its constants computed once (the
         # same operations in the same order: bit-identical, ~3x cheaper).
         self._center = np.asarray(workspace.center, float)
         self._basis = workspace.basis()
         self._half_size = workspace.half_size
-        self._poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
-        prereqs = {self._poses.ticket()}
+        n = plant.num_positions()
+        self._n = n
+        self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * n)
+        prereqs = {self._arm_state.ticket()}
         self.DeclareVectorOutputPort("tool_position", 2, self.CalcToolPosition,
                                      prerequisites_of_calc=prereqs)
         self.DeclareVectorOutputPort("tool_position_W", 3, self.CalcToolPositionW,
                                      prerequisites_of_calc=prereqs)
 
     def _TipW(self, context: Context) -> np.ndarray:
-        return self._poses.Eval(context)[self._body] @ self._p_BT
+        self._plant.SetPositions(self._plant_context,
+                                 self._arm_state.Eval(context)[:self._n])
+        return self._frame.CalcPoseInWorld(self._plant_context).translation()
 
     def CalcToolPosition(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector((self._TipW(context) - self._center) @ self._basis
