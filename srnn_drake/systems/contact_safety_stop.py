@@ -70,6 +70,9 @@ class ContactSafetyStop(LeafSystem):
     the margin the threshold returns to the margin.
     """
 
+    # The skip fields of the internal state when the next check is a full one.
+    _NO_SKIP = (-np.inf, np.inf, np.nan)
+
     def __init__(self, obstacle_ids: Iterable[GeometryId], *,
                  watched_ids: Iterable[GeometryId] | None = None,
                  margin: float = 0.01, period: float = 0.004,
@@ -96,12 +99,11 @@ class ContactSafetyStop(LeafSystem):
         self._point_W = self.DeclareDiscreteState(np.full(3, np.nan))
         self._point = self.DeclareDiscreteState(np.full(2, np.nan))
         self._distance = self.DeclareDiscreteState([self._query_distance])
-        # [last reset value seen, current threshold, last distance written]
+        # [last reset value seen, current threshold, last distance written,
+        #  time before which checks skip, nearest pair distance at the last
+        #  full check, its time]: one group, so a skipped check reads once.
         self._internal = self.DeclareDiscreteState(
-            [np.nan, self._margin, self._query_distance])
-        # [time before which checks skip, nearest pair distance at the last
-        # full check, its time]
-        self._skip = self.DeclareDiscreteState([-np.inf, np.inf, np.nan])
+            [np.nan, self._margin, self._query_distance, *self._NO_SKIP])
         self._violations = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._Update)
         self.DeclareForcedDiscreteUpdateEvent(self._Update)
@@ -119,7 +121,8 @@ class ContactSafetyStop(LeafSystem):
 
     def ResetSkipping(self, context: Context) -> None:
         """Makes the next check a full query (e.g. after obstacles moved)."""
-        context.SetDiscreteState(int(self._skip), [-np.inf, np.inf, np.nan])
+        internal = context.get_discrete_state(self._internal).value()
+        context.SetDiscreteState(int(self._internal), [*internal[:3], *self._NO_SKIP])
 
     def _Closest(self, query: QueryObject) -> tuple[float, np.ndarray, float]:
         """Smallest robot-obstacle signed distance (capped at the query distance),
@@ -166,21 +169,19 @@ class ContactSafetyStop(LeafSystem):
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
         # Reads and writes of discrete state cost ~5 us each through pydrake:
-        # read two groups, write only what changed.
-        last_reset, threshold, last_distance = \
-            context.get_discrete_state(self._internal).value()
+        # a skipped check reads one group and the reset; a full one writes
+        # only what changed.
+        internal = context.get_discrete_state(self._internal).value()
+        last_reset, threshold, last_distance, skip_until, last_nearest, last_time = internal
         reset_value = (self._reset.Eval(context)[0] if self._reset.HasValue(context)
                        else last_reset)
         reset = not (reset_value == last_reset
                      or (np.isnan(reset_value) and np.isnan(last_reset)))
         t = context.get_time()
-        if self._max_speed > 0:
-            skip_until, last_nearest, last_time = context.get_discrete_state(self._skip).value()
-            if t < skip_until and not reset:
-                return
+        if t < skip_until and not reset:
+            return
         distance, point, nearest = self._Closest(self._query.Eval(context))
-        if self._max_speed > 0:
-            self._PlanSkip(context, discrete_state, t, nearest, last_nearest, last_time)
+        skip = self._PlanSkip(context, discrete_state, t, nearest, last_nearest, last_time)
         stop = context.get_discrete_state(self._stop).GetAtIndex(0) > 0.5
         old_threshold = threshold
         if reset:
@@ -200,17 +201,23 @@ class ContactSafetyStop(LeafSystem):
                 discrete_state.set_value(self._point, self._workspace.to_normalized(point))
         if distance != last_distance:
             discrete_state.set_value(self._distance, [distance])
-        if reset or threshold != old_threshold or distance != last_distance:
-            discrete_state.set_value(self._internal, [reset_value, threshold, distance])
+        updated = [reset_value, threshold, distance, *skip]
+        if reset or threshold != old_threshold or distance != last_distance or \
+                skip[0] != skip_until:
+            discrete_state.set_value(self._internal, updated)
 
     def _PlanSkip(self, context: Context, discrete_state: DiscreteValues, t: float,
-                  nearest: float, last_nearest: float, last_time: float) -> None:
-        """After a full check: until when the next checks may skip; counts a
-        distance that shrank faster than ``max_tool_speed`` (then never skips)."""
+                  nearest: float, last_nearest: float,
+                  last_time: float) -> tuple[float, float, float]:
+        """After a full check, the skip fields: until when the next checks may
+        skip, and this check's nearest distance and time.  Counts a distance that
+        shrank faster than ``max_tool_speed`` (then never skips again)."""
+        if self._max_speed <= 0:
+            return self._NO_SKIP
         violations = context.get_discrete_state(self._violations).GetAtIndex(0)
         if last_nearest - nearest > self._max_speed * (t - last_time) + 1e-9:
             violations += 1
             discrete_state.set_value(self._violations, [violations])
         gap = nearest - self._query_distance
         skip_until = t + gap / self._max_speed if 0 < gap < np.inf and violations == 0 else -np.inf
-        discrete_state.set_value(self._skip, [skip_until, nearest, t])
+        return skip_until, nearest, t

@@ -136,7 +136,7 @@ def test_checks_skip_while_the_tool_cannot_reach_the_margin(skipping_rig):
     place_tool(skipping_rig, -0.5, ctx)
     stopped, _, stop_ctx = check(skipping_rig, ctx, 0.0)
     assert stopped == 0.0
-    skip_until, nearest, _ = stop_ctx.get_discrete_state(stop._skip).value()
+    skip_until, nearest, _ = stop_ctx.get_discrete_state(stop._internal).value()[3:]
     # The nearest pair is the board or the obstacle, some centimetres away.
     assert 0.02 < nearest < 0.3
     assert skip_until == pytest.approx(nearest - 0.012, abs=1e-12)  # 1 m/s
