@@ -43,7 +43,8 @@ from srnn_drake.station.config import PlantConfig
 #: the plant configuration before issue 15 (1 ms, C++ inverse dynamics, point
 #: contact), fixed here so the ratio keeps its meaning when defaults move.
 REFERENCE_PLANT = PlantConfig(time_step=0.001, actuation="inverse_dynamics",
-                              discrete_contact_approximation="lagged", contact_model="point")
+                              discrete_contact_approximation="lagged", contact_model="point",
+                              use_sampled_output_ports=True)
 
 #: Targets from issue 7 (wall) and issue 15 (CPU).
 TARGETS = {"loop_over_baseline": ("<=", 1.6), "realtime_factor": (">=", 15.0),

@@ -41,12 +41,15 @@ from srnn_drake.station.config import PlantConfig, StationConfig
 #: The configurations of the study; "reference" is the plant before issue 15
 #: (``REFERENCE_PLANT``, 1 ms); ``id_5ms`` is the default since.  5 ms
 #: is the period of the tracker's reference and of the safety check (the
-#: plant steps then fall on their event times).
+#: plant steps then fall on their event times).  ``id_5ms_sampled`` is the
+#: default before the plant's outputs stopped being sampled (the step an
+#: unrestricted update; see ``PlantConfig.use_sampled_output_ports``).
 CONFIGS = {
     "reference": REFERENCE_PLANT,
     "id_2ms": PlantConfig(time_step=0.002),
     "id_4ms": PlantConfig(time_step=0.004),
     "id_5ms": PlantConfig(time_step=0.005),
+    "id_5ms_sampled": PlantConfig(time_step=0.005, use_sampled_output_ports=True),
     "id_1ms_sap": PlantConfig(time_step=0.001, discrete_contact_approximation="sap"),
     "id_4ms_sap": PlantConfig(time_step=0.004, discrete_contact_approximation="sap"),
     "pd_1ms": PlantConfig(time_step=0.001, actuation="pd_in_plant"),

@@ -179,6 +179,15 @@ class PlantConfig:
     # No geometry has hydroelastic properties, so "hydroelastic_with_fallback"
     # computes point contact too, only more slowly (docs/station.md).
     contact_model: str = "point"
+    # Drake's MultibodyPlant::SetUseSampledOutputPorts.  True (Drake's
+    # default): the step is an unrestricted update, run before every
+    # discrete update at the same time, so the safety check and the tracker
+    # at time t already read the state of t + time_step.  False: the step is
+    # a discrete update beside theirs, so at t they read the state at t (what
+    # a sensor sampled at t would give), and the Simulator no longer
+    # re-collects every system's witness functions after each step (~15 %
+    # of the loop's CPU, docs/speed.md).
+    use_sampled_output_ports: bool = False
 
     def validate(self) -> None:
         """Raises ConfigError for values the plant cannot use."""

@@ -185,6 +185,7 @@ def AddSimulationPlant(builder: DiagramBuilder,
     plant_config = config.plant
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=plant_config.time_step)
     plant.set_contact_model(_CONTACT_MODELS[plant_config.contact_model])
+    plant.SetUseSampledOutputPorts(plant_config.use_sampled_output_ports)
     plant.set_discrete_contact_approximation(
         getattr(DiscreteContactApproximation,
                 "k" + plant_config.discrete_contact_approximation.capitalize()))
