@@ -94,8 +94,9 @@ class TrackerConfig:
 
     # Period of the tracker's event (s): takes up new plans, latches stops.
     # A plan must arrive at least this long before its start time.  (The
-    # reference update below already reacts to a stop.)
-    update_period: float = 0.01
+    # reference update below already reacts to a stop and fixes the hold
+    # position, so this period does not change where a stopped arm holds.)
+    update_period: float = 0.02
     # Period at which the reference [q; v; a] is sampled from the stored
     # joint trajectory into discrete state (s).  Equal to the plant step is
     # exact; 5 ms holds each sample for five steps (error +-2 ms * speed,

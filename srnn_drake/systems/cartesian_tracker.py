@@ -162,6 +162,11 @@ class CartesianTracker(LeafSystem):
         self._state_ref = self.DeclareDiscreteState(
             np.concatenate([q_nominal, np.zeros(n)]))
         self._accel_ref = self.DeclareDiscreteState(n)
+        # [1 while a stop holds before the slower event latched it, else 0;
+        #  the position held]: the first reference sample that sees a stop
+        # fixes where the arm holds (a target that followed the arm would let
+        # it coast on).
+        self._stop_hold = self.DeclareDiscreteState(n + 1)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
         self.DeclarePeriodicUnrestrictedUpdateEvent(update_period, 0.0, self._Update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
@@ -201,7 +206,9 @@ class CartesianTracker(LeafSystem):
         stop = self._stop.Eval(context)[0] > 0.5
         if stop:
             if not memory.stopped:
-                q = self._measured.Eval(context)[:self._n]
+                stop_hold = context.get_discrete_state(self._stop_hold).value()
+                q = (stop_hold[1:] if stop_hold[0] > 0.5
+                     else self._measured.Eval(context)[:self._n])
                 # A plan already taken up for a later segment (the next one,
                 # planned ahead) has not run yet: forget it, so that it runs
                 # once the stop clears instead of the arm holding through it.
@@ -292,9 +299,18 @@ class CartesianTracker(LeafSystem):
         """Samples the reference used until the next update."""
         memory = context.get_abstract_state(self._memory).get_value()
         hold = memory.hold_q
-        if hold is None and self._stop.Eval(context)[0] > 0.5:
-            # Stop seen before the slower event latched it: hold where we are.
-            hold = self._measured.Eval(context)[:self._n]
+        stop_hold = context.get_discrete_state(self._stop_hold).value()
+        if self._stop.Eval(context)[0] > 0.5:
+            if hold is None:
+                # Stop seen before the slower event latched it: hold where the
+                # arm is at the first sample that sees it.
+                if stop_hold[0] > 0.5:
+                    hold = stop_hold[1:]
+                else:
+                    hold = self._measured.Eval(context)[:self._n]
+                    discrete_state.set_value(self._stop_hold, np.concatenate([[1.0], hold]))
+        elif stop_hold[0] > 0.5:
+            discrete_state.set_value(self._stop_hold, np.zeros(self._n + 1))
         if hold is not None:
             discrete_state.set_value(self._state_ref, np.concatenate([hold, self._zeros]))
             discrete_state.set_value(self._accel_ref, self._zeros)
