@@ -303,7 +303,8 @@ class CartesianTracker(LeafSystem):
         if self._stop.Eval(context)[0] > 0.5:
             if hold is None:
                 # Stop seen before the slower event latched it: hold where the
-                # arm is at the first sample that sees it.
+                # arm is at the first sample that sees it (the mark is cleared
+                # by the first sample without a stop, so it is never stale).
                 if stop_hold[0] > 0.5:
                     hold = stop_hold[1:]
                 else:

@@ -159,3 +159,45 @@ def test_plan_taken_up_before_a_stop_runs_after_it_clears(setup):
     np.testing.assert_allclose(x[:7], q_meas, atol=1e-9)  # resumes from the held position
     x, _ = sample(tracker, ctx, 0.6)
     assert np.linalg.norm(x[7:]) > 0.05                   # and moves
+
+
+def reference_only(tracker, ctx, t):
+    """Runs only the 200 Hz reference update at t (not the slower plan/latch event)."""
+    ctx.SetTime(t)
+    values = tracker.AllocateDiscreteVariables()
+    tracker.CalcForcedDiscreteVariableUpdate(ctx, values)
+    ctx.SetDiscreteState(values)
+    return tracker.GetOutputPort("desired_state").Eval(ctx)
+
+
+def test_first_sample_after_a_stop_fixes_the_hold_until_the_latch(setup):
+    """The reference holds where the arm was when it first saw the stop, not wherever the
+    coasting arm is at later samples; the slower event latches that same position, and
+    the first sample without a stop forgets it."""
+    _, _, ik, tracker = setup
+    q0 = ik.q_nominal
+    plan = MentalPlan(np.column_stack([np.linspace(0, 0.3, 9), np.zeros(9)]),
+                      start_time=0.0, step_duration=0.05)
+    ctx = make_context(tracker, q0, plan)
+    tracker.ExecuteForcedEvents(ctx)
+    measured = tracker.GetInputPort("measured_state")
+    q_first, q_later = q0 + 0.01, q0 + 0.02
+    measured.FixValue(ctx, np.concatenate([q_first, np.ones(7)]))
+    tracker.GetInputPort("stop").FixValue(ctx, [1.0])
+    np.testing.assert_allclose(reference_only(tracker, ctx, 0.101)[:7], q_first)
+    measured.FixValue(ctx, np.concatenate([q_later, np.ones(7)]))  # the arm coasts on
+    x = reference_only(tracker, ctx, 0.102)
+    np.testing.assert_allclose(x, np.concatenate([q_first, np.zeros(7)]))
+    ctx.SetTime(0.104)
+    tracker.ExecuteForcedEvents(ctx)  # the slower event latches the same position
+    np.testing.assert_allclose(tracker.get_memory(ctx).hold_q, q_first)
+    tracker.GetInputPort("stop").FixValue(ctx, [0.0])
+    reference_only(tracker, ctx, 0.105)
+    # A later stop, seen first by the reference, holds the arm's new position.
+    tracker.GetInputPort("stop").FixValue(ctx, [1.0])
+    ctx2 = make_context(tracker, q0, plan)
+    tracker.ExecuteForcedEvents(ctx2)
+    ctx2.SetDiscreteState(ctx.get_discrete_state().Clone())
+    tracker.GetInputPort("measured_state").FixValue(ctx2, np.concatenate([q_later, np.zeros(7)]))
+    tracker.GetInputPort("stop").FixValue(ctx2, [1.0])
+    np.testing.assert_allclose(reference_only(tracker, ctx2, 0.3)[:7], q_later)
