@@ -36,7 +36,7 @@ from srnn_drake.systems.srnn_learner import SrnnLearner
 from srnn_drake.systems.srnn_planner import SrnnPlanner
 from srnn_drake.systems.via_point_task import ViaPointTask
 
-#: Period (s) of the time-series loggers (tool position, distance, stop).
+#: Period (s) of the time-series loggers (arm state -> tool position, distance, stop).
 LOG_PERIOD = 0.01
 
 
@@ -122,10 +122,17 @@ class OnlineLoop:
         return self.planner.Grid(self.planner.GetMyContextFromRoot(context))
 
     def series(self, context: Context) -> dict[str, np.ndarray]:
-        """The time-series loggers' samples, rows in time order, and their ``time``."""
+        """The time-series loggers' samples, rows in time order, and their ``time``.
+
+        The tool positions are computed here from the logged arm states (the
+        numbers the ``tool_position`` port gives), so no Python runs at the
+        loggers' rate during the simulation.
+        """
         logs = {name: sink.FindLog(context) for name, sink in self.loggers.items()}
         series = {name: log.data().T.copy() for name, log in logs.items()}
-        series["time"] = logs["tool_position"].sample_times().copy()
+        tool = self.station.GetSubsystemByName("tool_position")
+        series["tool_position"] = tool.Positions(series.pop("arm_state"))
+        series["time"] = logs["arm_state"].sample_times().copy()
         return series
 
     def summary(self, context: Context, wall_time: float | None = None,
@@ -246,7 +253,7 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))
     _Connect(builder, station, task, scheduler, planner, learner, segment_logger)
     loggers = {name: LogVectorOutput(station.GetOutputPort(name), builder, LOG_PERIOD)
-               for name in ("tool_position", "obstacle_distance", "stop")}
+               for name in ("arm_state", "obstacle_distance", "stop")}
     for name, sink in loggers.items():
         sink.set_name(f"log_{name}")
     visualizer = drawer = None

@@ -50,14 +50,26 @@ class ToolPosition(LeafSystem):
         self.DeclareVectorOutputPort("tool_position_W", 3, self.CalcToolPositionW,
                                      prerequisites_of_calc=prereqs)
 
-    def _TipW(self, context: Context) -> np.ndarray:
-        self._plant.SetPositions(self._plant_context,
-                                 self._arm_state.Eval(context)[:self._n])
+    def _TipAt(self, q: np.ndarray) -> np.ndarray:
+        self._plant.SetPositions(self._plant_context, q)
         return self._frame.CalcPoseInWorld(self._plant_context).translation()
 
+    def _TipW(self, context: Context) -> np.ndarray:
+        return self._TipAt(self._arm_state.Eval(context)[:self._n])
+
+    def _Normalized(self, p_W: np.ndarray) -> np.ndarray:
+        return (p_W - self._center) @ self._basis / self._half_size
+
     def CalcToolPosition(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector((self._TipW(context) - self._center) @ self._basis
-                             / self._half_size)
+        output.SetFromVector(self._Normalized(self._TipW(context)))
+
+    def Positions(self, arm_states: np.ndarray) -> np.ndarray:
+        """``tool_position`` for each row of ``arm_states`` ((N, 2n) -> (N, 2)), the
+        same numbers the port gives; for logs of the arm state read after a run
+        (cheaper than pulling the port at every sample during it)."""
+        states = np.asarray(arm_states, dtype=float).reshape(-1, 2 * self._n)
+        return np.array([self._Normalized(self._TipAt(x[:self._n])) for x in states]
+                        ).reshape(-1, 2)
 
     def CalcToolPositionW(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._TipW(context))
