@@ -21,6 +21,11 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
 
+def _max_abs(x: np.ndarray) -> float:
+    """max |x| (the ufunc reduce: a third of ``np.abs(x).max()``'s call overhead)."""
+    return np.maximum.reduce(np.abs(x))
+
+
 @dataclass
 class IkResult:
     """Outcome of one IK solve."""
@@ -146,8 +151,8 @@ class ToolIk:
                 Je = plant.CalcJacobianTranslationalVelocity(
                     ctx, kqdot, self._elbow, origin, world, world)
                 dq_null += self._k_elbow * (Je.T @ self._elbow_dir)
-            dq_null += self._k_limit * (np.maximum(self._zone_lo - q, 0.0)
-                                        - np.maximum(q - self._zone_hi, 0.0))
+            # = max(zone_lo - q, 0) - max(q - zone_hi, 0), exactly.
+            dq_null += self._k_limit * (np.clip(q, self._zone_lo, self._zone_hi) - q)
             # One solve for the task step and the null-space projection.  The
             # damping is tiny (default 1e-4): the elbow objective's gradient
             # never vanishes, and a damped projector leaks damping^2 /
@@ -157,10 +162,10 @@ class ToolIk:
             sol = np.linalg.solve(J @ J.T + reg, rhs)
             dq_null -= J.T @ sol[:, 1]
             if (pos_err < position_tolerance and rot_err < orientation_tolerance
-                    and np.abs(dq_null).max() < nullspace_tolerance):
+                    and _max_abs(dq_null) < nullspace_tolerance):
                 break
             dq = J.T @ sol[:, 0] + dq_null
-            step = np.abs(dq).max()
+            step = _max_abs(dq)
             if step > self._max_step:
                 dq *= self._max_step / step
             q = np.minimum(np.maximum(q + dq, lower), upper)
