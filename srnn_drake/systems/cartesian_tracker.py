@@ -163,10 +163,10 @@ class CartesianTracker(LeafSystem):
             np.concatenate([q_nominal, np.zeros(n)]))
         self._accel_ref = self.DeclareDiscreteState(n)
         # [1 while a stop holds before the slower event latched it, else 0;
-        #  the position held]: the first reference sample that sees a stop
-        # fixes where the arm holds (a target that followed the arm would let
-        # it coast on).
-        self._stop_hold = self.DeclareDiscreteState(n + 1)
+        #  the time of the first reference sample that saw it; the position
+        # held]: that sample fixes where the arm holds (a target that followed
+        # the arm would let it coast on) and when the stop began.
+        self._stop_hold = self.DeclareDiscreteState(n + 2)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._Initialize)
         self.DeclarePeriodicUnrestrictedUpdateEvent(update_period, 0.0, self._Update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
@@ -207,13 +207,17 @@ class CartesianTracker(LeafSystem):
         if stop:
             if not memory.stopped:
                 stop_hold = context.get_discrete_state(self._stop_hold).value()
-                q = (stop_hold[1:] if stop_hold[0] > 0.5
-                     else self._measured.Eval(context)[:self._n])
-                # A plan already taken up for a later segment (the next one,
-                # planned ahead) has not run yet: forget it, so that it runs
-                # once the stop clears instead of the arm holding through it.
+                if stop_hold[0] > 0.5:
+                    since, q = stop_hold[1], stop_hold[2:]
+                else:
+                    since, q = t, self._measured.Eval(context)[:self._n]
+                # A plan taken up for a later segment (the next one, planned
+                # ahead) that had not started when the stop began has not run:
+                # forget it, so that it runs once the stop clears instead of
+                # the arm holding through it (this event may come after that
+                # segment's start).
                 key = memory.plan_key
-                if key is not None and key[0] > t + 1e-9:
+                if key is not None and key[0] > since + 1e-9:
                     key = None
                 self._Set(state, TrackerMemory(hold_q=_frozen(q), segments=(),
                                                stopped=True, plan_key=key,
@@ -306,12 +310,13 @@ class CartesianTracker(LeafSystem):
                 # arm is at the first sample that sees it (the mark is cleared
                 # by the first sample without a stop, so it is never stale).
                 if stop_hold[0] > 0.5:
-                    hold = stop_hold[1:]
+                    hold = stop_hold[2:]
                 else:
                     hold = self._measured.Eval(context)[:self._n]
-                    discrete_state.set_value(self._stop_hold, np.concatenate([[1.0], hold]))
+                    discrete_state.set_value(self._stop_hold,
+                                             np.concatenate([[1.0, context.get_time()], hold]))
         elif stop_hold[0] > 0.5:
-            discrete_state.set_value(self._stop_hold, np.zeros(self._n + 1))
+            discrete_state.set_value(self._stop_hold, np.zeros(self._n + 2))
         if hold is not None:
             discrete_state.set_value(self._state_ref, np.concatenate([hold, self._zeros]))
             discrete_state.set_value(self._accel_ref, self._zeros)

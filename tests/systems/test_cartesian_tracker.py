@@ -201,3 +201,29 @@ def test_first_sample_after_a_stop_fixes_the_hold_until_the_latch(setup):
     tracker.GetInputPort("measured_state").FixValue(ctx2, np.concatenate([q_later, np.zeros(7)]))
     tracker.GetInputPort("stop").FixValue(ctx2, [1.0])
     np.testing.assert_allclose(reference_only(tracker, ctx2, 0.3)[:7], q_later)
+
+
+def test_next_plan_runs_after_a_stop_latched_after_its_start(setup):
+    """A stop seen just before a segment boundary but latched by the slower event just
+    after it: the next segment's plan, taken up before the stop, has not run and must
+    run once the stop clears (not be held through)."""
+    _, _, ik, tracker = setup
+    q0 = ik.q_nominal
+    rows = np.column_stack([np.linspace(0, 0.3, 9), np.zeros(9)])
+    ctx = make_context(tracker, q0, MentalPlan(rows, start_time=0.0, step_duration=0.05))
+    tracker.ExecuteForcedEvents(ctx)
+    nxt = MentalPlan(rows[::-1], start_time=0.4, step_duration=0.05)
+    tracker.GetInputPort("mental_plan").FixValue(ctx, AbstractValue.Make(nxt))
+    ctx.SetTime(0.36)
+    tracker.ExecuteForcedEvents(ctx)  # the next plan is taken up (due at 0.4)
+    tracker.GetInputPort("stop").FixValue(ctx, [1.0])
+    reference_only(tracker, ctx, 0.395)  # the reference sees the stop before 0.4
+    ctx.SetTime(0.4)
+    tracker.ExecuteForcedEvents(ctx)  # the latch comes at the segment start
+    assert tracker.get_memory(ctx).stopped and tracker.get_memory(ctx).plan_key is None
+    tracker.GetInputPort("stop").FixValue(ctx, [0.0])
+    ctx.SetTime(0.42)
+    tracker.ExecuteForcedEvents(ctx)
+    memory = tracker.get_memory(ctx)
+    assert not memory.stopped and memory.hold_q is None
+    assert memory.plan_key[0] == 0.4
