@@ -69,7 +69,7 @@ class SrnnMethod:
             via: the active via point after the segment.
         """
         result = self.srnn.learn(plan.positions, execution.executed, self._rngs["learner"],
-                                 execution.stop_step)
+                                 execution.stop_step, self.stops.as_array())
         result.change.apply(self.weights)
         learner, grid = self.srnn.learner, self.srnn.grid
         if execution.stop_step is not None:

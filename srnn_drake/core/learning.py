@@ -143,15 +143,34 @@ def model_step_mask(mental: np.ndarray, stop: np.ndarray, stop_step: int,
     return (t <= stop_step) | near
 
 
+def evidence_width(width: float, stop: np.ndarray, stops: np.ndarray | None,
+                   radius: float, floor: float) -> float:
+    """The learning width after a stop at ``stop``, narrowed by the evidence of earlier stops.
+
+    With n of the earlier ``stops`` (M, 2) within ``radius`` of ``stop``, the
+    width is ``width / sqrt(1 + n)`` (the standard error of the mean of n + 1
+    observations of where the way is blocked), but not below ``floor`` (nor
+    above ``width``). All lengths in normalized units.
+    """
+    if stops is None or radius <= 0.0:
+        return width
+    stops = np.asarray(stops, dtype=float).reshape(-1, 2)
+    n = int(np.count_nonzero(np.linalg.norm(stops - np.asarray(stop, dtype=float), axis=1)
+                             <= radius))
+    return max(min(floor, width), width / np.sqrt(1.0 + n))
+
+
 def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
           network: NetworkParams, params: LearnerParams, rng: np.random.Generator,
-          stop_step: int | None = None) -> LearningResult:
+          stop_step: int | None = None, stops: np.ndarray | None = None) -> LearningResult:
     """Compute the replayed CD update of one experience (not applied).
 
     Args:
         mental: (T + 1, 2) mental plan, row 0 the start.
         executed: (T + 1, 2) executed tool positions at the plan's steps.
         stop_step: first executed row at the safety-stop position, if any.
+        stops: (M, 2) stop positions experienced before this one (the stop
+            memory), read only with ``learner.evidence_radius`` > 0.
         rng: draws the replay encodings ("sampled" mode).
 
     Returns:
@@ -169,6 +188,10 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
         return LearningResult(alpha, WeightChange.empty(grid.size))
     steps = alpha.size
     width = (params.responsibility_width or network.recurrent_width) * grid.spacing
+    if params.evidence_radius > 0.0 and stop_step is not None:
+        width = evidence_width(width, executed[stop_step], stops,
+                               params.evidence_radius * grid.spacing,
+                               params.evidence_floor * grid.spacing)
     rate = params.eta * alpha
     data_rate = rate * data_step_mask(steps, stop_step, params.data_after_stop)
     if params.model_reach > 0.0 and stop_step is not None:

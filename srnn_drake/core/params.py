@@ -143,7 +143,8 @@ PRESETS: dict[str, dict] = {
 # the forgetting switches, shared by "paper" and "default"; "lifelong" is the
 # default plus progress-gated forgetting away from experienced stops.
 FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0,
-                      forget_spare_for=0.0, forget_goal=0.0, model_reach=0.0)
+                      forget_spare_for=0.0, forget_goal=0.0, model_reach=0.0,
+                      evidence_radius=0.0, evidence_floor=0.5)
 PRESETS["paper"].update(FORGETTING_OFF)
 PRESETS["default"].update(FORGETTING_OFF)
 PRESETS["lifelong"] = dict(PRESETS["default"], forget_rate=0.08, forget_after=10.0,
@@ -220,6 +221,15 @@ class LearnerParams:
     # within model_reach grid spacings (> 0; 0 = every step, the paper) of the
     # stop position.
     model_reach: Optional[float] = None
+    # A learning width that shrinks with evidence (core/learning.py:
+    # evidence_width): after a safety stop, the n earlier stops the network
+    # experienced within evidence_radius grid spacings (> 0; 0 = off, the
+    # paper and default) of this one narrow this experience's learning
+    # responsibilities to width / sqrt(1 + n), but not below evidence_floor
+    # grid spacings (> 0). Repeated stops near one place teach an ever more
+    # precise inhibition there instead of a wider one.
+    evidence_radius: Optional[float] = None
+    evidence_floor: Optional[float] = None
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -266,3 +276,7 @@ class LearnerParams:
                f"learner.forget_goal must be >= 0 grid spacings, got {params.forget_goal}")
         _check(params.model_reach >= 0,
                f"learner.model_reach must be >= 0 grid spacings, got {params.model_reach}")
+        _check(params.evidence_radius >= 0,
+               f"learner.evidence_radius must be >= 0 grid spacings, got {params.evidence_radius}")
+        _check(params.evidence_floor > 0,
+               f"learner.evidence_floor must be > 0 grid spacings, got {params.evidence_floor}")

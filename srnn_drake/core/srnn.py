@@ -72,6 +72,9 @@ class Srnn:
         return plan, samples, keep
 
     def learn(self, plan: np.ndarray, executed: np.ndarray, rng: np.random.Generator,
-              stop_step: int | None = None) -> LearningResult:
-        """The replayed CD update of one experience (``result.change.apply(w)``)."""
-        return learn(plan, executed, self.grid, self.network, self.learner, rng, stop_step)
+              stop_step: int | None = None, stops: np.ndarray | None = None
+              ) -> LearningResult:
+        """The replayed CD update of one experience (``result.change.apply(w)``);
+        ``stops``: the stop positions experienced before it (``learner.evidence_radius``)."""
+        return learn(plan, executed, self.grid, self.network, self.learner, rng, stop_step,
+                     stops)

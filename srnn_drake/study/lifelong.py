@@ -48,6 +48,15 @@ CONDITIONS: dict[str, str] = {
     "lifelong_rim": "{learner: {preset: lifelong}, planner: {start_after_stop: not_ahead}}",
     "lifelong_rim_reach_goal": ("{learner: {preset: lifelong, model_reach: 1.5, forget_goal: 1.5}, "
                                 "planner: {start_after_stop: not_ahead}}"),
+    # Issue 12, third round (docs/learning.md 6.8): a learning width that
+    # shrinks with the evidence of earlier stops near the same place.
+    "evidence": "{learner: {evidence_radius: 1.5}}",
+    "rim_reach_evidence": ("{learner: {model_reach: 1.5, evidence_radius: 1.5}, "
+                           "planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim_evidence": ("{learner: {preset: lifelong, evidence_radius: 1.5}, "
+                              "planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim_reach_evidence": ("{learner: {preset: lifelong, model_reach: 1.5, "
+                                    "evidence_radius: 1.5}, planner: {start_after_stop: not_ahead}}"),
     "astar": "{method: astar}",
     "astar_clear": "{method: astar, astar: {clear_after: 10.0}}",
 }

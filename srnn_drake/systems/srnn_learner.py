@@ -148,13 +148,13 @@ class SrnnLearner(LeafSystem):
         stop_step = self._clock.stop_step(stop, segment)
         rng = np.random.default_rng(segment_seed(self._seed, segment))
         tic = time.perf_counter()
-        result = self._srnn.learn(plan.positions, executed, rng, stop_step)
+        stops = context.get_abstract_state(self._stops).get_value().value
+        result = self._srnn.learn(plan.positions, executed, rng, stop_step, stops)
         weights = context.get_abstract_state(self._weights).get_value().value
         if result.change.nnz:
             weights = weights.copy()
             result.change.apply(weights)
             state.get_mutable_abstract_state(self._weights).set_value(_Shared(weights))
-        stops = context.get_abstract_state(self._stops).get_value().value
         if stop_step is not None:  # kept with forgetting off too: model.npz carries it
             stops = np.vstack([stops, executed[stop_step]])
             state.get_mutable_abstract_state(self._stops).set_value(_Shared(stops))

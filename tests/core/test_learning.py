@@ -177,3 +177,50 @@ def test_model_reach_zero_is_the_paper_and_default_rule():
     # The far end of the blocked plan is inhibited by the default rule only.
     assert base.change.dense()[:, far].sum() < 0.0
     assert local.change.dense()[:, far].sum() == 0.0
+
+
+def test_evidence_width_shrinks_with_earlier_stops_near_this_one():
+    from srnn_drake.core.learning import evidence_width
+
+    stop = np.array([0.2, 0.0])
+    near = stop + np.array([[0.01, 0.0], [0.0, -0.02], [0.03, 0.03]])
+    far = np.array([[0.9, 0.9]])
+    assert evidence_width(0.2, stop, None, 0.2, 0.05) == 0.2
+    assert evidence_width(0.2, stop, far, 0.2, 0.05) == 0.2
+    assert evidence_width(0.2, stop, np.vstack([near, far]), 0.2, 0.05) == pytest.approx(0.1)
+    assert evidence_width(0.2, stop, np.repeat(near, 10, axis=0), 0.2, 0.05) == 0.05
+    # Off (radius 0): no evidence counts.
+    assert evidence_width(0.2, stop, near, 0.0, 0.05) == 0.2
+
+
+def test_evidence_radius_zero_is_the_default_and_evidence_concentrates_the_change():
+    from srnn_drake.core.grid import StateGrid
+
+    grid, network = StateGrid(15), NetworkParams()
+    mental = np.column_stack([np.linspace(-0.5, 0.5, 17), np.zeros(17)])
+    executed = mental.copy()
+    executed[6:] = executed[5]
+    stops = np.repeat(executed[5][None], 8, axis=0)
+    rng = np.random.default_rng(0)
+    base = learn(mental, executed, grid, network, LearnerParams(), rng, 5)
+    off = learn(mental, executed, grid, network,
+                LearnerParams(evidence_radius=0.0, evidence_floor=0.3), rng, 5, stops)
+    np.testing.assert_array_equal(base.change.dense(), off.change.dense())
+    # No earlier stop near this one: the default width.
+    alone = learn(mental, executed, grid, network, LearnerParams(evidence_radius=1.5), rng, 5,
+                  np.array([[0.9, 0.9]]))
+    np.testing.assert_array_equal(base.change.dense(), alone.change.dense())
+    sharp = learn(mental, executed, grid, network, LearnerParams(evidence_radius=1.5), rng, 5,
+                  stops)
+    # The same total change, on fewer neurons: more of it on the neurons the
+    # trajectories pass, none beyond the narrowed truncation.
+    def share_on_path(change):
+        incoming = np.abs(change.dense()).sum(axis=0)
+        on_path = np.abs(grid.positions[:, 1]) < 0.5 * grid.spacing
+        return incoming[on_path].sum() / incoming.sum()
+    assert sharp.change.nnz < base.change.nnz
+    assert share_on_path(sharp.change) > share_on_path(base.change) + 0.2
+    with pytest.raises(ConfigError, match="learner.evidence_radius must be >= 0"):
+        LearnerParams(evidence_radius=-1.0).validate()
+    with pytest.raises(ConfigError, match="learner.evidence_floor must be > 0"):
+        LearnerParams(evidence_floor=0.0).validate()
