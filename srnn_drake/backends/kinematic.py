@@ -19,7 +19,7 @@ import numpy as np
 
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
-from srnn_drake.core.lifelong import StopMemory, forgetting
+from srnn_drake.core.lifelong import StopMemory, forgetting, outcome_restoration
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
@@ -40,7 +40,9 @@ class SrnnMethod:
         self.initial_weights = self.weights.copy()
         # Forgetting relaxes toward the untrained prior, also when the run
         # started from a saved model.
-        self.prior = self.srnn.initial_weights() if self.srnn.learner.forget_rate > 0 else None
+        learner = self.srnn.learner
+        self.prior = (self.srnn.initial_weights()
+                      if learner.forget_rate > 0 or learner.outcome_rate > 0 else None)
         self._rngs = rngs
         # The stop memory continues the saved model's.
         self.stops = StopMemory(list(saved_stops))
@@ -76,6 +78,8 @@ class SrnnMethod:
             self.stops.add(execution.executed[execution.stop_step])
         forgetting(self.weights, self.prior, grid, learner, self.stops.as_array(),
                    stalled_for, self.srnn.via_points[via]).apply(self.weights)
+        outcome_restoration(self.weights, self.prior, grid, learner, stalled_for,
+                            self.srnn.via_points[via]).apply(self.weights)
         return result.alpha, result.change.nnz, float(result.change.delta.sum())
 
 

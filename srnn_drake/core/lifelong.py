@@ -17,6 +17,15 @@ stall goes on: a long stall outweighs the evidence of the stops; with
 target, free by definition of the task) are never spared. Everything used
 is intrinsic: the task progress, the via points and the stop positions the
 network experienced; no obstacle geometry.
+
+A second dissonance compares the intended task outcome (reaching the active
+via point, which the network's free-space experience does within a few
+seconds) with the achieved one: ``outcome_dissonance`` grows from 0 to 1 as
+the stall goes from ``outcome_after`` to twice that, and
+``outcome_restoration`` relaxes only the incoming weights of the neurons
+around the active via point, by ``outcome_rate`` times that dissonance per
+segment. The via point is free space by the task's definition, so inhibition
+that spread onto it is the network's own mistake.
 """
 
 from __future__ import annotations
@@ -103,3 +112,26 @@ def forgetting(weights: np.ndarray | BandedWeights, initial: np.ndarray | Banded
         near_goal = np.linalg.norm(grid.positions - np.asarray(goal, dtype=float), axis=1)
         targets |= near_goal <= params.forget_goal * grid.spacing
     return relaxation(weights, initial, targets, params.forget_rate)
+
+
+def outcome_dissonance(stalled_for: float, after: float) -> float:
+    """The task-outcome dissonance in [0, 1]: 0 up to ``after`` s without a reached
+    via point, rising linearly to 1 at twice that."""
+    return float(np.clip(stalled_for / after - 1.0, 0.0, 1.0))
+
+
+def outcome_restoration(weights: np.ndarray | BandedWeights,
+                        initial: np.ndarray | BandedWeights, grid: StateGrid,
+                        params: LearnerParams, stalled_for: float,
+                        goal: np.ndarray | None) -> WeightChange:
+    """This segment's restoration around the active via point ``goal`` (not applied):
+    empty while the task-outcome dissonance is zero or with ``outcome_rate`` 0."""
+    params = params.resolved()
+    if params.outcome_rate <= 0.0 or goal is None:
+        return WeightChange.empty(grid.size)
+    beta = outcome_dissonance(stalled_for, params.outcome_after)
+    if beta <= 0.0:
+        return WeightChange.empty(grid.size)
+    near_goal = (np.linalg.norm(grid.positions - np.asarray(goal, dtype=float), axis=1)
+                 <= params.outcome_radius * grid.spacing)
+    return relaxation(weights, initial, near_goal, params.outcome_rate * beta)

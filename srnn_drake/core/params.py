@@ -144,7 +144,8 @@ PRESETS: dict[str, dict] = {
 # default plus progress-gated forgetting away from experienced stops.
 FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0,
                       forget_spare_for=0.0, forget_goal=0.0, model_reach=0.0,
-                      evidence_radius=0.0, evidence_floor=0.5)
+                      evidence_radius=0.0, evidence_floor=0.5,
+                      outcome_rate=0.0, outcome_after=10.0, outcome_radius=1.5)
 PRESETS["paper"].update(FORGETTING_OFF)
 PRESETS["default"].update(FORGETTING_OFF)
 PRESETS["lifelong"] = dict(PRESETS["default"], forget_rate=0.08, forget_after=10.0,
@@ -230,6 +231,17 @@ class LearnerParams:
     # precise inhibition there instead of a wider one.
     evidence_radius: Optional[float] = None
     evidence_floor: Optional[float] = None
+    # A second dissonance, between the intended and the achieved task outcome
+    # (core/lifelong.py: outcome_dissonance, outcome_restoration): it grows
+    # from 0 to 1 as the time without a reached via point goes from
+    # outcome_after (> 0 s) to twice that. Every segment, the incoming weights
+    # of the neurons within outcome_radius grid spacings (> 0) of the active
+    # via point (free space by the task's definition) move a fraction
+    # outcome_rate * dissonance (outcome_rate in [0, 1]; 0 = off, the paper
+    # and default) back toward the untrained prior.
+    outcome_rate: Optional[float] = None
+    outcome_after: Optional[float] = None
+    outcome_radius: Optional[float] = None
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -278,5 +290,11 @@ class LearnerParams:
                f"learner.model_reach must be >= 0 grid spacings, got {params.model_reach}")
         _check(params.evidence_radius >= 0,
                f"learner.evidence_radius must be >= 0 grid spacings, got {params.evidence_radius}")
+        _check(0 <= params.outcome_rate <= 1,
+               f"learner.outcome_rate must be in [0, 1], got {params.outcome_rate}")
+        _check(params.outcome_after > 0,
+               f"learner.outcome_after must be > 0 s, got {params.outcome_after}")
+        _check(params.outcome_radius > 0,
+               f"learner.outcome_radius must be > 0 grid spacings, got {params.outcome_radius}")
         _check(params.evidence_floor > 0,
                f"learner.evidence_floor must be > 0 grid spacings, got {params.evidence_floor}")

@@ -76,8 +76,10 @@ def early_stops(result):
 @pytest.mark.parametrize("text", ["{planner: {start_after_stop: same}}",
                                   "{learner: {model_reach: 0.0}}",
                                   "{learner: {preset: lifelong, forget_rate: 0.0, model_reach: 0.0}}",
-                                  "{learner: {evidence_radius: 0.0, evidence_floor: 0.3}}"])
-def test_rim_reach_and_evidence_off_values_are_bit_identical_to_the_default(text, untimed):
+                                  "{learner: {evidence_radius: 0.0, evidence_floor: 0.3}}",
+                                  "{learner: {outcome_rate: 0.0, outcome_after: 5.0, "
+                                  "outcome_radius: 3.0}}"])
+def test_rim_reach_evidence_and_outcome_off_values_are_bit_identical_to_the_default(text, untimed):
     default = run("crowd_apex", seed=1)
     off = run("crowd_apex", text, seed=1)
     np.testing.assert_array_equal(off.weights, default.weights)

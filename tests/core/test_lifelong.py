@@ -117,3 +117,28 @@ def test_astar_clears_its_marks_once_per_stall_period():
     assert not never.clear_if_stalled(1e6) and never.blocked.any()
     with pytest.raises(ConfigError, match="astar.clear_after must be >= 0"):
         AstarParams(clear_after=-1.0).validate()
+
+
+def test_outcome_dissonance_restores_only_around_the_active_via_point():
+    from srnn_drake.core.lifelong import outcome_dissonance, outcome_restoration
+
+    assert outcome_dissonance(5.0, 10.0) == 0.0
+    assert outcome_dissonance(15.0, 10.0) == pytest.approx(0.5)
+    assert outcome_dissonance(40.0, 10.0) == 1.0
+    w0, w = trained()
+    goal = np.array([0.6, 0.6])
+    on = LearnerParams(outcome_rate=0.1, outcome_after=10.0, outcome_radius=1.5)
+    assert outcome_restoration(w, w0, GRID, LearnerParams(), 100.0, goal).nnz == 0
+    assert outcome_restoration(w, w0, GRID, on, 10.0, goal).nnz == 0
+    change = outcome_restoration(w, w0, GRID, on, 15.0, goal)
+    near = np.linalg.norm(GRID.positions - goal, axis=1) <= 1.5 * GRID.spacing
+    dense = change.dense()
+    assert change.nnz > 0 and not dense[:, ~near].any()
+    np.testing.assert_allclose(dense[:, near], 0.05 * (w0 - w)[:, near])
+    for field, bad, message in (("outcome_rate", 1.5, "learner.outcome_rate must be in [0, 1]"),
+                                ("outcome_after", 0.0, "learner.outcome_after must be > 0"),
+                                ("outcome_radius", 0.0, "learner.outcome_radius must be > 0")):
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            LearnerParams(**{field: bad}).validate()
+    default = LearnerParams().resolved()
+    assert (default.outcome_rate, default.evidence_radius) == (0.0, 0.0)
