@@ -64,6 +64,12 @@ CONDITIONS: dict[str, str] = {
     "rim_reach_evidence_outcome": ("{learner: {model_reach: 1.5, evidence_radius: 1.5, "
                                    "outcome_rate: 0.08}, planner: {start_after_stop: not_ahead}}"),
     "outcome": "{learner: {outcome_rate: 0.08}}",
+    # The restored neighbourhood = the via point's tolerance disc (0.1 units = 0.7 spacings).
+    "rim_reach_outcome_tol": ("{learner: {model_reach: 1.5, outcome_rate: 0.08, "
+                              "outcome_radius: 0.7}, planner: {start_after_stop: not_ahead}}"),
+    "rim_reach_evidence_outcome_tol": ("{learner: {model_reach: 1.5, evidence_radius: 1.5, "
+                                       "outcome_rate: 0.08, outcome_radius: 0.7}, "
+                                       "planner: {start_after_stop: not_ahead}}"),
     "astar": "{method: astar}",
     "astar_clear": "{method: astar, astar: {clear_after: 10.0}}",
 }
