@@ -56,7 +56,8 @@ CONDITIONS: dict[str, str] = {
     "lifelong_rim_evidence": ("{learner: {preset: lifelong, evidence_radius: 1.5}, "
                               "planner: {start_after_stop: not_ahead}}"),
     "lifelong_rim_reach_evidence": ("{learner: {preset: lifelong, model_reach: 1.5, "
-                                    "evidence_radius: 1.5}, planner: {start_after_stop: not_ahead}}"),
+                                    "evidence_radius: 1.5}, "
+                                    "planner: {start_after_stop: not_ahead}}"),
     # A second dissonance, intended vs achieved task outcome: the active via
     # point's neighbourhood is restored while the task stalls.
     "rim_reach_outcome": ("{learner: {model_reach: 1.5, outcome_rate: 0.08}, "
