@@ -48,6 +48,29 @@ CONDITIONS: dict[str, str] = {
     "lifelong_rim": "{learner: {preset: lifelong}, planner: {start_after_stop: not_ahead}}",
     "lifelong_rim_reach_goal": ("{learner: {preset: lifelong, model_reach: 1.5, forget_goal: 1.5}, "
                                 "planner: {start_after_stop: not_ahead}}"),
+    # Issue 12, third round (docs/learning.md 6.8): a learning width that
+    # shrinks with the evidence of earlier stops near the same place.
+    "evidence": "{learner: {evidence_radius: 1.5}}",
+    "rim_reach_evidence": ("{learner: {model_reach: 1.5, evidence_radius: 1.5}, "
+                           "planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim_evidence": ("{learner: {preset: lifelong, evidence_radius: 1.5}, "
+                              "planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim_reach_evidence": ("{learner: {preset: lifelong, model_reach: 1.5, "
+                                    "evidence_radius: 1.5}, "
+                                    "planner: {start_after_stop: not_ahead}}"),
+    # A second dissonance, intended vs achieved task outcome: the active via
+    # point's neighbourhood is restored while the task stalls.
+    "rim_reach_outcome": ("{learner: {model_reach: 1.5, outcome_rate: 0.08}, "
+                          "planner: {start_after_stop: not_ahead}}"),
+    "rim_reach_evidence_outcome": ("{learner: {model_reach: 1.5, evidence_radius: 1.5, "
+                                   "outcome_rate: 0.08}, planner: {start_after_stop: not_ahead}}"),
+    "outcome": "{learner: {outcome_rate: 0.08}}",
+    # The restored neighbourhood = the via point's tolerance disc (0.1 units = 0.7 spacings).
+    "rim_reach_outcome_tol": ("{learner: {model_reach: 1.5, outcome_rate: 0.08, "
+                              "outcome_radius: 0.7}, planner: {start_after_stop: not_ahead}}"),
+    "rim_reach_evidence_outcome_tol": ("{learner: {model_reach: 1.5, evidence_radius: 1.5, "
+                                       "outcome_rate: 0.08, outcome_radius: 0.7}, "
+                                       "planner: {start_after_stop: not_ahead}}"),
     "astar": "{method: astar}",
     "astar_clear": "{method: astar, astar: {clear_after: 10.0}}",
 }
