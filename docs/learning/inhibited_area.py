@@ -14,24 +14,14 @@ import sys
 import numpy as np
 
 from srnn_drake.backends.kinematic import run_kinematic
-from srnn_drake.scenario import apply_overrides, load_scenario
-from srnn_drake.study.lifelong import held_out_layouts
+from srnn_drake.study.lifelong import layout_scenarios
 from srnn_drake.study.resolution import inhibited_area
 
 
 def main() -> None:
     layout, seeds, override = sys.argv[1], sys.argv[2], sys.argv[3]
     duration = float(sys.argv[4]) if len(sys.argv) > 4 else 400.0
-    first, last = map(int, seeds.split("-"))
-    for seed in range(first, last + 1):
-        if layout.startswith("heldout_"):
-            base = load_scenario(scenario_name="e1",
-                                 scenario_text=str(held_out_layouts()[int(layout[8:])]))
-        else:
-            base = load_scenario(scenario_name=layout)
-        scenario = apply_overrides(base, [override, "{visualization: {figures: false}}",
-                                          f"{{random_seed: {seed}, "
-                                          f"simulation_duration: {duration}}}"])
+    for seed, scenario in layout_scenarios(layout, seeds, override, duration):
         result = run_kinematic(scenario)
         n = scenario.network.grid_size
         change = np.asarray(result.incoming_change, dtype=float)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import csv
 import re
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -30,6 +30,7 @@ from srnn_drake.study.tables import MISSING, median, median_iqr
 
 if TYPE_CHECKING:  # the backends import pydrake; the CLI parser imports this
     from srnn_drake.backends.result import RunResult
+    from srnn_drake.scenario import Scenario
 
 # Each condition is a scenario override applied to every layout.
 CONDITIONS: dict[str, str] = {
@@ -121,6 +122,25 @@ def held_out_layouts(count: int = HELD_OUT, seed: int = HELD_OUT_SEED) -> list[d
             continue
         layouts.append(layout)
     return layouts
+
+
+def layout_scenarios(layout: str, seeds: str, override: str,
+                     duration: float = DURATION) -> Iterator[tuple[int, Scenario]]:
+    """(seed, scenario) for seeds "FIRST-LAST" of a packaged layout or ``heldout_i``,
+    with a YAML ``override`` (a study condition) and no figures: the runs the
+    analysis scripts in docs/learning/ repeat."""
+    from srnn_drake.scenario import apply_overrides, load_scenario
+
+    first, last = map(int, seeds.split("-"))
+    for seed in range(first, last + 1):
+        if layout.startswith("heldout_"):
+            base = load_scenario(scenario_name="e1",
+                                 scenario_text=str(held_out_layouts()[int(layout[8:])]))
+        else:
+            base = load_scenario(scenario_name=layout)
+        yield seed, apply_overrides(base, [override, NO_FIGURES,
+                                           f"{{random_seed: {seed}, "
+                                           f"simulation_duration: {duration}}}"])
 
 
 def long_name(duration: float) -> str:

@@ -13,8 +13,8 @@ from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
 OBSTACLE = Obstacle(center=[0.3, 0.0], radius=0.2)  # left edge at x = 0.1
 
 
-@pytest.fixture(scope="module", params=[True, False], ids=["tool_pairs", "all_pairs"])
-def rig(request):
+def build_rig(watch_tool: bool, max_tool_speed: float = 0.0):
+    """Plant + SceneGraph + a ContactSafetyStop on the board and OBSTACLE."""
     config = StationConfig()
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.001)
@@ -23,14 +23,18 @@ def rig(request):
     plant.Finalize()
     FilterWristCollisions(plant, scene_graph, arm)
     watched = (plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY))
-               if request.param else None)
+               if watch_tool else None)
     stop = builder.AddSystem(ContactSafetyStop(
         [board] + obstacles, watched_ids=watched, margin=0.01,
-        workspace=config.workspace))
+        max_tool_speed=max_tool_speed, workspace=config.workspace))
     builder.Connect(scene_graph.get_query_output_port(), stop.GetInputPort("query_object"))
     builder.ExportInput(stop.GetInputPort("reset"), "reset")
-    diagram = builder.Build()
-    return config, diagram, plant, stop, MakeIk(config)
+    return config, builder.Build(), plant, stop, MakeIk(config)
+
+
+@pytest.fixture(scope="module", params=[True, False], ids=["tool_pairs", "all_pairs"])
+def rig(request):
+    return build_rig(request.param)
 
 
 def place_tool(rig, x_normalized, context):
@@ -110,20 +114,7 @@ def test_reset_inside_margin_lets_the_arm_leave_but_not_approach(rig):
 @pytest.fixture(scope="module")
 def skipping_rig():
     """The tool-pair rig with checks that skip at a 1 m/s speed bound."""
-    config = StationConfig()
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.001)
-    arm = AddLwr(plant, config)
-    board, obstacles = AddScene(plant, config, [OBSTACLE])
-    plant.Finalize()
-    FilterWristCollisions(plant, scene_graph, arm)
-    stop = builder.AddSystem(ContactSafetyStop(
-        [board] + obstacles, margin=0.01, max_tool_speed=1.0,
-        watched_ids=plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY)),
-        workspace=config.workspace))
-    builder.Connect(scene_graph.get_query_output_port(), stop.GetInputPort("query_object"))
-    builder.ExportInput(stop.GetInputPort("reset"), "reset")
-    return config, builder.Build(), plant, stop, MakeIk(config)
+    return build_rig(True, max_tool_speed=1.0)
 
 
 def test_checks_skip_while_the_tool_cannot_reach_the_margin(skipping_rig):
