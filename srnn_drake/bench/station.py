@@ -31,6 +31,7 @@ from srnn_drake.station.station import (AddArmControl, AddLwr, AddScene, AddSimu
                                         FilterWristCollisions, MakeControlPlant, MakeIk,
                                         StationConfig)
 from srnn_drake.station.harness import BuildPlanDiagram, ReadLogs
+from srnn_drake.station.ik import TRACKING_TOLERANCES
 from srnn_drake.systems.plan_source import loop_path, plans_along
 
 #: Targets from issue 4.
@@ -306,8 +307,7 @@ def joint_path(config: StationConfig, path: np.ndarray) -> np.ndarray:
     q = ik.solve(ws.to_world(path[0]), ik.q_nominal, max_iterations=300).q
     knots = []
     for p in path:
-        q = ik.solve(ws.to_world(p), q, position_tolerance=1e-6,
-                     orientation_tolerance=1e-5, nullspace_tolerance=1e-4).q
+        q = ik.solve(ws.to_world(p), q, **TRACKING_TOLERANCES).q
         knots.append(q)
     return np.array(knots)
 

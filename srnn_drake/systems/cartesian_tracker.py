@@ -18,7 +18,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.workspace import Workspace
-from srnn_drake.station.ik import ToolIk
+from srnn_drake.station.ik import TRACKING_TOLERANCES, ToolIk
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -258,8 +258,7 @@ class CartesianTracker(LeafSystem):
         worst = 0.0
         seed = q0
         for p_W in points_W:
-            result = self._ik.solve(p_W, seed, position_tolerance=1e-6,
-                                    orientation_tolerance=1e-5, nullspace_tolerance=1e-4)
+            result = self._ik.solve(p_W, seed, **TRACKING_TOLERANCES)
             worst = max(worst, result.position_error)
             # Seed the next row by linear extrapolation (fewer iterations).
             seed = np.clip(2 * result.q - knots[-1], self._lower, self._upper)
