@@ -150,7 +150,8 @@ class OnlineLoop:
         timeline = self.timeline
         summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
                             scenario.start(), sim_time, wall_time, self.clock.step_duration,
-                            timeline=timeline, cpu_time=cpu_time)
+                            timeline=timeline, cpu_time=cpu_time,
+                            stop_clearance=scenario.stop_distance)
         task = self.task.GetOutputPort("task").Eval(self.task.GetMyContextFromRoot(context))
         distance = series["obstacle_distance"][:, 0]
         summary.update({

@@ -24,6 +24,8 @@ from srnn_drake.station.config import StationConfig
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 # Planners a scenario can select with ``method`` (docs/baseline.md).
 METHODS = ("srnn", "astar")
+# Where the kinematic point tool stops (KinematicConfig.stop_at).
+KINEMATIC_STOPS = ("contact", "margin")
 # Seeds are stored as int64 in logs; numpy's SeedSequence takes any of them.
 MAX_SEED = 2 ** 63
 # Top-level keys of older scenario files and the one field that replaced each.
@@ -58,6 +60,11 @@ class KinematicConfig:
     lag: float = 0.0
     # Std (normalized units) of i.i.d. execution noise added per step.
     noise: float = 0.0
+    # Where the point tool is stopped: "contact" (the tool touches the
+    # obstacle: radius + tool radius, the default) or "margin" (where the
+    # Drake station's safety stop latches: radius + tool radius +
+    # station.safety.margin, Scenario.stop_distance; docs/station.md).
+    stop_at: str = "contact"
 
 
 @dc.dataclass
@@ -132,6 +139,17 @@ class Scenario:
         """The tool radius in normalized units, derived from ``station.tool_radius`` (m)."""
         return self.station.tool_radius / self.station.workspace.half_size
 
+    @property
+    def stop_distance(self) -> float:
+        """Tool-centre clearance (normalized units) from an obstacle's surface at which the
+        Drake station's safety stop latches: tool radius + ``station.safety.margin``."""
+        return ((self.station.tool_radius + self.station.safety.margin)
+                / self.station.workspace.half_size)
+
+    def kinematic_stop_clearance(self) -> float:
+        """Clearance at which the kinematic point tool stops (``kinematic.stop_at``)."""
+        return self.stop_distance if self.kinematic.stop_at == "margin" else self.tool_radius
+
     def start(self) -> np.ndarray:
         """The tool's start position: ``station.initial_position``, else the last via point."""
         if self.station.initial_position is not None:
@@ -203,6 +221,9 @@ class Scenario:
             value = getattr(self.kinematic, name)
             if not 0 <= value < np.inf:
                 raise ConfigError(f"kinematic.{name} must be >= 0, got {value}")
+        if self.kinematic.stop_at not in KINEMATIC_STOPS:
+            raise ConfigError(f"kinematic.stop_at must be one of {list(KINEMATIC_STOPS)}, "
+                              f"got {self.kinematic.stop_at!r}")
         self.station_config().validate()
         self.network.validate()
         self.planner.validate()

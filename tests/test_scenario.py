@@ -128,6 +128,19 @@ def test_unreadable_overrides_and_folders_give_one_line(tmp_path):
         assert "\n" not in str(info.value)
 
 
+def test_stop_distance_is_tool_radius_plus_safety_margin_and_kinematic_stops_at_either():
+    s = load_scenario(scenario_name="e1")
+    assert s.stop_distance == pytest.approx((0.01 + 0.01) / 0.30)
+    assert s.kinematic.stop_at == "contact"
+    assert s.kinematic_stop_clearance() == pytest.approx(s.tool_radius)
+    margin = load_scenario(scenario_name="e1", scenario_text=(
+        "{kinematic: {stop_at: margin}, station: {safety: {margin: 0.015}}}"))
+    assert margin.kinematic_stop_clearance() == pytest.approx(0.025 / 0.30)
+    with pytest.raises(ConfigError, match=r"kinematic.stop_at must be one of "
+                                          r"\['contact', 'margin'\], got 'surface'"):
+        load_scenario(scenario_name="e1", scenario_text="{kinematic: {stop_at: surface}}")
+
+
 def test_one_tool_radius_one_start_one_safety_section():
     s = load_scenario(scenario_name="e1")
     # The metres field is the only one; normalized units are derived from it.

@@ -224,7 +224,7 @@ def _execute(scenario: Scenario, phase, plan: MentalPlan, position: np.ndarray,
     step = scenario.planner.step_duration
     retract, retract_speed = scenario.retract()
     execution = execute(plan.positions, position, step, phase.present(),
-                        scenario.tool_radius, scenario.kinematic.lag,
+                        scenario.kinematic_stop_clearance(), scenario.kinematic.lag,
                         scenario.kinematic.noise, rng, retract, retract_speed)
     if execution.obstacle is not None:
         execution.obstacle = phase.present_indices()[execution.obstacle]
@@ -242,7 +242,8 @@ def _result(scenario: Scenario, method: "SrnnMethod | AstarMethod", timeline, ph
     segment_duration = scenario.planner.steps * step
     summary = summarize(records, phase.via_points, phase.present(), scenario.tool_radius,
                         scenario.start(), len(records) * segment_duration, wall_time, step,
-                        timeline=timeline, cpu_time=cpu_time)
+                        timeline=timeline, cpu_time=cpu_time,
+                        stop_clearance=scenario.stop_distance)
     summary["backend"] = "kinematic"
     summary["method"] = scenario.method
     summary["complete"] = complete

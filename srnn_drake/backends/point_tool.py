@@ -33,7 +33,7 @@ class Execution:
 
 
 def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
-            obstacles: Sequence[Obstacle], tool_radius: float, lag: float = 0.0,
+            obstacles: Sequence[Obstacle], clearance: float, lag: float = 0.0,
             noise: float = 0.0, rng: np.random.Generator | None = None,
             retract_distance: float = 0.0, retract_speed: float = 0.5) -> Execution:
     """Move the tool from ``position`` along ``plan`` rows 1..T.
@@ -41,7 +41,8 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
     With ``lag`` > 0 the tool follows each row through a first-order lag of
     that time constant; ``noise`` adds i.i.d. Gaussian steps (needs ``rng``).
     The tool stops at the first point where it would enter an obstacle grown
-    by ``tool_radius``; then it holds there for the rest of the segment, or,
+    by ``clearance`` (the tool radius: contact; or the tool radius plus the
+    station's safety margin, ``Scenario.kinematic_stop_clearance``); then it holds there for the rest of the segment, or,
     with ``retract_distance`` > 0, backs off along its approach path at
     ``retract_speed`` (units/s) and holds.
     """
@@ -55,7 +56,7 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
         if noise > 0.0:
             target = target + noise * rng.standard_normal(2)
         target = np.clip(target, -1.0, 1.0)
-        hit = _first_hit(x, target, obstacles, tool_radius)
+        hit = _first_hit(x, target, obstacles, clearance)
         if hit is not None:
             s, j = hit
             contact = x + s * (target - x)
@@ -71,11 +72,11 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
     return Execution(executed)
 
 
-def _first_hit(a, b, obstacles, tool_radius):
+def _first_hit(a, b, obstacles, clearance):
     best = None
     for j, obstacle in enumerate(obstacles):
         s = first_entry(a, b, np.asarray(obstacle.center, dtype=float),
-                        obstacle.radius + tool_radius)
+                        obstacle.radius + clearance)
         if s is not None and (best is None or s < best[0]):
             best = (s, j)
     return best

@@ -146,7 +146,7 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
               obstacles: Sequence[Obstacle], tool_radius: float,
               start_position: np.ndarray, sim_time: float, wall_time: float,
               step_duration: float, timeline: Timeline | None = None,
-              cpu_time: float | None = None) -> dict:
+              cpu_time: float | None = None, stop_clearance: float | None = None) -> dict:
     """The run's ``summary.json`` metrics from its segment records.
 
     ``wall_time`` and ``cpu_time`` (this process's CPU seconds) are the
@@ -157,6 +157,13 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
     against the obstacles and via points in force at its start, obstacles
     are counted by their timeline index, and ``phases`` gives the metrics of
     each stretch between changes.
+
+    ``stop_clearance`` (normalized units, >= ``tool_radius``): the clearance at
+    which the Drake station's safety stop latches (``Scenario.stop_distance``);
+    given, ``planned_stops`` counts the plans that come that close to an
+    obstacle (the station stops them although ``planned_hits``, at the tool
+    radius, does not count them) and ``planned_stops_after_adaptation`` those
+    after the last collision.
     """
     timeline = timeline or Timeline.static(obstacles, via_points)
     groups = _by_phase(records, timeline)
@@ -214,6 +221,13 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "learn_ms_median_learning_segments": _median_or_none(
             [r.learn_ms for r in records if np.any(r.alpha > 0.0)]),
     }
+    if stop_clearance is not None:
+        stops = [r.index for r, row in
+                 zip(records, _hit_matrix(records, groups, timeline.slots, stop_clearance))
+                 if row.any()]
+        summary["planned_stops"] = len(stops)
+        summary["planned_stops_after_adaptation"] = sum(
+            1 for i in stops if last is not None and i > last.index)
     if len(timeline.phases) > 1:
         summary["phases"] = phase_metrics(records, timeline, tool_radius, step_duration)
     return summary

@@ -54,3 +54,11 @@ def test_retract_backs_off_along_the_approach_path_then_holds():
     long = execute(PLAN, PLAN[0], 0.05, [OBSTACLE], 0.03, retract_distance=5.0,
                    retract_speed=100.0)
     np.testing.assert_allclose(long.executed[-1], PLAN[0])
+
+
+def test_the_clearance_sets_where_the_tool_stops():
+    """The station's stop distance (tool radius + margin) stops the tool that much earlier."""
+    contact = execute(PLAN, PLAN[0], 0.05, [OBSTACLE], 0.03)
+    margin = execute(PLAN, PLAN[0], 0.05, [OBSTACLE], 0.03 + 0.04)
+    assert margin.executed[margin.stop_step][0] == pytest.approx(-0.27)
+    assert margin.stop_offset == pytest.approx(contact.stop_offset - 0.04 / 0.1 * 0.05)

@@ -88,3 +88,20 @@ def test_skipped_via_points_are_counted_per_via_and_end_the_leg_unscored():
     redo = summarize([first], via, [OBSTACLE], 0.03, np.array([-0.6, 0.0]),
                      sim_time=60.0, wall_time=1.0, step_duration=0.25)
     assert redo["detours"] == {"left": 1, "right": 0} and redo["via_points_skipped"] == 0
+
+
+def test_planned_stops_count_plans_inside_the_station_margin_that_planned_hits_miss():
+    """A plan grazing the obstacle 0.25 from its centre: clear of radius + tool radius
+    (0.2 + 0.03), inside radius + tool radius + margin (0.2 + 0.07), where the
+    station's safety stop latches."""
+    via = np.array([[-0.6, 0.25], [0.6, 0.25]])
+    graze = np.column_stack([np.linspace(-0.6, 0.6, 13), np.full(13, 0.25)])
+    far = graze + [0.0, 0.3]
+    records = [make_record(0, [[-0.6, 0.25], [-0.3, 0.25], [-0.3, 0.25]], stop=1),
+               make_record(1, far), make_record(2, graze)]
+    kwargs = dict(sim_time=60.0, wall_time=1.0, step_duration=0.25)
+    summary = summarize(records, via, [OBSTACLE], 0.03, via[0], stop_clearance=0.07,
+                        **kwargs)
+    assert summary["planned_hits"] == 0
+    assert summary["planned_stops"] == 1 and summary["planned_stops_after_adaptation"] == 1
+    assert "planned_stops" not in summarize(records, via, [OBSTACLE], 0.03, via[0], **kwargs)
