@@ -46,6 +46,24 @@ class StateGrid:
         rows = np.clip(np.rint((points[..., 1] + 1.0) / self.spacing), 0, self.n - 1)
         return (rows * self.n + cols).astype(np.intp)
 
+    def bilinear(self, point: np.ndarray) -> np.ndarray:
+        """(K,) bilinear-interpolation weights of ``point`` (2,) on the grid.
+
+        At most the four neurons of the cell around the point carry weight;
+        the weights sum to 1 and their weighted mean of preferred positions
+        is the point itself (clipped to the grid), which no single neuron
+        is: the unbiased way to encode a position by one spike.
+        """
+        point = np.clip(np.asarray(point, dtype=float).reshape(2), -1.0, 1.0)
+        u = (point + 1.0) / self.spacing
+        lower = np.minimum(np.floor(u), self.n - 2).astype(int)
+        frac = u - lower
+        weights = np.zeros(self.size)
+        for dr, wr in ((0, 1.0 - frac[1]), (1, frac[1])):
+            for dc, wc in ((0, 1.0 - frac[0]), (1, frac[0])):
+                weights[(lower[1] + dr) * self.n + lower[0] + dc] += wr * wc
+        return weights
+
     def responsibilities(self, points: np.ndarray, width: float,
                          truncation: float | None = None) -> np.ndarray:
         """Normalized Gaussian responsibilities of every neuron for each point.

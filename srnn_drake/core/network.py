@@ -437,8 +437,11 @@ def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
                   stopped: np.ndarray | None = None) -> np.ndarray:
     """The first spike of each of the S chains, (S,).
 
-    ``planner.start``: the neuron nearest to ``start`` ("nearest") or one
-    drawn per sample from the position's responsibilities ("responsibility").
+    ``planner.start``: the neuron nearest to ``start`` ("nearest"), one
+    drawn per sample from the position's responsibilities ("responsibility"),
+    or one of the four neurons around it drawn with its bilinear weight
+    ("bilinear": the mean start spike is the position itself, where the
+    nearest neuron is off by up to half a spacing).
     With ``planner.start_after_stop: not_ahead`` and a stopped step's
     direction ``stopped``, only neurons not ahead of the tool along that
     direction are eligible (the nearest of them, or the responsibilities
@@ -457,7 +460,14 @@ def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
         candidates = np.nonzero(eligible)[0]
         distance = np.linalg.norm(grid.positions[candidates] - start, axis=1)
         return np.full(samples, candidates[np.argmin(distance)])
-    r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
+    if planner.start == "bilinear":
+        r = grid.bilinear(start)
+        if eligible is not None and r[eligible].sum() <= 0.0:  # the cell is all ahead
+            candidates = np.nonzero(eligible)[0]
+            distance = np.linalg.norm(grid.positions[candidates] - start, axis=1)
+            return np.full(samples, candidates[np.argmin(distance)])
+    else:
+        r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
     if eligible is not None and r[eligible].sum() > 0.0:
         r = np.where(eligible, r, 0.0)
         r = r / r.sum()

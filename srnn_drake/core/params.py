@@ -17,7 +17,7 @@ ENCODING_MODES = ("categorical", "poisson")
 REPLAY_MODES = ("sampled", "expected")
 METRICS = ("squared_l2", "l2")
 DATA_AFTER_STOP = ("keep", "drop", "first")
-START_MODES = ("nearest", "responsibility")
+START_MODES = ("nearest", "responsibility", "bilinear")
 START_AFTER_STOP = ("same", "not_ahead")
 WEIGHT_STORAGES = ("auto", "dense", "banded")
 
@@ -103,8 +103,11 @@ class PlannerParams:
     steps: int = 16
     # Robot time per network step, s (> 0): segment = steps * step_duration.
     step_duration: float = 0.05
-    # How the chain starts at the actual position: the "nearest" neuron, or a
-    # spike drawn from the position's "responsibility" per sample.
+    # How the chain starts at the actual position: the "nearest" neuron, a
+    # spike drawn from the position's "responsibility" per sample, or one of
+    # the four neurons around it drawn with its "bilinear" weight (unbiased:
+    # the mean start is the position; "nearest" is off by up to half a
+    # spacing, 2.1 cm at 15 x 15 on the 60 cm square).
     start: str = "nearest"
     # The first plan after a segment that ended in a safety stop: "same" as
     # any other (the default, the paper), or "not_ahead": the start neuron is
