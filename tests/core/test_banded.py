@@ -156,8 +156,10 @@ def test_banded_sampler_draws_the_exact_transition_distribution(gain, radius):
                     np.array([3.0, 3.0, 3.0, -4.0]))
         assert weights.extra_delta.size == 4
     theta = srnn.context_weights[0]
+    # Every chain from the nearest neuron ``pre`` (the exact one-step law below).
     samples = sample_segment(weights, grid, theta, START, params,
-                             PlannerParams(samples=20000, steps=2), np.random.default_rng(2))
+                             PlannerParams(samples=20000, steps=2, start="nearest"),
+                             np.random.default_rng(2))
     counts = np.bincount(samples.spikes[:, 1], minlength=grid.size)
     expected = 20000 * exact_one_step(weights.dense(), theta, params.context_rate, pre)
     far = np.ones(grid.size, bool)

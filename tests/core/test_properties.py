@@ -46,7 +46,7 @@ def within_square(x):
 @given(n=grid_size, via=point, start=point, rng_seed=seed,
        samples=st.integers(1, 8), steps=st.integers(2, 10),
        spiking=st.sampled_from(["wta", "bernoulli"]),
-       start_mode=st.sampled_from(["nearest", "responsibility"]))
+       start_mode=st.sampled_from(["nearest", "responsibility", "bilinear"]))
 def test_plans_are_finite_and_stay_in_the_workspace(n, via, start, rng_seed, samples, steps,
                                                     spiking, start_mode):
     rng = np.random.default_rng(rng_seed)
