@@ -46,3 +46,20 @@ def test_bilinear_start_after_a_stop_keeps_to_the_neurons_not_ahead():
     assert np.all(np.abs(GRID.positions[first, 0]) < 1e-12)  # the column behind the tool
     both = start_neurons(GRID, tool, NetworkParams(), planner, np.random.default_rng(1), None)
     assert np.any(GRID.positions[both, 0] > 0.1)  # without the stop, both columns
+
+
+def test_plans_from_between_two_columns_do_not_drift_to_the_nearest_one():
+    """The tool at x = 0.9 between the columns 6/7 and 1, heading straight up: plans
+    started at the nearest neuron drift toward x = 6/7 (as on Drake E1's outer flank)."""
+    from srnn_drake.core.params import LearnerParams
+    from srnn_drake.core.srnn import Srnn
+    drift = {}
+    for start in ("nearest", "bilinear"):
+        srnn = Srnn(NetworkParams(), PlannerParams(start=start), LearnerParams(), [[0.9, 0.9]],
+                    np.random.default_rng(0))
+        weights, rng = srnn.initial_weights(), np.random.default_rng(1)
+        rows = np.array([srnn.plan(weights, np.array([0.9, -0.5]), 0, rng)[0].positions[1:5, 0]
+                         for _ in range(30)])
+        drift[start] = np.abs(rows - 0.9).mean()
+    assert drift["nearest"] > 0.02
+    assert drift["bilinear"] < 0.5 * drift["nearest"]
