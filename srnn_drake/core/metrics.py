@@ -55,6 +55,16 @@ def planned_hits(plan: np.ndarray, obstacles: Sequence[Obstacle], tool_radius: f
     return bool(np.any(inside_any(plan, obstacles, tool_radius)))
 
 
+def planned_stop(plan: np.ndarray, obstacle: Obstacle, clearance: float) -> bool:
+    """True when a planned row (1..T) comes within ``clearance`` of the obstacle's surface
+    and closer than the plan's start (row 0): the approach the station's safety stop halts
+    (after a stop it re-arms at the tool's distance, so moving along or away is free)."""
+    plan = np.asarray(plan, dtype=float)
+    surface = np.linalg.norm(plan - np.asarray(obstacle.center, dtype=float),
+                             axis=1) - obstacle.radius
+    return bool(np.any(surface[1:] < min(clearance, surface[0])))
+
+
 def pass_side(path: np.ndarray, a: np.ndarray, b: np.ndarray, center: np.ndarray,
               radius: float) -> str | None:
     """Side ("left"/"right") on which ``path`` passes the obstacle going a -> b.
@@ -160,10 +170,10 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
 
     ``stop_clearance`` (normalized units, >= ``tool_radius``): the clearance at
     which the Drake station's safety stop latches (``Scenario.stop_distance``);
-    given, ``planned_stops`` counts the plans that come that close to an
-    obstacle (the station stops them although ``planned_hits``, at the tool
-    radius, does not count them) and ``planned_stops_after_adaptation`` those
-    after the last collision.
+    given, ``planned_stops`` counts the plans that approach an obstacle that
+    close (``planned_stop``: the station stops them, although ``planned_hits``,
+    at the tool radius, may not count them) and
+    ``planned_stops_after_adaptation`` those after the last collision.
     """
     timeline = timeline or Timeline.static(obstacles, via_points)
     groups = _by_phase(records, timeline)
@@ -222,9 +232,9 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
             [r.learn_ms for r in records if np.any(r.alpha > 0.0)]),
     }
     if stop_clearance is not None:
-        stops = [r.index for r, row in
-                 zip(records, _hit_matrix(records, groups, timeline.slots, stop_clearance))
-                 if row.any()]
+        stops = [r.index for phase, group, _ in groups for r in group
+                 if any(planned_stop(r.plan, phase.obstacles[j], stop_clearance)
+                        for j in phase.present_indices())]
         summary["planned_stops"] = len(stops)
         summary["planned_stops_after_adaptation"] = sum(
             1 for i in stops if last is not None and i > last.index)

@@ -105,3 +105,13 @@ def test_planned_stops_count_plans_inside_the_station_margin_that_planned_hits_m
     assert summary["planned_hits"] == 0
     assert summary["planned_stops"] == 1 and summary["planned_stops_after_adaptation"] == 1
     assert "planned_stops" not in summarize(records, via, [OBSTACLE], 0.03, via[0], **kwargs)
+
+
+def test_a_plan_leaving_the_margin_from_a_stop_is_no_planned_stop():
+    """After a stop the tool starts inside the margin; moving away (or along at the same
+    distance) is free, as the station re-arms at the tool's distance."""
+    from srnn_drake.core.metrics import planned_stop
+    away = np.array([[-0.26, 0.0], [-0.27, 0.0], [-0.4, 0.0]])
+    assert not planned_stop(away, OBSTACLE, 0.07)
+    assert planned_stop(away[::-1], OBSTACLE, 0.07)
+    assert not planned_stop(away + [-0.2, 0.0], OBSTACLE, 0.07)  # never within 0.07
