@@ -105,12 +105,11 @@ class PlannerParams:
     step_duration: float = 0.05
     # How the chain starts at the actual position: the "nearest" neuron, a
     # spike drawn from the position's "responsibility" per sample, or one of
-    # the four neurons around it drawn with its "bilinear" weight (the
-    # default: unbiased, the mean start is the position; "nearest", the
-    # default before, is off by up to half a spacing, 2.1 cm at 15 x 15 on
-    # the 60 cm square, as much as the station's stop distance of 2 cm;
-    # docs/station.md, "Late margin stops").
-    start: str = "bilinear"
+    # the four neurons around it drawn with its "bilinear" weight (unbiased:
+    # the mean start is the position; "nearest" is off by up to half a
+    # spacing, 2.1 cm at 15 x 15 on the 60 cm square, as much as the
+    # station's stop distance of 2 cm; docs/station.md, "Late margin stops").
+    start: str = "nearest"
     # The first plan after a segment that ended in a safety stop: "same" as
     # any other (the default, the paper), or "not_ahead": the start neuron is
     # chosen only among the neurons not ahead of the tool along the step the
