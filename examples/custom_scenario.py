@@ -4,8 +4,9 @@ The scenario is the same dataclass the YAML files load into; ``validate``
 checks every field before anything runs. With ``--out`` the run folder is
 written, and ``srnn-drake run --scenario-file OUT/scenario.yaml`` reruns it.
 On this layout the arm can stall in front of an obstacle for half a minute
-(seed 0: 31 s without reaching a via point); the default ``via_timeout``
-(30 s) then gives that via point up and moves on, which the output counts.
+(seed 0: twice in two minutes on the kinematic backend); the default
+``via_timeout`` (30 s) then gives that via point up and moves on, which the
+output counts.
 
     python examples/custom_scenario.py --duration 120 [--backend drake] [--out runs/triangle]
 """

@@ -97,8 +97,13 @@ class NetworkParams:
 class PlannerParams:
     """Sampling a segment and turning the samples into a mental plan."""
 
-    # Samples drawn per segment (>= 1), vectorized.
-    samples: int = 40
+    # Samples drawn per segment (>= 1), vectorized.  80, not the design's 40:
+    # the plan is the mean of the kept samples, and at 40 (about 30 kept) its
+    # standard error was ~13 mm, more than the station's 10 mm safety margin,
+    # so learned plans still grazed obstacles late on Drake (E1 18/20 collision-
+    # free in the last 300 s); 80 brings it to ~9 mm (E1 and E2 20/20, 0 stuck;
+    # docs/station.md "Late margin stops on Drake E1").  0.24 ms more per plan.
+    samples: int = 80
     # Network steps per segment (>= 2).
     steps: int = 16
     # Robot time per network step, s (> 0): segment = steps * step_duration.

@@ -87,11 +87,12 @@ def test_rim_reach_evidence_and_outcome_off_values_are_bit_identical_to_the_defa
 
 
 def test_not_ahead_start_frees_the_rim_trap():
-    """crowd_apex seed 5 (40 s; seeds 0-11 scanned with the exact dense sampler: seed 5 the
-    one trapped, 48 early stops): the default stops at step 1 nearly every segment after its
-    first contact (the start neuron lies inside the obstacle); starting behind it does not."""
-    default = run("crowd_apex", seed=5)
-    freed = run("crowd_apex", "{planner: {start_after_stop: not_ahead}}", seed=5)
+    """crowd_apex seed 8 (40 s; seeds 0-11 scanned with the default 80 samples: seeds 7, 8
+    and 10 trapped with 47-49 early stops, all three freed to 0-1; seed 2 goes the other
+    way, 15 -> 47): the default stops at step 1 nearly every segment after its first
+    contact (the start neuron lies inside the obstacle); starting behind it does not."""
+    default = run("crowd_apex", seed=8)
+    freed = run("crowd_apex", "{planner: {start_after_stop: not_ahead}}", seed=8)
     assert early_stops(default) >= 30
     assert early_stops(freed) <= 2
     assert freed.summary["via_points_reached"] > default.summary["via_points_reached"]

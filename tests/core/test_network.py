@@ -39,14 +39,15 @@ def test_plan_starts_at_actual_position_and_moves_in_small_steps():
     srnn = make_srnn()
     plan, samples, keep = srnn.plan(srnn.initial_weights(), START + 0.01, 0,
                                     np.random.default_rng(3), start_time=2.0)
-    assert samples.decoded.shape == (40, 17, 2)
-    assert samples.spikes.shape == (40, 17)
-    np.testing.assert_allclose(samples.decoded[:, 0], np.tile(START + 0.01, (40, 1)))
+    count = srnn.planner.samples
+    assert samples.decoded.shape == (count, 17, 2)
+    assert samples.spikes.shape == (count, 17)
+    np.testing.assert_allclose(samples.decoded[:, 0], np.tile(START + 0.01, (count, 1)))
     np.testing.assert_allclose(plan.positions[0], START + 0.01)
     assert plan.start_time == 2.0 and plan.end_time == pytest.approx(2.8)
     steps = np.linalg.norm(np.diff(samples.decoded, axis=1), axis=-1)
     assert steps.max() < 0.2
-    assert 1 <= keep.sum() <= 40
+    assert 1 <= keep.sum() <= count
 
 
 def test_same_seed_same_plan_different_seed_different_plan():
