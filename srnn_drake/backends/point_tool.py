@@ -42,7 +42,8 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
     that time constant; ``noise`` adds i.i.d. Gaussian steps (needs ``rng``).
     The tool stops at the first point where it would enter an obstacle grown
     by ``clearance`` (the tool radius: contact; or the tool radius plus the
-    station's safety margin, ``Scenario.kinematic_stop_clearance``); then it holds there for the rest of the segment, or,
+    station's safety margin, ``Scenario.kinematic_stop_clearance``); then it
+    holds there for the rest of the segment, or,
     with ``retract_distance`` > 0, backs off along its approach path at
     ``retract_speed`` (units/s) and holds.
     """

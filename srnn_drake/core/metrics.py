@@ -184,21 +184,8 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
     last = collisions[-1] if collisions else None
     reached_times = [r.start_time + row * step_duration for r in records for row in r.reached_rows]
     reached = len(reached_times)
-    skipped_per_via = [0] * len(timeline.all_via_points)
-    side_counts = [{"left": 0, "right": 0} for _ in range(timeline.slots)]
-    leg_start = np.asarray(start_position, dtype=float)
-    for phase, group, _ in groups:
-        for record in group:
-            for row in record.skipped_rows:
-                skipped_per_via[phase.via_offset
-                                + record_via_at(record, row, phase.via_points)] += 1
-        present = phase.present_indices()
-        # A leg cut by a change of the world restarts where the tool was then.
-        counts = detours(group, phase.via_points, phase.present(), tool_radius, leg_start)
-        for j, count in zip(present, counts):
-            for side in count:
-                side_counts[j][side] += count[side]
-        leg_start = group[-1].executed[-1]
+    skipped_per_via, side_counts = _skips_and_detours(groups, timeline, tool_radius,
+                                                      start_position)
     per_obstacle = [_obstacle_metrics(records, collisions, hit[:, j] if len(records) else [], j)
                     for j in range(timeline.slots)]
     after_last = [i for i in hits if last is not None and i > last.index]
@@ -232,15 +219,41 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
             [r.learn_ms for r in records if np.any(r.alpha > 0.0)]),
     }
     if stop_clearance is not None:
-        stops = [r.index for phase, group, _ in groups for r in group
-                 if any(planned_stop(r.plan, phase.obstacles[j], stop_clearance)
-                        for j in phase.present_indices())]
-        summary["planned_stops"] = len(stops)
-        summary["planned_stops_after_adaptation"] = sum(
-            1 for i in stops if last is not None and i > last.index)
+        summary.update(_planned_stops(groups, last, stop_clearance))
     if len(timeline.phases) > 1:
         summary["phases"] = phase_metrics(records, timeline, tool_radius, step_duration)
     return summary
+
+
+def _skips_and_detours(groups: list[tuple], timeline: Timeline, tool_radius: float,
+                       start_position: np.ndarray) -> tuple[list[int], list[dict]]:
+    """Via points skipped (per via point of every loop) and detours (per obstacle slot)."""
+    skipped_per_via = [0] * len(timeline.all_via_points)
+    side_counts = [{"left": 0, "right": 0} for _ in range(timeline.slots)]
+    leg_start = np.asarray(start_position, dtype=float)
+    for phase, group, _ in groups:
+        for record in group:
+            for row in record.skipped_rows:
+                skipped_per_via[phase.via_offset
+                                + record_via_at(record, row, phase.via_points)] += 1
+        # A leg cut by a change of the world restarts where the tool was then.
+        counts = detours(group, phase.via_points, phase.present(), tool_radius, leg_start)
+        for j, count in zip(phase.present_indices(), counts):
+            for side in count:
+                side_counts[j][side] += count[side]
+        leg_start = group[-1].executed[-1]
+    return skipped_per_via, side_counts
+
+
+def _planned_stops(groups: list[tuple], last: SegmentRecord | None,
+                   stop_clearance: float) -> dict:
+    """``planned_stops`` and ``planned_stops_after_adaptation`` (see ``summarize``)."""
+    stops = [r.index for phase, group, _ in groups for r in group
+             if any(planned_stop(r.plan, phase.obstacles[j], stop_clearance)
+                    for j in phase.present_indices())]
+    return {"planned_stops": len(stops),
+            "planned_stops_after_adaptation": sum(
+                1 for i in stops if last is not None and i > last.index)}
 
 
 def _hit_matrix(records: Sequence[SegmentRecord], groups: list[tuple], slots: int,

@@ -76,8 +76,8 @@ class SafetyConfig:
             raise ConfigError("safety.margin and safety.period must be > 0, got "
                               f"{self.margin} and {self.period}")
         if not 0 <= self.max_tool_speed < float("inf"):
-            raise ConfigError(
-                f"safety.max_tool_speed must be >= 0 m/s (0 = no skipping), got {self.max_tool_speed}")
+            raise ConfigError("safety.max_tool_speed must be >= 0 m/s (0 = no skipping), "
+                              f"got {self.max_tool_speed}")
         if self.post_stop not in POST_STOP:
             raise ConfigError(f"safety.post_stop must be one of {list(POST_STOP)}, "
                               f"got {self.post_stop!r}")
