@@ -119,11 +119,11 @@ class CartesianTracker(LeafSystem):
       periodic update after it appears (within ``update_period``); execution
       starts at ``max(now, start_time)`` from the current desired state, so a
       plan should arrive at least one period before its start time.
-    - ``stop`` (1): > 0.5 means stop.  The reference sampled at the next
-      1 kHz update holds the measured position with zero velocity (one
-      period of delay); the next slower update latches that position, which
-      is then held until a *new* plan arrives after the stop has cleared (a
-      plan taken up before the stop but due after it counts as new).
+    - ``stop`` (1): > 0.5 means stop.  The first reference sample that sees
+      it holds the measured position with zero velocity and marks it (and the
+      time); later samples keep that position; the next slower update latches
+      it, and it is held until a *new* plan arrives after the stop has cleared
+      (a plan taken up before the stop began but due after it counts as new).
     - ``measured_state`` (2n): the arm's [q; v].
     - ``desired_state`` (2n): [q_d; v_d] for the InverseDynamicsController.
     - ``desired_acceleration`` (n): the feed-forward acceleration.
