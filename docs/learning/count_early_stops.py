@@ -1,9 +1,11 @@
 """Count the safety stops at step <= 1 (the rim trap, docs/learning.md 6.7) per kinematic run.
 
-    PYTHONPATH=$PWD python docs/learning/count_early_stops.py LAYOUT FIRST-LAST "OVERRIDE" [DURATION]
+    PYTHONPATH=$PWD python docs/learning/count_early_stops.py \
+        LAYOUT FIRST-LAST "OVERRIDE" [DURATION]
 
 LAYOUT is a packaged scenario or heldout_0..3 (study/lifelong.py's held-out layouts);
-OVERRIDE a scenario YAML mapping (a study condition, e.g. "{planner: {start_after_stop: not_ahead}}").
+OVERRIDE a scenario YAML mapping (a study condition, e.g.
+"{planner: {start_after_stop: not_ahead}}").
 """
 
 import sys

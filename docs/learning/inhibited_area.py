@@ -33,7 +33,8 @@ def main() -> None:
         print(f"{layout} seed {seed}: inhibited/obstacles "
               f"{inhibited_area(change, n) / obstacles:.2f} "
               f"via_point_change_min {change[nearest].min():.2f} "
-              f"collisions {result.summary['collisions']} via_per_min {reached / duration * 60:.1f}")
+              f"collisions {result.summary['collisions']} "
+              f"via_per_min {reached / duration * 60:.1f}")
 
 
 if __name__ == "__main__":
