@@ -63,6 +63,12 @@ def forgotten_neurons(grid: StateGrid, stops: np.ndarray, spare: float) -> np.nd
     return distance.min(axis=1) > spare
 
 
+def _within(grid: StateGrid, point: np.ndarray, spacings: float) -> np.ndarray:
+    """(K,) bool: the neurons within ``spacings`` grid spacings of ``point``."""
+    distance = np.linalg.norm(grid.positions - np.asarray(point, dtype=float), axis=1)
+    return distance <= spacings * grid.spacing
+
+
 def relaxation(weights: np.ndarray | BandedWeights, initial: np.ndarray | BandedWeights,
                targets: np.ndarray, rate: float) -> WeightChange:
     """The change ``rate * (w0 - w)`` of the incoming weights of ``targets`` (K,) bool."""
@@ -109,8 +115,7 @@ def forgetting(weights: np.ndarray | BandedWeights, initial: np.ndarray | Banded
         spare *= max(0.0, 1.0 - (stalled_for - params.forget_after) / params.forget_spare_for)
     targets = forgotten_neurons(grid, stops, spare)
     if params.forget_goal > 0.0 and goal is not None:
-        near_goal = np.linalg.norm(grid.positions - np.asarray(goal, dtype=float), axis=1)
-        targets |= near_goal <= params.forget_goal * grid.spacing
+        targets |= _within(grid, goal, params.forget_goal)
     return relaxation(weights, initial, targets, params.forget_rate)
 
 
@@ -132,6 +137,5 @@ def outcome_restoration(weights: np.ndarray | BandedWeights,
     beta = outcome_dissonance(stalled_for, params.outcome_after)
     if beta <= 0.0:
         return WeightChange.empty(grid.size)
-    near_goal = (np.linalg.norm(grid.positions - np.asarray(goal, dtype=float), axis=1)
-                 <= params.outcome_radius * grid.spacing)
-    return relaxation(weights, initial, near_goal, params.outcome_rate * beta)
+    return relaxation(weights, initial, _within(grid, goal, params.outcome_radius),
+                      params.outcome_rate * beta)

@@ -143,7 +143,7 @@ class ContactSafetyStop(LeafSystem):
                 point = query.GetPoseInWorld(pair.id_B) @ pair.p_BCb
         return best, point, best
 
-    def _ClosestWatched(self, query: QueryObject) -> tuple[float, np.ndarray]:
+    def _ClosestWatched(self, query: QueryObject) -> tuple[float, np.ndarray, float]:
         """Watched geometries by pair queries, the rest by any contact at all.
 
         Pair queries cost ~5 us each against ~70 us for the all-pairs query
@@ -163,8 +163,8 @@ class ContactSafetyStop(LeafSystem):
             return best, point, nearest
         if query.HasCollisions():
             for contact in query.ComputePointPairPenetration():
-                depth = -contact.depth
-                return min(best, depth), 0.5 * (contact.p_WCa + contact.p_WCb), depth
+                signed = -contact.depth
+                return min(best, signed), 0.5 * (contact.p_WCa + contact.p_WCb), signed
         return best, self._nan3, nearest
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:

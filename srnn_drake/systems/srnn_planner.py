@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -98,12 +97,8 @@ class SrnnPlanner(LeafSystem):
         """
         if self._srnn.planner.start_after_stop == "same" or not self._stop_time.HasValue(context):
             return None
-        stop = float(self._stop_time.Eval(context)[0])
         executing = plan_from_vector(context.get_discrete_state(self._plan).get_value())
-        if math.isnan(stop) or not (executing.start_time - 1e-9 <= stop
-                                    <= executing.start_time + self._clock.segment_duration):
-            return None
-        k = min(self._clock.steps,
-                max(1, math.ceil((stop - executing.start_time) / self._clock.step_duration
-                                 - 1e-9)))
-        return executing.positions[k] - tool
+        # The learner's rule for which row a stop halted (SegmentClock.stop_step).
+        k = self._clock.stop_step(float(self._stop_time.Eval(context)[0]),
+                                  self._clock.segment_at(executing.start_time))
+        return None if k is None else executing.positions[k] - tool
