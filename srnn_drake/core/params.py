@@ -115,11 +115,11 @@ class PlannerParams:
     # spacing, 2.1 cm at 15 x 15 on the 60 cm square, as much as the
     # station's stop distance of 2 cm; docs/station.md, "Late margin stops").
     start: str = "nearest"
-    # The first plan after a segment that ended in a safety stop: "same" as
-    # any other (the default, the paper), or "not_ahead": the start neuron is
-    # chosen only among the neurons not ahead of the tool along the step the
-    # stop halted (core/network.py: start_neurons).
-    start_after_stop: str = "same"
+    # The first plan after a segment that ended in a safety stop: "not_ahead"
+    # (the default): the start neuron is chosen only among the neurons not
+    # ahead of the tool along the step the stop halted (core/network.py:
+    # start_neurons), or "same" as any other (the paper).
+    start_after_stop: str = "not_ahead"
     # Samples whose direction is within this angle of the reference are averaged.
     rejection_angle_deg: float = 90.0
     # The reference minimizes the mean angle to this fraction of the others.
@@ -141,24 +141,34 @@ class PlannerParams:
 
 
 # The learner switches of each preset. "paper" is the rule as the paper
-# states it; "default" is the variant that adapts (docs/learning.md).
+# states it; "inhibit_only" is the variant that adapts and only ever inhibits
+# (the default until issue 12's fourth round); "default" adds a model term
+# local to the stop and the task-outcome dissonance (docs/learning.md 3, 6.9).
 PRESETS: dict[str, dict] = {
     "paper": dict(eta=1.0, alpha_max=0.3, metric="squared_l2", gating="per_step",
                   replay_mode="sampled", data_after_stop="keep", responsibility_width=0.0),
-    "default": dict(eta=70.0, alpha_max=0.2, metric="l2", gating="per_step",
-                    replay_mode="expected", data_after_stop="drop", responsibility_width=1.5),
+    "inhibit_only": dict(eta=70.0, alpha_max=0.2, metric="l2", gating="per_step",
+                         replay_mode="expected", data_after_stop="drop",
+                         responsibility_width=1.5),
 }
 # Lifelong learning (docs/learning.md, "Lifelong learning"): "off" values of
-# the forgetting switches, shared by "paper" and "default"; "lifelong" is the
-# default plus progress-gated forgetting away from experienced stops.
+# the lifelong switches, shared by "paper" and "inhibit_only"; "lifelong" is
+# "inhibit_only" plus progress-gated forgetting away from experienced stops.
 FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0,
                       forget_spare_for=0.0, forget_goal=0.0, model_reach=0.0,
                       evidence_radius=0.0, evidence_floor=0.5,
                       outcome_rate=0.0, outcome_after=10.0, outcome_radius=1.5)
 PRESETS["paper"].update(FORGETTING_OFF)
-PRESETS["default"].update(FORGETTING_OFF)
-PRESETS["lifelong"] = dict(PRESETS["default"], forget_rate=0.08, forget_after=10.0,
+PRESETS["inhibit_only"].update(FORGETTING_OFF)
+PRESETS["lifelong"] = dict(PRESETS["inhibit_only"], forget_rate=0.08, forget_after=10.0,
                            forget_spare=1.5)
+# The default: model_reach = the learning width (one experience's update
+# stays where it mainly lands); the outcome dissonance restores the active
+# via point's tolerance disc (0.1 units = 0.7 spacings: free by the task's
+# definition) after 10 s without a reached via point (about three free-space
+# via-point times), at forget_rate's rule (segment / stall window).
+PRESETS["default"] = dict(PRESETS["inhibit_only"], model_reach=1.5, outcome_rate=0.08,
+                          outcome_after=10.0, outcome_radius=0.7)
 GATINGS = ("per_step", "segment_peak", "constant")
 
 
@@ -168,11 +178,13 @@ class LearnerParams:
 
     ``preset`` fills every switch left unset (null): "paper" is the rule as
     the paper states it (per-step squared-L2 dissonance, thresholded, R
-    sampled replays, all data pairs, eta = 1), "default" the variant that
-    adapts. Any switch set explicitly overrides the preset.
+    sampled replays, all data pairs, eta = 1), "inhibit_only" the variant
+    that adapts, "default" that plus the model term local to the stop and
+    the task-outcome dissonance. Any switch set explicitly overrides the preset.
     """
 
-    # "paper", "default" or "lifelong": where unset switches take their values from.
+    # "paper", "inhibit_only", "default" or "lifelong": where unset switches
+    # take their values from.
     preset: str = "default"
     # False: no weight changes at all (the "without learning" condition).
     enabled: bool = True

@@ -27,7 +27,10 @@ LAYOUTS = ("e1", "layout_top_small", "layout_triangle", "layout_pentagon",
 CONDITIONS: dict[str, str] = {
     "default": "{}",
     "no_learning": "{learner: {enabled: false}}",
-    "paper": "{learner: {preset: paper}}",
+    # The rule as the paper states it, with the paper's start after a stop.
+    "paper": "{learner: {preset: paper}, planner: {start_after_stop: same}}",
+    # The default until issue 12's fourth round (docs/learning.md 6.9).
+    "inhibit_only": "{learner: {preset: inhibit_only}, planner: {start_after_stop: same}}",
     "eta=1": "{learner: {eta: 1.0}}",
     "alpha_max=0.3": "{learner: {alpha_max: 0.3}}",
     "data_after_stop=keep": "{learner: {data_after_stop: keep}}",

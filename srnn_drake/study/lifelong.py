@@ -32,48 +32,71 @@ if TYPE_CHECKING:  # the backends import pydrake; the CLI parser imports this
     from srnn_drake.backends.result import RunResult
     from srnn_drake.scenario import Scenario
 
-# Each condition is a scenario override applied to every layout.
-CONDITIONS: dict[str, str] = {
-    "default": "{}",
-    "lifelong": "{learner: {preset: lifelong}}",
-    "lifelong_shrink": "{learner: {preset: lifelong, forget_spare_for: 10.0}}",
-    "lifelong_goal": "{learner: {preset: lifelong, forget_goal: 1.5}}",
-    "lifelong_retract": "{learner: {preset: lifelong}, station: {safety: {post_stop: retract}}}",
-    "lifelong_5s": "{learner: {preset: lifelong, forget_after: 5.0, forget_rate: 0.16}}",
-    "forget_global": "{learner: {preset: lifelong, forget_spare: 0.0}}",
-    "forget_always": "{learner: {preset: lifelong, forget_after: 0.0, forget_rate: 0.01}}",
+# The default until issue 12's fourth round, on which every condition below
+# "inhibit_only" was built: the inhibit-only learner and the paper's start.
+INHIBIT_ONLY = "{learner: {preset: inhibit_only}, planner: {start_after_stop: same}}"
+# Each condition is a list of scenario overrides, applied in order to every layout.
+CONDITIONS: dict[str, tuple[str, ...]] = {
+    # Today's default (the same runs as rim_reach_outcome_tol), and the one before it.
+    "default": ("{}",),
+    "inhibit_only": (INHIBIT_ONLY,),
+    "lifelong": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong}}"),
+    "lifelong_shrink": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, forget_spare_for: 10.0}}"),
+    "lifelong_goal": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, forget_goal: 1.5}}"),
+    "lifelong_retract": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong}, station: {safety: {post_stop: retract}}}"),
+    "lifelong_5s": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, forget_after: 5.0, forget_rate: 0.16}}"),
+    "forget_global": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, forget_spare: 0.0}}"),
+    "forget_always": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, forget_after: 0.0, forget_rate: 0.01}}"),
     # Issue 12, second round: the start after a stop (the rim trap) and a
     # model term local to the stop (the spread of the inhibition).
-    "rim": "{planner: {start_after_stop: not_ahead}}",
-    "rim_reach": "{learner: {model_reach: 1.5}, planner: {start_after_stop: not_ahead}}",
-    "lifelong_rim": "{learner: {preset: lifelong}, planner: {start_after_stop: not_ahead}}",
-    "lifelong_rim_reach_goal": ("{learner: {preset: lifelong, model_reach: 1.5, forget_goal: 1.5}, "
-                                "planner: {start_after_stop: not_ahead}}"),
+    "rim": (INHIBIT_ONLY,
+        "{planner: {start_after_stop: not_ahead}}"),
+    "rim_reach": (INHIBIT_ONLY,
+        "{learner: {model_reach: 1.5}, planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong}, planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim_reach_goal": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, model_reach: 1.5, forget_goal: 1.5}, "
+        "planner: {start_after_stop: not_ahead}}"),
     # Issue 12, third round (docs/learning.md 6.8): a learning width that
     # shrinks with the evidence of earlier stops near the same place.
-    "evidence": "{learner: {evidence_radius: 1.5}}",
-    "rim_reach_evidence": ("{learner: {model_reach: 1.5, evidence_radius: 1.5}, "
-                           "planner: {start_after_stop: not_ahead}}"),
-    "lifelong_rim_evidence": ("{learner: {preset: lifelong, evidence_radius: 1.5}, "
-                              "planner: {start_after_stop: not_ahead}}"),
-    "lifelong_rim_reach_evidence": ("{learner: {preset: lifelong, model_reach: 1.5, "
-                                    "evidence_radius: 1.5}, "
-                                    "planner: {start_after_stop: not_ahead}}"),
+    "evidence": (INHIBIT_ONLY,
+        "{learner: {evidence_radius: 1.5}}"),
+    "rim_reach_evidence": (INHIBIT_ONLY,
+        "{learner: {model_reach: 1.5, evidence_radius: 1.5}, "
+        "planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim_evidence": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, evidence_radius: 1.5}, "
+        "planner: {start_after_stop: not_ahead}}"),
+    "lifelong_rim_reach_evidence": (INHIBIT_ONLY,
+        "{learner: {preset: lifelong, model_reach: 1.5, evidence_radius: 1.5}, "
+        "planner: {start_after_stop: not_ahead}}"),
     # A second dissonance, intended vs achieved task outcome: the active via
     # point's neighbourhood is restored while the task stalls.
-    "rim_reach_outcome": ("{learner: {model_reach: 1.5, outcome_rate: 0.08}, "
-                          "planner: {start_after_stop: not_ahead}}"),
-    "rim_reach_evidence_outcome": ("{learner: {model_reach: 1.5, evidence_radius: 1.5, "
-                                   "outcome_rate: 0.08}, planner: {start_after_stop: not_ahead}}"),
-    "outcome": "{learner: {outcome_rate: 0.08}}",
+    "rim_reach_outcome": (INHIBIT_ONLY,
+        "{learner: {model_reach: 1.5, outcome_rate: 0.08}, "
+        "planner: {start_after_stop: not_ahead}}"),
+    "rim_reach_evidence_outcome": (INHIBIT_ONLY,
+        "{learner: {model_reach: 1.5, evidence_radius: 1.5, outcome_rate: 0.08}, "
+        "planner: {start_after_stop: not_ahead}}"),
+    "outcome": (INHIBIT_ONLY,
+        "{learner: {outcome_rate: 0.08}}"),
     # The restored neighbourhood = the via point's tolerance disc (0.1 units = 0.7 spacings).
-    "rim_reach_outcome_tol": ("{learner: {model_reach: 1.5, outcome_rate: 0.08, "
-                              "outcome_radius: 0.7}, planner: {start_after_stop: not_ahead}}"),
-    "rim_reach_evidence_outcome_tol": ("{learner: {model_reach: 1.5, evidence_radius: 1.5, "
-                                       "outcome_rate: 0.08, outcome_radius: 0.7}, "
-                                       "planner: {start_after_stop: not_ahead}}"),
-    "astar": "{method: astar}",
-    "astar_clear": "{method: astar, astar: {clear_after: 10.0}}",
+    "rim_reach_outcome_tol": (INHIBIT_ONLY,
+        "{learner: {model_reach: 1.5, outcome_rate: 0.08, outcome_radius: 0.7}, "
+        "planner: {start_after_stop: not_ahead}}"),
+    "rim_reach_evidence_outcome_tol": (INHIBIT_ONLY,
+        "{learner: {model_reach: 1.5, evidence_radius: 1.5, outcome_rate: 0.08, "
+        "outcome_radius: 0.7}, planner: {start_after_stop: not_ahead}}"),
+    "astar": ("{method: astar}",),
+    "astar_clear": ("{method: astar, astar: {clear_after: 10.0}}",),
 }
 CROWDED = ("crowd_corner", "crowd_apex", "crowd_gap", "crowd_via_near", "crowd_centre")
 FROM_E1 = ("e2", "e3_removed", "e3_via_at_old", "e3_moved")
@@ -151,7 +174,7 @@ def long_name(duration: float) -> str:
 def _spec(layout: str, condition: str, seed: int, duration: float, scenario: str = "",
           extra: str = "{}", model: str | None = None, out: str | None = None) -> RunSpec:
     return RunSpec(scenario=scenario or layout,
-                   overrides=(CONDITIONS[condition], extra, NO_FIGURES), seed=seed,
+                   overrides=(*CONDITIONS[condition], extra, NO_FIGURES), seed=seed,
                    duration=duration, model=model, out=out, label=f"{layout},{condition}",
                    tags={"layout": layout, "condition": condition})
 

@@ -8,20 +8,21 @@ import pytest
 from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.core.metrics import record_via_at
 from srnn_drake.core.model_io import save_model
-from srnn_drake.scenario import load_scenario
+from srnn_drake.scenario import apply_overrides, load_scenario
+from srnn_drake.study.lifelong import INHIBIT_ONLY
 
 OFF = ("{learner: {forget_rate: 0.0, forget_after: 10.0, forget_spare: 1.5, "
        "forget_spare_for: 10.0, forget_goal: 1.5}}")
 
 
-def run(name, text="{}", duration=40.0, seed=0, model=None):
-    s = load_scenario(scenario_name=name, scenario_text=text)
+def run(name, text="{}", duration=40.0, seed=0, model=None, base="{}"):
+    s = apply_overrides(load_scenario(scenario_name=name, scenario_text=base), [text])
     s.simulation_duration, s.random_seed, s.initial_model = duration, seed, model
     s.visualization.figures = False
     return run_kinematic(s)
 
 
-@pytest.mark.parametrize("text", [OFF, "{learner: {preset: lifelong, forget_rate: 0.0}}"])
+@pytest.mark.parametrize("text", [OFF, "{learner: {forget_spare: 1.5, forget_goal: 1.5}}"])
 def test_forgetting_off_is_bit_identical_to_the_default(text, untimed):
     default, off = run("crowd_corner"), run("crowd_corner", text)
     np.testing.assert_array_equal(off.weights, default.weights)
@@ -49,9 +50,9 @@ def test_removed_obstacle_forgetting_reaches_the_via_point_at_its_old_place(tmp_
     e1 = run("e1", duration=60.0)
     assert e1.summary["collisions"] >= 1
     model = str(save_model(tmp_path / "model.npz", e1.weights, e1.scenario.network))
-    default = run("e3_via_at_old", duration=120.0, model=model)
+    default = run("e3_via_at_old", duration=120.0, model=model, base=INHIBIT_ONLY)
     lifelong = run("e3_via_at_old", "{learner: {preset: lifelong}}", duration=120.0,
-                   model=model)
+                   model=model, base=INHIBIT_ONLY)
     assert first_reach(default, 2) is None
     assert default.summary["via_points_skipped_per_via"][2] >= 2
     reached = first_reach(lifelong, 2)
@@ -74,14 +75,18 @@ def early_stops(result):
 
 
 @pytest.mark.parametrize("text", ["{planner: {start_after_stop: same}}",
+                                  "{learner: {preset: default, model_reach: 0.0, "
+                                  "outcome_rate: 0.0, outcome_radius: 1.5}}",
                                   "{learner: {model_reach: 0.0}}",
                                   "{learner: {preset: lifelong, forget_rate: 0.0, model_reach: 0.0}}",
                                   "{learner: {evidence_radius: 0.0, evidence_floor: 0.3}}",
                                   "{learner: {outcome_rate: 0.0, outcome_after: 5.0, "
                                   "outcome_radius: 3.0}}"])
-def test_rim_reach_evidence_and_outcome_off_values_are_bit_identical_to_the_default(text, untimed):
-    default = run("crowd_apex", seed=1)
-    off = run("crowd_apex", text, seed=1)
+def test_switch_off_values_are_bit_identical_to_the_inhibit_only_learner(text, untimed):
+    """Each lifelong switch at its off value is the learner before issue 12's fourth
+    round (preset inhibit_only, the paper's start after a stop)."""
+    default = run("crowd_apex", seed=1, base=INHIBIT_ONLY)
+    off = run("crowd_apex", text, seed=1, base=INHIBIT_ONLY)
     np.testing.assert_array_equal(off.weights, default.weights)
     assert untimed(off) == untimed(default)
 
@@ -91,8 +96,9 @@ def test_not_ahead_start_frees_the_rim_trap():
     and 10 trapped with 47-49 early stops, all three freed to 0-1; seed 2 goes the other
     way, 15 -> 47): the default stops at step 1 nearly every segment after its first
     contact (the start neuron lies inside the obstacle); starting behind it does not."""
-    default = run("crowd_apex", seed=8)
-    freed = run("crowd_apex", "{planner: {start_after_stop: not_ahead}}", seed=8)
+    default = run("crowd_apex", seed=8, base=INHIBIT_ONLY)
+    freed = run("crowd_apex", "{planner: {start_after_stop: not_ahead}}", seed=8,
+                base=INHIBIT_ONLY)
     assert early_stops(default) >= 30
     assert early_stops(freed) <= 2
     assert freed.summary["via_points_reached"] > default.summary["via_points_reached"]

@@ -160,7 +160,7 @@ def test_model_reach_keeps_only_the_plan_near_the_stop():
     np.testing.assert_array_equal(mask, mental[1:, 0] <= 0.41 + 1e-12)
 
 
-def test_model_reach_zero_is_the_paper_and_default_rule():
+def test_model_reach_zero_is_the_paper_and_inhibit_only_rule():
     from srnn_drake.core.grid import StateGrid
 
     grid, network = StateGrid(15), NetworkParams()
@@ -168,13 +168,15 @@ def test_model_reach_zero_is_the_paper_and_default_rule():
     executed = mental.copy()
     executed[6:] = executed[5]
     rng = np.random.default_rng(0)
-    base = learn(mental, executed, grid, network, LearnerParams(), rng, stop_step=5)
+    inhibit_only = LearnerParams(preset="inhibit_only")
+    base = learn(mental, executed, grid, network, inhibit_only, rng, stop_step=5)
     off = learn(mental, executed, grid, network, LearnerParams(model_reach=0.0), rng, 5)
-    local = learn(mental, executed, grid, network, LearnerParams(model_reach=1.5), rng, 5)
+    local = learn(mental, executed, grid, network, LearnerParams(), rng, 5)
     np.testing.assert_array_equal(base.change.dense(), off.change.dense())
+    assert LearnerParams().resolved().model_reach == 1.5
     # Beyond the reach plus the truncated learning width (3 x 1.5 spacings).
     far = grid.positions[:, 0] > executed[5, 0] + 1.5 * grid.spacing * (1 + 3) + 1e-9
-    # The far end of the blocked plan is inhibited by the default rule only.
+    # The far end of the blocked plan is inhibited by the inhibit-only rule only.
     assert base.change.dense()[:, far].sum() < 0.0
     assert local.change.dense()[:, far].sum() == 0.0
 

@@ -128,7 +128,8 @@ def test_outcome_dissonance_restores_only_around_the_active_via_point():
     w0, w = trained()
     goal = np.array([0.6, 0.6])
     on = LearnerParams(outcome_rate=0.1, outcome_after=10.0, outcome_radius=1.5)
-    assert outcome_restoration(w, w0, GRID, LearnerParams(), 100.0, goal).nnz == 0
+    off = LearnerParams(preset="inhibit_only")
+    assert outcome_restoration(w, w0, GRID, off, 100.0, goal).nnz == 0
     assert outcome_restoration(w, w0, GRID, on, 10.0, goal).nnz == 0
     change = outcome_restoration(w, w0, GRID, on, 15.0, goal)
     near = np.linalg.norm(GRID.positions - goal, axis=1) <= 1.5 * GRID.spacing
@@ -140,5 +141,10 @@ def test_outcome_dissonance_restores_only_around_the_active_via_point():
                                 ("outcome_radius", 0.0, "learner.outcome_radius must be > 0")):
         with pytest.raises(ConfigError, match=re.escape(message)):
             LearnerParams(**{field: bad}).validate()
+    inhibit_only = off.resolved()
+    assert (inhibit_only.outcome_rate, inhibit_only.model_reach) == (0.0, 0.0)
     default = LearnerParams().resolved()
-    assert (default.outcome_rate, default.evidence_radius) == (0.0, 0.0)
+    assert (default.model_reach, default.outcome_rate, default.outcome_after,
+            default.outcome_radius, default.evidence_radius) == (1.5, 0.08, 10.0, 0.7, 0.0)
+    assert all(getattr(default, k) == getattr(inhibit_only, k)
+               for k in ("eta", "alpha_max", "metric", "replay_mode", "responsibility_width"))

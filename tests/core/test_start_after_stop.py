@@ -46,8 +46,8 @@ def test_responsibility_start_draws_only_behind_the_stop():
 
 @pytest.mark.parametrize("start", ["nearest", "responsibility"])
 def test_same_ignores_the_stop_bit_identically(start):
-    srnn = Srnn(NETWORK, PlannerParams(start=start), LearnerParams(), [[0.6, 0.6]],
-                np.random.default_rng(0))
+    srnn = Srnn(NETWORK, PlannerParams(start=start, start_after_stop="same"), LearnerParams(),
+                [[0.6, 0.6]], np.random.default_rng(0))
     weights = srnn.initial_weights()
     position = np.array([-0.03, 0.01])
     plain = srnn.plan(weights, position, 0, np.random.default_rng(5))[1]
