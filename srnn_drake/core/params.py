@@ -157,7 +157,7 @@ PRESETS: dict[str, dict] = {
 FORGETTING_OFF = dict(forget_rate=0.0, forget_after=0.0, forget_spare=0.0,
                       forget_spare_for=0.0, forget_goal=0.0, model_reach=0.0,
                       evidence_radius=0.0, evidence_floor=0.5,
-                      outcome_rate=0.0, outcome_after=10.0, outcome_radius=1.5)
+                      outcome_rate=0.0, outcome_after=10.0, outcome_radius=1.5, stop_alpha=0.0)
 PRESETS["paper"].update(FORGETTING_OFF)
 PRESETS["inhibit_only"].update(FORGETTING_OFF)
 PRESETS["lifelong"] = dict(PRESETS["inhibit_only"], forget_rate=0.08, forget_after=10.0,
@@ -168,7 +168,7 @@ PRESETS["lifelong"] = dict(PRESETS["inhibit_only"], forget_rate=0.08, forget_aft
 # definition) after 10 s without a reached via point (about three free-space
 # via-point times), at forget_rate's rule (segment / stall window).
 PRESETS["default"] = dict(PRESETS["inhibit_only"], model_reach=1.5, outcome_rate=0.08,
-                          outcome_after=10.0, outcome_radius=0.7)
+                          outcome_after=10.0, outcome_radius=0.7, stop_alpha=0.03)
 GATINGS = ("per_step", "segment_peak", "constant")
 
 
@@ -263,6 +263,12 @@ class LearnerParams:
     outcome_rate: Optional[float] = None
     outcome_after: Optional[float] = None
     outcome_radius: Optional[float] = None
+    # A safety stop is dissonant: the steps from the stop step on learn with
+    # at least this dissonance (in [0, alpha_max]; 0 = off, the paper and
+    # inhibit_only; default 0.03 = the threshold, the least the rule learns
+    # from). Without it a plan that runs only millimetres into the safety
+    # margin is stopped every segment and never learned from.
+    stop_alpha: Optional[float] = None
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -317,5 +323,8 @@ class LearnerParams:
                f"learner.outcome_after must be > 0 s, got {params.outcome_after}")
         _check(params.outcome_radius > 0,
                f"learner.outcome_radius must be > 0 grid spacings, got {params.outcome_radius}")
+        _check(0 <= params.stop_alpha <= params.alpha_max,
+               f"learner.stop_alpha must be in [0, alpha_max={params.alpha_max}], "
+               f"got {params.stop_alpha}")
         _check(params.evidence_floor > 0,
                f"learner.evidence_floor must be > 0 grid spacings, got {params.evidence_floor}")

@@ -60,6 +60,20 @@ def test_removed_obstacle_forgetting_reaches_the_via_point_at_its_old_place(tmp_
     assert lifelong.summary["via_points_reached"] > default.summary["via_points_reached"]
 
 
+def test_default_outcome_dissonance_reaches_the_via_point_at_the_old_place(tmp_path):
+    """The default (tolerance-disc outcome dissonance) from a default E1 model: the
+    new via point inside E1's learned inhibition is reached; inhibit_only skips it."""
+    e1 = run("e1", duration=60.0)
+    assert e1.summary["collisions"] >= 1
+    model = str(save_model(tmp_path / "model.npz", e1.weights, e1.scenario.network))
+    default = run("e3_via_at_old", duration=120.0, model=model)
+    before = run("e3_via_at_old", duration=120.0, model=model, base=INHIBIT_ONLY)
+    assert first_reach(before, 2) is None
+    reached = first_reach(default, 2)
+    assert reached is not None and reached < 60.0
+    assert default.summary["via_points_reached"] > before.summary["via_points_reached"]
+
+
 def test_stop_memory_is_returned_and_continues_from_the_saved_model(tmp_path):
     e1 = run("e1", duration=40.0)
     stopped = [r.executed[r.stop_step] for r in e1.records if r.stop_step is not None]
