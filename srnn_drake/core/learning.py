@@ -184,7 +184,7 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
         raise ValueError(f"mental {mental.shape} and executed {executed.shape} "
                          "trajectories must have the same shape")
     alpha = dissonance(mental, executed, params)
-    if params.stop_alpha > 0.0 and stop_step is not None:
+    if params.stop_alpha > 0.0 and stop_step is not None and params.gating != "constant":
         after = max(stop_step - 1, 0)  # alpha[t - 1] is step t's
         alpha[after:] = np.maximum(alpha[after:], params.stop_alpha)
     if not params.enabled or not np.any(alpha > 0.0):

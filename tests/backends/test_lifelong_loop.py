@@ -90,7 +90,7 @@ def early_stops(result):
 
 @pytest.mark.parametrize("text", ["{planner: {start_after_stop: same}}",
                                   "{learner: {preset: default, model_reach: 0.0, "
-                                  "outcome_rate: 0.0, outcome_radius: 1.5}}",
+                                  "outcome_rate: 0.0, outcome_radius: 1.5, stop_alpha: 0.0}}",
                                   "{learner: {model_reach: 0.0}}",
                                   "{learner: {preset: lifelong, forget_rate: 0.0, model_reach: 0.0}}",
                                   "{learner: {evidence_radius: 0.0, evidence_floor: 0.3}}",

@@ -170,8 +170,9 @@ def test_model_reach_zero_is_the_paper_and_inhibit_only_rule():
     rng = np.random.default_rng(0)
     inhibit_only = LearnerParams(preset="inhibit_only")
     base = learn(mental, executed, grid, network, inhibit_only, rng, stop_step=5)
-    off = learn(mental, executed, grid, network, LearnerParams(model_reach=0.0), rng, 5)
-    local = learn(mental, executed, grid, network, LearnerParams(), rng, 5)
+    off = learn(mental, executed, grid, network,
+                LearnerParams(model_reach=0.0, stop_alpha=0.0), rng, 5)
+    local = learn(mental, executed, grid, network, LearnerParams(stop_alpha=0.0), rng, 5)
     np.testing.assert_array_equal(base.change.dense(), off.change.dense())
     assert LearnerParams().resolved().model_reach == 1.5
     # Beyond the reach plus the truncated learning width (3 x 1.5 spacings).
@@ -226,3 +227,27 @@ def test_evidence_radius_zero_is_the_default_and_evidence_concentrates_the_chang
         LearnerParams(evidence_radius=-1.0).validate()
     with pytest.raises(ConfigError, match="learner.evidence_floor must be > 0"):
         LearnerParams(evidence_floor=0.0).validate()
+
+
+def test_stop_alpha_learns_from_a_stop_that_barely_diverged():
+    """A plan stopped a few millimetres into the safety margin: below the threshold,
+    inhibit_only learns nothing from it (the same plan again, segment after segment);
+    with stop_alpha the steps from the stop on learn, and only there."""
+    from srnn_drake.core.grid import StateGrid
+
+    grid, network = StateGrid(15), NetworkParams()
+    x = np.concatenate([np.linspace(0.2, 0.5, 12), 0.5 + np.array([2, 4, 6, 8, 9]) * 1e-3])
+    mental = np.column_stack([x, np.zeros(17)])
+    executed = mental.copy()
+    executed[12:] = executed[11] + np.array([0.001, 0.0])  # stopped 1-8 mm short of the plan
+    rng = np.random.default_rng(0)
+    off = learn(mental, executed, grid, network, LearnerParams(preset="inhibit_only"), rng, 12)
+    assert not off.learned and off.change.nnz == 0
+    on = learn(mental, executed, grid, network, LearnerParams(), rng, 12)
+    assert LearnerParams().resolved().stop_alpha == pytest.approx(0.03)
+    assert on.learned and np.all(on.alpha[:10] == 0.0) and np.all(on.alpha[11:] >= 0.03)
+    # Net inhibition of the neurons the plan entered after the stop.
+    ahead = np.linalg.norm(grid.positions - mental[16], axis=1) <= 0.5 * grid.spacing
+    assert on.change.dense()[:, ahead].sum() < 0.0
+    with pytest.raises(ConfigError, match=r"learner.stop_alpha must be in \[0, alpha_max"):
+        LearnerParams(stop_alpha=0.5).validate()
