@@ -143,7 +143,8 @@ class PlannerParams:
 # The learner switches of each preset. "paper" is the rule as the paper
 # states it; "inhibit_only" is the variant that adapts and only ever inhibits
 # (the default until issue 12's fourth round); "default" adds a model term
-# local to the stop and the task-outcome dissonance (docs/learning.md 3, 6.9).
+# local to the stop, the task-outcome dissonance and a dissonant stop
+# (docs/learning.md 3, 6.9).
 PRESETS: dict[str, dict] = {
     "paper": dict(eta=1.0, alpha_max=0.3, metric="squared_l2", gating="per_step",
                   replay_mode="sampled", data_after_stop="keep", responsibility_width=0.0),
@@ -166,7 +167,8 @@ PRESETS["lifelong"] = dict(PRESETS["inhibit_only"], forget_rate=0.08, forget_aft
 # stays where it mainly lands); the outcome dissonance restores the active
 # via point's tolerance disc (0.1 units = 0.7 spacings: free by the task's
 # definition) after 10 s without a reached via point (about three free-space
-# via-point times), at forget_rate's rule (segment / stall window).
+# via-point times), at forget_rate's rule (segment / stall window); a safety
+# stop learns with at least the threshold's dissonance (stop_alpha).
 PRESETS["default"] = dict(PRESETS["inhibit_only"], model_reach=1.5, outcome_rate=0.08,
                           outcome_after=10.0, outcome_radius=0.7, stop_alpha=0.03)
 GATINGS = ("per_step", "segment_peak", "constant")
@@ -179,8 +181,9 @@ class LearnerParams:
     ``preset`` fills every switch left unset (null): "paper" is the rule as
     the paper states it (per-step squared-L2 dissonance, thresholded, R
     sampled replays, all data pairs, eta = 1), "inhibit_only" the variant
-    that adapts, "default" that plus the model term local to the stop and
-    the task-outcome dissonance. Any switch set explicitly overrides the preset.
+    that adapts, "default" that plus the model term local to the stop, the
+    task-outcome dissonance and a dissonant stop. Any switch set explicitly
+    overrides the preset.
     """
 
     # "paper", "inhibit_only", "default" or "lifelong": where unset switches
