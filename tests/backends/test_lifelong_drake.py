@@ -1,24 +1,32 @@
-"""Lifelong forgetting on the Drake backend: off is the default bit for bit; on, it forgets."""
+"""Lifelong switches on the Drake backend: off is inhibit_only bit for bit; on, they act."""
 
 import numpy as np
 
 from srnn_drake.backends.drake import run_drake
-from srnn_drake.scenario import load_scenario
+from srnn_drake.scenario import apply_overrides, load_scenario
+from srnn_drake.study.lifelong import INHIBIT_ONLY
+
+# The default with each of its lifelong switches at its off value.
+DEFAULT_OFF = ("{learner: {preset: default, model_reach: 0.0, outcome_rate: 0.0, "
+               "outcome_radius: 1.5, stop_alpha: 0.0}, planner: {start_after_stop: same}}")
 
 
 def run(text="{}", duration=16.0):
-    s = load_scenario(scenario_name="crowd_corner", scenario_text=text)
+    s = apply_overrides(load_scenario(scenario_name="crowd_corner", scenario_text=INHIBIT_ONLY),
+                        [text])
     s.simulation_duration = duration
     s.visualization.figures = False
     return run_drake(s)
 
 
-def test_forgetting_on_drake_off_is_the_default_and_on_relaxes_the_weights(untimed):
+def test_lifelong_switches_off_on_drake_are_inhibit_only_and_forgetting_relaxes(untimed):
     default = run()
     off = run("{learner: {preset: lifelong, forget_rate: 0.0}}")
     on = run("{learner: {preset: lifelong}}")
-    np.testing.assert_array_equal(off.weights, default.weights)
-    assert untimed(off) == untimed(default)
+    default_off = run(DEFAULT_OFF)
+    for other in (off, default_off):
+        np.testing.assert_array_equal(other.weights, default.weights)
+        assert untimed(other) == untimed(default)
     # The stop memory is every stop position the learner experienced, forgetting on or off
     # (model.npz carries it into a later run, as on the kinematic backend).
     for result in (on, default):
