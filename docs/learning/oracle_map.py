@@ -1,4 +1,4 @@
-"""The planner's ceiling: the network given the obstacles' true map, learning off (docs/learning.md 6.9).
+"""The planner's ceiling: the network given the true obstacle map, learning off (learning.md 6.9).
 
     PYTHONPATH=$PWD python docs/learning/oracle_map.py LAYOUT FIRST-LAST INFLATE ["OVERRIDE"]
 

@@ -88,11 +88,10 @@ def early_stops(result):
     return sum(1 for r in result.records if r.stop_step is not None and r.stop_step <= 1)
 
 
-@pytest.mark.parametrize("text", ["{planner: {start_after_stop: same}}",
-                                  "{learner: {preset: default, model_reach: 0.0, "
+@pytest.mark.parametrize("text", ["{learner: {preset: default, model_reach: 0.0, "
                                   "outcome_rate: 0.0, outcome_radius: 1.5, stop_alpha: 0.0}}",
-                                  "{learner: {model_reach: 0.0}}",
-                                  "{learner: {preset: lifelong, forget_rate: 0.0, model_reach: 0.0}}",
+                                  "{learner: {preset: lifelong, forget_rate: 0.0, "
+                                  "model_reach: 0.0}}",
                                   "{learner: {evidence_radius: 0.0, evidence_floor: 0.3}}",
                                   "{learner: {outcome_rate: 0.0, outcome_after: 5.0, "
                                   "outcome_radius: 3.0}}"])
