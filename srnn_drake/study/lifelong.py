@@ -37,7 +37,7 @@ if TYPE_CHECKING:  # the backends import pydrake; the CLI parser imports this
 INHIBIT_ONLY = "{learner: {preset: inhibit_only}, planner: {start_after_stop: same}}"
 # Each condition is a list of scenario overrides, applied in order to every layout.
 CONDITIONS: dict[str, tuple[str, ...]] = {
-    # Today's default (the same runs as rim_reach_outcome_tol), and the one before it.
+    # Today's default (rim_reach_outcome_tol plus learner.stop_alpha), and the one before it.
     "default": ("{}",),
     "inhibit_only": (INHIBIT_ONLY,),
     "lifelong": (INHIBIT_ONLY,
