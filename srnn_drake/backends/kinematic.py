@@ -19,7 +19,7 @@ import numpy as np
 
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
-from srnn_drake.core.lifelong import StopMemory, forgetting, outcome_restoration
+from srnn_drake.core.lifelong import StopMemory, relax_while_stalled
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.task import TaskState, update_task
@@ -38,11 +38,7 @@ class SrnnMethod:
     def __init__(self, scenario: Scenario, rngs: dict[str, np.random.Generator]) -> None:
         self.srnn, self.weights, saved_stops = make_network(scenario)
         self.initial_weights = self.weights.copy()
-        # Forgetting relaxes toward the untrained prior, also when the run
-        # started from a saved model.
-        learner = self.srnn.learner
-        self.prior = (self.srnn.initial_weights()
-                      if learner.forget_rate > 0 or learner.outcome_rate > 0 else None)
+        self.prior = self.srnn.relaxation_prior()
         self._rngs = rngs
         # The stop memory continues the saved model's.
         self.stops = StopMemory(list(saved_stops))
@@ -76,10 +72,10 @@ class SrnnMethod:
         learner, grid = self.srnn.learner, self.srnn.grid
         if execution.stop_step is not None:
             self.stops.add(execution.executed[execution.stop_step])
-        forgetting(self.weights, self.prior, grid, learner, self.stops.as_array(),
-                   stalled_for, self.srnn.via_points[via]).apply(self.weights)
-        outcome_restoration(self.weights, self.prior, grid, learner, stalled_for,
-                            self.srnn.via_points[via]).apply(self.weights)
+        if self.prior is not None:
+            self.weights = relax_while_stalled(self.weights, self.prior, grid, learner,
+                                               self.stops.as_array(), stalled_for,
+                                               self.srnn.via_points[via])
         return result.alpha, result.change.nnz, float(result.change.delta.sum())
 
 

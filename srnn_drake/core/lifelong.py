@@ -139,3 +139,21 @@ def outcome_restoration(weights: np.ndarray | BandedWeights,
         return WeightChange.empty(grid.size)
     return relaxation(weights, initial, _within(grid, goal, params.outcome_radius),
                       params.outcome_rate * beta)
+
+
+def relax_while_stalled(weights: np.ndarray | BandedWeights,
+                        initial: np.ndarray | BandedWeights, grid: StateGrid,
+                        params: LearnerParams, stops: np.ndarray, stalled_for: float,
+                        goal: np.ndarray | None) -> np.ndarray | BandedWeights:
+    """One segment's ``forgetting``, then its ``outcome_restoration`` (on the weights
+    forgetting left): ``weights`` itself when neither changes anything, else an updated
+    copy (``weights`` is not modified, so a Drake Context's value can be passed)."""
+    out = weights
+    for change_of in (lambda w: forgetting(w, initial, grid, params, stops, stalled_for, goal),
+                      lambda w: outcome_restoration(w, initial, grid, params, stalled_for,
+                                                    goal)):
+        change = change_of(out)
+        if change.nnz:
+            out = out.copy() if out is weights else out
+            change.apply(out)
+    return out

@@ -432,6 +432,13 @@ def not_ahead(grid: StateGrid, position: np.ndarray, direction: np.ndarray) -> n
     return (grid.positions - np.asarray(position, dtype=float).reshape(2)) @ direction <= 0.0
 
 
+def _nearest_eligible(grid: StateGrid, position: np.ndarray, eligible: np.ndarray) -> int:
+    """The ``eligible`` (K,) bool neuron nearest to ``position``."""
+    candidates = np.nonzero(eligible)[0]
+    distance = np.linalg.norm(grid.positions[candidates] - position, axis=1)
+    return int(candidates[np.argmin(distance)])
+
+
 def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
                   planner: PlannerParams, rng: np.random.Generator,
                   stopped: np.ndarray | None = None) -> np.ndarray:
@@ -457,15 +464,11 @@ def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
     if planner.start == "nearest":
         if eligible is None:
             return np.full(samples, grid.nearest(start))
-        candidates = np.nonzero(eligible)[0]
-        distance = np.linalg.norm(grid.positions[candidates] - start, axis=1)
-        return np.full(samples, candidates[np.argmin(distance)])
+        return np.full(samples, _nearest_eligible(grid, start, eligible))
     if planner.start == "bilinear":
         r = grid.bilinear(start)
         if eligible is not None and r[eligible].sum() <= 0.0:  # the cell is all ahead
-            candidates = np.nonzero(eligible)[0]
-            distance = np.linalg.norm(grid.positions[candidates] - start, axis=1)
-            return np.full(samples, candidates[np.argmin(distance)])
+            return np.full(samples, _nearest_eligible(grid, start, eligible))
     else:
         r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
     if eligible is not None and r[eligible].sum() > 0.0:

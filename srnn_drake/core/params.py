@@ -243,8 +243,8 @@ class LearnerParams:
     forget_goal: Optional[float] = None
     # Locality of the model term after a safety stop (core/learning.py): the
     # planned steps after the stop step take part only while the plan stays
-    # within model_reach grid spacings (> 0; 0 = every step, the paper) of the
-    # stop position.
+    # within model_reach grid spacings (> 0; 0 = every step, the paper and
+    # inhibit_only) of the stop position.
     model_reach: Optional[float] = None
     # A learning width that shrinks with evidence (core/learning.py:
     # evidence_width): after a safety stop, the n earlier stops the network
@@ -262,7 +262,7 @@ class LearnerParams:
     # of the neurons within outcome_radius grid spacings (> 0) of the active
     # via point (free space by the task's definition) move a fraction
     # outcome_rate * dissonance (outcome_rate in [0, 1]; 0 = off, the paper
-    # and default) back toward the untrained prior.
+    # and inhibit_only) back toward the untrained prior.
     outcome_rate: Optional[float] = None
     outcome_after: Optional[float] = None
     outcome_radius: Optional[float] = None

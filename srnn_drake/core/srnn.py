@@ -47,6 +47,13 @@ class Srnn:
         """Recurrent weights of the untrained network (``network.weight_storage``)."""
         return initial_weights(self.grid, self.network)
 
+    def relaxation_prior(self) -> np.ndarray | BandedWeights | None:
+        """The untrained prior that forgetting and the outcome restoration relax the
+        weights toward (also in a run from a saved model); None when both are off."""
+        if self.learner.forget_rate > 0 or self.learner.outcome_rate > 0:
+            return self.initial_weights()
+        return None
+
     def context_tables(self, via_index: int) -> ContextTables:
         """The (cached) context tables of one via point, for the WTA samplers."""
         if via_index not in self._tables:

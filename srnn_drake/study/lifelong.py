@@ -155,12 +155,12 @@ def layout_scenarios(layout: str, seeds: str, override: str,
     from srnn_drake.scenario import apply_overrides, load_scenario
 
     first, last = map(int, seeds.split("-"))
+    if layout.startswith("heldout_"):
+        base = load_scenario(scenario_name="e1",
+                             scenario_text=str(held_out_layouts()[int(layout[8:])]))
+    else:
+        base = load_scenario(scenario_name=layout)
     for seed in range(first, last + 1):
-        if layout.startswith("heldout_"):
-            base = load_scenario(scenario_name="e1",
-                                 scenario_text=str(held_out_layouts()[int(layout[8:])]))
-        else:
-            base = load_scenario(scenario_name=layout)
         yield seed, apply_overrides(base, [override, NO_FIGURES,
                                            f"{{random_seed: {seed}, "
                                            f"simulation_duration: {duration}}}"])

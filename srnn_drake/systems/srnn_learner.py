@@ -8,7 +8,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, LeafSystem, State
 
 from srnn_drake.core.experience import Experience
-from srnn_drake.core.lifelong import forgetting, outcome_restoration
+from srnn_drake.core.lifelong import relax_while_stalled
 from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
@@ -79,9 +79,7 @@ class SrnnLearner(LeafSystem):
         """
         super().__init__()
         self._srnn = srnn
-        # Forgetting relaxes toward the untrained prior, also from a saved model.
-        self._prior = (srnn.initial_weights()
-                       if srnn.learner.forget_rate > 0 or srnn.learner.outcome_rate > 0 else None)
+        self._prior = srnn.relaxation_prior()
         self._seed = seed
         self._clock = clock
         self._steps = clock.steps
@@ -172,21 +170,12 @@ class SrnnLearner(LeafSystem):
 
     def _Forget(self, context: Context, state: State, weights: np.ndarray | BandedWeights,
                 stops: np.ndarray) -> None:
-        """This segment's progress-gated forgetting, after its CD update (``weights``),
-        sparing the neurons near ``stops``."""
+        """This segment's progress-gated forgetting and outcome restoration, after its CD
+        update (``weights``), sparing the neurons near ``stops``."""
         reached_at = context.get_discrete_state(self._progress).GetAtIndex(1)
         via = int(self._task.Eval(context)[0]) if self._task.HasValue(context) else 0
-        stalled_for = context.get_time() - reached_at
-        goal = self._srnn.via_points[via]
-        change = forgetting(weights, self._prior, self._srnn.grid, self._srnn.learner, stops,
-                            stalled_for, goal)
-        if change.nnz:
-            weights = weights.copy()
-            change.apply(weights)
-        restored = outcome_restoration(weights, self._prior, self._srnn.grid,
-                                       self._srnn.learner, stalled_for, goal)
-        if restored.nnz:
-            weights = weights.copy() if not change.nnz else weights
-            restored.apply(weights)
-        if change.nnz or restored.nnz:
-            state.get_mutable_abstract_state(self._weights).set_value(_Shared(weights))
+        relaxed = relax_while_stalled(weights, self._prior, self._srnn.grid,
+                                      self._srnn.learner, stops, context.get_time() - reached_at,
+                                      self._srnn.via_points[via])
+        if relaxed is not weights:
+            state.get_mutable_abstract_state(self._weights).set_value(_Shared(relaxed))

@@ -148,3 +148,22 @@ def test_outcome_dissonance_restores_only_around_the_active_via_point():
             default.outcome_radius, default.evidence_radius) == (1.5, 0.08, 10.0, 0.7, 0.0)
     assert all(getattr(default, k) == getattr(inhibit_only, k)
                for k in ("eta", "alpha_max", "metric", "replay_mode", "responsibility_width"))
+
+
+def test_relax_while_stalled_copies_only_what_it_changes():
+    """Forgetting then the outcome restoration, as the two applied in turn; the input is
+    never modified (a Drake Context's value), and returned as is while nothing stalls."""
+    from srnn_drake.core.lifelong import outcome_restoration, relax_while_stalled
+
+    w0, w = trained()
+    before = w.copy()
+    goal = np.array([0.6, 0.6])
+    params = LearnerParams(preset="lifelong", outcome_rate=0.1, outcome_radius=1.5)
+    stops = np.zeros((0, 2))
+    assert relax_while_stalled(w, w0, GRID, params, stops, 1.0, goal) is w
+    relaxed = relax_while_stalled(w, w0, GRID, params, stops, 15.0, goal)
+    expected = w.copy()
+    forgetting(expected, w0, GRID, params, stops, 15.0, goal).apply(expected)
+    outcome_restoration(expected, w0, GRID, params, 15.0, goal).apply(expected)
+    np.testing.assert_array_equal(relaxed, expected)
+    np.testing.assert_array_equal(w, before)
