@@ -26,7 +26,7 @@ from srnn_drake.core.decoding import causal_kernel, decode
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.core.rejection import average_plan, select_samples
+from srnn_drake.core.rejection import average_plan, same_side, select_samples
 from srnn_drake.core.weights import BandedWeights
 
 # Context clouds up to this size get a table of the partition function of
@@ -478,12 +478,30 @@ def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
 
 
 def plan_from_samples(samples: SegmentSamples, planner: PlannerParams,
-                      start_time: float = 0.0) -> tuple[MentalPlan, np.ndarray]:
-    """Reject the other modes and average the rest; returns the plan and the kept mask."""
-    _, keep = select_samples(samples.decoded, planner.rejection_angle_deg,
-                             planner.rejection_fraction)
-    positions = average_plan(samples.decoded, keep)
-    positions[0] = samples.decoded[0, 0]  # every sample starts there; avoid rounding
+                      start_time: float = 0.0, blobs: list[np.ndarray] | None = None,
+                      reach: float = 0.0) -> tuple[MentalPlan, np.ndarray]:
+    """The mental plan from the samples (``planner.route``); returns it and the kept mask.
+
+    "average": reject the other modes by end direction and average the rest;
+    "side": first keep the largest group that passes every strongly inhibited
+    region in ``blobs`` (neuron positions) within ``reach`` on the same side
+    (``rejection.same_side``), then reject and average within it; "sample":
+    the reference sample of the rejection alone.
+    """
+    decoded = samples.decoded
+    group = np.ones(decoded.shape[0], dtype=bool)
+    if planner.route == "side" and blobs:
+        group = same_side(decoded, blobs, reach)
+    index = np.flatnonzero(group)
+    reference, kept = select_samples(decoded[index], planner.rejection_angle_deg,
+                                     planner.rejection_fraction)
+    keep = np.zeros(decoded.shape[0], dtype=bool)
+    if planner.route == "sample":
+        keep[index[reference]] = True
+    else:
+        keep[index[kept]] = True
+    positions = average_plan(decoded, keep)
+    positions[0] = decoded[0, 0]  # every sample starts there; avoid rounding
     plan = MentalPlan(positions=positions,
                       start_time=start_time, step_duration=planner.step_duration)
     return plan, keep

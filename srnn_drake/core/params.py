@@ -20,6 +20,8 @@ DATA_AFTER_STOP = ("keep", "drop", "first")
 START_MODES = ("nearest", "responsibility", "bilinear")
 START_AFTER_STOP = ("same", "not_ahead")
 WEIGHT_STORAGES = ("auto", "dense", "banded")
+PLANNER_METHODS = ("forward", "lookahead")
+ROUTES = ("average", "side", "sample")
 
 
 def _check(ok: bool, message: str) -> None:
@@ -120,6 +122,30 @@ class PlannerParams:
     # ahead of the tool along the step the stop halted (core/network.py:
     # start_neurons), or "same" as any other (the paper).
     start_after_stop: str = "not_ahead"
+    # "forward": each step drawn from the recurrent plus context drive,
+    # normalised locally (the paper's sampler); "lookahead": the same plan
+    # distribution sampled exactly over a receding horizon with backward
+    # messages (core/lookahead.py), so a chain sees a dead end before it is in it.
+    method: str = "forward"
+    # Lookahead only. Horizon in network steps (>= steps); 0 = the rule: the
+    # longest via-point edge at the forward sampler's free-space plan speed.
+    horizon: int = 0
+    # Lookahead only. Temper of the task factor, phi^a per step (> 0); 0 = the
+    # rule: the a whose free-space plan speed equals the forward sampler's.
+    temperature: float = 0.0
+    # Lookahead only. Transitions kept within this many grid spacings (>= 1);
+    # 0 = the rule: where the prior's log-odds against staying falls to -10 nats.
+    cutoff: float = 0.0
+    # Lookahead only. No transition enters a neuron whose learned incoming
+    # change is at most veto_fraction of the most negative one (in (0, 1];
+    # 0 = no veto), once that is stronger than the task pull of one transition
+    # over the horizon (core/lookahead.py: veto_mask).
+    veto_fraction: float = 0.5
+    # How the kept samples become the mental plan: "average" the samples the
+    # end-direction rejection keeps (the paper); "side": first group them by
+    # the side on which they pass each strongly inhibited region and keep the
+    # largest group; "sample": one sample.
+    route: str = "average"
     # Samples whose direction is within this angle of the reference are averaged.
     rejection_angle_deg: float = 90.0
     # The reference minimizes the mean angle to this fraction of the others.
@@ -134,6 +160,18 @@ class PlannerParams:
                f"planner.step_duration must be > 0, got {self.step_duration}")
         _check_choice("planner.start", self.start, START_MODES)
         _check_choice("planner.start_after_stop", self.start_after_stop, START_AFTER_STOP)
+        _check_choice("planner.method", self.method, PLANNER_METHODS)
+        _check(int(self.horizon) == self.horizon and (self.horizon == 0
+                                                     or self.horizon >= self.steps),
+               f"planner.horizon must be 0 (the rule) or an integer >= planner.steps="
+               f"{self.steps}, got {self.horizon}")
+        _check(self.temperature >= 0,
+               f"planner.temperature must be >= 0 (0: the rule), got {self.temperature}")
+        _check(self.cutoff == 0 or self.cutoff >= 1,
+               f"planner.cutoff must be 0 (the rule) or >= 1 grid spacing, got {self.cutoff}")
+        _check(0 <= self.veto_fraction <= 1,
+               f"planner.veto_fraction must be in [0, 1], got {self.veto_fraction}")
+        _check_choice("planner.route", self.route, ROUTES)
         _check(0 < self.rejection_angle_deg <= 180,
                f"planner.rejection_angle_deg must be in (0, 180], got {self.rejection_angle_deg}")
         _check(0 < self.rejection_fraction <= 1,

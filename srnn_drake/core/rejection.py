@@ -51,3 +51,52 @@ def select_samples(decoded: np.ndarray, max_angle_deg: float = 90.0,
 def average_plan(decoded: np.ndarray, keep: np.ndarray) -> np.ndarray:
     """Step-wise mean (T + 1, 2) of the kept samples."""
     return decoded[keep].mean(axis=0)
+
+
+def regions(mask: np.ndarray, n: int) -> list[np.ndarray]:
+    """The 8-connected regions of ``mask`` (K,) on an n x n grid, as index arrays."""
+    grid = mask.reshape(n, n)
+    label = np.where(grid, np.arange(n * n).reshape(n, n), n * n)
+    while True:  # every cell takes the smallest label among its masked neighbours
+        padded = np.pad(label, 1, constant_values=n * n)
+        lowest = label.copy()
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                lowest = np.minimum(lowest, padded[1 + dr:n + 1 + dr, 1 + dc:n + 1 + dc])
+        lowest = np.where(grid, lowest, n * n)
+        if np.array_equal(lowest, label):
+            break
+        label = lowest
+    flat = label.ravel()
+    return [np.flatnonzero(flat == value) for value in np.unique(flat[mask])]
+
+
+def swept_angles(decoded: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Signed angle (S,) each sample's path sweeps around ``centre`` (counter-clockwise > 0)."""
+    rel = decoded - np.asarray(centre, dtype=float)
+    angle = np.arctan2(rel[..., 1], rel[..., 0])
+    step = np.diff(angle, axis=1)
+    return ((step + np.pi) % (2.0 * np.pi) - np.pi).sum(axis=1)
+
+
+def same_side(decoded: np.ndarray, blobs: list[np.ndarray], reach: float) -> np.ndarray:
+    """Mask of the largest group of samples that pass every nearby region on one side.
+
+    ``blobs``: (B_i, 2) neuron positions of each strongly inhibited region. A
+    region is nearby when some sample comes within ``reach`` of one of its
+    neurons; a sample's side of it is the sign of the angle its path sweeps
+    around the region's centre (left and right of it sweep opposite ways).
+    Samples with the same signs form a group; ties go to the first group seen.
+    """
+    signs = []
+    points = decoded.reshape(-1, 2)
+    for blob in blobs:
+        gap = np.linalg.norm(points[:, None, :] - blob[None, :, :], axis=-1).min()
+        if gap <= reach:
+            signs.append(np.sign(swept_angles(decoded, blob.mean(axis=0))))
+    if not signs:
+        return np.ones(decoded.shape[0], dtype=bool)
+    keys = np.stack(signs, axis=1)
+    unique, inverse, counts = np.unique(keys, axis=0, return_inverse=True,
+                                        return_counts=True)
+    return inverse.ravel() == int(np.argmax(counts))

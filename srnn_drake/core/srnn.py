@@ -12,12 +12,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from srnn_drake.core import lookahead
 from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
 from srnn_drake.core.learning import LearningResult, learn
 from srnn_drake.core.network import (ContextTables, SegmentSamples, plan_from_samples,
                                      sample_segment)
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.rejection import regions
 from srnn_drake.core.weights import BandedWeights
 
 
@@ -26,11 +28,13 @@ class Srnn:
 
     def __init__(self, network: NetworkParams, planner: PlannerParams,
                  learner: LearnerParams, via_points: Sequence[Sequence[float]],
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, via_tolerance: float = 0.1) -> None:
         """Validates the parameters and places each via point's context neurons.
 
         Args:
             rng: draws the context-neuron positions (used only here).
+            via_tolerance: the task's reach distance (units), which the
+                lookahead's rules measure the free-space crossing time with.
         """
         network.validate()
         planner.validate()
@@ -42,6 +46,14 @@ class Srnn:
         self.context_weights = [context_weights(c, self.grid, network)
                                 for c in self.context_positions]
         self._tables: dict[int, ContextTables] = {}
+        self.rules: lookahead.LookaheadRules | None = None
+        if planner.method == "lookahead":
+            self.rules = lookahead.cached_rules(network, planner, self.via_points,
+                                                     via_tolerance)
+            self._prior_stencil = lookahead.kept_stencil(self.initial_weights(), self.grid,
+                                                         self.rules.cutoff)[1]
+            self._log_phi = [lookahead.task_log_factor(theta, network.context_rate)
+                             for theta in self.context_weights]
 
     def initial_weights(self) -> np.ndarray | BandedWeights:
         """Recurrent weights of the untrained network (``network.weight_storage``)."""
@@ -72,11 +84,33 @@ class Srnn:
         Returns:
             The mental plan, the raw samples and the mask of kept samples.
         """
-        tables = self.context_tables(via_index)
-        samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
-                                 self.network, self.planner, rng, tables, stopped)
-        plan, keep = plan_from_samples(samples, self.planner, start_time)
+        blobs: list[np.ndarray] = []
+        if self.rules is not None:
+            samples, vetoed = self._look_ahead(weights, start, via_index, rng, stopped)
+            blobs = [self.grid.positions[r] for r in regions(vetoed, self.grid.n)]
+        else:
+            samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
+                                     self.network, self.planner, rng,
+                                     self.context_tables(via_index), stopped)
+        plan, keep = plan_from_samples(samples, self.planner, start_time, blobs,
+                                       self.rules.cutoff * self.grid.spacing if blobs else 0.0)
         return plan, samples, keep
+
+    def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
+                    via_index: int, rng: np.random.Generator, stopped: np.ndarray | None
+                    ) -> tuple[SegmentSamples, np.ndarray]:
+        """Samples of the lookahead planner, and the neurons its veto closed."""
+        rules, log_phi = self.rules, self._log_phi[via_index]
+        post, values = lookahead.kept_stencil(weights, self.grid, rules.cutoff)
+        change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
+        arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
+        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm)
+        table = lookahead.normalised(post, values, vetoed)
+        beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
+                                           rules.temperature, rules.horizon)
+        samples = lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
+                                             self.planner, rng, stopped)
+        return samples, vetoed
 
     def learn(self, plan: np.ndarray, executed: np.ndarray, rng: np.random.Generator,
               stop_step: int | None = None, stops: np.ndarray | None = None

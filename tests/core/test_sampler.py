@@ -7,8 +7,6 @@ exact transition distribution (chi-square at the 1e-4 level), with a control
 showing the same test rejects the model with its context drive halved.
 """
 
-import math
-
 import numpy as np
 import pytest
 
@@ -19,21 +17,6 @@ from srnn_drake.core.srnn import Srnn
 
 TARGET = np.array([0.6, 0.6])
 DRAWS_PER_NEURON = 400
-
-
-def chi2_upper(dof: int, z: float = 3.72) -> float:
-    """Wilson-Hilferty chi-square quantile; z = 3.72 is the one-sided 1e-4 level."""
-    a = 2.0 / (9.0 * dof)
-    return dof * (1.0 - a + z * math.sqrt(a)) ** 3
-
-
-def chi2(counts: np.ndarray, expected: np.ndarray) -> tuple[float, int]:
-    """Pearson statistic and its degrees of freedom, cells below 5 expected pooled."""
-    keep = expected >= 5
-    obs = np.append(counts[keep], counts[~keep].sum())
-    exp = np.append(expected[keep], expected[~keep].sum())
-    used = exp > 0
-    return float(((obs[used] - exp[used]) ** 2 / exp[used]).sum()), int(used.sum()) - 1
 
 
 def transition(weights: np.ndarray, theta: np.ndarray, rate: float) -> np.ndarray:
@@ -74,7 +57,7 @@ def dense(weights, theta, first, steps, rate, rng, tables=None):
 
 
 @pytest.mark.parametrize("tables", [False, True])
-def test_dense_sampler_draws_the_exact_transition_distribution(tables):
+def test_dense_sampler_draws_the_exact_transition_distribution(tables, chi2, chi2_upper):
     """Every row of the learned network: chi-square of all (pre, post) cells and of post.
 
     ``tables``: exp(ctx) from the cached ContextTables (as ``Srnn.plan``
@@ -98,7 +81,7 @@ def test_dense_sampler_draws_the_exact_transition_distribution(tables):
     assert stat > chi2_upper(dof), (stat, dof)
 
 
-def test_beyond_the_table_spread_the_gumbel_reference_draws_it(monkeypatch):
+def test_beyond_the_table_spread_the_gumbel_reference_draws_it(monkeypatch, chi2, chi2_upper):
     calls = []
     gumbel = network._gumbel_wta
     monkeypatch.setattr(network, "_gumbel_wta", lambda *a: calls.append(1) or gumbel(*a))

@@ -1,0 +1,388 @@
+"""Plans that look ahead: the network's plan distribution sampled with backward messages.
+
+The paper writes the distribution of a plan as p(k_1:H) ∝ prod_t T(k_t | k_t-1) phi(k_t)
+(its Eq. 1): T the recurrent transitions, phi the task factor of the active via
+point's context neurons. The forward sampler draws each step from T phi
+normalised locally, so a chain cannot see that a pocket is a dead end. Under
+winner-take-all spiking the state is one neuron per step, and the same
+distribution is sampled exactly with backward messages:
+
+    beta_H = phi_H,   beta_t = phi_t * (T beta_t+1),   k_t ~ T(. | k_t-1) beta_t(.)
+
+over a horizon of H steps, of which the first T are the segment (a receding
+horizon). Taken literally the task factor wins over every transition cost
+(reaching the via point early earns far more nats than a long jump costs), so
+T keeps only transitions within ``cutoff`` grid spacings and phi is tempered,
+phi^a per step. Every constant has a rule (``LookaheadRules``); nothing here
+depends on the obstacles.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from functools import cached_property
+
+import numpy as np
+
+from srnn_drake.core.grid import StateGrid, context_weights, initial_weights
+from srnn_drake.core.network import (SegmentSamples, _decode_wta, plan_from_samples,
+                                     sample_segment, start_neurons)
+from srnn_drake.core.params import NetworkParams, PlannerParams
+from srnn_drake.core.weights import BandedWeights, stencil
+
+# Transitions whose prior log-probability relative to staying put is below
+# this are cut (nats; exp(-10) = 5e-5 per neuron): ``transition_cutoff``.
+CUTOFF_NATS = 10.0
+# Grids up to this many neurons pass messages through a dense matrix.
+DENSE_MESSAGES = 1024
+# Backward messages are rescaled at least this often (steps).
+_RESCALE = 16
+
+
+def transition_cutoff(network: NetworkParams) -> float:
+    """Radius (grid spacings) of the transitions the lookahead keeps.
+
+    The prior's log-odds of a jump of d spacings against staying put is
+    -A (1 - exp(-d^2 / (2 sigma^2))); the cutoff is the d where it reaches
+    -``CUTOFF_NATS`` (at A = 16, sigma = 2: 2.8 spacings), at least one spacing.
+    A gain too small to reach it keeps the whole kernel out to 3 sigma.
+    """
+    gain, sigma = float(network.recurrent_gain), float(network.recurrent_width)
+    if gain <= CUTOFF_NATS:
+        return max(1.0, 3.0 * sigma)
+    return max(1.0, sigma * math.sqrt(-2.0 * math.log(1.0 - CUTOFF_NATS / gain)))
+
+
+def task_log_factor(theta: np.ndarray, rate: float) -> np.ndarray:
+    """log E[exp(theta^T y)] per state neuron, y_j ~ Bernoulli(rate) independently, (K,).
+
+    = sum_j log(1 - r + r exp(theta_jk)): the context drive's expected factor.
+    """
+    return np.log1p(rate * np.expm1(theta)).sum(axis=0)
+
+
+@dataclass
+class Transitions:
+    """The truncated recurrent transitions, one stencil row per pre-synaptic neuron.
+
+    Attributes:
+        post: (K, M) post neuron of each slot; K (one past the last) where the
+            slot is off the grid or vetoed.
+        prob: (K, M) T(post | pre), rows summing to 1, 0 on dead slots.
+    """
+
+    post: np.ndarray
+    prob: np.ndarray
+
+    @cached_property
+    def matrix(self) -> np.ndarray | None:
+        """The dense (K, K) T on grids up to ``DENSE_MESSAGES`` neurons (a BLAS
+        mat-vec per message step beats the gather there), else None."""
+        size = self.post.shape[0]
+        if size > DENSE_MESSAGES:
+            return None
+        out = np.zeros((size, size + 1))
+        np.put_along_axis(out, self.post, self.prob, axis=1)
+        return out[:, :size]
+
+    @cached_property
+    def last_live(self) -> np.ndarray:
+        """(K,) the last slot of each row with a positive probability."""
+        return self.prob.shape[1] - 1 - np.argmax(self.prob[:, ::-1] > 0, axis=1)
+
+    def apply(self, beta: np.ndarray) -> np.ndarray:
+        """(T beta)(k) = sum_k' T(k' | k) beta(k') for beta (K,)."""
+        if self.matrix is not None:
+            return self.matrix @ beta
+        return (self.prob * np.append(beta, 0.0)[self.post]).sum(axis=1)
+
+
+def _offsets(cutoff: float) -> tuple[int, np.ndarray]:
+    """Stencil radius and the mask of its offsets within ``cutoff`` spacings."""
+    radius = max(1, int(math.floor(cutoff + 1e-9)))
+    r = np.arange(-radius, radius + 1)
+    d_row, d_col = np.meshgrid(r, r, indexing="ij")
+    return radius, (d_row ** 2 + d_col ** 2).ravel() <= cutoff * cutoff + 1e-9
+
+
+def stencil_values(weights: np.ndarray | BandedWeights, n: int, radius: int) -> np.ndarray:
+    """w[pre, post] on the square stencil of ``radius`` around every pre neuron, (K, M).
+
+    Off-grid slots hold -inf. Banded weights with a band at least as wide are
+    read from their own slots; narrower ones through their dense matrix.
+    """
+    st = stencil(n, radius)
+    pre = np.broadcast_to(np.arange(n * n)[:, None], st.post.shape)
+    if isinstance(weights, BandedWeights) and weights.radius >= radius:
+        # Extra pairs lie outside the band, so outside this stencil too.
+        r = weights.radius
+        inner = weights.stencil.slot[r - radius:r + radius + 1, r - radius:r + radius + 1]
+        values = weights.values[:, inner.ravel()]
+    else:
+        dense = weights.dense() if isinstance(weights, BandedWeights) else np.asarray(weights)
+        values = dense[pre, np.minimum(st.post, n * n - 1)]
+    return np.where(st.valid, values, -np.inf)
+
+
+def kept_stencil(weights: np.ndarray | BandedWeights, grid: StateGrid,
+                 cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """(post, w) of the transitions within ``cutoff`` spacings, each (K, M'); post is K
+    and w -inf on off-grid slots; the centre (staying put) is slot M' // 2."""
+    radius, keep = _offsets(cutoff)
+    post = stencil(grid.n, radius).post[:, keep]
+    return post, stencil_values(weights, grid.n, radius)[:, keep]
+
+
+def normalised(post: np.ndarray, values: np.ndarray,
+               vetoed: np.ndarray | None = None) -> Transitions:
+    """T(k' | k) = softmax over the kept k' of w[k, k'] (the recurrent part only).
+
+    ``vetoed`` (K,) bool: neurons no transition may enter (a neuron whose
+    every kept neighbour is vetoed may still stay where it is).
+    """
+    size = post.shape[0]
+    if vetoed is not None and vetoed.any():
+        closed = np.append(vetoed, True)[post]
+        closed[closed.all(axis=1), post.shape[1] // 2] = False
+        values = np.where(closed, -np.inf, values)
+    values = values - values.max(axis=1, keepdims=True)
+    prob = np.exp(values)
+    prob /= prob.sum(axis=1, keepdims=True)
+    return Transitions(np.where(prob > 0.0, post, size), prob)
+
+
+def transitions(weights: np.ndarray | BandedWeights, grid: StateGrid, cutoff: float,
+                vetoed: np.ndarray | None = None) -> Transitions:
+    """The truncated, normalised transitions of ``weights`` (``normalised``)."""
+    return normalised(*kept_stencil(weights, grid, cutoff), vetoed)
+
+
+def backward_messages(table: Transitions, log_phi: np.ndarray, horizon: int, steps: int,
+                      temperature: float, hold: int = 0) -> np.ndarray:
+    """beta_1..beta_steps of the tempered chain over ``horizon`` steps, (steps, K).
+
+    beta_H = phi^(a (1 + hold)) (the last state counted ``hold`` more steps),
+    beta_t = phi^a * (T beta_t+1), rescaled to a maximum of 1 every
+    ``_RESCALE`` steps and at the end (the scale cancels in every draw).
+    """
+    centred = log_phi - log_phi.max()
+    phi = np.exp(temperature * centred)
+    beta = np.exp(temperature * (1 + hold) * centred)
+    kept = np.empty((steps, phi.size))
+    if horizon <= steps:
+        kept[horizon - 1] = beta
+    for t in range(horizon - 1, 0, -1):  # beta_t from beta_t+1, t = H-1 .. 1
+        beta = phi * table.apply(beta)
+        if t % _RESCALE == 0 or t <= steps:
+            beta /= beta.max()
+        if t <= steps:
+            kept[t - 1] = beta
+    return kept
+
+
+def sample_chains(table: Transitions, beta: np.ndarray, first: np.ndarray,
+                  rng: np.random.Generator) -> np.ndarray:
+    """Spike chains (S, steps + 1) from ``first``: k_t ~ T(. | k_t-1) beta_t(.).
+
+    One uniform per draw, by the inverse CDF over the pre neuron's stencil
+    row; the CDFs of every (step, pre neuron) are computed once, up front.
+    """
+    steps = beta.shape[0]
+    cdf = np.cumsum(table.prob[None] * np.pad(beta, ((0, 0), (0, 1)))[:, table.post], axis=2)
+    uniform = rng.random((steps, first.size))
+    spikes = np.empty((first.size, steps + 1), dtype=np.intp)
+    spikes[:, 0] = first
+    for t in range(steps):
+        z = spikes[:, t]
+        c = cdf[t, z]
+        pick = (c <= (uniform[t] * c[:, -1])[:, None]).sum(axis=1)
+        np.minimum(pick, table.last_live[z], out=pick)  # u * total rounding up to total
+        spikes[:, t + 1] = table.post[z, pick]
+    return spikes
+
+
+def forward_marginals(table: Transitions, beta: np.ndarray, first: int) -> np.ndarray:
+    """P(k_t = k) for t = 0..steps of the chains ``sample_chains`` draws, (steps + 1, K)."""
+    steps, size = beta.shape
+    out = np.zeros((steps + 1, size))
+    out[0, first] = 1.0
+    for t in range(steps):
+        q = table.prob * np.append(beta[t], 0.0)[table.post]
+        q /= q.sum(axis=1, keepdims=True)
+        flow = np.zeros(size + 1)
+        np.add.at(flow, table.post, out[t][:, None] * q)
+        out[t + 1] = flow[:size]
+    return out
+
+
+def learned_change(values: np.ndarray, prior: np.ndarray, post: np.ndarray,
+                   size: int) -> np.ndarray:
+    """Mean learned change of each neuron's incoming transitions, (K,) nats.
+
+    ``values``, ``prior``: (K, M) stencil weights now and untrained; the mean
+    runs over the pre neurons whose kept stencil holds the neuron.
+    """
+    live = post < size
+    total = np.bincount(post[live], weights=values[live] - prior[live], minlength=size)
+    count = np.bincount(post[live], minlength=size)
+    return total / np.maximum(count, 1)
+
+
+def veto_mask(change: np.ndarray, fraction: float, arm: float) -> np.ndarray:
+    """(K,) bool: neurons whose learned change is at most ``fraction`` of the most
+    negative one, once that is below ``-arm`` nats; none otherwise."""
+    lowest = float(change.min())
+    if fraction <= 0 or not lowest < -arm:
+        return np.zeros(change.size, dtype=bool)
+    return change <= fraction * lowest
+
+
+def task_pull(log_phi: np.ndarray, post: np.ndarray, temperature: float,
+              horizon: int) -> float:
+    """The most the tempered task factor pays for one kept transition over the
+    horizon: a H max(log phi(k') - log phi(k)), nats (the veto's arming level)."""
+    padded = np.append(log_phi, -np.inf)[post]
+    return float(temperature * horizon * (padded.max(axis=1) - log_phi).max())
+
+
+def sample_lookahead(table: Transitions, beta: np.ndarray, grid: StateGrid,
+                     start: np.ndarray, network: NetworkParams, planner: PlannerParams,
+                     rng: np.random.Generator,
+                     stopped: np.ndarray | None = None) -> SegmentSamples:
+    """S samples of one segment from the messages ``beta``: start neurons as the
+    forward sampler picks them (``network.start_neurons``), chains, decoding."""
+    start = np.asarray(start, dtype=float).reshape(2)
+    first = start_neurons(grid, start, network, planner, rng, stopped)
+    spikes = sample_chains(table, beta, first, rng)
+    decoded = _decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
+    return SegmentSamples(decoded=decoded, spikes=spikes)
+
+
+def edge_steps(sample: Callable[[np.ndarray, np.random.Generator], SegmentSamples],
+               planner: PlannerParams, start: np.ndarray, via: np.ndarray,
+               tolerance: float) -> float:
+    """Mean network steps to cross a free edge from ``start`` to within ``tolerance``
+    of ``via``, segment by segment, each plan executed exactly and the next made
+    from its end (the receding horizon without physics): ``_SPEED_TRIPS`` trips
+    from ``sample(position, rng)``, one fixed seed (a property of the network)."""
+    rng = np.random.default_rng(0)
+    limit = _TRIP_SEGMENTS * planner.steps
+    total = 0
+    for _ in range(_SPEED_TRIPS):
+        position, taken = np.asarray(start, dtype=float), 0
+        while taken < limit:
+            plan, _ = plan_from_samples(sample(position, rng), planner)
+            near = np.linalg.norm(plan.positions[1:] - via, axis=1) < tolerance
+            if near.any():
+                taken += int(np.argmax(near)) + 1
+                break
+            taken += planner.steps
+            position = plan.positions[-1]
+        total += min(taken, limit)
+    return total / _SPEED_TRIPS
+
+
+@dataclass(frozen=True)
+class LookaheadRules:
+    """The lookahead's constants, each from its rule (see ``lookahead_rules``).
+
+    Attributes:
+        cutoff: transition radius, grid spacings.
+        horizon: lookahead steps H.
+        temperature: a of phi^a.
+        speed: the forward sampler's free-space plan speed (units / step),
+            which both the horizon and the temperature are set from.
+        edge: the longest via-point edge (units) the horizon covers.
+    """
+
+    cutoff: float
+    horizon: int
+    temperature: float
+    speed: float
+    edge: float
+
+
+# The temperature's bisection bracket (log10 a) and iterations.
+_TEMPER_RANGE = (-3.0, 0.0)
+_TEMPER_ITERATIONS = 12
+# Free-edge trips per speed measurement, and the segments a trip may take.
+_SPEED_TRIPS = 8
+_TRIP_SEGMENTS = 40
+
+
+def longest_edge(via_points: np.ndarray) -> float:
+    """The longest edge of the via-point loop (units); 2 (the square's side) for one point."""
+    via = np.asarray(via_points, dtype=float).reshape(-1, 2)
+    if len(via) < 2:
+        return 2.0
+    return float(np.linalg.norm(via - np.roll(via, -1, axis=0), axis=1).max())
+
+
+def calibration_edge(grid: StateGrid, edge: float) -> tuple[np.ndarray, np.ndarray]:
+    """Start and via point of the free-space calibration: ``edge`` apart (at most
+    0.95 of the square's side) along the x axis through the centre."""
+    half = 0.5 * min(edge, 0.95 * 2.0)
+    return np.array([-half, 0.0]), np.array([half, 0.0])
+
+
+def lookahead_rules(network: NetworkParams, planner: PlannerParams,
+                    via_points: np.ndarray, tolerance: float) -> LookaheadRules:
+    """The rules, applied in order; a value set in ``planner`` overrides its rule.
+
+    1. cutoff: ``transition_cutoff`` (the prior's -10-nat radius);
+    2. speed: the forward sampler's free-space speed on the untrained network,
+       the longest via-point edge over the steps it takes to cross it
+       (``edge_steps``: mental plans as the arm gets them, executed exactly);
+    3. horizon: a half circle over that edge at that speed, H = ceil(pi edge /
+       (2 speed)), at least T: a detour that stays inside the circle whose
+       diameter is the edge fits in the horizon; the last state is held for
+       another H steps (``backward_messages``' ``hold``), a stand-in for the
+       task beyond the horizon;
+    4. temperature: the a at which the lookahead crosses the same edge in the
+       same number of steps (bisection on log a; the crossing shortens as a grows).
+    """
+    grid = StateGrid(network.grid_size)
+    steps = int(planner.steps)
+    cutoff = planner.cutoff or transition_cutoff(network)
+    edge = longest_edge(via_points)
+    start, via = calibration_edge(grid, edge)
+    theta = context_weights(np.repeat(via[None], network.context_neurons, axis=0), grid,
+                            network)
+    prior = initial_weights(grid, network)
+    forward = replace(planner, method="forward")
+    crossing = edge_steps(lambda at, rng: sample_segment(prior, grid, theta, at, network,
+                                                         forward, rng),
+                          forward, start, via, tolerance)
+    speed = float(np.linalg.norm(via - start)) / crossing
+    horizon = int(planner.horizon) or max(steps, math.ceil(0.5 * math.pi * edge / speed))
+    temperature = float(planner.temperature)
+    if not temperature:
+        table = transitions(prior, grid, cutoff)
+        log_phi = task_log_factor(theta, network.context_rate)
+
+        def too_fast(log_a: float) -> bool:
+            beta = backward_messages(table, log_phi, horizon, steps, 10.0 ** log_a, horizon)
+            return edge_steps(lambda at, rng: sample_lookahead(table, beta, grid, at, network,
+                                                               planner, rng),
+                              planner, start, via, tolerance) < crossing
+
+        lo, hi = _TEMPER_RANGE
+        for _ in range(_TEMPER_ITERATIONS):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if too_fast(mid) else (mid, hi)
+        temperature = 10.0 ** (0.5 * (lo + hi))
+    return LookaheadRules(cutoff, horizon, temperature, speed, edge)
+
+
+_RULES: dict[str, LookaheadRules] = {}
+
+
+def cached_rules(network: NetworkParams, planner: PlannerParams, via_points: np.ndarray,
+                 tolerance: float) -> LookaheadRules:
+    """``lookahead_rules``, computed once per process for each distinct input."""
+    key = repr((network, planner, longest_edge(via_points), tolerance))
+    if key not in _RULES:
+        _RULES[key] = lookahead_rules(network, planner, via_points, tolerance)
+    return _RULES[key]
