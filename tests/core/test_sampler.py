@@ -95,7 +95,7 @@ def test_beyond_the_table_spread_the_gumbel_reference_draws_it(monkeypatch, chi2
 
 
 @pytest.mark.parametrize("weights", ["initial", "learned"])
-def test_dense_and_gumbel_samplers_agree_over_whole_segments(weights):
+def test_dense_and_gumbel_samplers_agree_over_whole_segments(weights, chi2_upper):
     """Per-step spike positions over 16 steps: the new sampler against the Gumbel reference."""
     srnn, learned = learned_network()
     w = srnn.initial_weights() if weights == "initial" else learned
@@ -125,7 +125,7 @@ def test_wta_decoding_is_decode_bit_for_bit():
     np.testing.assert_array_equal(samples.decoded, reference)
 
 
-def test_large_dense_grids_exponentiate_row_by_row_and_stay_exact():
+def test_large_dense_grids_exponentiate_row_by_row_and_stay_exact(chi2, chi2_upper):
     """K = 900 > S * T: exp of the gathered rows per step; one pre neuron, 24 000 draws."""
     params = NetworkParams(grid_size=30, weight_storage="dense")
     srnn = Srnn(params, PlannerParams(), LearnerParams(), [TARGET], np.random.default_rng(0))
