@@ -135,22 +135,36 @@ def kept_stencil(weights: np.ndarray | BandedWeights, grid: StateGrid,
     return post, stencil_values(weights, grid.n, radius)[:, keep]
 
 
-def normalised(post: np.ndarray, values: np.ndarray,
-               vetoed: np.ndarray | None = None) -> Transitions:
+def normalised(post: np.ndarray, values: np.ndarray, vetoed: np.ndarray | None = None,
+               goal: np.ndarray | None = None) -> Transitions:
     """T(k' | k) = softmax over the kept k' of w[k, k'] (the recurrent part only).
 
     ``vetoed`` (K,) bool: neurons no transition may enter (a neuron whose
-    every kept neighbour is vetoed may still stay where it is).
+    every kept neighbour is vetoed may still stay where it is). ``goal`` (K,)
+    bool: absorbing neurons, which only stay where they are (a reached via
+    point stays reached).
     """
-    size = post.shape[0]
+    size, centre = post.shape[0], post.shape[1] // 2
+    closed = np.zeros(post.shape, dtype=bool)
     if vetoed is not None and vetoed.any():
         closed = np.append(vetoed, True)[post]
-        closed[closed.all(axis=1), post.shape[1] // 2] = False
-        values = np.where(closed, -np.inf, values)
+        closed[closed.all(axis=1), centre] = False
+    if goal is not None and goal.any():
+        closed[goal] = True
+        closed[goal, centre] = False
+    values = np.where(closed, -np.inf, values)
     values = values - values.max(axis=1, keepdims=True)
     prob = np.exp(values)
     prob /= prob.sum(axis=1, keepdims=True)
     return Transitions(np.where(prob > 0.0, post, size), prob)
+
+
+def goal_neurons(grid: StateGrid, via_point: np.ndarray, tolerance: float) -> np.ndarray:
+    """(K,) bool: the neurons within ``tolerance`` of the via point, or its nearest one."""
+    goal = np.linalg.norm(grid.positions - np.asarray(via_point, dtype=float), axis=1) \
+        < tolerance
+    goal[grid.nearest(np.asarray(via_point, dtype=float))] = True
+    return goal
 
 
 def transitions(weights: np.ndarray | BandedWeights, grid: StateGrid, cutoff: float,
@@ -160,14 +174,19 @@ def transitions(weights: np.ndarray | BandedWeights, grid: StateGrid, cutoff: fl
 
 
 def backward_messages(table: Transitions, log_phi: np.ndarray, horizon: int, steps: int,
-                      temperature: float, hold: int = 0) -> np.ndarray:
+                      temperature: float, hold: int = 0,
+                      goal: np.ndarray | None = None) -> np.ndarray:
     """beta_1..beta_steps of the tempered chain over ``horizon`` steps, (steps, K).
 
     beta_H = phi^(a (1 + hold)) (the last state counted ``hold`` more steps),
     beta_t = phi^a * (T beta_t+1), rescaled to a maximum of 1 every
     ``_RESCALE`` steps and at the end (the scale cancels in every draw).
+    phi is taken relative to its maximum, and ``goal`` neurons (absorbing in
+    ``table``) earn that maximum: every step spent short of the goal costs.
     """
     centred = log_phi - log_phi.max()
+    if goal is not None:
+        centred[goal] = 0.0
     phi = np.exp(temperature * centred)
     beta = np.exp(temperature * (1 + hold) * centred)
     kept = np.empty((steps, phi.size))
@@ -327,6 +346,47 @@ def calibration_edge(grid: StateGrid, edge: float) -> tuple[np.ndarray, np.ndarr
     return np.array([-half, 0.0]), np.array([half, 0.0])
 
 
+@dataclass
+class FreeEdge:
+    """The free-space calibration: the untrained network crossing one straight edge."""
+
+    network: NetworkParams
+    planner: PlannerParams
+    edge: float
+    tolerance: float
+    cutoff: float
+
+    def __post_init__(self) -> None:
+        self.grid = StateGrid(self.network.grid_size)
+        self.start, self.via = calibration_edge(self.grid, self.edge)
+        cloud = np.repeat(self.via[None], self.network.context_neurons, axis=0)
+        self.theta = context_weights(cloud, self.grid, self.network)
+        self.prior = initial_weights(self.grid, self.network)
+        self.goal = goal_neurons(self.grid, self.via, self.tolerance)
+        self.table = normalised(*kept_stencil(self.prior, self.grid, self.cutoff),
+                                goal=self.goal)
+        self.log_phi = task_log_factor(self.theta, self.network.context_rate)
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(self.via - self.start))
+
+    def forward_steps(self) -> float:
+        """``edge_steps`` of the forward sampler."""
+        forward = replace(self.planner, method="forward")
+        return edge_steps(lambda at, rng: sample_segment(self.prior, self.grid, self.theta, at,
+                                                         self.network, forward, rng),
+                          forward, self.start, self.via, self.tolerance)
+
+    def lookahead_steps(self, horizon: int, temperature: float) -> float:
+        """``edge_steps`` of the lookahead planner at ``horizon`` and ``temperature``."""
+        beta = backward_messages(self.table, self.log_phi, horizon, self.planner.steps,
+                                 temperature, horizon, self.goal)
+        return edge_steps(lambda at, rng: sample_lookahead(self.table, beta, self.grid, at,
+                                                           self.network, self.planner, rng),
+                          self.planner, self.start, self.via, self.tolerance)
+
+
 def lookahead_rules(network: NetworkParams, planner: PlannerParams,
                     via_points: np.ndarray, tolerance: float) -> LookaheadRules:
     """The rules, applied in order; a value set in ``planner`` overrides its rule.
@@ -334,7 +394,8 @@ def lookahead_rules(network: NetworkParams, planner: PlannerParams,
     1. cutoff: ``transition_cutoff`` (the prior's -10-nat radius);
     2. speed: the forward sampler's free-space speed on the untrained network,
        the longest via-point edge over the steps it takes to cross it
-       (``edge_steps``: mental plans as the arm gets them, executed exactly);
+       (``FreeEdge``, ``edge_steps``: mental plans as the arm gets them,
+       executed exactly);
     3. horizon: a half circle over that edge at that speed, H = ceil(pi edge /
        (2 speed)), at least T: a detour that stays inside the circle whose
        diameter is the edge fits in the horizon; the last state is held for
@@ -343,37 +404,21 @@ def lookahead_rules(network: NetworkParams, planner: PlannerParams,
     4. temperature: the a at which the lookahead crosses the same edge in the
        same number of steps (bisection on log a; the crossing shortens as a grows).
     """
-    grid = StateGrid(network.grid_size)
-    steps = int(planner.steps)
     cutoff = planner.cutoff or transition_cutoff(network)
-    edge = longest_edge(via_points)
-    start, via = calibration_edge(grid, edge)
-    theta = context_weights(np.repeat(via[None], network.context_neurons, axis=0), grid,
-                            network)
-    prior = initial_weights(grid, network)
-    forward = replace(planner, method="forward")
-    crossing = edge_steps(lambda at, rng: sample_segment(prior, grid, theta, at, network,
-                                                         forward, rng),
-                          forward, start, via, tolerance)
-    speed = float(np.linalg.norm(via - start)) / crossing
-    horizon = int(planner.horizon) or max(steps, math.ceil(0.5 * math.pi * edge / speed))
+    free = FreeEdge(network, planner, longest_edge(via_points), tolerance, cutoff)
+    crossing = free.forward_steps()
+    speed = free.length / crossing
+    horizon = int(planner.horizon) or max(int(planner.steps),
+                                          math.ceil(0.5 * math.pi * free.edge / speed))
     temperature = float(planner.temperature)
     if not temperature:
-        table = transitions(prior, grid, cutoff)
-        log_phi = task_log_factor(theta, network.context_rate)
-
-        def too_fast(log_a: float) -> bool:
-            beta = backward_messages(table, log_phi, horizon, steps, 10.0 ** log_a, horizon)
-            return edge_steps(lambda at, rng: sample_lookahead(table, beta, grid, at, network,
-                                                               planner, rng),
-                              planner, start, via, tolerance) < crossing
-
         lo, hi = _TEMPER_RANGE
         for _ in range(_TEMPER_ITERATIONS):
             mid = 0.5 * (lo + hi)
-            lo, hi = (lo, mid) if too_fast(mid) else (mid, hi)
+            faster = free.lookahead_steps(horizon, 10.0 ** mid) < crossing
+            lo, hi = (lo, mid) if faster else (mid, hi)
         temperature = 10.0 ** (0.5 * (lo + hi))
-    return LookaheadRules(cutoff, horizon, temperature, speed, edge)
+    return LookaheadRules(cutoff, horizon, temperature, speed, free.edge)
 
 
 _RULES: dict[str, LookaheadRules] = {}

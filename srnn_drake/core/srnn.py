@@ -54,6 +54,8 @@ class Srnn:
                                                          self.rules.cutoff)[1]
             self._log_phi = [lookahead.task_log_factor(theta, network.context_rate)
                              for theta in self.context_weights]
+            self._goals = [lookahead.goal_neurons(self.grid, v, via_tolerance)
+                           for v in self.via_points]
 
     def initial_weights(self) -> np.ndarray | BandedWeights:
         """Recurrent weights of the untrained network (``network.weight_storage``)."""
@@ -105,9 +107,10 @@ class Srnn:
         change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
         arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
         vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm)
-        table = lookahead.normalised(post, values, vetoed)
+        goal = self._goals[via_index]
+        table = lookahead.normalised(post, values, vetoed, goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
-                                           rules.temperature, rules.horizon)
+                                           rules.temperature, rules.horizon, goal)
         samples = lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
                                              self.planner, rng, stopped)
         return samples, vetoed

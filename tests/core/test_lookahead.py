@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from srnn_drake.core import lookahead, network
-from srnn_drake.core.grid import StateGrid, context_weights
+from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.rejection import regions, same_side
 from srnn_drake.core.srnn import Srnn
@@ -106,40 +106,26 @@ def test_the_cutoff_is_where_the_prior_log_odds_reach_minus_ten_nats():
 
 
 def test_the_rules_match_the_forward_samplers_free_space_crossing():
-    """Horizon = a half circle over the longest edge at the forward sampler's speed; at the
-    calibrated
-    temperature the lookahead crosses the edge in as many steps (within one tenth),
-    and a hotter one crosses faster: the speed is matched, not exceeded."""
+    """Horizon = a half circle over the longest edge at the forward sampler's speed; at
+    the calibrated temperature the lookahead crosses the edge in as many steps (within
+    one tenth), and a hotter one crosses faster: the speed is matched, not exceeded."""
     net, planner = NetworkParams(), PlannerParams(method="lookahead")
     via = np.array([[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]])
     rules = lookahead.lookahead_rules(net, planner, via, 0.1)
     assert rules.edge == pytest.approx(1.2)
     assert rules.horizon == int(np.ceil(0.5 * np.pi * rules.edge / rules.speed))
-    grid = StateGrid(15)
-    start, goal = lookahead.calibration_edge(grid, rules.edge)
-    theta = context_weights(np.repeat(goal[None], net.context_neurons, axis=0), grid, net)
-    table = lookahead.transitions(grid_prior(grid, net), grid, rules.cutoff)
-    log_phi = lookahead.task_log_factor(theta, net.context_rate)
-
-    def crossing(temperature):
-        beta = lookahead.backward_messages(table, log_phi, rules.horizon, planner.steps,
-                                           temperature, rules.horizon)
-        return lookahead.edge_steps(
-            lambda at, rng: lookahead.sample_lookahead(table, beta, grid, at, net, planner,
-                                                       rng), planner, start, goal, 0.1)
-
-    forward_steps = rules.edge / rules.speed
-    assert crossing(rules.temperature) == pytest.approx(forward_steps, rel=0.1)
-    assert crossing(2.0 * rules.temperature) < 0.9 * forward_steps
+    free = lookahead.FreeEdge(net, planner, rules.edge, 0.1, rules.cutoff)
+    forward_steps = free.forward_steps()
+    assert rules.speed == pytest.approx(free.length / forward_steps)
+    assert free.lookahead_steps(rules.horizon, rules.temperature) == pytest.approx(
+        forward_steps, rel=0.1)
+    assert free.lookahead_steps(rules.horizon, 2.0 * rules.temperature) < 0.9 * forward_steps
 
 
-def grid_prior(grid, net):
-    from srnn_drake.core.grid import initial_weights
-    return initial_weights(grid, net)
-
-
-CUP = [(x, y) for x in (0.14, 0.29) for y in np.linspace(-0.43, 0.43, 7)] + \
-      [(x, y) for x in (-0.14, 0.0) for y in (-0.43, -0.29, 0.29, 0.43)]
+# A cup open toward the start whose way around fits inside the circle over the edge
+# (the detour the horizon's rule covers).
+CUP = [(x, y) for x in (0.14, 0.29) for y in np.linspace(-0.29, 0.29, 5)] + \
+      [(x, y) for x in (-0.14, 0.0) for y in (-0.29, 0.29)]
 
 
 def cup_network(method):
@@ -208,6 +194,9 @@ def test_same_side_keeps_one_side_of_a_region():
     assert same_side(decoded, [np.array([[5.0, 5.0]])], reach=0.6).all()
 
 
+RADIUS = 0.16
+
+
 def test_the_side_route_never_averages_across_an_inhibited_region():
     """A blob on the straight line: lookahead samples pass it on both sides; their
     plain average (the control) cuts through it, the side route's never does."""
@@ -217,7 +206,7 @@ def test_the_side_route_never_averages_across_an_inhibited_region():
                     [[-0.6, 0.0], [0.6, 0.0]], np.random.default_rng(0))
         weights = np.array(srnn.initial_weights())
         blob = np.flatnonzero(np.linalg.norm(srnn.grid.positions - [-0.25, 0.0], axis=1)
-                              < 0.16)
+                              < RADIUS)
         weights[:, blob] -= 10.0
         rng = np.random.default_rng(3)
         closest = []
@@ -226,5 +215,5 @@ def test_the_side_route_never_averages_across_an_inhibited_region():
             closest.append(np.linalg.norm(plan.positions - [-0.25, 0.0], axis=1).min())
         return min(closest)
 
-    assert worst("average") < 0.05
-    assert worst("side") > 0.1
+    assert worst("average") < 0.5 * RADIUS  # through the middle of the blob
+    assert worst("side") > RADIUS
