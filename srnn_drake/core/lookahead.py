@@ -205,20 +205,21 @@ def sample_chains(table: Transitions, beta: np.ndarray, first: np.ndarray,
                   rng: np.random.Generator) -> np.ndarray:
     """Spike chains (S, steps + 1) from ``first``: k_t ~ T(. | k_t-1) beta_t(.).
 
-    One uniform per draw, by the inverse CDF over the pre neuron's stencil
-    row; the CDFs of every (step, pre neuron) are computed once, up front.
+    One uniform per draw, by the inverse CDF over the pre neuron's stencil row.
     """
     steps = beta.shape[0]
-    cdf = np.cumsum(table.prob[None] * np.pad(beta, ((0, 0), (0, 1)))[:, table.post], axis=2)
+    padded = np.pad(beta, ((0, 0), (0, 1)))  # beta of the dead slot (index K) is 0
     uniform = rng.random((steps, first.size))
     spikes = np.empty((first.size, steps + 1), dtype=np.intp)
     spikes[:, 0] = first
+    rows = np.arange(first.size)
     for t in range(steps):
         z = spikes[:, t]
-        c = cdf[t, z]
-        pick = (c <= (uniform[t] * c[:, -1])[:, None]).sum(axis=1)
-        np.minimum(pick, table.last_live[z], out=pick)  # u * total rounding up to total
-        spikes[:, t + 1] = table.post[z, pick]
+        posts = table.post.take(z, axis=0)
+        cdf = (table.prob.take(z, axis=0) * padded[t].take(posts)).cumsum(axis=1)
+        pick = (cdf <= (uniform[t] * cdf[:, -1])[:, None]).sum(axis=1)
+        np.minimum(pick, table.last_live.take(z), out=pick)  # u * total rounded up to total
+        spikes[:, t + 1] = posts[rows, pick]
     return spikes
 
 
@@ -325,7 +326,7 @@ class LookaheadRules:
 
 # The temperature's bisection bracket (log10 a) and iterations.
 _TEMPER_RANGE = (-3.0, 0.0)
-_TEMPER_ITERATIONS = 12
+_TEMPER_ITERATIONS = 10
 # Free-edge trips per speed measurement, and the segments a trip may take.
 _SPEED_TRIPS = 8
 _TRIP_SEGMENTS = 40

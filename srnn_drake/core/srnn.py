@@ -23,6 +23,19 @@ from srnn_drake.core.rejection import regions
 from srnn_drake.core.weights import BandedWeights
 
 
+def hold_back(positions: np.ndarray, stopped: np.ndarray) -> None:
+    """Keep every row of a plan made after a stop from advancing past its start along
+    the stopped step's direction (in place): the tool is held against what stopped
+    it, and a plan that heads straight back at it drives into the safety margin at
+    speed. Motion across that direction, and back from it, is untouched."""
+    norm = float(np.linalg.norm(stopped))
+    if norm <= 1e-12:
+        return
+    unit = np.asarray(stopped, dtype=float) / norm
+    ahead = np.maximum((positions - positions[0]) @ unit, 0.0)
+    positions -= ahead[:, None] * unit
+
+
 class Srnn:
     """A stochastic recurrent network of spiking neurons for one via-point task."""
 
@@ -96,6 +109,8 @@ class Srnn:
                                      self.context_tables(via_index), stopped)
         plan, keep = plan_from_samples(samples, self.planner, start_time, blobs,
                                        self.rules.cutoff * self.grid.spacing if blobs else 0.0)
+        if stopped is not None and self.planner.start_after_stop == "not_ahead":
+            hold_back(plan.positions, stopped)
         return plan, samples, keep
 
     def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
@@ -106,8 +121,9 @@ class Srnn:
         post, values = lookahead.kept_stencil(weights, self.grid, rules.cutoff)
         change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
         arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
-        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm)
         goal = self._goals[via_index]
+        # The via point's goal neurons are free space by the task's definition.
+        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm) & ~goal
         table = lookahead.normalised(post, values, vetoed, goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
                                            rules.temperature, rules.horizon, goal)

@@ -95,6 +95,11 @@ CONDITIONS: dict[str, tuple[str, ...]] = {
     "rim_reach_evidence_outcome_tol": (INHIBIT_ONLY,
         "{learner: {model_reach: 1.5, evidence_radius: 1.5, outcome_rate: 0.08, "
         "outcome_radius: 0.7}, planner: {start_after_stop: not_ahead}}"),
+    # The lookahead planner (docs/learning.md 7) with today's learner, by route choice.
+    "lookahead": ("{planner: {method: lookahead}}",),
+    "lookahead_side": ("{planner: {method: lookahead, route: side}}",),
+    "lookahead_sample": ("{planner: {method: lookahead, route: sample}}",),
+    "lookahead_side_noveto": ("{planner: {method: lookahead, route: side, veto_fraction: 0}}",),
     "astar": ("{method: astar}",),
     "astar_clear": ("{method: astar, astar: {clear_after: 10.0}}",),
 }

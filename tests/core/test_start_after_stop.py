@@ -60,3 +60,20 @@ def test_same_ignores_the_stop_bit_identically(start):
 def test_bad_value_is_rejected_naming_the_field():
     with pytest.raises(ConfigError, match="planner.start_after_stop"):
         PlannerParams(start_after_stop="behind").validate()
+
+
+@pytest.mark.parametrize("method", ["forward", "lookahead"])
+def test_a_plan_after_a_stop_never_advances_past_the_stop(method):
+    """The via point lies straight ahead of the stopped step: with "same" the plan heads
+    there; with "not_ahead" no row gets ahead of the stop position along the step."""
+    via, position, stopped = [[0.6, 0.0]], np.array([0.0, 0.0]), np.array([0.02, 0.0])
+    advances = {}
+    for mode in ("same", "not_ahead"):
+        srnn = Srnn(NETWORK, PlannerParams(method=method, start_after_stop=mode),
+                    LearnerParams(), via, np.random.default_rng(0))
+        plan = srnn.plan(srnn.initial_weights(), position, 0, np.random.default_rng(3),
+                         stopped=stopped)[0]
+        advances[mode] = float(((plan.positions - position) @ stopped).max())
+        assert plan.positions[0] == pytest.approx(position)
+    assert advances["same"] > 0.05 * 0.02
+    assert advances["not_ahead"] <= 1e-12
