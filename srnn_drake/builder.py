@@ -267,7 +267,8 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
             weights_port=None if learner is None else learner.GetOutputPort("weights"),
             prior=weights, neuron_positions=None if srnn is None else srnn.grid.positions,
             neuron_spacing=0.0 if srnn is None else srnn.grid.spacing,
-            board_depth=station_config.scene.board_gap)
+            board_depth=station_config.scene.board_gap,
+            board_thickness=station_config.scene.board_thickness)
     diagram = builder.Build()
     diagram.set_name("online_adaptation")
     return OnlineLoop(scenario, diagram, station, task, scheduler, planner, learner,

@@ -95,7 +95,8 @@ def AddMeshcatReplay(builder: DiagramBuilder, meshcat: Meshcat, station: Diagram
                      task_port: OutputPort | None = None,
                      weights_port: OutputPort | None = None, prior=None,
                      neuron_positions: np.ndarray | None = None, neuron_spacing: float = 0.0,
-                     board_depth: float = 0.05, period: float = 1 / 16,
+                     board_depth: float = 0.05, board_thickness: float = 0.02,
+                     period: float = 1 / 16,
                      draw_period: float = 0.2) -> tuple[MeshcatVisualizer, ReplayDrawer]:
     """The station's MeshcatVisualizer and a ReplayDrawer of the run's story.
 
@@ -110,7 +111,8 @@ def AddMeshcatReplay(builder: DiagramBuilder, meshcat: Meshcat, station: Diagram
         builder, station.GetOutputPort("query_object"), meshcat,
         MeshcatVisualizerParams(publish_period=period))
     scene = ReplayScene(meshcat, workspace, via_points, neuron_positions=neuron_positions,
-                        neuron_spacing=neuron_spacing, board_depth=board_depth)
+                        neuron_spacing=neuron_spacing, board_depth=board_depth,
+                        board_thickness=board_thickness)
     drawer = builder.AddNamedSystem("replay_drawer", ReplayDrawer(
         scene, prior=prior, period=draw_period))
     builder.Connect(plan_port, drawer.GetInputPort("mental_plan"))
@@ -140,7 +142,8 @@ def BuildPlanDiagram(config: StationConfig, obstacles: Sequence[Obstacle],
     if meshcat is not None:
         visualizer, drawer = AddMeshcatReplay(
             builder, meshcat, station, source.GetOutputPort("mental_plan"), config.workspace,
-            via_points, board_depth=config.scene.board_gap, period=meshcat_period)
+            via_points, board_depth=config.scene.board_gap,
+            board_thickness=config.scene.board_thickness, period=meshcat_period)
     diagram = builder.Build()
     diagram.set_name("station_on_plans")
     return PlanRun(diagram, station, loggers, visualizer, drawer)

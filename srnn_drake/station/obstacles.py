@@ -26,8 +26,8 @@ from srnn_drake.station.config import StationConfig
 
 #: How far (m) behind the board an absent obstacle is parked.
 PARK_DISTANCE = 5.0
-#: Radius (m) of a parked obstacle's cylinder.
-PARKED_RADIUS = 0.01
+#: Radius and length (m) of a parked obstacle's cylinder: far below a pixel in any view.
+PARKED_SIZE = 1e-5
 
 
 def ObstacleGeometry(config: StationConfig,
@@ -42,7 +42,7 @@ def ObstacleGeometry(config: StationConfig,
     middle = ws.normal * (scene.board_gap - scene.obstacle_front) / 2
     if obstacle is None:
         center = np.asarray(ws.center) + ws.normal * (scene.board_gap + PARK_DISTANCE)
-        radius = PARKED_RADIUS
+        radius = length = PARKED_SIZE
     else:
         if len(obstacle.center) != 2 or not obstacle.radius > 0:
             raise ConfigError(f"obstacle: need center [x, y] and radius > 0, got {obstacle}")

@@ -26,12 +26,14 @@ STOP_RGBA = (1.00, 0.90, 0.00, 1.0)
 VIA_RGBA = (0.10, 0.70, 0.20, 1.0)
 SQUARE_RGBA = (0.25, 0.25, 0.25, 1.0)
 ACTIVE_VIA_RGBA = (0.10, 0.90, 0.30, 0.35)
-MAP_RGBA = (0.60, 0.10, 0.80, 0.85)
+MAP_RGBA = (0.60, 0.10, 0.80, 0.70)
 
-#: The camera: above the robot's shoulder, three-quarter front on the board (chosen
-#: from screenshots at 1280 x 800: whole square and arm in view, left of the controls).
-CAMERA_OFFSET = np.array([-0.52, -0.56, 0.70])  # from the target (m, world)
-TARGET_SHIFT = np.array([-0.04, 0.03, -0.06])  # target from the workspace centre
+#: The camera looks through the see-through board from behind it, so the board reads as the
+#: 2-D figures draw it (normalized +x to the right, +y up) and nothing stands between the
+#: camera and the plan: the arm is behind the plane. Offsets in (x_axis, y_axis, normal)
+#: units (m), chosen from screenshots at 1280 x 800: the square left of the controls.
+CAMERA_OFFSET = np.array([-0.08, 0.18, 0.88])  # from the target
+TARGET_SHIFT = np.array([0.12, -0.03, 0.0])  # target from the workspace centre
 
 # Tiles smaller than this fraction of the largest change are hidden.
 _MAP_FLOOR = 0.08
@@ -73,20 +75,24 @@ class ReplayScene:
     def __init__(self, meshcat: Meshcat, workspace: Workspace,
                  via_points: Sequence[Sequence[float]], *,
                  neuron_positions: np.ndarray | None = None, neuron_spacing: float = 0.0,
-                 board_depth: float = 0.05, layout: ReplayLayout | None = None,
+                 board_depth: float = 0.05, board_thickness: float = 0.02,
+                 layout: ReplayLayout | None = None,
                  root: str = "/replay") -> None:
         self._meshcat = meshcat
         self._ws = workspace
         self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
         self._layout = layout or ReplayLayout()
         self._root = root
-        # Paths sit a few mm in front of the plane (towards the robot); the
-        # map lies on the board's face, behind the obstacles' bases.
-        self._front = -0.008 * workspace.normal
+        # Paths sit a few mm on the camera's side of the plane (towards the board), where
+        # the tool stick cannot hide them; the map lies on the board's back, where no
+        # obstacle hides it.
+        self._front = 0.008 * workspace.normal
         # Object x axis = plane normal, so the map's boxes lie flat on the board.
         self._rotation = RotationMatrix(np.column_stack(
             [workspace.normal, workspace.x_axis, workspace.y_axis]).astype(float))
-        self._board = (board_depth - 0.002) * workspace.normal
+        self._board = (board_depth + board_thickness + 0.002) * workspace.normal
+        # Stop markers stand just off the board's back: no obstacle hides a contact point.
+        self._pin = (board_depth + board_thickness + 0.012) * workspace.normal
         self._neurons = None if neuron_positions is None else np.asarray(neuron_positions)
         self._trail: list[np.ndarray] = []
         self._stops: list[float | None] = [None] * self._layout.stop_markers
@@ -200,7 +206,8 @@ class ReplayScene:
         j = self._next_marker
         self._next_marker = (j + 1) % len(self._stops)
         path = f"{self._root}/stop/{j}"
-        self._Place(path, frame.tool if frame.stop_point is None else frame.stop_point, t)
+        self._Place(path, frame.tool if frame.stop_point is None else frame.stop_point, t,
+                    self._pin)
         self._SetVisible(path, True, t)
         self._stops[j] = t
 
@@ -224,12 +231,14 @@ class ReplayScene:
     def _SetVisible(self, path: str, visible: bool, t: float) -> None:
         self._meshcat.SetProperty(path, "visible", visible, t)
 
-    def _Place(self, path: str, point: np.ndarray, t: float) -> None:
+    def _Place(self, path: str, point: np.ndarray, t: float,
+               shift: np.ndarray | None = None) -> None:
         # A position alone: half the bytes of a transform, and spheres need no rotation.
-        self._meshcat.SetProperty(path, "position", self._Front(point), t)
+        self._meshcat.SetProperty(path, "position", self._Front(point, shift), t)
 
-    def _Front(self, point: np.ndarray) -> list[float]:
-        world = self._ws.to_world(np.asarray(point, dtype=float)) + self._front
+    def _Front(self, point: np.ndarray, shift: np.ndarray | None = None) -> list[float]:
+        world = self._ws.to_world(np.asarray(point, dtype=float))
+        world = world + (self._front if shift is None else shift)
         return [float(v) for v in world]
 
     def _Hold(self, path: str, prop: str, value: list[float], t: float) -> None:
@@ -246,9 +255,10 @@ class ReplayScene:
 
 
 def FrameCamera(meshcat: Meshcat, workspace: Workspace) -> None:
-    """A three-quarter front view from the robot's side: the whole square and the arm."""
-    target = np.asarray(workspace.center, dtype=float) + TARGET_SHIFT
-    meshcat.SetCameraPose(target + CAMERA_OFFSET, target)
+    """A view through the board from behind it: the whole square, the arm behind it."""
+    axes = np.column_stack([workspace.x_axis, workspace.y_axis, workspace.normal])
+    target = np.asarray(workspace.center, dtype=float) + axes @ TARGET_SHIFT
+    meshcat.SetCameraPose(target + axes @ CAMERA_OFFSET, target)
 
 
 def OpenControls(html: str) -> str:

@@ -127,6 +127,10 @@ def _Proximity(scene: SceneConfig) -> ProximityProperties:
     return props
 
 
+#: The board's colour: see-through, so that a camera behind it (the replay's) sees the arm.
+BOARD_RGBA = (0.85, 0.8, 0.7, 0.25)
+
+
 def AddScene(plant: MultibodyPlant, config: StationConfig,
              obstacles: Sequence[Obstacle | None]) -> tuple[GeometryId, list[GeometryId]]:
     """Adds the board behind the plane and one cylinder per obstacle.
@@ -145,7 +149,7 @@ def AddScene(plant: MultibodyPlant, config: StationConfig,
     board_shape = Box(side, side, scene.board_thickness)
     board = plant.RegisterCollisionGeometry(world, X_board, board_shape, "board", props)
     plant.RegisterVisualGeometry(world, X_board, board_shape, "board_visual",
-                                 [0.85, 0.8, 0.7, 1.0])
+                                 list(BOARD_RGBA))
     ids = []
     for i, obstacle in enumerate(obstacles):
         X, shape = ObstacleGeometry(config, obstacle)
