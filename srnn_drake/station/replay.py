@@ -18,6 +18,7 @@ from pydrake.geometry import Box, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
 from srnn_drake.core.workspace import Workspace
+from srnn_drake.station.replay_text import ReplayText
 
 #: Colours the browser test looks for (RGBA); keep them far apart in hue.
 PLAN_RGBA = (0.10, 0.35, 1.00, 1.0)
@@ -27,13 +28,14 @@ VIA_RGBA = (0.10, 0.70, 0.20, 1.0)
 SQUARE_RGBA = (0.25, 0.25, 0.25, 1.0)
 ACTIVE_VIA_RGBA = (0.10, 0.90, 0.30, 0.35)
 MAP_RGBA = (0.60, 0.10, 0.80, 0.70)
+OBSTACLE_RGBA = (0.80, 0.15, 0.10, 0.9)  # the station's obstacle cylinders
 
 #: The camera looks through the see-through board from behind it, so the board reads as the
 #: 2-D figures draw it (normalized +x to the right, +y up) and nothing stands between the
 #: camera and the plan: the arm is behind the plane. Offsets in (x_axis, y_axis, normal)
 #: units (m), chosen from screenshots at 1280 x 800: the square left of the controls.
 CAMERA_OFFSET = np.array([-0.08, 0.18, 0.88])  # from the target
-TARGET_SHIFT = np.array([0.12, -0.03, 0.0])  # target from the workspace centre
+TARGET_SHIFT = np.array([-0.02, -0.03, 0.0])  # target from the workspace centre
 
 # Tiles smaller than this fraction of the largest change are hidden.
 _MAP_FLOOR = 0.08
@@ -62,6 +64,7 @@ class ReplayFrame:
     stop_time: float | None = None  # the latest safety stop's time (None: no stop yet)
     stop_point: np.ndarray | None = None  # where it fired (None: at the tool)
     incoming_change: np.ndarray | None = None  # (K,) mean incoming-weight change
+    learning_segments: int | None = None  # learning segments so far (None: no learner)
 
 
 class ReplayScene:
@@ -103,7 +106,10 @@ class ReplayScene:
         self._active: int | None = None
         self._map_levels = None if self._neurons is None else np.zeros(len(self._neurons), int)
         self._map_scale = 0.0
+        self._stop_count = 0
         self._CreateObjects(neuron_spacing)
+        self._text = ReplayText(meshcat, workspace, self._Legend(), root=f"{root}/text",
+                                depth=board_depth + board_thickness + 0.002)
 
     def _CreateObjects(self, spacing: float) -> None:
         m, L, root = self._meshcat, self._layout, self._root
@@ -135,8 +141,21 @@ class ReplayScene:
                 m.SetObject(path, Box(0.002, side, side), Rgba(*MAP_RGBA))
                 m.SetTransform(path, self._Pose(p, self._board))
 
+    def _Legend(self) -> list:
+        """The placard's rows: what each colour means."""
+        L = self._layout
+        rows = [("current mental plan", PLAN_RGBA),
+                (f"path, last {L.trail_points} ticks", TRAIL_RGBA),
+                (f"safety stop (for {L.stop_hold:g} s)", STOP_RGBA),
+                ("via point (ring: active)", VIA_RGBA),
+                ("obstacle (unknown)", OBSTACLE_RGBA)]
+        if self._neurons is not None:
+            rows.append(("learned inhibition", MAP_RGBA))
+        return rows
+
     def Start(self, time: float = 0.0) -> None:
         """Hides what has nothing to show yet (the first keyframe of every animated track)."""
+        self._text.Start(time)
         names = [f"stop/{j}" for j in range(self._layout.stop_markers)]
         names += [f"trail/{j}" for j in range(self._layout.trail_points)]
         names += ["active_via"] + [f"plan/{j}" for j in range(self._layout.plan_points)]
@@ -163,6 +182,10 @@ class ReplayScene:
             self._Place(f"{self._root}/active_via", self._via[self._active], t)
         self._DrawTrail(np.asarray(frame.tool, dtype=float), t)
         self._DrawStops(frame, t)
+        counters = {"time": int(np.floor(t + 1e-9)), "collisions": self._stop_count}
+        if frame.learning_segments is not None:
+            counters["learning segments"] = frame.learning_segments
+        self._text.Show(counters, t)
         if frame.incoming_change is not None and self._neurons is not None:
             self._DrawMap(np.asarray(frame.incoming_change, dtype=float), t)
 
@@ -203,6 +226,7 @@ class ReplayScene:
         if frame.stop_time is None or frame.stop_time == self._last_stop:
             return
         self._last_stop = frame.stop_time
+        self._stop_count += 1
         j = self._next_marker
         self._next_marker = (j + 1) % len(self._stops)
         path = f"{self._root}/stop/{j}"

@@ -39,6 +39,7 @@ class ReplayDrawer(LeafSystem):
         self.DeclarePeriodicPublishEvent(period, 0.0, self._Draw)
         # A cache of the last map drawn (not state: the drawing is a side effect).
         self._drawn_weights = self._drawn_change = None
+        self._learned = -1  # weight replacements seen, less the first (the prior)
 
     def _Start(self, context: Context) -> None:
         self._scene.Start(context.get_time())
@@ -59,5 +60,7 @@ class ReplayDrawer(LeafSystem):
             if weights is not self._drawn_weights:  # the learner replaces them when it learns
                 self._drawn_weights = weights
                 self._drawn_change = incoming_mean_change(weights, self._prior)
+                self._learned += 1
             frame.incoming_change = self._drawn_change
+            frame.learning_segments = self._learned
         self._scene.Update(frame)
