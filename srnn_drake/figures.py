@@ -46,28 +46,37 @@ def draw_workspace(ax, via_points: np.ndarray, obstacles: Sequence[Obstacle],
 
 
 def draw_stops(ax, stops: np.ndarray, radius: float = _SAME_PLACE) -> None:
-    """One marker per place the arm was stopped, labelled with the count when > 1."""
+    """One marker per place the arm was stopped: a cross, or a disc with the count inside.
+
+    The count sits inside its own disc (never beside a cross, where "x 2" reads as a
+    square), and places closer than ``radius`` share one marker.
+    """
     for point, count in zip(*group_points(stops, radius)):
-        ax.plot(point[0], point[1], "x", color="k", ms=5 + 2 * min(count - 1, 4))
-        if count > 1:
-            ax.annotate(f"{count}", point, xytext=(4, 3), textcoords="offset points",
-                        fontsize=7, fontweight="bold")
+        if count == 1:
+            ax.plot(point[0], point[1], "x", color="k", ms=5)
+        else:
+            ax.plot(point[0], point[1], "o", mfc="white", mec="k", ms=11, mew=1.0)
+            ax.annotate(f"{count}", point, ha="center", va="center", fontsize=7,
+                        fontweight="bold")
 
 
 def group_points(points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Points within ``radius`` of a group's first point merged: (centres, counts)."""
-    centres: list[np.ndarray] = []
-    members: list[list[np.ndarray]] = []
-    for p in np.asarray(points, dtype=float).reshape(-1, 2):
-        for i, c in enumerate(centres):
-            if np.linalg.norm(p - c) <= radius:
-                members[i].append(p)
-                break
-        else:
-            centres.append(p)
-            members.append([p])
-    means = np.array([np.mean(m, axis=0) for m in members]).reshape(-1, 2)
-    return means, np.array([len(m) for m in members], dtype=int)
+    """Points chained within ``radius`` of each other merged: (centres, counts).
+
+    Single linkage: a point joins every group it is near, so no two groups' markers
+    overlap (merging into a group's first point alone left near misses as two markers).
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    group = np.arange(len(points))
+    near = np.linalg.norm(points[:, None] - points[None], axis=-1) <= radius
+    changed = True
+    while changed:  # spread the smallest index through every chain of near points
+        smallest = np.where(near, group[None, :], len(points)).min(axis=1)
+        changed = bool((smallest < group).any())
+        group = np.minimum(group, smallest)
+    labels = list(dict.fromkeys(group.tolist()))
+    means = np.array([points[group == g].mean(axis=0) for g in labels]).reshape(-1, 2)
+    return means, np.array([(group == g).sum() for g in labels], dtype=int)
 
 
 def plot_paths(path: Path, records: Sequence[SegmentRecord], via_points: np.ndarray,
@@ -92,16 +101,20 @@ def plot_paths(path: Path, records: Sequence[SegmentRecord], via_points: np.ndar
 
 
 def plot_dissonance(path: Path, records: Sequence[SegmentRecord], threshold: float,
-                    step_duration: float, title: str, unit: str = "units") -> None:
+                    step_duration: float, title: str, unit: str = "units",
+                    cap: float | None = None) -> None:
     """``dissonance_figure`` saved to ``path``."""
-    fig = dissonance_figure(records, threshold, step_duration, title, unit)
+    fig = dissonance_figure(records, threshold, step_duration, title, unit, cap)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def dissonance_figure(records: Sequence[SegmentRecord], threshold: float,
-                      step_duration: float, title: str, unit: str = "units"):
+                      step_duration: float, title: str, unit: str = "units",
+                      cap: float | None = None):
     """Cognitive dissonance of every step over time, with the learning threshold.
+
+    ``cap`` (the learner's alpha_max) is drawn and named: a curve flat at it is clipped.
 
     With collisions, a second panel zooms on them (first to last within 30 s),
     where contacts seconds apart show as separate spikes.
@@ -119,6 +132,9 @@ def dissonance_figure(records: Sequence[SegmentRecord], threshold: float,
         ax.plot(times, alpha, color="tab:blue", lw=0.8, label="dissonance (gated)")
         ax.plot(stops, np.zeros(stops.size), "|", color="tab:red", ms=10, label="safety stops")
         ax.axhline(threshold, color="k", ls="--", lw=0.8, label=f"threshold {threshold}")
+        if cap is not None:
+            ax.axhline(cap, color="tab:gray", ls=":", lw=1.0,
+                       label=f"cap alpha_max {cap:g} (larger values are clipped to it)")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"alpha_t ({unit})")
     axes[0, 0].set_title(title)
@@ -161,7 +177,11 @@ def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
         via = np.asarray(via_points, dtype=float).reshape(-1, 2)
         ax.plot(via[:, 0], via[:, 1], "s", mfc="none", mec="k", ms=7, label="via points")
     label_workspace_axes(ax, metres_per_unit)
-    ax.figure.colorbar(image, ax=ax, label=label)
+    bar = ax.figure.colorbar(image, ax=ax, label=label)
+    # Ticks at both ends and zero: the default locator leaves a short half unlabelled.
+    ticks = np.unique([low, low / 2, 0.0, high / 2, high])
+    bar.set_ticks(ticks)
+    bar.set_ticklabels([f"{t:.2g}" for t in ticks])
 
 
 def _HalfMap(start: float, stop: float) -> ListedColormap:

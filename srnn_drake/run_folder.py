@@ -134,7 +134,8 @@ def _write_figures(result: RunResult, folder: Path) -> None:
     figures.plot_dissonance(folder / "dissonance.png", result.records,
                             scenario.learner.threshold, scenario.planner.step_duration,
                             "cognitive dissonance",
-                            "units², squared L2" if squared else "units, L2")
+                            "units², squared L2" if squared else "units, L2",
+                            cap=scenario.learner.resolved().alpha_max)
     if result.incoming_change is not None:
         figures.plot_weight_change(folder / "weight_change.png", result.incoming_change,
                                    scenario.network.grid_size, scenario.obstacles,

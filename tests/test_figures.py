@@ -89,3 +89,41 @@ def test_every_run_figure_is_written(tmp_path):
                                via_points=VIA)
     for name in ("p.png", "d.png", "w.png"):
         assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_three_stops_at_one_place_are_one_disc_with_the_count_inside():
+    # Chained near misses: the second is near both others, the first and third are not.
+    stops = np.array([[0.0, -0.4], [0.025, -0.4], [0.05, -0.4]])
+    centres, counts = figures.group_points(stops, radius=0.03)
+    assert counts.tolist() == [3]
+    fig, ax = plt.subplots()
+    figures.draw_stops(ax, stops)
+    assert [t.get_text() for t in ax.texts] == ["3"]
+    text = ax.texts[0]
+    assert text.get_position() == pytest.approx(tuple(centres[0]))  # inside the disc
+    assert (text.get_ha(), text.get_va()) == ("center", "center")
+    assert [line.get_marker() for line in ax.lines] == ["o"]  # no cross beside a number
+    plt.close(fig)
+
+
+def test_weight_change_colour_bar_labels_both_halves():
+    change = np.zeros(9)
+    change[4], change[0] = -0.6, 0.05  # a large loss, a small gain
+    fig, ax = plt.subplots()
+    figures.draw_weight_change(ax, change, 3, OBSTACLES)
+    bar = fig.axes[-1]
+    ticks = np.asarray(bar.get_yticks())
+    labels = [t.get_text() for t in bar.get_yticklabels()]
+    assert (ticks > 0).any() and (ticks < 0).any() and 0.0 in ticks
+    assert all(labels) and "0.05" in labels and "-0.6" in labels
+    plt.close(fig)
+
+
+def test_dissonance_cap_is_drawn_and_named():
+    fig = figures.dissonance_figure(_records([4.1]), 0.03, 0.05, "t", cap=0.2)
+    for ax in fig.axes:
+        caps = [line for line in ax.lines if "cap" in line.get_label()]
+        assert len(caps) == 1 and caps[0].get_ydata()[0] == pytest.approx(0.2)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert any("alpha_max 0.2" in label and "clipped" in label for label in labels)
+    plt.close(fig)
