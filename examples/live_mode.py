@@ -2,8 +2,10 @@
 
 ``--docs DIR`` starts ``srnn-drake live`` (E1), opens its URL in headless
 Chromium (Debian's ``chromium``) at 1280 x 800 with the controls panel open,
-moves obstacle 0 to the bottom edge with the page's sliders, waits until the
-arm has hit it and writes ``DIR/live_mode.png``; the process is then ended
+moves obstacle 0 to the bottom edge with the page's sliders once the tool is
+away from it, waits until the process reports the move and then a safety
+stop, and writes ``DIR/live_mode.png`` (it stops with an error if the move is
+refused or does not come); the process is then ended
 with SIGINT.  ``--speed S`` runs S simulated seconds of E1 three ways and
 prints simulated / wall time: the live driver paced at real time, the live
 driver unpaced (0.1 s chunks), and one ``AdvanceTo`` (``run_drake``), the
@@ -18,17 +20,22 @@ Examples::
 import argparse
 import json
 import os
+import queue
 import re
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
+
+import numpy as np
 
 from srnn_drake.backends.drake import run_drake
 from srnn_drake.backends.live import SPARE_SLOTS, run_live
 from srnn_drake.core.geometry import Obstacle
+from srnn_drake.core.workspace import Workspace
 from srnn_drake.scenario import load_scenario
 from srnn_drake.station.browser import Chromium
 from srnn_drake.station.controls import PARKED_DEFAULT, ControlState
@@ -50,39 +57,77 @@ class IdlePanel:
         pass
 
 
+TARGET = (0.0, -0.6)  # the middle of the bottom edge
+
+
+def _WaitLine(lines: "queue.Queue[str]", pattern: str, timeout: float) -> re.Match:
+    """The first stdout line matching ``pattern``; raises on a refused move or timeout."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            line = lines.get(timeout=max(deadline - time.monotonic(), 0.01))
+        except queue.Empty:
+            raise SystemExit(f"live_mode.py: no line matching {pattern!r} in {timeout} s")
+        print(line, end="")
+        if "not moved" in line:
+            raise SystemExit(f"live_mode.py: the move was refused: {line.strip()}")
+        match = re.search(pattern, line)
+        if match:
+            return match
+
+
 def Screenshot(docs: Path) -> Path:
-    """``docs/live_mode.png`` of a live E1 run after the arm hit the moved obstacle."""
+    """``docs/live_mode.png`` of a live E1 run after the arm hit the moved obstacle.
+
+    The move waits until the tool is 0.6 units from the target (a move onto the tool
+    is refused), and sets x before y (the obstacle
+    passes the square's centre, where no via point is); the stop waited for comes
+    after the process has reported the move.
+    """
     env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")
     runs = tempfile.TemporaryDirectory(prefix="srnn-live-")
-    process = subprocess.Popen(
-        [sys.executable, "-m", "srnn_drake", "live", "--duration", "120", "--out",
-         str(Path(runs.name) / "run")], env=env, stdout=subprocess.PIPE, text=True)
-    try:
-        url = re.search(r"http://localhost:\d+", process.stdout.readline()).group(0)
-        with Chromium(1280, 800) as browser:
+    with Chromium(1280, 800) as browser:  # started first: it takes a few seconds
+        process = subprocess.Popen(
+            [sys.executable, "-m", "srnn_drake", "live", "--duration", "120", "--out",
+             str(Path(runs.name) / "run")], env=env, stdout=subprocess.PIPE, text=True)
+        lines: queue.Queue[str] = queue.Queue()
+        threading.Thread(target=lambda: [lines.put(x) for x in process.stdout],
+                         daemon=True).start()
+        try:
+            url = _WaitLine(lines, r"http://localhost:\d+", 60).group(0)
             browser.Open(url, offline=False)
-            time.sleep(1.0)
-            browser.Evaluate("viewer.gui.open(), null")
-            for axis, value in (("x", 0.0), ("y", -0.6)):
+            browser.Evaluate(
+                "new Promise(done => { const wait = () => {"
+                " if (!viewer.gui_controllers['stop']) { setTimeout(wait, 50); return; }"
+                " done(null); }; wait(); })")
+            browser.Evaluate("viewer.gui.open(), null")  # the server cannot open it
+            while np.hypot(*(_Tool(browser) - TARGET)) < 0.6:
+                time.sleep(0.2)
+            for axis, value in zip("xy", TARGET):
                 browser.Evaluate(f"viewer.gui_controllers['obstacle 0 {axis}']"
                                  f".setValue({value}), null")
-            for line in process.stdout:
-                print(line, end="")
-                if "safety stop" in line:
-                    break
+            _WaitLine(lines, r"obstacle 0 moved to \(0\.00, -0\.60\)", 30)
+            _WaitLine(lines, r"safety stop at", 90)
             time.sleep(2.5)  # the stop marker and the first learned tiles
             path = docs / "live_mode.png"
             path.write_bytes(browser.Screenshot())
-    finally:
-        process.send_signal(signal.SIGINT)
-        process.wait(timeout=60)
-        summary = Path(runs.name) / "run" / "summary.json"
-        if summary.exists():
-            live = json.loads(summary.read_text())["live"]
-            print(f"live run with the browser connected: {live['sim_time_advanced_s']:.1f} s "
-                  f"simulated in {live['wall_time_running_s']:.1f} s")
-        runs.cleanup()
+        finally:
+            process.send_signal(signal.SIGINT)
+            process.wait(timeout=60)
+    summary = Path(runs.name) / "run" / "summary.json"
+    if summary.exists():
+        live = json.loads(summary.read_text())["live"]
+        print(f"live run with the browser connected: {live['sim_time_advanced_s']:.1f} s "
+              f"simulated in {live['wall_time_running_s']:.1f} s")
+    runs.cleanup()
     return path
+
+
+def _Tool(browser: Chromium) -> np.ndarray:
+    """The tool's normalized position, read from the newest bead of the drawn trail."""
+    tool_W = browser.Evaluate(
+        "viewer.scene_tree.find(['replay', 'trail', '0']).object.position.toArray()")
+    return Workspace().to_normalized(np.array([tool_W]))[0]
 
 
 def Speed(duration: float) -> dict[str, float]:
