@@ -11,6 +11,7 @@ import platform
 import time
 import tracemalloc
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -122,6 +123,7 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
     plan_ms = _median_ms(lambda: srnn.plan(weights, start, 0, rng), repetitions)
     learn_ms = _median_ms(lambda: srnn.learn(plan, executed, rng, stop), repetitions)
     learn_default_ms = _median_ms(lambda: default.learn(plan, executed, rng, stop), repetitions)
+    row_lookahead = bench_lookahead(network, planner, weights, start, rng, repetitions)
     result = srnn.learn(plan, executed, rng, stop)
     default_change = default.learn(plan, executed, rng, stop).change
     row = {
@@ -139,6 +141,7 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
         "weight_change_nnz": result.change.nnz,
         "weight_change_nnz_default": default_change.nnz,
         **_network_bytes(srnn, weights),
+        **row_lookahead,
     }
     if isinstance(weights, BandedWeights):
         # Share of one experience's |change| outside the stencil (kept as extra pairs).
@@ -169,6 +172,21 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
     tracemalloc.stop()
     row["plan_learn_peak_mb"] = peak / 2 ** 20
     return row
+
+
+def bench_lookahead(network: NetworkParams, planner: PlannerParams, weights,
+                    start: np.ndarray, rng: np.random.Generator, repetitions: int) -> dict:
+    """The lookahead planner on the same network and start: seconds its rules take
+    (once per network), its horizon and temperature, and the median ms of a plan."""
+    tic = time.perf_counter()
+    ahead = Srnn(network, replace(planner, method="lookahead"), LearnerParams(), [[0.6, 0.6]],
+                 rng)
+    rules_s = time.perf_counter() - tic
+    ahead.plan(weights, start, 0, rng)
+    return {"plan_lookahead_ms": _median_ms(lambda: ahead.plan(weights, start, 0, rng),
+                                            repetitions),
+            "lookahead_rules_s": rules_s, "lookahead_horizon": ahead.rules.horizon,
+            "lookahead_temperature": ahead.rules.temperature}
 
 
 def _outside_share(weights: BandedWeights, change) -> float:
@@ -253,6 +271,7 @@ def format_core_table(result: dict) -> str:
     columns = [("n", "grid_size", 4, ""), ("K", "neurons", 6, ""),
                ("storage", "storage", 7, ""),
                ("plan_ms", "plan_ms", 8, ".3f"), ("dense_ms", "plan_dense_ms", 9, ".3f"),
+               ("ahead_ms", "plan_lookahead_ms", 9, ".3f"), ("H", "lookahead_horizon", 4, ""),
                ("speedup", "plan_speedup", 8, ".1f"),
                ("learn_ms", "learn_ms", 9, ".3f"), ("learn_def", "learn_default_ms", 10, ".3f"),
                ("split_def", "split", 24, ""),

@@ -8,6 +8,7 @@ loop variable).
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 
 import numpy as np
@@ -69,6 +70,7 @@ class Srnn:
                              for theta in self.context_weights]
             self._goals = [lookahead.goal_neurons(self.grid, v, via_tolerance)
                            for v in self.via_points]
+            self._messages: dict[int, tuple[bytes, tuple]] = {}
 
     def initial_weights(self) -> np.ndarray | BandedWeights:
         """Recurrent weights of the untrained network (``network.weight_storage``)."""
@@ -116,20 +118,35 @@ class Srnn:
     def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
                     via_index: int, rng: np.random.Generator, stopped: np.ndarray | None
                     ) -> tuple[SegmentSamples, np.ndarray]:
-        """Samples of the lookahead planner, and the neurons its veto closed."""
-        rules, log_phi = self.rules, self._log_phi[via_index]
-        post, values = lookahead.kept_stencil(weights, self.grid, rules.cutoff)
+        """Samples of the lookahead planner, and the neurons its veto closed.
+
+        The messages depend on the weights and the via point only, so they are
+        kept per via point and reused while the weights stay the same (in free
+        space nothing is learned, and most plans reuse them).
+        """
+        post, values = lookahead.kept_stencil(weights, self.grid, self.rules.cutoff)
+        key = hashlib.blake2b(values.tobytes(), digest_size=16).digest()
+        cached = self._messages.get(via_index)
+        if cached is None or cached[0] != key:
+            cached = (key, self._messages_for(post, values, via_index))
+            self._messages[via_index] = cached
+        table, beta, vetoed = cached[1]
+        samples = lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
+                                             self.planner, rng, stopped)
+        return samples, vetoed
+
+    def _messages_for(self, post: np.ndarray, values: np.ndarray, via_index: int
+                      ) -> tuple[lookahead.Transitions, np.ndarray, np.ndarray]:
+        """(transitions, backward messages, vetoed neurons) toward one via point."""
+        rules, log_phi, goal = self.rules, self._log_phi[via_index], self._goals[via_index]
         change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
         arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
-        goal = self._goals[via_index]
         # The via point's goal neurons are free space by the task's definition.
         vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm) & ~goal
         table = lookahead.normalised(post, values, vetoed, goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
                                            rules.temperature, rules.horizon, goal)
-        samples = lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
-                                             self.planner, rng, stopped)
-        return samples, vetoed
+        return table, beta, vetoed
 
     def learn(self, plan: np.ndarray, executed: np.ndarray, rng: np.random.Generator,
               stop_step: int | None = None, stops: np.ndarray | None = None
