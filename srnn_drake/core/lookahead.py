@@ -35,8 +35,9 @@ from srnn_drake.core.weights import BandedWeights, stencil
 # Transitions whose prior log-probability relative to staying put is below
 # this are cut (nats; exp(-10) = 5e-5 per neuron): ``transition_cutoff``.
 CUTOFF_NATS = 10.0
-# Grids up to this many neurons pass messages through a dense matrix.
-DENSE_MESSAGES = 1024
+# Grids up to this many neurons pass messages through a dense matrix (measured
+# faster than the stencil at 15 x 15, ten times slower at 30 x 30).
+DENSE_MESSAGES = 400
 # Backward messages are rescaled at least this often (steps).
 _RESCALE = 16
 
@@ -85,7 +86,7 @@ class Transitions:
             return None
         out = np.zeros((size, size + 1))
         np.put_along_axis(out, self.post, self.prob, axis=1)
-        return out[:, :size]
+        return np.ascontiguousarray(out[:, :size])
 
     @cached_property
     def last_live(self) -> np.ndarray:
@@ -96,7 +97,7 @@ class Transitions:
         """(T beta)(k) = sum_k' T(k' | k) beta(k') for beta (K,)."""
         if self.matrix is not None:
             return self.matrix @ beta
-        return (self.prob * np.append(beta, 0.0)[self.post]).sum(axis=1)
+        return np.einsum("ij,ij->i", self.prob, np.append(beta, 0.0).take(self.post))
 
 
 def _offsets(cutoff: float) -> tuple[int, np.ndarray]:
