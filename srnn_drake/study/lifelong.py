@@ -115,6 +115,11 @@ WARM_UP_S = 60.0
 #: "last 100 s / min": via points reached in this final window, per minute.
 LAST_WINDOW_S = 100.0
 BASELINE = "astar"
+#: The crowded-layout bars against the baseline on the same layout: median
+#: throughput ≥ RATIO_BAR × its median, no run below FLOOR_BAR × it, median
+#: colliding segments ≤ its median + EXTRA_BAR, ≤ LATE_BAR collisions per 100 s
+#: after the first 60 s (median), and no stuck run.
+RATIO_BAR, FLOOR_BAR, EXTRA_BAR, LATE_BAR = 0.9, 0.5, 1, 1.0
 NO_FIGURES = "{visualization: {figures: false}}"
 _LONG_LAYOUT = re.compile(r"e1_(\d+(?:\.\d+)?)s$")
 
@@ -318,12 +323,12 @@ def _ratio(after: list[dict], fresh: list[dict]) -> float:
 
 
 def bars(rows: list[dict], baseline: str = BASELINE) -> str:
-    """Markdown: each acceptance bar of issue 12 (kinematic) per condition, measured value.
+    """Markdown: each acceptance bar (kinematic) per condition, measured value.
 
-    "LAYOUT vs astar" cells: median throughput as a multiple of the baseline's,
-    median colliding segments minus the baseline's, median collisions per
-    100 s after the first 60 s, stuck runs; ✓ when all four bars hold
-    (≥ 0.85, ≤ +2, ≤ 1, 0).
+    "LAYOUT vs astar" cells: median throughput as a multiple of the baseline's
+    (and the lowest run's), median colliding segments minus the baseline's,
+    median collisions per 100 s after the first 60 s, stuck runs; ✓ when every
+    bar holds (``RATIO_BAR``, ``FLOOR_BAR``, ``EXTRA_BAR``, ``LATE_BAR``, 0).
     """
     conditions = [c for c in CONDITIONS if any(r["condition"] == c for r in rows)]
     by = _groups(rows)
@@ -343,17 +348,27 @@ def bars(rows: list[dict], baseline: str = BASELINE) -> str:
 
     def versus_baseline(c, layout):
         mine, base = by[layout, c], by[layout, baseline]
-        ratio = _of(mine, "throughput_per_min") / _of(base, "throughput_per_min")
+        reference = _of(base, "throughput_per_min")
+        ratio = _of(mine, "throughput_per_min") / reference
+        lowest = min(r["throughput_per_min"] for r in mine) / reference
         extra = _of(mine, "collisions") - _of(base, "collisions")
         late = _of(mine, "late_per_100s")
         stuck = sum(bool(r["stuck"]) for r in mine)
-        ok = ratio >= 0.85 and extra <= 2 and late <= 1 and not stuck
-        return f"{ratio:.2f}×, {extra:+g}, {late:.2g}, {stuck} {'✓' if ok else '✗'}"
+        ok = (ratio >= RATIO_BAR and lowest >= FLOOR_BAR and extra <= EXTRA_BAR
+              and late <= LATE_BAR and not stuck)
+        return (f"{ratio:.2f}× (≥ {lowest:.2f}×), {extra:+g}, {late:.2g}, {stuck} "
+                f"{'✓' if ok else '✗'}")
+
+    def speed_ratio(c, layout):
+        return (_of(by[layout, c], "throughput_per_min")
+                / _of(by[layout, baseline], "throughput_per_min"))
 
     for layout in ("e1", "e2"):
-        line(f"{layout}: median colliding segments ≤ 2; collision-free last 300 s ≥ 19/20",
+        line(f"{layout}: median colliding segments ≤ 2; collision-free last 300 s ≥ 19/20; "
+             f"throughput ≥ 1.0 × {baseline}",
              lambda c, name=layout: f"{_of(by[name, c], 'collisions'):g}; "
-             f"{tables.count([r['stopped_for_good'] for r in by[name, c]])}")
+             f"{tables.count([r['stopped_for_good'] for r in by[name, c]])}; "
+             f"{speed_ratio(c, name):.2f}×")
     for name, seconds in longs:
         line(f"e1 {seconds:g} s: median collisions after 60 s ≤ 1",
              lambda c, name=name, seconds=seconds:
@@ -424,7 +439,9 @@ def experiment_lifelong(out: Path, seeds: Sequence[int], workers: int = 2,
                f"--workers {workers} --out {md_path}")
     text = (table(parsed) + "\n" + bars(parsed) + "\nLAYOUT vs astar: median throughput × "
             "the baseline's, median colliding segments − the baseline's, median collisions "
-            "per 100 s after 60 s, stuck runs; ✓ when all hold (≥ 0.85, ≤ +2, ≤ 1, 0).\n")
+            "per 100 s after 60 s, stuck runs; ✓ when all hold "
+            f"(≥ {RATIO_BAR:g}, lowest run ≥ {FLOOR_BAR:g}, ≤ +{EXTRA_BAR:g}, ≤ {LATE_BAR:g}, "
+            "0).\n")
     atomic_write_text(md_path, f"Kinematic backend. Last command: `{command}` (the rows of "
                                f"earlier invocations on other seeds or conditions kept)\n\n"
                                f"{text}")

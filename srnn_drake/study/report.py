@@ -191,7 +191,8 @@ def headline_table(sweeps: Sequence[tuple[Path, dict, list[dict]]]) -> str:
 
 def lifelong_section(path: Path) -> list[str]:
     """The report's lifelong part from an ``experiment lifelong`` CSV: bars, then medians."""
-    from srnn_drake.study.lifelong import bars, parse_row, read_rows, table
+    from srnn_drake.study.lifelong import (EXTRA_BAR, FLOOR_BAR, LATE_BAR, RATIO_BAR, bars,
+                                           parse_row, read_rows, table)
 
     rows = [parse_row(r) for r in read_rows(path)]
     if not rows:
@@ -203,7 +204,8 @@ def lifelong_section(path: Path) -> list[str]:
             "(`srnn-drake experiment lifelong`; every condition and layout in docs/learning.md "
             "section 6). LAYOUT vs astar: median throughput × the baseline's, median colliding "
             "segments − the baseline's, median collisions per 100 s after 60 s, stuck runs; "
-            "✓ when all hold (≥ 0.85, ≤ +2, ≤ 1, 0).", "", bars(rows), "",
+            f"✓ when all hold (≥ {RATIO_BAR:g}, lowest run ≥ {FLOOR_BAR:g}, "
+            f"≤ +{EXTRA_BAR:g}, ≤ {LATE_BAR:g}, 0).", "", bars(rows), "",
             "Median [IQR] per layout and condition:", "", table(rows), ""]
 
 
