@@ -30,6 +30,7 @@ from srnn_drake.core.grid import StateGrid, context_weights, initial_weights
 from srnn_drake.core.network import (SegmentSamples, _decode_wta, plan_from_samples,
                                      sample_segment, start_neurons)
 from srnn_drake.core.params import NetworkParams, PlannerParams
+from srnn_drake.core.rejection import regions
 from srnn_drake.core.weights import BandedWeights, stencil
 
 # Transitions whose prior log-probability relative to staying put is below
@@ -251,13 +252,25 @@ def learned_change(values: np.ndarray, prior: np.ndarray, post: np.ndarray,
     return total / np.maximum(count, 1)
 
 
-def veto_mask(change: np.ndarray, fraction: float, arm: float) -> np.ndarray:
+def veto_mask(change: np.ndarray, fraction: float, arm: float, n: int | None = None
+              ) -> np.ndarray:
     """(K,) bool: neurons whose learned change is at most ``fraction`` of the most
-    negative one, once that is below ``-arm`` nats; none otherwise."""
+    negative one, once that is below ``-arm`` nats; none otherwise.
+
+    With ``n`` (the grid's side) the most negative change is taken per region:
+    each 8-connected region of neurons below ``-arm`` is closed down to
+    ``fraction`` of its own deepest change, so a second obstacle learned less
+    deeply than the first is closed too.
+    """
     lowest = float(change.min())
     if fraction <= 0 or not lowest < -arm:
         return np.zeros(change.size, dtype=bool)
-    return change <= fraction * lowest
+    if n is None:
+        return change <= fraction * lowest
+    out = np.zeros(change.size, dtype=bool)
+    for region in regions(change < -arm, n):
+        out[region] = change[region] <= fraction * change[region].min()
+    return out
 
 
 def task_pull(log_phi: np.ndarray, post: np.ndarray, temperature: float,

@@ -22,6 +22,8 @@ START_AFTER_STOP = ("same", "not_ahead")
 WEIGHT_STORAGES = ("auto", "dense", "banded")
 PLANNER_METHODS = ("forward", "lookahead")
 ROUTES = ("average", "side", "sample")
+VETO_SCOPES = ("global", "region")
+INHIBITIONS = ("graded", "veto_only")
 
 
 def _check(ok: bool, message: str) -> None:
@@ -141,6 +143,13 @@ class PlannerParams:
     # 0 = no veto), once that is stronger than the task pull of one transition
     # over the horizon (core/lookahead.py: veto_mask).
     veto_fraction: float = 0.5
+    # Lookahead only. "global": the most negative change of the whole grid sets
+    # the veto's level; "region": that of each inhibited region.
+    veto_scope: str = "global"
+    # Lookahead only. "graded": the transitions are the learned weights' (the
+    # network's own); "veto_only": the untrained prior's, with the vetoed
+    # neurons closed (learned changes weaker than the veto's level are ignored).
+    inhibition: str = "graded"
     # How the kept samples become the mental plan: "average" the samples the
     # end-direction rejection keeps (the paper); "side": first group them by
     # the side on which they pass each strongly inhibited region and keep the
@@ -172,6 +181,8 @@ class PlannerParams:
         _check(0 <= self.veto_fraction <= 1,
                f"planner.veto_fraction must be in [0, 1], got {self.veto_fraction}")
         _check_choice("planner.route", self.route, ROUTES)
+        _check_choice("planner.veto_scope", self.veto_scope, VETO_SCOPES)
+        _check_choice("planner.inhibition", self.inhibition, INHIBITIONS)
         _check(0 < self.rejection_angle_deg <= 180,
                f"planner.rejection_angle_deg must be in (0, 180], got {self.rejection_angle_deg}")
         _check(0 < self.rejection_fraction <= 1,

@@ -142,8 +142,11 @@ class Srnn:
         change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
         arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
         # The via point's goal neurons are free space by the task's definition.
-        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm) & ~goal
-        table = lookahead.normalised(post, values, vetoed, goal)
+        side = self.grid.n if self.planner.veto_scope == "region" else None
+        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm, side) & ~goal
+        graded = self.planner.inhibition == "graded"
+        table = lookahead.normalised(post, values if graded else self._prior_stencil, vetoed,
+                                     goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
                                            rules.temperature, rules.horizon, goal)
         return table, beta, vetoed
