@@ -7,7 +7,6 @@ Note: this module must not use ``from __future__ import annotations``, since
 """
 
 import dataclasses as dc
-import importlib.resources
 from pathlib import Path
 from typing import Optional
 
@@ -19,6 +18,7 @@ from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.timeline import Event, Timeline, check_free, check_point
+from srnn_drake.packaged import packaged_folder
 from srnn_drake.station.config import StationConfig
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
@@ -268,8 +268,8 @@ def _check_moved_keys(data: object, where: str) -> None:
 
 
 def default_scenario_file() -> Path:
-    """The scenario file shipped with the package."""
-    return Path(str(importlib.resources.files("srnn_drake.diagrams") / DEFAULT_SCENARIO_FILE))
+    """The scenario file shipped with the package (or the checkout's diagrams/)."""
+    return packaged_folder("diagrams") / DEFAULT_SCENARIO_FILE
 
 
 def _read_mapping(path: Path) -> dict:

@@ -15,7 +15,6 @@ exported ports (see ``MakeStation``). The configuration is in
 import contextlib
 import os
 from collections.abc import Iterator, Sequence
-from importlib import resources
 
 import numpy as np
 from pydrake.geometry import (AddContactMaterial, Box, CollisionFilterDeclaration,
@@ -32,6 +31,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
+from srnn_drake.packaged import packaged_folder
 from srnn_drake.station.controller import MakeController, MakeFeedForward
 from srnn_drake.station.obstacles import ObstacleGeometry
 from srnn_drake.station.config import ControllerGains, SceneConfig, StationConfig
@@ -53,8 +53,8 @@ ELBOW_FRAME = "link_4"
 
 # ------------------------------------------------------------------ models
 def package_xml() -> str:
-    """Path of the installed models/package.xml (package ``srnn_drake``)."""
-    return str(resources.files("srnn_drake.models").joinpath("package.xml"))
+    """Path of models/package.xml (package ``srnn_drake``), installed or in the checkout."""
+    return str(packaged_folder("models") / "package.xml")
 
 
 @contextlib.contextmanager
