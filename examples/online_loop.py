@@ -18,7 +18,8 @@ from srnn_drake.station.replay import OpenControls
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--duration", type=float, default=60.0, help="simulated seconds of E1")
-parser.add_argument("--plot", default="online_loop.png", help="the figure to write")
+parser.add_argument("--plot", default=None,
+                    help="the figure to write (default: none, nothing is left behind)")
 parser.add_argument("--html", help="record a Meshcat replay into this file")
 args = parser.parse_args()
 try:
@@ -48,7 +49,8 @@ alpha = np.concatenate([record.alpha for record in records])  # per plan step, i
 axes[2].plot(scenario.planner.step_duration * np.arange(1, alpha.size + 1), alpha, lw=0.8)
 axes[2].axhline(scenario.learner.threshold, color="k", ls="--", lw=0.8)
 axes[2].set(xlabel="time (s)", ylabel="dissonance", title="dissonance and learning threshold")
-fig.savefig(args.plot, dpi=100)
+if args.plot:
+    fig.savefig(args.plot, dpi=100)
 if meshcat is not None:
     loop.visualizer.PublishRecording()
     Path(args.html).write_text(OpenControls(meshcat.StaticHtml()))

@@ -1,6 +1,7 @@
 """examples/custom_scenario.py: a Python-written scenario on both backends."""
 
 import re
+from pathlib import Path
 
 from srnn_drake import load_scenario
 
@@ -39,3 +40,12 @@ def test_bad_seed_is_a_one_line_error_before_anything_runs(tmp_path, run_example
     run = run_example("custom_scenario.py", "--seed", "-1", "--out", "triangle")
     assert run.returncode == 2 and "random_seed must be an integer" in run.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_kinematic_run_from_the_repository_root(tmp_path, run_example):
+    root = Path(__file__).resolve().parents[2]
+    run = run_example("custom_scenario.py", "--duration", "8", "--out",
+                      str(tmp_path / "triangle"), cwd=root)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("kinematic: 10 segments")
+    assert (tmp_path / "triangle" / "scenario.yaml").is_file()

@@ -1,8 +1,11 @@
 """examples/online_loop.py: one AdvanceTo of E1, a figure, a replay and the summary."""
 
 import json
+from pathlib import Path
 
 from matplotlib.image import imread
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_short_e1_run_collides_learns_and_writes_its_figure_and_replay(tmp_path, run_example):
@@ -31,3 +34,14 @@ def test_bad_duration_names_the_field(tmp_path, run_example):
     run = run_example("online_loop.py", "--duration", "0")
     assert run.returncode == 2 and "simulation_duration must be > 0" in run.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_runs_from_the_repository_root_and_leaves_nothing_there(run_example):
+    before = set(ROOT.iterdir())
+    try:
+        run = run_example("online_loop.py", "--duration", "0.8", cwd=ROOT)
+        assert run.returncode == 0, run.stderr
+        assert json.loads(run.stdout)["segments"] == 1
+        assert set(ROOT.iterdir()) == before  # no online_loop.png left at the root
+    finally:
+        (ROOT / "online_loop.png").unlink(missing_ok=True)
