@@ -427,10 +427,38 @@ def _cmd_report(args: argparse.Namespace) -> int:
                           e3=Path(args.e3) if args.e3 else None)
 
 
+#: Exit code of a command ended by Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
+INTERRUPTED = 130
+
+
+def _error(exc: BaseException, code: int) -> int:
+    message = " ".join(str(exc).split())  # always one line
+    print(f"srnn-drake: error: {message}", file=sys.stderr)
+    return code
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one ``srnn-drake`` command; bad input is one ``srnn-drake: error:`` line, exit 2."""
-    parser = make_parser()
-    args = parser.parse_args(argv)
+    """Run one ``srnn-drake`` command.
+
+    Bad input is one ``srnn-drake: error:`` line, exit 2; an OS error (disk full,
+    permission) one such line, exit 1; Ctrl-C before a run has started one
+    line, exit 130 (a run that has started writes what it did, see ``run.py``).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _dispatch(argv)
+    except KeyboardInterrupt:
+        if "--debug" in argv:
+            raise
+        command = next((word for word in argv if not word.startswith("-")), "")
+        when = (" during start-up; nothing was written" if command in ("run", "live")
+                else "")
+        print(f"srnn-drake: interrupted{when}", file=sys.stderr)
+        return INTERRUPTED
+
+
+def _dispatch(argv: list[str]) -> int:
+    args = make_parser().parse_args(argv)
     handlers = {"run": _cmd_run, "live": _cmd_live, "bench": _cmd_bench, "ablate": _cmd_ablate,
                 "experiment": _cmd_experiment, "sweep": _cmd_sweep, "report": _cmd_report}
     try:
@@ -438,10 +466,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError) as exc:
         if args.debug:
             raise
-        message = " ".join(str(exc).split())  # always one line
-        print(f"srnn-drake: error: {message}", file=sys.stderr)
-        return 2
-
+        return _error(exc, 2)
+    except OSError as exc:
+        if args.debug:
+            raise
+        return _error(exc, 1)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -6,6 +6,8 @@ crashed run never leaves a folder that looks complete.
 
 from __future__ import annotations
 
+import dataclasses as dc
+import errno
 import json
 import os
 import subprocess
@@ -81,18 +83,55 @@ def log_arrays(result: RunResult) -> dict[str, np.ndarray]:
     }
 
 
-def write_run_folder(result: RunResult, out: Path) -> Path:
-    """Write every output of ``result`` into ``out`` (replacing a previous run)."""
+def what_ran(result: RunResult) -> tuple[Scenario, dict]:
+    """The scenario and summary to record for ``result``.
+
+    An interrupted run records what ran: its scenario's ``simulation_duration``
+    is the duration reached (whole segments, at least one, so that it reruns),
+    and the summary keeps the one asked for as ``requested_duration_s``.
+    """
+    scenario, summary = result.scenario, dict(result.summary)
+    if summary.get("complete", True):
+        return scenario, summary
+    segment = scenario.planner.steps * scenario.planner.step_duration
+    summary.setdefault("requested_duration_s", scenario.simulation_duration)
+    reached = max(int(summary.get("segments", 0)), 1) * segment
+    return dc.replace(scenario, simulation_duration=reached), summary
+
+
+def _scenario_text(scenario: Scenario, summary: dict) -> str:
+    """scenario.yaml: the scenario, headed by a comment when the run was interrupted."""
+    text = yaml_dump_typed(scenario)
+    if summary.get("complete", True):
+        return text
+    return (f"# Interrupted: ran {summary.get('sim_time_s', 0.0):g} s of the "
+            f"{summary['requested_duration_s']:g} s asked for; simulation_duration below is "
+            "what ran.\n" + text)
+
+
+def write_run_folder(result: RunResult, out: Path, replace: bool = False) -> Path:
+    """Write every output of ``result`` into the run folder ``out``.
+
+    The folder is written under a temporary name, then renamed to ``out`` only
+    if ``out`` is absent or empty at that moment, or holds an earlier run and
+    ``replace`` is set (the CLI's ``--force``). So two runs started together
+    with the same ``out`` cannot both win: the second gets a ConfigError, and
+    its folder is kept beside ``out`` (named in the error). An OS error (disk
+    full, permission) leaves no folder behind.
+    """
     out = Path(out)
-    check_output_folder(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    check_output_folder(out, replace)
+    scenario, summary = what_ran(result)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    except OSError as exc:
+        raise _write_error(out, exc) from exc
     make_private_dir_public(tmp)
     try:
-        scenario: Scenario = result.scenario
         (tmp / "summary.json").write_text(
-            json.dumps(result.summary, indent=2, default=_json_default) + "\n")
-        (tmp / "scenario.yaml").write_text(yaml_dump_typed(scenario))
+            json.dumps(summary, indent=2, default=_json_default) + "\n")
+        (tmp / "scenario.yaml").write_text(_scenario_text(scenario, summary))
         if result.weights is not None:
             save_model(tmp / "model.npz", result.weights, scenario.network, result.stops)
         if result.occupancy is not None:
@@ -110,13 +149,67 @@ def write_run_folder(result: RunResult, out: Path) -> Path:
         if scenario.visualization.figures:
             (tmp / "figures").mkdir()
             _write_figures(result, tmp / "figures")
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
+        _publish(tmp, out, replace)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise _write_error(out, exc) from exc
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def _write_error(out: Path, exc: OSError) -> OSError:
+    """``exc`` as one line naming the run folder."""
+    reason = exc.strerror or str(exc)
+    where = f" ({exc.filename})" if exc.filename else ""
+    return OSError(exc.errno, f"cannot write the run folder {out}: {reason}{where}")
+
+
+def _publish(tmp: Path, out: Path, replace: bool) -> None:
+    """Rename the finished folder ``tmp`` to ``out``; the check of ``out`` and the
+    rename are one step (rename(2) fails on a folder that is not empty)."""
+    for _ in range(10):  # another writer may move ``out`` between our steps
+        try:
+            os.rename(tmp, out)
+            return
+        except OSError as exc:
+            if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR):
+                raise
+        try:
+            check_output_folder(out, replace)
+        except ConfigError as exc:
+            kept = _keep_beside(tmp, out)
+            raise ConfigError(f"{exc} (it was written while this run went on; this run "
+                              f"is kept in {kept})") from None
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.replaced-", dir=out.parent))
+        try:
+            os.rename(out, old)
+        except FileNotFoundError:
+            old.rmdir()
+            continue
+        try:
+            os.rename(tmp, out)
+        except OSError:
+            os.rename(old, out)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+        return
+    raise ConfigError(f"--out {out} keeps changing while this run is written; "
+                      "choose another path")
+
+
+def _keep_beside(tmp: Path, out: Path) -> Path:
+    """Rename ``tmp`` to the first free ``<out>.N``."""
+    for n in range(1, 1000):
+        kept = out.with_name(f"{out.name}.{n}")
+        try:
+            os.rename(tmp, kept)
+            return kept
+        except OSError as exc:
+            if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR):
+                raise
+    return tmp
 
 
 def _write_figures(result: RunResult, folder: Path) -> None:

@@ -17,13 +17,15 @@ from srnn_drake.station.obstacles import ObstacleSlots
 
 
 def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = None,
-              html: bool = False) -> RunResult:
+              html: bool = False, on_interrupt: Callable[[], None] | None = None
+              ) -> RunResult:
     """Simulate the closed loop for ``scenario.simulation_duration`` seconds.
 
     One ``AdvanceTo`` per stretch between changes of the scenario's timeline
     (one in all without events): the Diagram records every segment itself. A watcher
     reports finished segments to ``progress`` and ends the run early on
-    Ctrl-C or SIGTERM (the summary then says ``"complete": false``).
+    Ctrl-C or SIGTERM (the summary then says ``"complete": false``;
+    ``on_interrupt`` is called at the first one).
     """
     meshcat = None
     if html:
@@ -36,7 +38,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     context = simulator.get_mutable_context()
     if meshcat is not None:
         loop.visualizer.StartRecording(set_transforms_while_recording=False)
-    interruption = Interruption()
+    interruption = Interruption(on_interrupt)
     loop.segment_logger.set_watcher(_Watcher(loop, interruption, progress))
     wall_start, cpu_start = time.perf_counter(), time.process_time()
     with interruption, interruption.deferred():

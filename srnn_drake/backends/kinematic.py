@@ -122,13 +122,15 @@ class AstarMethod:
 
 def run_kinematic(scenario: Scenario,
                   progress: Callable[[int, int], None] | None = None,
-                  on_segment: Callable[[SegmentRecord, object], bool] | None = None
-                  ) -> RunResult:
+                  on_segment: Callable[[SegmentRecord, object], bool] | None = None,
+                  on_interrupt: Callable[[], None] | None = None) -> RunResult:
     """Run the online loop for ``scenario.simulation_duration`` seconds.
 
     ``on_segment(record, method)``, when given, gets each segment's record in
     place of the result (whose records and summary then cover no segment: a
     long soak keeps nothing) and ends the run early by returning True.
+    Ctrl-C or SIGTERM end the run after the running segment (the summary then
+    says ``"complete": false``); ``on_interrupt`` is called at the first one.
     """
     scenario.validate()
     scenario.check_backend("kinematic")
@@ -153,9 +155,11 @@ def run_kinematic(scenario: Scenario,
     estimator.record(time.perf_counter() - tic)
     plan_ms = 1e3 * (time.perf_counter() - tic)
     wall_start = tic
-    interruption = Interruption()
-    with interruption:
+    interruption = Interruption(on_interrupt)
+    with interruption, interruption.deferred():
         for index in range(num_segments):
+            if interruption.interrupted:
+                break
             start_time = index * segment_duration
             phase, task = _enter(timeline.at(start_time), phase, task, method, start_time,
                                  phase_changes)

@@ -27,6 +27,7 @@ from pydrake.systems.framework import Context
 from srnn_drake.backends.drake import collect_result
 from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.builder import BuildOnlineLoop, OnlineLoop
+from srnn_drake.cli import INTERRUPTED
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle, inside_any
 from srnn_drake.core.timeline import Event, effective_time
@@ -145,24 +146,31 @@ def with_spare_slots(scenario: Scenario, spare: int) -> Scenario:
     return out
 
 
-def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUNK,
-             spare_slots: int = SPARE_SLOTS, realtime_rate: float = 1.0,
-             controls: MeshcatControls | None = None,
-             say: Callable[[str], None] = print) -> tuple[RunResult, str]:
-    """Run ``scenario`` live in ``meshcat`` until its duration, the stop button or a signal.
-
-    ``controls`` defaults to the Meshcat panel; anything with ``Read``, ``Show``
-    and ``Close`` will do (a scripted panel in tests, where ``meshcat`` may be
-    None: nothing is drawn). ``realtime_rate`` 0 runs as fast as possible.
-    Returns the result and how it ended:
-    "duration", "stop button" or "signal" (Ctrl-C, SIGTERM).
-    """
+def check_live(scenario: Scenario, chunk: float = CHUNK) -> None:
+    """Raise ConfigError for a scenario live mode cannot run (before Meshcat opens)."""
     if scenario.events:
         raise ConfigError("events: live mode changes the obstacles by hand; a scenario with "
                           f"timeline events is not supported (got {len(scenario.events)}; "
                           "allowed: none)")
     if not 0 < chunk <= 1.0:
         raise ConfigError(f"chunk must be in (0, 1] s, got {chunk}")
+
+
+def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUNK,
+             spare_slots: int = SPARE_SLOTS, realtime_rate: float = 1.0,
+             controls: MeshcatControls | None = None,
+             say: Callable[[str], None] = print,
+             on_interrupt: Callable[[], None] | None = None) -> tuple[RunResult, str]:
+    """Run ``scenario`` live in ``meshcat`` until its duration, the stop button or a signal.
+
+    ``controls`` defaults to the Meshcat panel; anything with ``Read``, ``Show``
+    and ``Close`` will do (a scripted panel in tests, where ``meshcat`` may be
+    None: nothing is drawn). ``realtime_rate`` 0 runs as fast as possible.
+    Returns the result and how it ended:
+    "duration", "stop button" or "signal" (Ctrl-C, SIGTERM; ``on_interrupt`` is
+    called at the first one).
+    """
+    check_live(scenario, chunk)
     loop = BuildOnlineLoop(with_spare_slots(scenario, spare_slots), meshcat)
     simulator = Simulator(loop.diagram)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -174,7 +182,7 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
             raise ConfigError("live mode needs a Meshcat or a control panel, got neither")
         controls = MeshcatControls(meshcat, world.slots)
     end = loop.clock.grid_time(scenario.simulation_duration)
-    interruption, ended, paused = Interruption(), "duration", False
+    interruption, ended, paused = Interruption(on_interrupt), "duration", False
     last_stop, active_wall = np.nan, 0.0
     with interruption, interruption.deferred():
         simulator.Initialize()
@@ -211,6 +219,7 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
     recorded = dc.replace(loop, scenario=world.recorded(segments))
     result = collect_result(recorded, context, active_wall, complete=ended == "duration")
     # Simulated time advanced (with the unfinished segment) over wall time running.
+    result.summary["requested_duration_s"] = scenario.simulation_duration
     result.summary["realtime_factor"] = (context.get_time() / active_wall if active_wall > 0
                                          else None)
     result.summary["live"] = {
@@ -286,22 +295,26 @@ def _Where(obstacle: Obstacle) -> str:
 
 
 def live_command(args: argparse.Namespace) -> int:
-    """``srnn-drake live``: Meshcat on localhost, the URL printed, the run folder at the end."""
-    from srnn_drake.run import INTERRUPTED, default_out, scenario_from_args
-    from srnn_drake.run_folder import check_output_folder, write_run_folder
+    """``srnn-drake live``: Meshcat on localhost, the URL printed, the run folder at the end.
+
+    Every input is checked before Meshcat opens.
+    """
+    from srnn_drake.run import StopHandling, prepare_run
+    from srnn_drake.run_folder import write_run_folder
     from srnn_drake.station.harness import StartMeshcat
 
-    scenario = scenario_from_args(args)
-    out = Path(args.out) if args.out is not None else default_out(args, scenario.random_seed)
-    check_output_folder(out, replace=args.force)
+    scenario, out = prepare_run(args, check_live)
     meshcat = StartMeshcat(args.port)
 
     def say(line: str) -> None:
         print(line, flush=True)
 
     say(f"srnn-drake live: open {meshcat.web_url()} (Ctrl-C or the stop button ends it)")
-    result, ended = run_live(scenario, meshcat, say=say)
-    folder = write_run_folder(result, out)
+    stop = StopHandling(out, "live run")
+    with stop.installed():
+        result, ended = run_live(scenario, meshcat, say=say, on_interrupt=stop.notice)
+        stop.writing = True
+        folder = write_run_folder(result, out, replace=args.force)
     print(f"srnn-drake live: ended by {ended} after {result.summary['sim_time_s']:g} "
           f"simulated s; run folder {folder}", file=sys.stderr, flush=True)
     print(folder / "summary.json", flush=True)

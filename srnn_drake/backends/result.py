@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,18 +47,27 @@ class Interruption:
     """Context manager that turns Ctrl-C (and SIGTERM, see ``run.py``) into a flag.
 
     The loop inside stops where it was; the caller keeps the segments done so
-    far and marks the run incomplete.
+    far and marks the run incomplete. ``notice`` is called once, at the first
+    signal (the CLI says there what it does next).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, notice: Callable[[], None] | None = None) -> None:
         self.interrupted = False
+        self._notice = notice
+
+    def interrupt(self) -> None:
+        """Raise the flag; the first time, call ``notice``."""
+        if not self.interrupted:
+            self.interrupted = True
+            if self._notice is not None:
+                self._notice()
 
     def __enter__(self) -> "Interruption":
         return self
 
     def __exit__(self, kind, value, traceback) -> bool:
         if kind is not None and issubclass(kind, KeyboardInterrupt):
-            self.interrupted = True
+            self.interrupt()
             return True
         return False
 
@@ -75,7 +84,7 @@ class Interruption:
             return
 
         def handler(signum, frame) -> None:
-            self.interrupted = True
+            self.interrupt()
 
         previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:

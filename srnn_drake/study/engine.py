@@ -102,7 +102,7 @@ def execute(spec: RunSpec, measure: Callable = summary_of) -> Outcome:
         result = run_backend(spec.scenario_object(), spec.backend)
         if spec.out is not None:
             result.extra_files.update(spec.extra_files)
-            write_run_folder(result, Path(spec.out))
+            write_run_folder(result, Path(spec.out), replace=True)  # resume re-runs
             spec.error_file.unlink(missing_ok=True)
         return Outcome(spec, "ok", row=measure(spec, result))
     except Exception as exc:  # recorded, so that one failed run does not end the study
