@@ -114,13 +114,15 @@ def write_run_folder(result: RunResult, out: Path, replace: bool = False) -> Pat
 
     The folder is written under a temporary name, then renamed to ``out`` only
     if ``out`` is absent or empty at that moment, or holds an earlier run and
-    ``replace`` is set (the CLI's ``--force``). So two runs started together
-    with the same ``out`` cannot both win: the second gets a ConfigError, and
-    its folder is kept beside ``out`` (named in the error). An OS error (disk
-    full, permission) leaves no folder behind.
+    ``replace`` is set (the CLI's ``--force``; callers check ``out`` before the
+    run too, with ``check_output_folder``). So two runs started together with
+    the same ``out`` cannot both win: the second gets a ConfigError, and its
+    folder is kept beside ``out`` as ``<out>.N`` (named in the error). An OS
+    error (disk full, permission) leaves no folder behind.
     """
     out = Path(out)
-    check_output_folder(out, replace)
+    if out.name in ("", ".", ".."):
+        raise ConfigError(f"--out must name a folder to create, got {str(out)!r}")
     scenario, summary = what_ran(result)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
