@@ -314,8 +314,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.target == "soak":
         from srnn_drake.bench.soak import soak_command
 
-        if args.segments < 1:
-            raise UsageError(f"--segments must be >= 1, got {args.segments}")
+        from srnn_drake.scenario import MAX_DURATION
+
+        longest = int(MAX_DURATION / 0.8)  # the soak's segments are the default 0.8 s
+        if not 1 <= args.segments <= longest:
+            raise UsageError(f"--segments must be in [1, {longest}], got {args.segments}")
         return soak_command(args.segments, args.json)
     if args.target == "loop":
         from srnn_drake.bench.loop import bench_loop, format_loop_table

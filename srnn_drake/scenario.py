@@ -19,6 +19,7 @@ from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.timeline import Event, Timeline, check_free, check_point
 from srnn_drake.packaged import packaged_folder
+from srnn_drake.schema import check_fields
 from srnn_drake.station.config import StationConfig
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
@@ -26,6 +27,9 @@ DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 METHODS = ("srnn", "astar")
 # Where the kinematic point tool stops (KinematicConfig.stop_at).
 KINEMATIC_STOPS = ("contact", "margin")
+# The longest run (s): every segment's record is kept in memory (about 1 kB each)
+# and the longest packaged run is 1200 s; 1e12 s would run for ever.
+MAX_DURATION = 100_000.0
 # Seeds are stored as int64 in logs; numpy's SeedSequence takes any of them.
 MAX_SEED = 2 ** 63
 # Top-level keys of older scenario files and the one field that replaced each.
@@ -191,9 +195,10 @@ class Scenario:
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < MAX_SEED:
             raise ConfigError(f"random_seed must be an integer in [0, {MAX_SEED - 1}], "
                               f"got {seed!r}")
-        if not 0 < self.simulation_duration < np.inf:
+        if not 0 < self.simulation_duration <= MAX_DURATION:
             raise ConfigError(
-                f"simulation_duration must be > 0 s (finite), got {self.simulation_duration}")
+                f"simulation_duration must be > 0 s and at most {MAX_DURATION:g} s, "
+                f"got {self.simulation_duration:g}")
         if len(self.via_points) < 1:
             raise ConfigError("via_points must hold at least 1 via point")
         for i, via in enumerate(self.via_points):
@@ -267,6 +272,14 @@ def _check_moved_keys(data: object, where: str) -> None:
                               "station.plant.time_step (s)")
 
 
+def _check_schema(data: object, where: str) -> None:
+    """ConfigError naming the field path of the first unknown key or mistyped value."""
+    try:
+        check_fields(data, Scenario)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
 def default_scenario_file() -> Path:
     """The scenario file shipped with the package (or the checkout's diagrams/)."""
     return packaged_folder("diagrams") / DEFAULT_SCENARIO_FILE
@@ -289,9 +302,15 @@ def _read_mapping(path: Path) -> dict:
 
 
 def _is_one_scenario(data: dict) -> bool:
-    """True for a file holding one scenario (as a run folder's scenario.yaml does)."""
+    """True for a file holding one scenario (as a run folder's scenario.yaml does).
+
+    A file of named scenarios maps names to mappings; one that has a scenario
+    field as a key, or a value that is not a mapping, is one scenario (whose
+    unknown keys ``check_fields`` then names).
+    """
     fields = {f.name for f in dc.fields(Scenario)} | set(MOVED_KEYS)
-    return bool(data) and set(data) <= fields
+    return bool(data) and (bool(set(data) & fields)
+                           or any(not isinstance(v, dict) for v in data.values()))
 
 
 def scenario_names(path: Path) -> list[str]:
@@ -352,6 +371,7 @@ def load_scenario(*, filename: Optional[str] = None, scenario_name: Optional[str
         data = data[scenario_name]
     where = f"{path}" + (f" [{scenario_name}]" if scenario_name else "")
     _check_moved_keys(data, f"scenario {where}")
+    _check_schema(data, f"scenario {where}")
     # The typed loader and the YAML parser raise several exception types.
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path),
@@ -374,6 +394,7 @@ def apply_overrides(scenario: Scenario, texts: list[str]) -> Scenario:
             raise ConfigError(f"cannot apply the scenario overrides {text!r}: "
                               f"{_one_line(exc)}") from None
         _check_moved_keys(data, f"scenario overrides {text!r}")
+        _check_schema(data, f"scenario overrides {text!r}")
         try:
             scenario = yaml_load_typed(schema=Scenario, data=text, defaults=scenario)
         except Exception as exc:

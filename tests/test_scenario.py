@@ -108,7 +108,8 @@ def test_via_timeout_default_and_packaged_experiments():
     (b"\xff\xfe\x00binary", "cannot read scenario file .*codec can't decode"),
     (b"- 1\n- 2\n", "must be a mapping of named scenarios"),
     (b"", "must be a mapping of named scenarios"),
-    (b"e1: {random_seed: [1, 2]}\n", r"cannot load scenario .* \[e1\]: "),
+    (b"e1: {random_seed: [1, 2]}\n",
+     r"scenario .* \[e1\]: random_seed: expected an integer, got a list"),
 ])
 def test_unreadable_scenario_files_give_one_line(tmp_path, content, message):
     path = tmp_path / "bad.yaml"
@@ -122,7 +123,7 @@ def test_unreadable_overrides_and_folders_give_one_line(tmp_path):
     with pytest.raises(ConfigError, match="is not a file"):
         load_scenario(filename=str(tmp_path))
     for text, message in (("{a: [", r"cannot apply the scenario overrides '\{a: \['"),
-                          ("[1, 2]", "YAML root was a .*list")):
+                          ("[1, 2]", "expected a mapping of the fields of Scenario, got a list")):
         with pytest.raises(ConfigError, match=message) as info:
             load_scenario(scenario_name="e1", scenario_text=text)
         assert "\n" not in str(info.value)
