@@ -1,4 +1,4 @@
-# Named scenarios of the online-adaptation experiments (DESIGN §5).
+# Named scenarios of the online-adaptation experiments (README "Scenarios").
 # Select one with `srnn-drake run --scenario NAME`; every field not given
 # here takes the default documented in srnn_drake/scenario.py.
 # Positions are normalized workspace units: the square [-1, 1]^2. The robot
@@ -84,7 +84,7 @@ free_space:
   simulation_duration: 200.0
   obstacles: []
 
-# Crowded layouts (issue 12, docs/learning.md "Lifelong learning"): where
+# Crowded layouts (docs/learning.md "Lifelong learning"): where
 # inhibition that spreads past an obstacle can close the way to a via point.
 # Obstacles on both legs next to the via point (0.6, 0.6) of the E1 square.
 crowd_corner:
@@ -128,7 +128,7 @@ crowd_centre:
   obstacles:
     - {center: [0.0, 0.0], radius: 0.2}
 
-# E3, lifelong adaptation (issue 12). The three single-change runs are the
+# E3, lifelong adaptation. The three single-change runs are the
 # changed layout itself, started from the same seed's E1 model
 # (`srnn-drake experiment e3` trains E1 and passes it; by hand: --model);
 # without a model they are the fresh-network comparison.

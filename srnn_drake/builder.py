@@ -1,6 +1,6 @@
 """The closed-loop Diagram: station + SRNN planner, learner, scheduler, task and loggers.
 
-``BuildOnlineLoop(scenario)`` reads top to bottom as the recipe of DESIGN §4;
+``BuildOnlineLoop(scenario)`` reads top to bottom as the recipe of the loop;
 the returned :class:`OnlineLoop` reads the run's records, summary and weights
 from a Context after one ``Simulator.AdvanceTo``. With ``scenario.method ==
 "astar"`` the classical baseline (``AstarPlanner``, which learns from the
@@ -137,7 +137,7 @@ class OnlineLoop:
 
     def summary(self, context: Context, wall_time: float | None = None,
                 complete: bool = True) -> dict:
-        """The run's ``summary.json`` metrics (DESIGN §5) from ``context``.
+        """The run's ``summary.json`` metrics (``core/metrics.py``) from ``context``.
 
         ``wall_time`` (s) is the caller's measurement (None: not measured).
         """
@@ -277,7 +277,7 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
 def _Connect(builder: DiagramBuilder, station: Diagram, task: ViaPointTask,
              scheduler: SegmentScheduler, planner: LeafSystem, learner: SrnnLearner | None,
              segment_logger: SegmentLogger) -> None:
-    """The wiring of DESIGN §4 (the baseline's planner learns from the stops itself)."""
+    """The loop's wiring (the baseline's planner learns from the stops itself)."""
     tool = station.GetOutputPort("tool_position")
     builder.Connect(tool, task.GetInputPort("tool_position"))
     builder.Connect(tool, planner.GetInputPort("tool_position"))

@@ -73,7 +73,7 @@ class KinematicConfig:
 
 @dc.dataclass
 class SchedulerConfig:
-    """Segment timing of the Drake loop (DESIGN §3)."""
+    """Segment timing of the Drake loop: when the next segment is planned."""
 
     # Planning lead (s): segment k + 1 is planned this long before it starts,
     # from the arm's position then. Simulated time stands still while the

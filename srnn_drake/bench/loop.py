@@ -1,4 +1,4 @@
-"""``srnn-drake bench loop``: the E1 closed loop against the C++-only physics (issue 7).
+"""``srnn-drake bench loop``: the E1 closed loop against the C++-only physics.
 
 In one process and one go:
 
@@ -39,14 +39,14 @@ from srnn_drake.bench.station import BuildBaselineDiagram, joint_path, time_base
 from srnn_drake.scenario import Scenario, load_scenario
 from srnn_drake.station.config import PlantConfig
 
-#: The reference physics of ``loop_cpu_per_sim_s_over_reference`` (issue 15):
-#: the plant configuration before issue 15 (1 ms, C++ inverse dynamics, point
+#: The reference physics of ``loop_cpu_per_sim_s_over_reference``:
+#: the earlier default plant configuration (1 ms, C++ inverse dynamics, point
 #: contact), fixed here so the ratio keeps its meaning when defaults move.
 REFERENCE_PLANT = PlantConfig(time_step=0.001, actuation="inverse_dynamics",
                               discrete_contact_approximation="lagged", contact_model="point",
                               use_sampled_output_ports=True)
 
-#: Targets from issue 7 (wall) and issue 15 (CPU).
+#: Targets of the speed work (wall and CPU time; docs/speed.md).
 TARGETS = {"loop_over_baseline": ("<=", 1.6), "realtime_factor": (">=", 15.0),
            "loop_over_baseline_cpu": ("<=", 1.4),
            "loop_cpu_per_sim_s_over_reference": ("<=", 0.7)}

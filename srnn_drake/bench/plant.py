@@ -1,11 +1,11 @@
-"""``srnn-drake bench plant``: the plant-configuration study (issue 15).
+"""``srnn-drake bench plant``: the plant-configuration study (docs/speed.md).
 
 For each named ``PlantConfig`` (``CONFIGS``), in one process:
 
 - **physics CPU**: the C++-only baseline Diagram (``BuildBaselineDiagram``:
   plant, scene with E1's obstacle, joint control as the configuration says,
   C++ trajectory sources) on the tool path a reference E1 loop run recorded,
-  timed against the *reference* (the 1 ms plant before issue 15, ``REFERENCE_PLANT``)
+  timed against the *reference* (the earlier 1 ms default plant, ``REFERENCE_PLANT``)
   in the order reference, config, config, reference (ABBA); the ratio is
   the configuration's CPU time over the reference's, both for the same
   simulated time.
@@ -38,7 +38,7 @@ from srnn_drake.bench.station import (PLAN_STEP_P999_TRAINED, STEP, measure_stop
                                       measure_tracking, time_baseline)
 from srnn_drake.station.config import PlantConfig, StationConfig
 
-#: The configurations of the study; "reference" is the plant before issue 15
+#: The configurations of the study; "reference" is the earlier 1 ms default plant
 #: (``REFERENCE_PLANT``, 1 ms); ``id_5ms`` is the default since.  5 ms
 #: is the period of the tracker's reference and of the safety check (the
 #: plant steps then fall on their event times).  ``id_5ms_sampled`` is the
@@ -64,7 +64,7 @@ CONFIGS = {
                                          contact_model="hydroelastic_with_fallback"),
 }
 
-#: Bars every configuration must meet to be a candidate default (issue 15).
+#: Bars every configuration must meet to be a candidate default.
 BARS = {"tracking_rms_mm": 2.0, "tracking_max_mm": 5.0, "stress_max_penetration_mm": 3.0}
 
 #: The stress speed: the fastest plans (m/s).

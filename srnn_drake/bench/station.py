@@ -1,6 +1,6 @@
 """``srnn-drake bench station``: accuracy, safety and speed of the Drake station.
 
-Measured (issue 4):
+Measured:
 - ``tracking_rms_mm`` / ``tracking_max_mm``: tool vs plan at the plan's own
   time steps, free space, default plan speed (0.48 units/s = 0.144 m/s),
   on a circle and a figure-eight cut into 16-step plans.
@@ -34,13 +34,13 @@ from srnn_drake.station.harness import BuildPlanDiagram, ReadLogs
 from srnn_drake.station.ik import TRACKING_TOLERANCES
 from srnn_drake.systems.plan_source import loop_path, plans_along
 
-#: Targets from issue 4.
+#: Targets the station was built to meet.
 TARGETS = {"tracking_rms_mm": ("<=", 2.0), "tracking_max_mm": ("<=", 5.0),
            "max_penetration_mm": ("<=", 2.0), "realtime_factor": (">=", 12.0),
            "baseline_ratio": ("<=", 2.0)}
 
 STEP = 0.05  # plan step (s)
-SPEED = 0.48  # default plan speed (normalized units / s), DESIGN section 2
+SPEED = 0.48  # default plan speed (normalized units / s): ~0.024 per 50 ms step
 
 
 def figure_eight(duration: float, amplitude: float = 0.6) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The classical baseline planner: an occupancy grid learned from contacts, and A*.
 
-What a roboticist would use instead of the spiking network (issue 6): an
+What a roboticist would use instead of the spiking network: an
 occupancy grid over the same normalized workspace square [-1, 1]^2, A* from
 the actual tool position to the active via point, and the cells around every
 safety-stop contact marked blocked. Replanning every segment from where the

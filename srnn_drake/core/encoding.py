@@ -1,4 +1,4 @@
-"""Encoding trajectories into spike trains (DESIGN §2, "Encoding").
+"""Encoding trajectories into spike trains (the learner's data and the network's samples).
 
 Each neuron's rate at a step is its Gaussian responsibility for the position
 at that step. "categorical" draws exactly one spike per step (the WTA

@@ -1,4 +1,4 @@
-"""State-neuron grid, context neurons and the initial weights (DESIGN §2)."""
+"""State-neuron grid, context neurons and the initial weights of the network."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Metric definitions shared by every backend (DESIGN §5).
+"""Metric definitions shared by every backend (the numbers of summary.json).
 
 - collision: a segment during which the safety stop triggered (per obstacle
   when the backend can tell which one).

@@ -1,4 +1,4 @@
-"""When to start planning the next segment (DESIGN §3).
+"""When to start planning the next segment.
 
 Planning starts as late as possible, so it uses the freshest feedback: at
 t_end - (mean + 3 std) of the measured planning times.
@@ -73,7 +73,7 @@ class PlanningTimeEstimator:
 
 @dataclass(frozen=True)
 class SegmentClock:
-    """The one definition of the loop's time grid (DESIGN §3).
+    """The one definition of the loop's time grid.
 
     Segment k runs over [k T, (k + 1) T) with T = ``steps * step_duration``;
     its plan has rows 0..steps at the plan steps k T + j ``step_duration``.

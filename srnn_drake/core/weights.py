@@ -1,4 +1,4 @@
-"""Recurrent weights stored as a band of local transitions (DESIGN §2, issue 7).
+"""Recurrent weights stored as a band of local transitions (docs/scale.md).
 
 The initial weights are a Gaussian of distance plus an offset c, and every
 learned change pairs neurons a few grid spacings apart, so w[pre, post]

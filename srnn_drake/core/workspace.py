@@ -20,7 +20,7 @@ class Workspace:
     ``center + half_size * (u * x_axis + v * y_axis)`` (world frame, metres).
     The default is the vertical 60 x 60 cm square at x = 0.55 m, z in
     [0.25, 0.85], in front of the robot: a horizontal 60 x 60 cm square is not
-    reachable by the LWR with a fixed tool orientation (DESIGN section 4).
+    reachable by the LWR with a fixed tool orientation (docs/station.md).
 
     The tool points along ``normal = x_axis x y_axis`` (+x by default, away
     from the robot), and its tip moves in the plane.  A plain mutable dataclass

@@ -42,7 +42,7 @@ def AddStationLoggers(builder: DiagramBuilder, station: Diagram,
     """Adds a VectorLogSink per logged station output (q, v, tau, desired, tool, stop).
 
     A periodic log at time t records the values at t before that step's
-    discrete updates, i.e. the plant state at t (DESIGN section 7).
+    discrete updates, i.e. the plant state at t.
     """
     return {name: LogVectorOutput(station.GetOutputPort(port), builder, period)
             for port, name in LOGGED_PORTS.items()}

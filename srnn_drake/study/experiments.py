@@ -3,9 +3,9 @@
 E1 runs each seed with and without learning and draws the comparison (the
 paper's Fig. 3: paths without learning, paths with learning, weight change).
 E2 trains E1, saves the model and runs E2 (a second, unknown obstacle) from
-it (the paper's Fig. 4). E3 (lifelong adaptation, issue 12) runs the three
-single changes from each seed's E1 model and from a fresh network, and the
-1200 s timeline, and judges them against the issue's lifelong bars.
+it (the paper's Fig. 4). E3 (lifelong adaptation) runs the three single
+changes from each seed's E1 model and from a fresh network, and the 1200 s
+timeline, and judges them against the lifelong bars (``REACH_WITHIN_S`` ...).
 """
 
 from __future__ import annotations
@@ -169,7 +169,7 @@ def _figure_e2(out: Path, seeds: list[int]) -> None:
 # ---------------------------------------------------------------- E3
 #: The single-change runs, each from the seed's E1 model and from a fresh network.
 E3_SINGLES = ("e3_removed", "e3_via_at_old", "e3_moved")
-#: The lifelong bars of issue 12: a new via point reached this soon (s) after
+#: The lifelong bars: a new via point reached this soon (s) after
 #: the change in this share of the seeds; the removed obstacle's late
 #: throughput at least this share of a fresh network's; a moved (or put back)
 #: obstacle learned with at most this many colliding segments (median) within
@@ -324,7 +324,7 @@ def _write_e3(out: Path, rows: dict, verdicts: dict, seeds: list[int], backend: 
         parts = {k: v for k, v in verdict.items() if isinstance(v, dict)} or {"": verdict}
         bars += [[f"{name} {part}".strip(), v["measured"], v["bar"],
                   "holds" if v["pass"] else "**misses**"] for part, v in parts.items()]
-    text += ["", "Lifelong bars (issue 12; moved and put back: as fast as in E1):", "",
+    text += ["", "Lifelong bars (moved and put back: as fast as in E1):", "",
              tables.markdown_table(["run", "measured", "bar", "result"], bars)]
     atomic_write_text(out / "e3.md", "\n".join(text) + "\n")
     atomic_write_text(out / "e3.json", json.dumps(

@@ -1,4 +1,4 @@
-"""Resolution study (issue 7): E1 on the kinematic backend at n = 15, 30, 60.
+"""Resolution study: E1 on the kinematic backend at n = 15, 30, 60 (docs/scale.md).
 
 Does the loop still adapt at finer grids, and does the inhibited area shrink
 toward the obstacle? Regenerate the table with

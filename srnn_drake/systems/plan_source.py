@@ -88,7 +88,7 @@ def loop_path(duration: float, *, speed: float = 0.48, step_duration: float = 0.
     """A circle of ``radius`` (normalized) traced at ``speed`` units/s, sampled per step.
 
     The default 0.48 units/s (0.144 m/s on the default 60 cm square) is the
-    planner's nominal plan speed (DESIGN section 2: ~0.024 units per 50 ms).
+    planner's nominal plan speed (~0.024 units per 50 ms plan step).
     """
     n = int(round(duration / step_duration))
     t = np.arange(n + 1) * step_duration

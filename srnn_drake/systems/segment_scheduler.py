@@ -1,4 +1,4 @@
-"""SegmentScheduler: segment timing of the online loop (DESIGN §3)."""
+"""SegmentScheduler: segment timing of the online loop (each segment planned a lead ahead)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ class SegmentScheduler(LeafSystem):
     The measured times (``planning_time``: [plans made, wall seconds of the
     last one, via]) are recorded at each segment start; ``lead`` is [plans
     recorded, lead in use (s), mean + 3 std of the recorded times (s): the
-    lead a real-time arm would need, DESIGN §3's rule]. All state is
+    lead a real-time arm would need: plan as late as that allows]. All state is
     discrete (the estimator as [count, mean, m2]).
     """
 

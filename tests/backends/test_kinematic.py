@@ -67,7 +67,7 @@ def test_saved_model_continues_the_run(tmp_path):
 
 
 def test_the_paper_learner_does_not_adapt_on_e1():
-    """The rule as written (DESIGN §2, "Known trouble"): collisions go on."""
+    """The paper's rule as written: collisions go on (docs/learning.md says why)."""
     result = run_kinematic(scenario(duration=120.0, text="{learner: {preset: paper}}"))
     assert result.summary["collisions"] > 20
 
