@@ -66,7 +66,7 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
             "Run the online-adaptation loop and write a run folder (summary.json, "
             "scenario.yaml,\nmodel.npz, log.npz, figures/). The 'drake' backend simulates the "
             "KUKA LWR station;\n'kinematic' is a 2-D point tool that follows the mental plan "
-            "and stops at obstacles\n(seconds instead of a minute)."),
+            "and stops at obstacles\n(no physics, so it runs faster)."),
         epilog=("packaged scenarios (--scenario NAME):\n" + _scenario_list() + "\n\n"
                 "A run folder's scenario.yaml reloads with --scenario-file alone and reruns "
                 "the run\nbit-identically. An existing --out folder is never replaced "
