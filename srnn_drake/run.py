@@ -118,7 +118,8 @@ def check_backend(scenario: Scenario, backend: str, html: bool = False) -> None:
     """Raise ConfigError for an option ``backend`` cannot honour (``html``: --html)."""
     scenario.check_backend(backend)
     if html and backend != "drake":
-        raise ConfigError("--html needs the drake backend (the kinematic backend has no 3-D scene)")
+        raise ConfigError("--html needs the drake backend (the kinematic backend has no "
+                          "3-D scene)")
 
 
 def run_backend(scenario: Scenario, backend: str, *, html: bool = False,

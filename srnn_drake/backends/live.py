@@ -17,7 +17,6 @@ import dataclasses as dc
 import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
