@@ -60,7 +60,7 @@ def test_a_scenario_file_event_outside_the_run_is_a_config_error():
     with pytest.raises(ConfigError, match=r"events\[0\]\.time must be in \[0, "):
         load_scenario(scenario_name="e1",
                       scenario_text="{events: [{time: 500.0, remove_obstacle: 0}]}")
-    with pytest.raises(ConfigError, match="cannot apply the scenario overrides"):
+    with pytest.raises(ConfigError, match=r"events\[0\]\.teleport: unknown field; allowed: "):
         apply_overrides(load_scenario(scenario_name="e1"),
                         ["{events: [{time: 1.0, teleport: 0}]}"])
 
