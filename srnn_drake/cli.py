@@ -66,7 +66,7 @@ def _add_run_parser(subparsers: argparse._SubParsersAction) -> None:
             "Run the online-adaptation loop and write a run folder (summary.json, "
             "scenario.yaml,\nmodel.npz, log.npz, figures/). The 'drake' backend simulates the "
             "KUKA LWR station;\n'kinematic' is a 2-D point tool that follows the mental plan "
-            "and stops at obstacles\n(seconds instead of a minute)."),
+            "and stops at obstacles\n(no physics, so it runs faster)."),
         epilog=("packaged scenarios (--scenario NAME):\n" + _scenario_list() + "\n\n"
                 "A run folder's scenario.yaml reloads with --scenario-file alone and reruns "
                 "the run\nbit-identically. An existing --out folder is never replaced "
@@ -163,7 +163,8 @@ def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
                     "e2: train E1, save the model, run E2 (second unknown obstacle) from it; "
                     "e3: lifelong adaptation - e3_removed, e3_via_at_old and e3_moved from "
                     "each seed's E1 model and from a fresh network, and the 1200 s "
-                    "e3_timeline, judged against issue 12's bars "
+                    "e3_timeline, judged against the lifelong bars (a new via point "
+                    "reached within 30 s, a moved obstacle learned as fast as in E1) "
                     "(--duration applies to E1 and the single changes); "
                     "lifelong: the lifelong-learning study of docs/learning.md (kinematic; "
                     "E1, the runs from its model, a persistent E1 of 3 x --duration, the "
@@ -314,8 +315,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if args.target == "soak":
         from srnn_drake.bench.soak import soak_command
 
-        if args.segments < 1:
-            raise UsageError(f"--segments must be >= 1, got {args.segments}")
+        from srnn_drake.scenario import MAX_DURATION
+
+        longest = int(MAX_DURATION / 0.8)  # the soak's segments are the default 0.8 s
+        if not 1 <= args.segments <= longest:
+            raise UsageError(f"--segments must be in [1, {longest}], got {args.segments}")
         return soak_command(args.segments, args.json)
     if args.target == "loop":
         from srnn_drake.bench.loop import bench_loop, format_loop_table
@@ -427,10 +431,38 @@ def _cmd_report(args: argparse.Namespace) -> int:
                           e3=Path(args.e3) if args.e3 else None)
 
 
+#: Exit code of a command ended by Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
+INTERRUPTED = 130
+
+
+def _error(exc: BaseException, code: int) -> int:
+    message = " ".join(str(exc).split())  # always one line
+    print(f"srnn-drake: error: {message}", file=sys.stderr)
+    return code
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run one ``srnn-drake`` command; bad input is one ``srnn-drake: error:`` line, exit 2."""
-    parser = make_parser()
-    args = parser.parse_args(argv)
+    """Run one ``srnn-drake`` command.
+
+    Bad input is one ``srnn-drake: error:`` line, exit 2; an OS error (disk full,
+    permission) one such line, exit 1; Ctrl-C before a run has started one
+    line, exit 130 (a run that has started writes what it did, see ``run.py``).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _dispatch(argv)
+    except KeyboardInterrupt:
+        if "--debug" in argv:
+            raise
+        command = next((word for word in argv if not word.startswith("-")), "")
+        when = (" during start-up; nothing was written" if command in ("run", "live")
+                else "")
+        print(f"srnn-drake: interrupted{when}", file=sys.stderr)
+        return INTERRUPTED
+
+
+def _dispatch(argv: list[str]) -> int:
+    args = make_parser().parse_args(argv)
     handlers = {"run": _cmd_run, "live": _cmd_live, "bench": _cmd_bench, "ablate": _cmd_ablate,
                 "experiment": _cmd_experiment, "sweep": _cmd_sweep, "report": _cmd_report}
     try:
@@ -438,10 +470,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ConfigError, FileNotFoundError) as exc:
         if args.debug:
             raise
-        message = " ".join(str(exc).split())  # always one line
-        print(f"srnn-drake: error: {message}", file=sys.stderr)
-        return 2
-
+        return _error(exc, 2)
+    except OSError as exc:
+        if args.debug:
+            raise
+        return _error(exc, 1)
 
 if __name__ == "__main__":
     sys.exit(main())
