@@ -23,7 +23,7 @@ WEIGHT_STORAGES = ("auto", "dense", "banded")
 PLANNER_METHODS = ("forward", "lookahead")
 ROUTES = ("average", "side", "sample")
 VETO_SCOPES = ("global", "region")
-INHIBITIONS = ("graded", "veto_only")
+INHIBITIONS = ("graded", "veto_only", "clipped")
 
 
 def _check(ok: bool, message: str) -> None:
@@ -148,7 +148,9 @@ class PlannerParams:
     veto_scope: str = "global"
     # Lookahead only. "graded": the transitions are the learned weights' (the
     # network's own); "veto_only": the untrained prior's, with the vetoed
-    # neurons closed (learned changes weaker than the veto's level are ignored).
+    # neurons closed (learned changes weaker than the veto's level are ignored);
+    # "clipped": the learned weights with every change below the veto's arming
+    # level (the task pull of one transition) clipped to it.
     inhibition: str = "graded"
     # How the kept samples become the mental plan: "average" the samples the
     # end-direction rejection keeps (the paper); "side": first group them by

@@ -144,9 +144,9 @@ class Srnn:
         # The via point's goal neurons are free space by the task's definition.
         side = self.grid.n if self.planner.veto_scope == "region" else None
         vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm, side) & ~goal
-        graded = self.planner.inhibition == "graded"
-        table = lookahead.normalised(post, values if graded else self._prior_stencil, vetoed,
-                                     goal)
+        seen = {"graded": values, "veto_only": self._prior_stencil,
+                "clipped": np.maximum(values, self._prior_stencil - arm)}[self.planner.inhibition]
+        table = lookahead.normalised(post, seen, vetoed, goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
                                            rules.temperature, rules.horizon, goal)
         return table, beta, vetoed
