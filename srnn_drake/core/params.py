@@ -128,7 +128,7 @@ class PlannerParams:
     # normalised locally (the paper's sampler); "lookahead": the same plan
     # distribution sampled exactly over a receding horizon with backward
     # messages (core/lookahead.py), so a chain sees a dead end before it is in it.
-    method: str = "forward"
+    method: str = "lookahead"
     # Lookahead only. Horizon in network steps (>= steps); 0 = the rule: the
     # longest via-point edge at the forward sampler's free-space plan speed.
     horizon: int = 0
@@ -151,12 +151,12 @@ class PlannerParams:
     # neurons closed (learned changes weaker than the veto's level are ignored);
     # "clipped": the learned weights with every change below the veto's arming
     # level (the task pull of one transition) clipped to it.
-    inhibition: str = "graded"
+    inhibition: str = "clipped"
     # How the kept samples become the mental plan: "average" the samples the
     # end-direction rejection keeps (the paper); "side": first group them by
     # the side on which they pass each strongly inhibited region and keep the
     # largest group; "sample": one sample.
-    route: str = "average"
+    route: str = "side"
     # Samples whose direction is within this angle of the reference are averaged.
     rejection_angle_deg: float = 90.0
     # The reference minimizes the mean angle to this fraction of the others.

@@ -28,9 +28,13 @@ CONDITIONS: dict[str, str] = {
     "default": "{}",
     "no_learning": "{learner: {enabled: false}}",
     # The rule as the paper states it, with the paper's start after a stop.
-    "paper": "{learner: {preset: paper}, planner: {start_after_stop: same}}",
+    "paper": ("{learner: {preset: paper}, planner: {start_after_stop: same, method: forward, "
+              "route: average}}"),
     # The default until issue 12's fourth round (docs/learning.md 6.9).
-    "inhibit_only": "{learner: {preset: inhibit_only}, planner: {start_after_stop: same}}",
+    "inhibit_only": ("{learner: {preset: inhibit_only}, planner: {start_after_stop: same, "
+                     "method: forward, route: average}}"),
+    # The forward sampler with today's learner (the default before the lookahead planner).
+    "forward": "{planner: {method: forward, route: average}}",
     "eta=1": "{learner: {eta: 1.0}}",
     "alpha_max=0.3": "{learner: {alpha_max: 0.3}}",
     "data_after_stop=keep": "{learner: {data_after_stop: keep}}",

@@ -34,10 +34,13 @@ if TYPE_CHECKING:  # the backends import pydrake; the CLI parser imports this
 
 # The default until issue 12's fourth round, on which every condition below
 # "inhibit_only" was built: the inhibit-only learner and the paper's start.
-INHIBIT_ONLY = "{learner: {preset: inhibit_only}, planner: {start_after_stop: same}}"
+INHIBIT_ONLY = ("{learner: {preset: inhibit_only}, planner: {start_after_stop: same, "
+                "method: forward, route: average}}")
+# The planner before the lookahead: the forward sampler and the end-direction rejection.
+FORWARD = "{planner: {method: forward, route: average}}"
 # Each condition is a list of scenario overrides, applied in order to every layout.
 CONDITIONS: dict[str, tuple[str, ...]] = {
-    # Today's default (rim_reach_outcome_tol plus learner.stop_alpha), and the one before it.
+    # Today's default: the lookahead planner (docs/learning.md 7) and the learner of 6.9.
     "default": ("{}",),
     "inhibit_only": (INHIBIT_ONLY,),
     "lifelong": (INHIBIT_ONLY,
@@ -95,11 +98,20 @@ CONDITIONS: dict[str, tuple[str, ...]] = {
     "rim_reach_evidence_outcome_tol": (INHIBIT_ONLY,
         "{learner: {model_reach: 1.5, evidence_radius: 1.5, outcome_rate: 0.08, "
         "outcome_radius: 0.7}, planner: {start_after_stop: not_ahead}}"),
-    # The lookahead planner (docs/learning.md 7) with today's learner, by route choice.
-    "lookahead": ("{planner: {method: lookahead}}",),
-    "lookahead_side": ("{planner: {method: lookahead, route: side}}",),
-    "lookahead_sample": ("{planner: {method: lookahead, route: sample}}",),
-    "lookahead_side_noveto": ("{planner: {method: lookahead, route: side, veto_fraction: 0}}",),
+    # The forward sampler with today's learner (the default before the lookahead),
+    # and the lookahead's options (docs/learning.md 7); "default" is the lookahead
+    # with route: side and inhibition: clipped.
+    "forward": (FORWARD,),
+    "lookahead_average": ("{planner: {route: average}}",),
+    "lookahead_sample": ("{planner: {route: sample}}",),
+    "lookahead_graded": ("{planner: {inhibition: graded}}",),
+    "lookahead_veto_only": ("{planner: {inhibition: veto_only}}",),
+    "lookahead_no_veto": ("{planner: {veto_fraction: 0.0}}",),
+    # The learner's switches ablated under the lookahead planner.
+    "lookahead_inhibit_only": ("{learner: {preset: inhibit_only}}",),
+    "lookahead_no_reach": ("{learner: {model_reach: 0.0}}",),
+    "lookahead_no_outcome": ("{learner: {outcome_rate: 0.0}}",),
+    "lookahead_no_stop_alpha": ("{learner: {stop_alpha: 0.0}}",),
     "astar": ("{method: astar}",),
     "astar_clear": ("{method: astar, astar: {clear_after: 10.0}}",),
 }
