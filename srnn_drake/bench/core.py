@@ -11,7 +11,6 @@ import platform
 import time
 import tracemalloc
 from collections.abc import Callable
-from dataclasses import replace
 
 import numpy as np
 
@@ -111,7 +110,9 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
     ``plan_ms`` and ``learn_apply_ms``; ``*_speedup`` are the ratios.
     """
     rng = np.random.default_rng(seed)
-    planner = PlannerParams()
+    # The forward sampler (its cost at the default kernel in grid spacings); the
+    # lookahead beside it in ``bench_lookahead``.
+    planner = PlannerParams(method="forward", route="average")
     network = NetworkParams(grid_size=n)
     srnn = Srnn(network, planner, LearnerParams(preset="paper"), [[0.6, 0.6]], rng)
     default = Srnn(network, planner, LearnerParams(preset="default"), [[0.6, 0.6]], rng)
@@ -123,7 +124,7 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
     plan_ms = _median_ms(lambda: srnn.plan(weights, start, 0, rng), repetitions)
     learn_ms = _median_ms(lambda: srnn.learn(plan, executed, rng, stop), repetitions)
     learn_default_ms = _median_ms(lambda: default.learn(plan, executed, rng, stop), repetitions)
-    row_lookahead = bench_lookahead(network, planner, weights, start, rng, repetitions)
+    row_lookahead = bench_lookahead(n, repetitions, seed)
     result = srnn.learn(plan, executed, rng, stop)
     default_change = default.learn(plan, executed, rng, stop).change
     row = {
@@ -174,19 +175,45 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
     return row
 
 
-def bench_lookahead(network: NetworkParams, planner: PlannerParams, weights,
-                    start: np.ndarray, rng: np.random.Generator, repetitions: int) -> dict:
-    """The lookahead planner on the same network and start: seconds its rules take
-    (once per network), its horizon and temperature, and the median ms of a plan."""
+# E1's via points: the lookahead's horizon follows the longest edge of the loop.
+E1_VIA_POINTS = [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]
+
+
+def bench_lookahead(n: int, repetitions: int, seed: int = 0) -> dict:
+    """The lookahead planner beside the forward sampler on one n x n network, E1's via points.
+
+    The network keeps the 15 x 15 one's transition kernel in workspace units
+    (``recurrent_width`` x (n - 1) / 14; at the default width in grid
+    spacings a finer grid moves proportionally slower and the horizon grows
+    with it). ``lookahead_rules_s``: seconds the rules take (once per network
+    and process); ``plan_lookahead_ms``: a plan whose messages are reused (the
+    weights unchanged since the last plan toward that via point: every plan in
+    free space); ``plan_lookahead_cold_ms``: one that computes them;
+    ``plan_forward_ms``: the forward sampler on the same network.
+    """
+    rng = np.random.default_rng(seed)
+    network = NetworkParams(grid_size=n, recurrent_width=2.0 * (n - 1) / 14)
     tic = time.perf_counter()
-    ahead = Srnn(network, replace(planner, method="lookahead"), LearnerParams(), [[0.6, 0.6]],
+    ahead = Srnn(network, PlannerParams(method="lookahead"), LearnerParams(), E1_VIA_POINTS,
                  rng)
     rules_s = time.perf_counter() - tic
-    ahead.plan(weights, start, 0, rng)
-    return {"plan_lookahead_ms": _median_ms(lambda: ahead.plan(weights, start, 0, rng),
-                                            repetitions),
+    forward = Srnn(network, PlannerParams(method="forward", route="average"), LearnerParams(),
+                   E1_VIA_POINTS, rng)
+    weights, start = ahead.initial_weights(), np.array([-0.6, -0.6])
+
+    def cold() -> None:
+        ahead._messages.clear()
+        ahead.plan(weights, start, 1, rng)
+
+    ahead.plan(weights, start, 1, rng)
+    forward.plan(weights, start, 1, rng)
+    reps = max(2, repetitions // max(1, (n * n) // 225))
+    return {"plan_lookahead_ms": _median_ms(lambda: ahead.plan(weights, start, 1, rng), reps),
+            "plan_lookahead_cold_ms": _median_ms(cold, reps),
+            "plan_forward_ms": _median_ms(lambda: forward.plan(weights, start, 1, rng), reps),
             "lookahead_rules_s": rules_s, "lookahead_horizon": ahead.rules.horizon,
-            "lookahead_temperature": ahead.rules.temperature}
+            "lookahead_temperature": ahead.rules.temperature,
+            "lookahead_recurrent_width": network.recurrent_width}
 
 
 def _outside_share(weights: BandedWeights, change) -> float:
@@ -207,7 +234,7 @@ def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
     """
     global _clock
     _clock = _CLOCKS[clock]
-    planner = PlannerParams()
+    planner = PlannerParams(method="forward")
     return {
         "clock": clock,
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
@@ -271,7 +298,9 @@ def format_core_table(result: dict) -> str:
     columns = [("n", "grid_size", 4, ""), ("K", "neurons", 6, ""),
                ("storage", "storage", 7, ""),
                ("plan_ms", "plan_ms", 8, ".3f"), ("dense_ms", "plan_dense_ms", 9, ".3f"),
-               ("ahead_ms", "plan_lookahead_ms", 9, ".3f"), ("H", "lookahead_horizon", 4, ""),
+               ("ahead_ms", "plan_lookahead_ms", 9, ".3f"),
+               ("cold_ms", "plan_lookahead_cold_ms", 9, ".3f"),
+               ("fwd_ms", "plan_forward_ms", 8, ".3f"), ("H", "lookahead_horizon", 4, ""),
                ("speedup", "plan_speedup", 8, ".1f"),
                ("learn_ms", "learn_ms", 9, ".3f"), ("learn_def", "learn_default_ms", 10, ".3f"),
                ("split_def", "split", 24, ""),

@@ -296,18 +296,23 @@ def sample_lookahead(table: Transitions, beta: np.ndarray, grid: StateGrid,
 
 def edge_steps(sample: Callable[[np.ndarray, np.random.Generator], SegmentSamples],
                planner: PlannerParams, start: np.ndarray, via: np.ndarray,
-               tolerance: float) -> float:
+               tolerance: float, cap: float | None = None) -> tuple[float, float]:
     """Mean network steps to cross a free edge from ``start`` to within ``tolerance``
-    of ``via``, segment by segment, each plan executed exactly and the next made
-    from its end (the receding horizon without physics): ``_SPEED_TRIPS`` trips
-    from ``sample(position, rng)``, one fixed seed (a property of the network)."""
+    of ``via``, and the longest plan step taken (units), segment by segment, each
+    plan (its steps capped at ``cap``) executed exactly and the next made from its
+    end (the receding horizon without physics): ``_SPEED_TRIPS`` trips from
+    ``sample(position, rng)``, one fixed seed (a property of the network)."""
     rng = np.random.default_rng(0)
     limit = _TRIP_SEGMENTS * planner.steps
-    total = 0
+    total, longest = 0, 0.0
     for _ in range(_SPEED_TRIPS):
         position, taken = np.asarray(start, dtype=float), 0
         while taken < limit:
             plan, _ = plan_from_samples(sample(position, rng), planner)
+            if cap is not None:
+                cap_steps(plan.positions, cap)
+            longest = max(longest, float(np.linalg.norm(np.diff(plan.positions, axis=0),
+                                                        axis=1).max()))
             near = np.linalg.norm(plan.positions[1:] - via, axis=1) < tolerance
             if near.any():
                 taken += int(np.argmax(near)) + 1
@@ -315,7 +320,20 @@ def edge_steps(sample: Callable[[np.ndarray, np.random.Generator], SegmentSample
             taken += planner.steps
             position = plan.positions[-1]
         total += min(taken, limit)
-    return total / _SPEED_TRIPS
+    return total / _SPEED_TRIPS, longest
+
+
+def cap_steps(positions: np.ndarray, cap: float, ramp: int = 0) -> None:
+    """Shorten every step of a plan (T + 1, 2) to at most ``cap`` (in place): a capped
+    row starts the next step, which then heads for the row it was planned to reach.
+    With ``ramp`` > 0 the cap of step t grows linearly, cap min(1, t / ramp): a plan
+    that starts from rest."""
+    for t in range(1, len(positions)):
+        limit = cap * min(1.0, t / ramp) if ramp > 0 else cap
+        step = positions[t] - positions[t - 1]
+        length = float(np.hypot(*step))
+        if length > limit:
+            positions[t] = positions[t - 1] + step * (limit / length)
 
 
 @dataclass(frozen=True)
@@ -329,6 +347,8 @@ class LookaheadRules:
         speed: the forward sampler's free-space plan speed (units / step),
             which both the horizon and the temperature are set from.
         edge: the longest via-point edge (units) the horizon covers.
+        max_step: the longest step of the forward sampler's free-space plans
+            (units): no lookahead plan steps farther (``cap_steps``).
     """
 
     cutoff: float
@@ -336,6 +356,7 @@ class LookaheadRules:
     temperature: float
     speed: float
     edge: float
+    max_step: float
 
 
 # The temperature's bisection bracket (log10 a) and iterations.
@@ -386,20 +407,20 @@ class FreeEdge:
     def length(self) -> float:
         return float(np.linalg.norm(self.via - self.start))
 
-    def forward_steps(self) -> float:
-        """``edge_steps`` of the forward sampler."""
-        forward = replace(self.planner, method="forward")
+    def forward_steps(self) -> tuple[float, float]:
+        """``edge_steps`` of the forward sampler (with the paper's rejection)."""
+        forward = replace(self.planner, method="forward", route="average")
         return edge_steps(lambda at, rng: sample_segment(self.prior, self.grid, self.theta, at,
                                                          self.network, forward, rng),
                           forward, self.start, self.via, self.tolerance)
 
-    def lookahead_steps(self, horizon: int, temperature: float) -> float:
+    def lookahead_steps(self, horizon: int, temperature: float, cap: float) -> float:
         """``edge_steps`` of the lookahead planner at ``horizon`` and ``temperature``."""
         beta = backward_messages(self.table, self.log_phi, horizon, self.planner.steps,
                                  temperature, horizon, self.goal)
         return edge_steps(lambda at, rng: sample_lookahead(self.table, beta, self.grid, at,
                                                            self.network, self.planner, rng),
-                          self.planner, self.start, self.via, self.tolerance)
+                          self.planner, self.start, self.via, self.tolerance, cap)[0]
 
 
 def lookahead_rules(network: NetworkParams, planner: PlannerParams,
@@ -416,12 +437,15 @@ def lookahead_rules(network: NetworkParams, planner: PlannerParams,
        diameter is the edge fits in the horizon; the last state is held for
        another H steps (``backward_messages``' ``hold``), a stand-in for the
        task beyond the horizon;
-    4. temperature: the a at which the lookahead crosses the same edge in the
+    4. max_step: the longest step of those forward plans; no lookahead plan
+       step is longer (``cap_steps``: no plan moves faster than the network
+       plans in free space, also where it escapes inhibited neurons);
+    5. temperature: the a at which the lookahead crosses the same edge in the
        same number of steps (bisection on log a; the crossing shortens as a grows).
     """
     cutoff = planner.cutoff or transition_cutoff(network)
     free = FreeEdge(network, planner, longest_edge(via_points), tolerance, cutoff)
-    crossing = free.forward_steps()
+    crossing, max_step = free.forward_steps()
     speed = free.length / crossing
     horizon = int(planner.horizon) or max(int(planner.steps),
                                           math.ceil(0.5 * math.pi * free.edge / speed))
@@ -430,10 +454,10 @@ def lookahead_rules(network: NetworkParams, planner: PlannerParams,
         lo, hi = _TEMPER_RANGE
         for _ in range(_TEMPER_ITERATIONS):
             mid = 0.5 * (lo + hi)
-            faster = free.lookahead_steps(horizon, 10.0 ** mid) < crossing
+            faster = free.lookahead_steps(horizon, 10.0 ** mid, max_step) < crossing
             lo, hi = (lo, mid) if faster else (mid, hi)
         temperature = 10.0 ** (0.5 * (lo + hi))
-    return LookaheadRules(cutoff, horizon, temperature, speed, free.edge)
+    return LookaheadRules(cutoff, horizon, temperature, speed, free.edge, max_step)
 
 
 _RULES: dict[str, LookaheadRules] = {}

@@ -15,6 +15,7 @@ import numpy as np
 
 from srnn_drake.core import lookahead
 from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
+from srnn_drake.core.decoding import causal_kernel
 from srnn_drake.core.learning import LearningResult, learn
 from srnn_drake.core.network import (ContextTables, SegmentSamples, plan_from_samples,
                                      sample_segment)
@@ -71,6 +72,7 @@ class Srnn:
             self._goals = [lookahead.goal_neurons(self.grid, v, via_tolerance)
                            for v in self.via_points]
             self._messages: dict[int, tuple[bytes, tuple]] = {}
+            self._decoder_history = len(causal_kernel(network.decode_width)) - 1
 
     def initial_weights(self) -> np.ndarray | BandedWeights:
         """Recurrent weights of the untrained network (``network.weight_storage``)."""
@@ -113,6 +115,11 @@ class Srnn:
                                        self.rules.cutoff * self.grid.spacing if blobs else 0.0)
         if stopped is not None and self.planner.start_after_stop == "not_ahead":
             hold_back(plan.positions, stopped)
+        if self.rules is not None:
+            # After a stop the tool is held inside the safety margin, at rest: the plan
+            # starts from rest too, over the decoder's window.
+            ramp = self._decoder_history if stopped is not None else 0
+            lookahead.cap_steps(plan.positions, self.rules.max_step, ramp)
         return plan, samples, keep
 
     def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,

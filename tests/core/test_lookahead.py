@@ -115,11 +115,24 @@ def test_the_rules_match_the_forward_samplers_free_space_crossing():
     assert rules.edge == pytest.approx(1.2)
     assert rules.horizon == int(np.ceil(0.5 * np.pi * rules.edge / rules.speed))
     free = lookahead.FreeEdge(net, planner, rules.edge, 0.1, rules.cutoff)
-    forward_steps = free.forward_steps()
+    forward_steps, longest = free.forward_steps()
     assert rules.speed == pytest.approx(free.length / forward_steps)
-    assert free.lookahead_steps(rules.horizon, rules.temperature) == pytest.approx(
+    assert rules.max_step == longest
+    cap = rules.max_step
+    assert free.lookahead_steps(rules.horizon, rules.temperature, cap) == pytest.approx(
         forward_steps, rel=0.1)
-    assert free.lookahead_steps(rules.horizon, 2.0 * rules.temperature) < 0.9 * forward_steps
+    assert free.lookahead_steps(rules.horizon, 2.0 * rules.temperature, cap) \
+        < 0.9 * forward_steps
+
+
+def test_capped_steps_are_no_longer_than_the_cap_and_keep_short_ones():
+    positions = np.array([[0.0, 0.0], [0.1, 0.0], [0.12, 0.0], [0.12, 0.3]])
+    lookahead.cap_steps(positions, 0.05)
+    steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
+    assert steps.max() <= 0.05 + 1e-12
+    np.testing.assert_allclose(positions[:3, 0], [0.0, 0.05, 0.1])
+    # The last step heads from the capped row for the row it was planned to reach.
+    assert positions[3, 1] == pytest.approx(0.3 * 0.05 / np.hypot(0.02, 0.3))
 
 
 # A cup open toward the start whose way around fits inside the circle over the edge
