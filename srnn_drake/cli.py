@@ -121,6 +121,10 @@ def _add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print machine-readable JSON")
     p.add_argument("--repetitions", type=int, default=200,
                    help="repetitions per measurement (core; default 200)")
+    p.add_argument("--lookahead-grids", default="15,30,60", metavar="N,M",
+                   help="core: grid sizes the lookahead planner is timed on, beside the "
+                        "forward sampler (default 15,30,60; the rules take about a minute "
+                        "at 60 x 60)")
     p.add_argument("--cpu-time", action="store_true",
                    help="core: time by process CPU time instead of wall time (a busy machine)")
     p.add_argument("--segments", type=int, default=20_000,
@@ -304,12 +308,19 @@ def _plant_option(args: argparse.Namespace):
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     if args.target == "core":
-        from srnn_drake.bench.core import bench_core, format_core_table
+        from srnn_drake.bench.core import GRID_SIZES, bench_core, format_core_table
 
         if args.repetitions < 1:
             raise UsageError(f"--repetitions must be >= 1, got {args.repetitions}")
+        try:
+            grids = tuple(int(n) for n in args.lookahead_grids.split(",") if n)
+        except ValueError:
+            grids = ()
+        if not set(grids) <= set(GRID_SIZES):
+            raise UsageError(f"--lookahead-grids must be a comma-separated subset of "
+                             f"{list(GRID_SIZES)}, got {args.lookahead_grids!r}")
         result = bench_core(repetitions=args.repetitions,
-                            clock="cpu" if args.cpu_time else "wall")
+                            clock="cpu" if args.cpu_time else "wall", lookahead_grids=grids)
         print(json.dumps(result, indent=2) if args.json else format_core_table(result))
         return 0
     if args.target == "soak":

@@ -69,11 +69,14 @@ def test_refuses_to_replace_a_folder_that_is_not_a_run(tmp_path):
 
 
 def test_bench_core_json(capsys):
-    assert main(["bench", "core", "--json", "--repetitions", "2"]) == 0
+    assert main(["bench", "core", "--json", "--repetitions", "2", "--lookahead-grids", "15"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert [g["grid_size"] for g in result["grids"]] == [15, 30, 60]
     for grid in result["grids"]:
         assert grid["plan_ms"] > 0 and grid["learn_ms"] > 0 and grid["learn_active_steps"] > 0
+    small = result["grids"][0]
+    assert small["plan_lookahead_cold_ms"] > 0 and small["lookahead_horizon"] == 80
+    assert "plan_lookahead_ms" not in result["grids"][1]
     assert result["grids"][0]["weights_mb"] < result["grids"][2]["weights_mb"]
 
 
@@ -339,3 +342,8 @@ def test_random_scenarios_and_flags_run_or_fail_on_one_line(text, flags):
         else:
             assert_one_line_error(code, err)
             assert sorted(p.name for p in tmp.iterdir()) == ["README.md"]
+
+
+def test_bench_core_refuses_lookahead_grids_it_does_not_bench(capsys):
+    assert main(["bench", "core", "--lookahead-grids", "17"]) == 2
+    assert "--lookahead-grids" in capsys.readouterr().err

@@ -98,7 +98,8 @@ def learn_split(srnn: Srnn, plan: np.ndarray, executed: np.ndarray, stop: int,
     }
 
 
-def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) -> dict:
+def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True,
+               lookahead: bool = True) -> dict:
     """Plan and learn timings and memory for one grid size.
 
     ``learn_ms`` is the paper's learner (R = 20 sampled replays);
@@ -124,7 +125,7 @@ def bench_grid(n: int, repetitions: int, seed: int = 0, reference: bool = True) 
     plan_ms = _median_ms(lambda: srnn.plan(weights, start, 0, rng), repetitions)
     learn_ms = _median_ms(lambda: srnn.learn(plan, executed, rng, stop), repetitions)
     learn_default_ms = _median_ms(lambda: default.learn(plan, executed, rng, stop), repetitions)
-    row_lookahead = bench_lookahead(n, repetitions, seed)
+    row_lookahead = bench_lookahead(n, repetitions, seed) if lookahead else {}
     result = srnn.learn(plan, executed, rng, stop)
     default_change = default.learn(plan, executed, rng, stop).change
     row = {
@@ -226,7 +227,8 @@ def _outside_share(weights: BandedWeights, change) -> float:
 
 
 def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
-               reference: bool = True, clock: str = "wall") -> dict:
+               reference: bool = True, clock: str = "wall",
+               lookahead_grids: tuple[int, ...] = GRID_SIZES) -> dict:
     """Benchmark every grid size (and the dense reference, with ``reference``).
 
     ``clock``: "wall" (perf_counter) or "cpu" (process CPU time, which also
@@ -242,7 +244,8 @@ def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
         "samples": planner.samples,
         "steps": planner.steps,
         "replays": LearnerParams().replays,
-        "grids": [bench_grid(n, repetitions, reference=reference) for n in grid_sizes],
+        "grids": [bench_grid(n, repetitions, reference=reference, lookahead=n in lookahead_grids)
+                  for n in grid_sizes],
     }
 
 
@@ -293,6 +296,9 @@ def format_core_table(result: dict) -> str:
         row["split"] = "/".join(f"{split[k]:.2f}" for k in
                                 ("dissonance", "encoding", "update", "apply"))
         row.setdefault("plan_dense_ms", float("nan"))
+        for key in ("plan_lookahead_ms", "plan_lookahead_cold_ms", "plan_forward_ms"):
+            row.setdefault(key, float("nan"))
+        row.setdefault("lookahead_horizon", "-")
         row.setdefault("plan_speedup", float("nan"))
         rows.append(row)
     columns = [("n", "grid_size", 4, ""), ("K", "neurons", 6, ""),

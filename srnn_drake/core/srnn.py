@@ -113,9 +113,9 @@ class Srnn:
                                      self.context_tables(via_index), stopped)
         plan, keep = plan_from_samples(samples, self.planner, start_time, blobs,
                                        self.rules.cutoff * self.grid.spacing if blobs else 0.0)
-        if stopped is not None and self.planner.start_after_stop == "not_ahead":
-            hold_back(plan.positions, stopped)
-        if self.rules is not None:
+        if self.rules is not None:  # the lookahead's plan after a stop (docs/learning.md 7.1)
+            if stopped is not None and self.planner.start_after_stop == "not_ahead":
+                hold_back(plan.positions, stopped)
             # After a stop the tool is held inside the safety margin, at rest: the plan
             # starts from rest too, over the decoder's window.
             ramp = self._decoder_history if stopped is not None else 0

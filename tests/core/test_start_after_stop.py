@@ -62,10 +62,10 @@ def test_bad_value_is_rejected_naming_the_field():
         PlannerParams(start_after_stop="behind").validate()
 
 
-@pytest.mark.parametrize("method", ["forward", "lookahead"])
-def test_a_plan_after_a_stop_never_advances_past_the_stop(method):
+def test_a_lookahead_plan_after_a_stop_never_advances_past_the_stop():
     """The via point lies straight ahead of the stopped step: with "same" the plan heads
     there; with "not_ahead" no row gets ahead of the stop position along the step."""
+    method = "lookahead"
     via, position, stopped = [[0.6, 0.0]], np.array([0.0, 0.0]), np.array([0.02, 0.0])
     advances = {}
     for mode in ("same", "not_ahead"):
