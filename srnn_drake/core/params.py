@@ -129,11 +129,13 @@ class PlannerParams:
     # distribution sampled exactly over a receding horizon with backward
     # messages (core/lookahead.py), so a chain sees a dead end before it is in it.
     method: str = "lookahead"
-    # Lookahead only. Horizon in network steps (>= steps); 0 = the rule: the
-    # longest via-point edge at the forward sampler's free-space plan speed.
+    # Lookahead only. Horizon in network steps (>= steps); 0 = the rule: a half
+    # circle over the longest via-point edge at the forward sampler's
+    # free-space speed (core/lookahead.py: lookahead_rules).
     horizon: int = 0
     # Lookahead only. Temper of the task factor, phi^a per step (> 0); 0 = the
-    # rule: the a whose free-space plan speed equals the forward sampler's.
+    # rule: the a at which a free edge takes as many steps as the forward
+    # sampler needs for it.
     temperature: float = 0.0
     # Lookahead only. Transitions kept within this many grid spacings (>= 1);
     # 0 = the rule: where the prior's log-odds against staying falls to -10 nats.
