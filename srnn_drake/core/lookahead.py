@@ -12,9 +12,13 @@ distribution is sampled exactly with backward messages:
 over a horizon of H steps, of which the first T are the segment (a receding
 horizon). Taken literally the task factor wins over every transition cost
 (reaching the via point early earns far more nats than a long jump costs), so
-T keeps only transitions within ``cutoff`` grid spacings and phi is tempered,
-phi^a per step. Every constant has a rule (``LookaheadRules``); nothing here
-depends on the obstacles.
+T keeps only transitions within ``cutoff`` grid spacings, phi is tempered
+(phi^a per step, the last state counted for another horizon), the via point's
+goal neurons absorb (every step short of the goal costs), and no plan step is
+longer than the forward sampler's longest in free space. Obstacles enter only
+through the learned weights: strongly inhibited neurons are closed (the veto),
+weaker learned changes are clipped at the task pull of one transition. Every
+constant has a rule (``lookahead_rules``); nothing here reads obstacle geometry.
 """
 
 from __future__ import annotations
