@@ -4,7 +4,8 @@
 Chromium (Debian's ``chromium``) at 1280 x 800 with the controls panel open,
 moves obstacle 0 to the bottom edge with the page's sliders once the tool is
 away from it, waits until the process reports the move and then a safety
-stop, and writes ``DIR/live_mode.png`` (it stops with an error if the move is
+stop, waits until the page (which lags the run) shows a time past that stop,
+and writes ``DIR/live_mode.png`` (it stops with an error if the move is
 refused or does not come); the process is then ended
 with SIGINT.  ``--speed S`` runs S simulated seconds of E1 three ways and
 prints simulated / wall time: the live driver paced at real time, the live
@@ -28,6 +29,7 @@ import sys
 import tempfile
 import threading
 import time
+from math import floor
 from pathlib import Path
 
 import numpy as np
@@ -82,7 +84,8 @@ def Screenshot(docs: Path) -> Path:
     The move waits until the tool is 0.6 units from the target (a move onto the tool
     is refused), and sets x before y (the obstacle
     passes the square's centre, where no via point is); the stop waited for comes
-    after the process has reported the move.
+    after the process has reported the move, and the picture is taken once the page
+    (which lags the run) shows a time past that stop.
     """
     env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")
     runs = tempfile.TemporaryDirectory(prefix="srnn-live-")
@@ -103,14 +106,23 @@ def Screenshot(docs: Path) -> Path:
             browser.Evaluate("viewer.gui.open(), null")  # the server cannot open it
             while np.hypot(*(_Tool(browser) - TARGET)) < 0.6:
                 time.sleep(0.2)
-            for axis, value in zip("xy", TARGET):
-                browser.Evaluate(f"viewer.gui_controllers['obstacle 0 {axis}']"
-                                 f".setValue({value}), null")
+            # One script for both sliders: the page runs its scripts behind its queue of
+            # drawing messages (seconds), and two would leave the obstacle at x = 0, y = 0
+            # (where the arm hits it) for that long.
+            browser.Evaluate("".join(f"viewer.gui_controllers['obstacle 0 {axis}']"
+                                     f".setValue({value}), " for axis, value in zip("xy", TARGET))
+                             + "null")
             _WaitLine(lines, r"obstacle 0 moved to \(0\.00, -0\.60\)", 30)
-            _WaitLine(lines, r"safety stop at", 90)
-            time.sleep(2.5)  # the stop marker and the first learned tiles
+            stop = float(_WaitLine(lines, r"safety stop at ([\d.]+) s", 90).group(1))
+            stopped = time.monotonic()
+            # The headless page draws behind the run (by 10-20 s on 2 loaded cores): wait
+            # until its time counter is past that stop, so the picture shows it.
+            shown = _WaitPage(browser, floor(stop) + 1, 120)
             path = docs / "live_mode.png"
             path.write_bytes(browser.Screenshot())
+            behind = stop + time.monotonic() - stopped - shown[0]
+            print(f"the page shows {shown[0]} s, {shown[1]} collisions "
+                  f"(about {behind:.0f} s behind the run)")
         finally:
             process.send_signal(signal.SIGINT)
             process.wait(timeout=60)
@@ -121,6 +133,28 @@ def Screenshot(docs: Path) -> Path:
               f"simulated in {live['wall_time_running_s']:.1f} s")
     runs.cleanup()
     return path
+
+
+#: The page's counters (time, collisions): the visible digit of each place (COUNTERS).
+PAGE_COUNTERS = """(() => [['time', 4], ['collisions', 3]].map(([label, places]) => {
+  let text = '';
+  for (let place = 0; place < places; place++) for (let d = 0; d < 10; d++) {
+    const digit = viewer.scene_tree.find(['replay', 'text', label, String(place), String(d)]);
+    if (digit.object.visible) text += d; }
+  return Number(text); }))()"""
+
+
+def _WaitPage(browser: Chromium, seconds: int, timeout: float) -> tuple[int, int]:
+    """(time, collisions) on the page once its time counter reaches ``seconds``."""
+    deadline = time.monotonic() + timeout
+    while True:
+        shown = tuple(browser.Evaluate(PAGE_COUNTERS))
+        if shown[0] >= seconds:
+            return shown
+        if time.monotonic() > deadline:
+            raise SystemExit(f"live_mode.py: the page still shows {shown[0]} s after "
+                             f"{timeout} s, not {seconds} s")
+        time.sleep(0.5)
 
 
 def _Tool(browser: Chromium) -> np.ndarray:
