@@ -49,9 +49,10 @@ def main() -> None:
         mine = [r for r in rows if r[0] == layout]
         throughput = np.array([r[2] for r in mine])
         reference = np.median([a[0] for a in astar[layout]])
+        astar_collisions = np.median([a[1] for a in astar[layout]])
         print(f"  {layout:15s} {np.median(throughput) / reference:5.2f}x "
               f"(lowest {throughput.min() / reference:4.2f}) colliding "
-              f"{np.median([r[3] for r in mine]):4.1f} (A* {np.median([a[1] for a in astar[layout]]):g})"
+              f"{np.median([r[3] for r in mine]):4.1f} (A* {astar_collisions:g})"
               f" stuck {sum(r[4] for r in mine)} late {np.median([r[5] for r in mine]):.2f}")
     out = Path("runs") / f"planner_screen_{tag}.json"
     out.parent.mkdir(exist_ok=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
+from functools import cached_property
 
 import numpy as np
 
@@ -61,18 +62,32 @@ class Srnn:
         self.context_weights = [context_weights(c, self.grid, network)
                                 for c in self.context_positions]
         self._tables: dict[int, ContextTables] = {}
-        self.rules: lookahead.LookaheadRules | None = None
-        if planner.method == "lookahead":
-            self.rules = lookahead.cached_rules(network, planner, self.via_points,
-                                                     via_tolerance)
-            self._prior_stencil = lookahead.kept_stencil(self.initial_weights(), self.grid,
-                                                         self.rules.cutoff)[1]
-            self._log_phi = [lookahead.task_log_factor(theta, network.context_rate)
-                             for theta in self.context_weights]
-            self._goals = [lookahead.goal_neurons(self.grid, v, via_tolerance)
-                           for v in self.via_points]
-            self._messages: dict[int, tuple[bytes, tuple]] = {}
-            self._decoder_history = len(causal_kernel(network.decode_width)) - 1
+        self._via_tolerance = float(via_tolerance)
+        self._messages: dict[int, tuple[bytes, tuple]] = {}
+
+    @cached_property
+    def rules(self) -> lookahead.LookaheadRules | None:
+        """The lookahead planner's constants (``lookahead.lookahead_rules``), computed at
+        the first use (once per process for each network and task); None for the
+        forward sampler."""
+        if self.planner.method != "lookahead":
+            return None
+        return lookahead.cached_rules(self.network, self.planner, self.via_points,
+                                      self._via_tolerance)
+
+    @cached_property
+    def _prior_stencil(self) -> np.ndarray:
+        return lookahead.kept_stencil(self.initial_weights(), self.grid, self.rules.cutoff)[1]
+
+    @cached_property
+    def _log_phi(self) -> list[np.ndarray]:
+        return [lookahead.task_log_factor(theta, self.network.context_rate)
+                for theta in self.context_weights]
+
+    @cached_property
+    def _goals(self) -> list[np.ndarray]:
+        return [lookahead.goal_neurons(self.grid, v, self._via_tolerance)
+                for v in self.via_points]
 
     def initial_weights(self) -> np.ndarray | BandedWeights:
         """Recurrent weights of the untrained network (``network.weight_storage``)."""
@@ -104,7 +119,7 @@ class Srnn:
             The mental plan, the raw samples and the mask of kept samples.
         """
         blobs: list[np.ndarray] = []
-        if self.rules is not None:
+        if self.planner.method == "lookahead":
             samples, vetoed = self._look_ahead(weights, start, via_index, rng, stopped)
             blobs = [self.grid.positions[r] for r in regions(vetoed, self.grid.n)]
         else:
@@ -118,7 +133,8 @@ class Srnn:
                 hold_back(plan.positions, stopped)
             # After a stop the tool is held inside the safety margin, at rest: the plan
             # starts from rest too, over the decoder's window.
-            ramp = self._decoder_history if stopped is not None else 0
+            window = len(causal_kernel(self.network.decode_width)) - 1
+            ramp = window if stopped is not None else 0
             lookahead.cap_steps(plan.positions, self.rules.max_step, ramp)
         return plan, samples, keep
 

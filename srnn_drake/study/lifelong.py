@@ -452,8 +452,8 @@ def experiment_lifelong(out: Path, seeds: Sequence[int], workers: int = 2,
     text = (table(parsed) + "\n" + bars(parsed) + "\nLAYOUT vs astar: median throughput × "
             "the baseline's, median colliding segments − the baseline's, median collisions "
             "per 100 s after 60 s, stuck runs; ✓ when all hold "
-            f"(≥ {RATIO_BAR:g}, lowest run ≥ {FLOOR_BAR:g}, ≤ +{EXTRA_BAR:g}, ≤ {LATE_BAR:g}, "
-            "0).\n")
+            f"(≥ {RATIO_BAR:g}, lowest run ≥ {FLOOR_BAR:g}, ≤ +{EXTRA_BAR:g}, "
+            f"≤ {LATE_BAR:g}, 0).\n")
     atomic_write_text(md_path, f"Kinematic backend. Last command: `{command}` (the rows of "
                                f"earlier invocations on other seeds or conditions kept)\n\n"
                                f"{text}")
