@@ -17,6 +17,7 @@ import numpy as np
 from srnn_drake.core import lookahead
 from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
 from srnn_drake.core.decoding import causal_kernel
+from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.learning import LearningResult, learn
 from srnn_drake.core.network import (ContextTables, SegmentSamples, plan_from_samples,
                                      sample_segment)
@@ -55,6 +56,10 @@ class Srnn:
         network.validate()
         planner.validate()
         learner.validate()
+        if planner.method == "lookahead" and network.spiking != "wta":
+            raise ConfigError("planner.method: lookahead samples one spiking neuron per step "
+                              "and needs network.spiking: wta (or planner.method: forward), "
+                              f"got network.spiking: {network.spiking}")
         self.network, self.planner, self.learner = network, planner, learner.resolved()
         self.grid = StateGrid(network.grid_size)
         self.via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)

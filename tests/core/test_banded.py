@@ -178,7 +178,7 @@ def plans(storage: str, seeds: range) -> tuple[np.ndarray, np.ndarray]:
     network = NetworkParams(weight_storage=storage)
     ends, moves = [], []
     for seed in seeds:
-        srnn = Srnn(network, PlannerParams(), LearnerParams(), [TARGET],
+        srnn = Srnn(network, PlannerParams(method="forward", route="average"), LearnerParams(), [TARGET],
                     np.random.default_rng(seed))
         weights = srnn.initial_weights()
         weights_trained = weights.copy()
@@ -231,7 +231,7 @@ def _narrow_ends(seeds: range) -> np.ndarray:
     network = NetworkParams(weight_storage="banded", recurrent_width=1.0)
     ends = []
     for seed in seeds:
-        srnn = Srnn(network, PlannerParams(), LearnerParams(), [TARGET],
+        srnn = Srnn(network, PlannerParams(method="forward", route="average"), LearnerParams(), [TARGET],
                     np.random.default_rng(seed))
         weights = srnn.initial_weights()
         for _ in range(2):
@@ -242,7 +242,7 @@ def _narrow_ends(seeds: range) -> np.ndarray:
 
 def test_same_seed_same_plan_on_banded_weights():
     network = NetworkParams(grid_size=30)
-    srnn = Srnn(network, PlannerParams(), LearnerParams(), [TARGET], np.random.default_rng(0))
+    srnn = Srnn(network, PlannerParams(method="forward", route="average"), LearnerParams(), [TARGET], np.random.default_rng(0))
     weights = srnn.initial_weights()
     assert isinstance(weights, BandedWeights)
     a, _, _ = srnn.plan(weights, START, 0, np.random.default_rng(7))

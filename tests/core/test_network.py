@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.srnn import Srnn
 
@@ -63,9 +64,15 @@ def test_same_seed_same_plan_different_seed_different_plan():
 def test_bernoulli_spiking_and_responsibility_start_run():
     srnn = Srnn(NetworkParams(grid_size=7, spiking="bernoulli", recurrent_gain=4.0,
                               recurrent_offset=-6.0),
-                PlannerParams(samples=5, start="responsibility"),
+                PlannerParams(samples=5, start="responsibility", method="forward"),
                 LearnerParams(), [TARGET], np.random.default_rng(0))
     plan, samples, _ = srnn.plan(srnn.initial_weights(), START, 0, np.random.default_rng(1))
     assert samples.spikes is None
     assert np.all(np.isfinite(plan.positions))
     assert np.all(np.abs(samples.decoded) <= 1.0)
+
+
+def test_the_lookahead_needs_one_spike_per_step():
+    with pytest.raises(ConfigError, match="planner.method: lookahead.*network.spiking"):
+        Srnn(NetworkParams(spiking="bernoulli"), PlannerParams(method="lookahead"),
+             LearnerParams(), [TARGET], np.random.default_rng(0))
