@@ -150,11 +150,8 @@ def run_kinematic(scenario: Scenario,
     records: list[SegmentRecord] = []
     leads = []
 
-    tic, cpu_start = time.perf_counter(), time.process_time()
-    plan = method.plan(position, phase.via_offset + task.active, 0.0)
-    estimator.record(time.perf_counter() - tic)
-    plan_ms = 1e3 * (time.perf_counter() - tic)
-    wall_start = tic
+    wall_start, cpu_start = time.perf_counter(), time.process_time()
+    plan, plan_ms = _timed_plan(method, estimator, position, phase.via_offset + task.active, 0.0)
     interruption = Interruption(on_interrupt)
     with interruption, interruption.deferred():
         for index in range(num_segments):
@@ -177,11 +174,9 @@ def run_kinematic(scenario: Scenario,
             # since and the plan starts from the segment-end position (keeping
             # runs bit-identical, independent of wall-clock timing).
             leads.append(estimator.lead())
-            tic = time.perf_counter()
             via = phase.via_offset + task.active  # in the timeline's list of every via point
-            next_plan = method.plan(position, via, start_time + segment_duration)
-            next_plan_ms = 1e3 * (time.perf_counter() - tic)
-            estimator.record(next_plan_ms / 1e3)
+            next_plan, next_plan_ms = _timed_plan(method, estimator, position, via,
+                                                  start_time + segment_duration)
             tic = time.perf_counter()
             alpha, nnz, change_sum = method.learn(plan, execution, stalled_for, via)
             learn_ms = 1e3 * (time.perf_counter() - tic)
@@ -204,6 +199,16 @@ def run_kinematic(scenario: Scenario,
     cpu_time = time.process_time() - cpu_start
     return _result(scenario, method, timeline, phase, records, leads, phase_changes,
                    wall_time, cpu_time, complete=not interruption.interrupted)
+
+
+def _timed_plan(method: "SrnnMethod | AstarMethod", estimator: PlanningTimeEstimator,
+                position: np.ndarray, via: int, start_time: float) -> tuple[MentalPlan, float]:
+    """The method's plan and its wall time (ms), recorded in the planning-time estimator."""
+    tic = time.perf_counter()
+    plan = method.plan(position, via, start_time)
+    seconds = time.perf_counter() - tic
+    estimator.record(seconds)
+    return plan, 1e3 * seconds
 
 
 def _enter(now, phase, task: TaskState, method: "SrnnMethod | AstarMethod",
