@@ -15,9 +15,9 @@ from functools import cached_property
 import numpy as np
 
 from srnn_drake.core import lookahead
-from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
 from srnn_drake.core.decoding import causal_kernel
 from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
 from srnn_drake.core.learning import LearningResult, learn
 from srnn_drake.core.network import (ContextTables, SegmentSamples, plan_from_samples,
                                      sample_segment)
@@ -125,8 +125,7 @@ class Srnn:
         """
         blobs: list[np.ndarray] = []
         if self.planner.method == "lookahead":
-            samples, vetoed = self._look_ahead(weights, start, via_index, rng, stopped)
-            blobs = [self.grid.positions[r] for r in regions(vetoed, self.grid.n)]
+            samples, blobs = self._look_ahead(weights, start, via_index, rng, stopped)
         else:
             samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
                                      self.network, self.planner, rng,
@@ -145,8 +144,9 @@ class Srnn:
 
     def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
                     via_index: int, rng: np.random.Generator, stopped: np.ndarray | None
-                    ) -> tuple[SegmentSamples, np.ndarray]:
-        """Samples of the lookahead planner, and the neurons its veto closed.
+                    ) -> tuple[SegmentSamples, list[np.ndarray]]:
+        """Samples of the lookahead planner, and the positions of each region its veto
+        closed (for ``route: side``; none for the other routes).
 
         The messages depend on the weights and the via point only, so they are
         kept per via point and reused while the weights stay the same (in free
@@ -158,26 +158,30 @@ class Srnn:
         if cached is None or cached[0] != key:
             cached = (key, self._messages_for(post, values, via_index))
             self._messages[via_index] = cached
-        table, beta, vetoed = cached[1]
+        table, beta, blobs = cached[1]
         samples = lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
                                              self.planner, rng, stopped)
-        return samples, vetoed
+        return samples, blobs
 
     def _messages_for(self, post: np.ndarray, values: np.ndarray, via_index: int
-                      ) -> tuple[lookahead.Transitions, np.ndarray, np.ndarray]:
-        """(transitions, backward messages, vetoed neurons) toward one via point."""
+                      ) -> tuple[lookahead.Transitions, np.ndarray, list[np.ndarray]]:
+        """(transitions, backward messages, vetoed regions' positions) toward one via point."""
         rules, log_phi, goal = self.rules, self._log_phi[via_index], self._goals[via_index]
         change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
         arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
         # The via point's goal neurons are free space by the task's definition.
         side = self.grid.n if self.planner.veto_scope == "region" else None
         vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm, side) & ~goal
-        seen = {"graded": values, "veto_only": self._prior_stencil,
-                "clipped": np.maximum(values, self._prior_stencil - arm)}[self.planner.inhibition]
+        if self.planner.inhibition == "clipped":
+            seen = np.maximum(values, self._prior_stencil - arm)
+        else:
+            seen = values if self.planner.inhibition == "graded" else self._prior_stencil
         table = lookahead.normalised(post, seen, vetoed, goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
                                            rules.temperature, rules.horizon, goal)
-        return table, beta, vetoed
+        blobs = ([self.grid.positions[r] for r in regions(vetoed, self.grid.n)]
+                 if self.planner.route == "side" else [])
+        return table, beta, blobs
 
     def learn(self, plan: np.ndarray, executed: np.ndarray, rng: np.random.Generator,
               stop_step: int | None = None, stops: np.ndarray | None = None

@@ -182,9 +182,10 @@ def test_the_veto_closes_neurons_only_once_the_inhibition_outweighs_the_task_pul
     assert lookahead.veto_mask(change, 0.5, arm=5.0).tolist() == [False] * 3 + [True] * 2
     assert not lookahead.veto_mask(change, 0.0, arm=0.0).any()
     srnn, weights, cup = cup_network("lookahead")
-    _, vetoed = srnn._look_ahead(weights, np.array([-0.6, 0.0]), 1, np.random.default_rng(0),
-                                 None)
-    assert set(np.flatnonzero(vetoed)) == set(cup)
+    _, blobs = srnn._look_ahead(weights, np.array([-0.6, 0.0]), 1, np.random.default_rng(0),
+                                None)
+    closed = set(map(tuple, np.concatenate(blobs).round(9)))
+    assert closed == set(map(tuple, srnn.grid.positions[cup].round(9)))
 
 
 def test_regions_are_the_eight_connected_components():
