@@ -46,12 +46,17 @@ def within_square(x):
 @given(n=grid_size, via=point, start=point, rng_seed=seed,
        samples=st.integers(1, 8), steps=st.integers(2, 10),
        spiking=st.sampled_from(["wta", "bernoulli"]),
-       start_mode=st.sampled_from(["nearest", "responsibility", "bilinear"]))
+       start_mode=st.sampled_from(["nearest", "responsibility", "bilinear"]),
+       method=st.sampled_from(["forward", "lookahead"]))
 def test_plans_are_finite_and_stay_in_the_workspace(n, via, start, rng_seed, samples, steps,
-                                                    spiking, start_mode):
+                                                    spiking, start_mode, method):
     rng = np.random.default_rng(rng_seed)
     network = NetworkParams(grid_size=n, spiking=spiking)
-    planner = PlannerParams(samples=samples, steps=steps, start=start_mode)
+    # The lookahead needs one spike per step; its horizon and temperature are given here
+    # (their rules' bisection is tested in test_lookahead.py, and costs a second or so).
+    planner = PlannerParams(samples=samples, steps=steps, start=start_mode,
+                            method="forward" if spiking == "bernoulli" else method,
+                            horizon=steps + 4, temperature=0.05)
     srnn = Srnn(network, planner, LearnerParams(), [via], rng)
     plan, raw, keep = srnn.plan(srnn.initial_weights(), start, 0, rng)
     assert raw.decoded.shape == (samples, steps + 1, 2)

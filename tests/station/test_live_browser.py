@@ -83,13 +83,20 @@ def live(tmp_path_factory):
             tool_W = browser.Evaluate(
                 "viewer.scene_tree.find(['replay', 'trail', '0']).object.position.toArray()")
             tool = Workspace().to_normalized(np.array([tool_W]))[0]
-            target = TARGETS[np.argmax(np.linalg.norm(TARGETS - tool, axis=1))]
-            # x first: the obstacle passes the square's centre, away from via points.
-            for axis, value in (("x", target[0]), ("y", target[1])):
-                browser.Evaluate(f"viewer.gui_controllers['obstacle 0 {axis}']"
-                                 f".setValue({value}), null")
-            where = rf"\({target[0]:.2f}, {target[1]:.2f}\)".replace("-0.00", "0.00")
-            moved, _ = lines.Wait(rf"obstacle 0 moved to {where}", 30)
+            # The page draws behind the run, so the tool may have reached the target by the
+            # time the move arrives: the server then refuses it ("would cover the tool"),
+            # and the next farthest target is tried. Both sliders in one script: one move.
+            seen = 0
+            for target in TARGETS[np.argsort(-np.linalg.norm(TARGETS - tool, axis=1))]:
+                browser.Evaluate("".join(f"viewer.gui_controllers['obstacle 0 {axis}']"
+                                         f".setValue({value}), "
+                                         for axis, value in zip("xy", target)) + "null")
+                where = rf"\({target[0]:.2f}, {target[1]:.2f}\)".replace("-0.00", "0.00")
+                moved, match = lines.Wait(rf"obstacle 0 (moved to {where}|not moved)", 30,
+                                          start=seen)
+                if "not moved" not in match.group(0):
+                    break
+                seen = moved + 1
             lines.Wait(r"safety stop at", 60, start=moved)
             time.sleep(1.5)  # the stop's segment (0.8 s at real time) ends and is recorded
             screenshot = browser.Screenshot()
