@@ -7,3 +7,7 @@ class ConfigError(ValueError):
 
 class ModelFileError(ConfigError):
     """A saved model file is missing, damaged, or does not match what was expected."""
+
+
+class UsageError(ConfigError):
+    """Bad input from the user on the command line: reported on one line, exit code 2."""
