@@ -174,9 +174,10 @@ def goal_neurons(grid: StateGrid, via_point: np.ndarray, tolerance: float) -> np
 
 
 def transitions(weights: np.ndarray | BandedWeights, grid: StateGrid, cutoff: float,
-                vetoed: np.ndarray | None = None) -> Transitions:
+                vetoed: np.ndarray | None = None,
+                goal: np.ndarray | None = None) -> Transitions:
     """The truncated, normalised transitions of ``weights`` (``normalised``)."""
-    return normalised(*kept_stencil(weights, grid, cutoff), vetoed)
+    return normalised(*kept_stencil(weights, grid, cutoff), vetoed, goal)
 
 
 def backward_messages(table: Transitions, log_phi: np.ndarray, horizon: int, steps: int,
@@ -403,8 +404,7 @@ class FreeEdge:
         self.theta = context_weights(cloud, self.grid, self.network)
         self.prior = initial_weights(self.grid, self.network)
         self.goal = goal_neurons(self.grid, self.via, self.tolerance)
-        self.table = normalised(*kept_stencil(self.prior, self.grid, self.cutoff),
-                                goal=self.goal)
+        self.table = transitions(self.prior, self.grid, self.cutoff, goal=self.goal)
         self.log_phi = task_log_factor(self.theta, self.network.context_rate)
 
     @property
