@@ -24,6 +24,7 @@ PLANNER_METHODS = ("forward", "lookahead")
 ROUTES = ("average", "side", "sample")
 VETO_SCOPES = ("global", "region")
 INHIBITIONS = ("graded", "veto_only", "clipped")
+VETO_ARMS = ("horizon", "segment")
 
 
 def _check(ok: bool, message: str) -> None:
@@ -148,6 +149,14 @@ class PlannerParams:
     # Lookahead only. "global": the most negative change of the whole grid sets
     # the veto's level; "region": that of each inhibited region.
     veto_scope: str = "global"
+    # Lookahead only. Over how many steps the task pull that arms the veto (and
+    # clips weak inhibition) is counted: "horizon" (H steps, the messages'
+    # reach) or "segment" (planner.steps, the part of the plan executed).
+    veto_arm: str = "horizon"
+    # Lookahead only. In the plan right after a safety stop, no transition enters
+    # a neuron ahead of the stop (along the stopped step) within this many grid
+    # spacings of it (0 = none).
+    close_after_stop: float = 0.0
     # Lookahead only. "graded": the transitions are the learned weights' (the
     # network's own); "veto_only": the untrained prior's, with the vetoed
     # neurons closed (learned changes weaker than the veto's level are ignored);
@@ -186,6 +195,9 @@ class PlannerParams:
                f"planner.veto_fraction must be in [0, 1], got {self.veto_fraction}")
         _check_choice("planner.route", self.route, ROUTES)
         _check_choice("planner.veto_scope", self.veto_scope, VETO_SCOPES)
+        _check_choice("planner.veto_arm", self.veto_arm, VETO_ARMS)
+        _check(self.close_after_stop >= 0,
+               f"planner.close_after_stop must be >= 0 grid spacings, got {self.close_after_stop}")
         _check_choice("planner.inhibition", self.inhibition, INHIBITIONS)
         _check(0 < self.rejection_angle_deg <= 180,
                f"planner.rejection_angle_deg must be in (0, 180], got {self.rejection_angle_deg}")

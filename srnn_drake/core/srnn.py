@@ -19,7 +19,7 @@ from srnn_drake.core.decoding import causal_kernel
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
 from srnn_drake.core.learning import LearningResult, learn
-from srnn_drake.core.network import (ContextTables, SegmentSamples, plan_from_samples,
+from srnn_drake.core.network import (ContextTables, SegmentSamples, not_ahead, plan_from_samples,
                                      sample_segment)
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
@@ -153,6 +153,14 @@ class Srnn:
         space nothing is learned, and most plans reuse them).
         """
         post, values = lookahead.kept_stencil(weights, self.grid, self.rules.cutoff)
+        if stopped is not None and self.planner.close_after_stop > 0:
+            # The neurons just ahead of the stop are closed for this plan only.
+            ahead = ~not_ahead(self.grid, start, stopped)
+            near = (np.linalg.norm(self.grid.positions - np.reshape(start, (1, 2)), axis=1)
+                    <= self.planner.close_after_stop * self.grid.spacing)
+            table, beta, blobs = self._messages_for(post, values, via_index, ahead & near)
+            return lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
+                                              self.planner, rng, stopped), blobs
         key = hashlib.blake2b(values.tobytes(), digest_size=16).digest()
         cached = self._messages.get(via_index)
         if cached is None or cached[0] != key:
@@ -163,15 +171,21 @@ class Srnn:
                                              self.planner, rng, stopped)
         return samples, blobs
 
-    def _messages_for(self, post: np.ndarray, values: np.ndarray, via_index: int
+    def _messages_for(self, post: np.ndarray, values: np.ndarray, via_index: int,
+                      closed: np.ndarray | None = None
                       ) -> tuple[lookahead.Transitions, np.ndarray, list[np.ndarray]]:
-        """(transitions, backward messages, vetoed regions' positions) toward one via point."""
+        """(transitions, backward messages, vetoed regions' positions) toward one via
+        point; ``closed``: (K,) bool neurons vetoed besides the learned veto."""
         rules, log_phi, goal = self.rules, self._log_phi[via_index], self._goals[via_index]
         change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
-        arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
+        reach = rules.horizon if self.planner.veto_arm == "horizon" else self.planner.steps
+        arm = lookahead.task_pull(log_phi, post, rules.temperature, reach)
         # The via point's goal neurons are free space by the task's definition.
         side = self.grid.n if self.planner.veto_scope == "region" else None
-        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm, side) & ~goal
+        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm, side)
+        if closed is not None:
+            vetoed |= closed
+        vetoed &= ~goal
         if self.planner.inhibition == "clipped":
             seen = np.maximum(values, self._prior_stencil - arm)
         else:

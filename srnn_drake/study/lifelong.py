@@ -107,6 +107,7 @@ CONDITIONS: dict[str, tuple[str, ...]] = {
     "lookahead_graded": ("{planner: {inhibition: graded}}",),
     "lookahead_veto_only": ("{planner: {inhibition: veto_only}}",),
     "lookahead_no_veto": ("{planner: {veto_fraction: 0.0}}",),
+    "lookahead_segment_arm": ("{planner: {veto_arm: segment}}",),
     # The learner's switches ablated under the lookahead planner.
     "lookahead_inhibit_only": ("{learner: {preset: inhibit_only}}",),
     "lookahead_no_reach": ("{learner: {model_reach: 0.0}}",),

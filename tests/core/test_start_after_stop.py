@@ -77,3 +77,31 @@ def test_a_lookahead_plan_after_a_stop_never_advances_past_the_stop():
         assert plan.positions[0] == pytest.approx(position)
     assert advances["same"] > 0.05 * 0.02
     assert advances["not_ahead"] <= 1e-12
+
+
+def test_the_plan_after_a_stop_never_enters_the_closed_neurons_ahead():
+    """planner.close_after_stop: with the via point straight ahead, the chains of the plan
+    right after a stop never spike in a neuron ahead of the stop within the closed radius;
+    without it they go straight through; a plan without a stop is not affected."""
+    via, position, stopped = [[0.6, 0.0]], np.array([0.0, 0.0]), np.array([0.02, 0.0])
+    ahead = ~not_ahead(GRID, position, stopped)
+    closed = ahead & (np.linalg.norm(GRID.positions - position, axis=1) <= 1.5 * GRID.spacing)
+    visits = {}
+    for radius in (0.0, 1.5):
+        srnn = Srnn(NETWORK, PlannerParams(close_after_stop=radius), LearnerParams(), via,
+                    np.random.default_rng(0))
+        samples = srnn.plan(srnn.initial_weights(), position, 0, np.random.default_rng(3),
+                            stopped=stopped)[1]
+        visits[radius] = int(closed[samples.spikes[:, 1:]].sum())
+        free = srnn.plan(srnn.initial_weights(), position, 0, np.random.default_rng(3))[1]
+        visits[radius, "no stop"] = int(closed[free.spikes[:, 1:]].sum())
+    assert visits[0.0] > 0 and visits[0.0, "no stop"] > 0
+    assert visits[1.5] == 0
+    assert visits[1.5, "no stop"] == visits[0.0, "no stop"]
+
+
+def test_a_negative_closed_radius_is_rejected_naming_the_field():
+    with pytest.raises(ConfigError, match="planner.close_after_stop"):
+        PlannerParams(close_after_stop=-1.0).validate()
+    with pytest.raises(ConfigError, match="planner.veto_arm"):
+        PlannerParams(veto_arm="forever").validate()
