@@ -1,0 +1,252 @@
+"""Reachability of a 3-D box in front of the arm, with the station's own IK.
+
+The box is the workspace square extended along its normal (the tool axis,
+world +x by default): a point is ``(u, v, d)`` in normalized units, at
+``workspace.to_world([u, v]) + half_size * d * normal``.  A point is
+*reachable with margin* when the station's ``ToolIk`` (``MakeIk``, the solver
+the CartesianTracker uses) puts the tool tip there with the tool along the
+normal to the tracker's tolerances, every joint stays ``joint_margin`` from
+its limit, and no two arm geometries the station checks come closer than
+``self_distance`` (SceneGraph signed distance, the station's own collision
+filters).  See docs/threed_reachability.md.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
+
+from srnn_drake.core.workspace import Workspace
+from srnn_drake.station.config import StationConfig
+from srnn_drake.station.ik import TRACKING_TOLERANCES, ToolIk
+from srnn_drake.station.station import (AddLwr, FilterWristCollisions, MakeControlPlant,
+                                        MakeIk)
+
+
+@dataclass
+class ReachRules:
+    """What "reachable with margin" means (the rules, stated once).
+
+    - ``position_tolerance`` / ``orientation_tolerance``: the tracker's IK
+      tolerances (``TRACKING_TOLERANCES``: 1 um, 1e-5 rad), checked at the
+      returned joint positions.
+    - ``joint_margin``: 5 deg from every joint limit, the rule the station
+      already holds the 2-D square to (docs/station.md, test_station.py).
+    - ``self_distance``: 1 cm between any two arm geometries that the station
+      does not filter (``SafetyConfig.margin``: the stop's distance rule).
+      The station stops on any self-contact, so 0 is the hard bound.
+    """
+
+    position_tolerance: float = TRACKING_TOLERANCES["position_tolerance"]
+    orientation_tolerance: float = TRACKING_TOLERANCES["orientation_tolerance"]
+    joint_margin: float = math.radians(5.0)
+    self_distance: float = 0.01
+    max_iterations: int = 300
+
+
+@dataclass
+class ReachMap:
+    """Reachability of the points ``plane[i]`` x ``depths[j]`` (arrays ``(P, D)``)."""
+
+    workspace: Workspace
+    rules: ReachRules
+    plane: np.ndarray  # (P, 2) normalized in-plane points
+    depths: np.ndarray  # (D,) normalized offsets along the normal
+    q: np.ndarray  # (P, D, 7) IK solutions
+    position_error: np.ndarray  # (P, D) m, at q
+    orientation_error: np.ndarray  # (P, D) rad, at q
+    joint_margin: np.ndarray  # (P, D) rad, smallest distance to a joint limit
+    binding_joint: np.ndarray  # (P, D) int, joint index (0-based) of that margin
+    self_distance: np.ndarray  # (P, D) m, smallest arm-arm signed distance
+    iterations: np.ndarray  # (P, D) IK iterations
+    seconds: float = 0.0  # wall time of the map
+    solves: int = 0
+
+    @property
+    def ik_ok(self) -> np.ndarray:
+        """IK reached the point to the tracker's tolerances."""
+        r = self.rules
+        return ((self.position_error <= r.position_tolerance)
+                & (self.orientation_error <= r.orientation_tolerance))
+
+    @property
+    def reachable(self) -> np.ndarray:
+        """(P, D) bool: IK ok, joint margin and self distance both kept."""
+        r = self.rules
+        return (self.ik_ok & (self.joint_margin >= r.joint_margin)
+                & (self.self_distance >= r.self_distance))
+
+    def points_world(self) -> np.ndarray:
+        """(P, D, 3) world points (m)."""
+        return box_points_world(self.workspace, self.plane, self.depths)
+
+    def depth_column_ok(self) -> np.ndarray:
+        """(D,) bool: every plane point reachable with margin at that depth."""
+        return self.reachable.all(axis=0)
+
+
+def box_points_world(workspace: Workspace, plane: np.ndarray,
+                     depths: np.ndarray) -> np.ndarray:
+    """World points (P, D, 3) of plane points (P, 2) at normalized depths (D,)."""
+    base = workspace.to_world(np.asarray(plane, float))  # (P, 3)
+    offset = workspace.half_size * np.asarray(depths, float)[:, None] * workspace.normal
+    return base[:, None, :] + offset[None, :, :]
+
+
+class SelfCollision:
+    """Smallest signed distance between arm geometries, the station's filters applied.
+
+    A plant with a SceneGraph holding the arm and the tool only (no scene),
+    filtered like the station's: Drake's adjacent-body filter, the URDF's
+    wrist group, and ``FilterWristCollisions`` (wrist links 5-7 + tool).
+    """
+
+    def __init__(self, config: StationConfig, max_distance: float = 0.2) -> None:
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+        arm = AddLwr(plant, config)
+        plant.Finalize()
+        FilterWristCollisions(plant, scene_graph, arm,
+                              whole_arm=not config.scene.arm_self_collision)
+        self._diagram = builder.Build()
+        self._context = self._diagram.CreateDefaultContext()
+        self._plant = plant
+        self._plant_context = plant.GetMyContextFromRoot(self._context)
+        self._sg_context = scene_graph.GetMyContextFromRoot(self._context)
+        self._port = scene_graph.get_query_output_port()
+        self._inspector = scene_graph.model_inspector()
+        self._max_distance = max_distance
+
+    def pairs(self) -> list[tuple[str, str]]:
+        """Names of the geometry pairs that are checked (not filtered)."""
+        inspector = self._inspector
+        return [(inspector.GetName(a), inspector.GetName(b))
+                for a, b in inspector.GetCollisionCandidates()]
+
+    def min_distance(self, q: np.ndarray) -> tuple[float, tuple[str, str] | None]:
+        """(smallest signed distance (m), capped at ``max_distance``; its pair names)."""
+        self._plant.SetPositions(self._plant_context, q)
+        query = self._port.Eval(self._sg_context)
+        best, names = self._max_distance, None
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(
+                max_distance=self._max_distance):
+            if pair.distance < best:
+                best = pair.distance
+                names = (self._inspector.GetName(pair.id_A),
+                         self._inspector.GetName(pair.id_B))
+        return best, names
+
+
+@dataclass
+class ReachTools:
+    """The solver, the plant it runs on and the self-collision checker."""
+
+    config: StationConfig = field(default_factory=StationConfig)
+
+    def __post_init__(self) -> None:
+        self.plant = MakeControlPlant(self.config)
+        self.ik: ToolIk = MakeIk(self.config, self.plant)
+        self.lower = self.plant.GetPositionLowerLimits()
+        self.upper = self.plant.GetPositionUpperLimits()
+        self.collision = SelfCollision(self.config)
+
+
+def _errors(ik: ToolIk, q: np.ndarray, p_W: np.ndarray,
+            axis: np.ndarray) -> tuple[float, float]:
+    """(tip position error (m), tool-axis angle error (rad)) at q."""
+    X = ik.tool_pose(q)
+    z = X.rotation().matrix()[:, 2]
+    return (float(np.linalg.norm(p_W - X.translation())),
+            float(math.acos(max(-1.0, min(1.0, float(z @ axis))))))
+
+
+def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
+              plane: np.ndarray | None = None, grid: int = 15,
+              rules: ReachRules | None = None,
+              tools: ReachTools | None = None) -> ReachMap:
+    """Reachability of the box ``plane x depths`` with the station's ToolIk.
+
+    ``depths``: normalized offsets along the workspace normal (0 = today's
+    plane, > 0 away from the robot for the default plane).  ``plane``:
+    normalized in-plane points (default ``workspace.grid(grid)``).
+
+    Each plane point is solved from the IK's nominal pose (as the station
+    does), then the solver is warm-started along its depth line, outwards
+    from the depth nearest 0 in both directions, by linear extrapolation of
+    the last two reachable solutions (the tracker's seeding).  The solution
+    does not depend on the seed where it converges (null-space objective),
+    only the iteration count does.  Margins are computed vectorized at the end.
+    """
+    t0 = time.perf_counter()
+    config = config or (tools.config if tools is not None else StationConfig())
+    tools = tools or ReachTools(config)
+    rules = rules or ReachRules()
+    ws = config.workspace
+    depths = np.asarray(depths, float)
+    plane = ws.grid(grid) if plane is None else np.asarray(plane, float)
+    points = box_points_world(ws, plane, depths)
+    P, D = points.shape[:2]
+    n = tools.plant.num_positions()
+    axis = ws.normal
+    q = np.zeros((P, D, n))
+    pos_err, rot_err = np.full((P, D), np.inf), np.full((P, D), np.inf)
+    iters = np.zeros((P, D), int)
+    self_dist = np.full((P, D), -np.inf)
+    ik = tools.ik
+    tolerances = dict(TRACKING_TOLERANCES, max_iterations=rules.max_iterations)
+    start = int(np.argmin(np.abs(depths)))
+    order = [list(range(start, D)), list(range(start, -1, -1))]
+    for i in range(P):
+        for k, line in enumerate(order):
+            history: list[np.ndarray] = []
+            for j in line:
+                if k == 1 and j == start:
+                    history = [q[i, j]]  # the shared start point, already solved
+                    continue
+                if not history:
+                    seed = ik.q_nominal
+                elif len(history) == 1:
+                    seed = history[-1]
+                else:
+                    seed = np.clip(2 * history[-1] - history[-2], tools.lower, tools.upper)
+                result = ik.solve(points[i, j], seed, **tolerances)
+                q[i, j] = result.q
+                iters[i, j] = result.iterations
+                pos_err[i, j], rot_err[i, j] = _errors(ik, result.q, points[i, j], axis)
+                self_dist[i, j] = tools.collision.min_distance(result.q)[0]
+                if (pos_err[i, j] <= rules.position_tolerance
+                        and rot_err[i, j] <= rules.orientation_tolerance):
+                    history = (history + [result.q])[-2:]
+    to_lower, to_upper = q - tools.lower, tools.upper - q
+    margins = np.minimum(to_lower, to_upper)
+    return ReachMap(workspace=ws, rules=rules, plane=plane, depths=depths, q=q,
+                    position_error=pos_err, orientation_error=rot_err,
+                    joint_margin=margins.min(axis=2), binding_joint=margins.argmin(axis=2),
+                    self_distance=self_dist, iterations=iters,
+                    seconds=time.perf_counter() - t0, solves=P * D)
+
+
+def depth_grid(near: float, far: float, spacing: float = 2.0 / 14) -> np.ndarray:
+    """Normalized depths from ``near`` to ``far`` at the plane grid's spacing."""
+    count = int(round((far - near) / spacing)) + 1
+    return near + spacing * np.arange(count)
+
+
+def reachable_interval(reach: ReachMap) -> tuple[float, float] | None:
+    """The widest run of consecutive depths (containing the one nearest 0)
+    at which every plane point is reachable with margin: (near, far), or None."""
+    ok = reach.depth_column_ok()
+    start = int(np.argmin(np.abs(reach.depths)))
+    if not ok[start]:
+        return None
+    lo = hi = start
+    while lo > 0 and ok[lo - 1]:
+        lo -= 1
+    while hi < len(ok) - 1 and ok[hi + 1]:
+        hi += 1
+    return float(reach.depths[lo]), float(reach.depths[hi])
