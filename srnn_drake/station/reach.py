@@ -231,9 +231,15 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
                     seconds=time.perf_counter() - t0, solves=P * D)
 
 
-def depth_grid(near: float, far: float, spacing: float = 2.0 / 14) -> np.ndarray:
-    """Normalized depths from ``near`` to ``far`` at the plane grid's spacing."""
-    count = int(round((far - near) / spacing)) + 1
+#: The plane grid's spacing (15 x 15 over [-1, 1]): the depth layers use it too.
+GRID_SPACING = 2.0 / 14
+
+
+def box_grid_depths(box: tuple[float, float], spacing: float = GRID_SPACING) -> np.ndarray:
+    """The most depth layers at ``spacing`` that fit in ``box`` = (near, far),
+    starting at ``near`` (normalized units)."""
+    near, far = box
+    count = int(np.floor((far - near) / spacing + 1e-9)) + 1
     return near + spacing * np.arange(count)
 
 

@@ -1,0 +1,183 @@
+"""Reachability of 3-D boxes in front of the arm (issue 25, step 1).
+
+Maps which points of the workspace square, extended along its normal (world
++x by default), the station's own IK reaches with margin (srnn_drake/station/
+reach.py: tracker tolerances, 5 deg from every joint limit, 1 cm between arm
+geometries), picks the deepest box whose 15 x 15 x n grid at the plane
+grid's spacing (2/14 units) is reachable everywhere, and writes
+
+- ``docs/threed_reachability.png``: slices at several depths (joint margin,
+  unreachable points marked) and the per-depth summary;
+- ``docs/threed_reachability.csv``: one row per depth of the map.
+
+Run (about a minute on one core)::
+
+    DRAKE_ALLOW_NETWORK=none MPLBACKEND=Agg PYTHONPATH=. \\
+        python examples/reachability_map.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from srnn_drake.station.config import StationConfig
+from srnn_drake.station.reach import (GRID_SPACING, ReachMap, ReachTools, box_grid_depths,
+                                      reach_map, reachable_interval)
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+def summary_rows(reach: ReachMap) -> list[dict[str, float | int | str]]:
+    """One row per depth: reachable counts and the worst margins."""
+    ws = reach.workspace
+    rows = []
+    for j, d in enumerate(reach.depths):
+        ik_ok = reach.ik_ok[:, j]
+        margin = np.degrees(reach.joint_margin[ik_ok, j])
+        bind = reach.binding_joint[ik_ok, j]
+        worst = int(np.argmin(margin)) if margin.size else -1
+        rows.append({
+            "depth_units": round(float(d), 4),
+            "depth_m": round(float(ws.to_metres(d)), 4),
+            "plane_x_m": round(float(ws.center[0] + ws.to_metres(d) * ws.normal[0]), 4),
+            "points": int(reach.plane.shape[0]),
+            "ik_ok": int(ik_ok.sum()),
+            "reachable_with_margin": int(reach.reachable[:, j].sum()),
+            "min_joint_margin_deg": round(float(margin.min()), 2) if margin.size else "",
+            "binding_joint": f"q{bind[worst] + 1}" if margin.size else "",
+            "min_self_distance_mm": round(1000 * float(reach.self_distance[:, j].min()), 1),
+            "max_position_error_um": round(1e6 * float(reach.position_error[ik_ok, j].max()), 3)
+            if ik_ok.any() else "",
+        })
+    return rows
+
+
+def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarray,
+         path: Path) -> None:
+    """Slices at several depths plus the per-depth summary, into ``path``."""
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import Normalize
+
+    ws, rules = reach.workspace, reach.rules
+    n = int(round(np.sqrt(reach.plane.shape[0])))
+    picks = np.unique(np.concatenate([
+        [np.argmin(np.abs(reach.depths - d)) for d in (-1 / 7, -1 / 14)],
+        [np.argmin(np.abs(reach.depths - d)) for d in grid_depths],
+        [np.argmin(np.abs(reach.depths - d)) for d in (3 / 14, 2 / 7, 4 / 7, 6 / 7)]]))
+    picks = picks[:8]
+    fig = plt.figure(figsize=(16, 9.5))
+    norm = Normalize(0, 20)
+    cmap = plt.get_cmap("viridis")
+    for k, j in enumerate(picks):
+        ax = fig.add_subplot(3, 4, k + 1)
+        margin = np.degrees(np.where(reach.ik_ok[:, j], reach.joint_margin[:, j], 0.0))
+        img = ax.imshow(margin.reshape(n, n).T, origin="lower", extent=(-1, 1, -1, 1),
+                        cmap=cmap, norm=norm)
+        bad = ~reach.reachable[:, j]
+        ax.plot(reach.plane[bad, 0], reach.plane[bad, 1], "rx", ms=5)
+        ax.set_title(f"d = {reach.depths[j]:+.3f} u ({100 * ws.to_metres(reach.depths[j]):+.1f} cm)"
+                     f": {int((~bad).sum())}/{bad.size}", fontsize=9)
+        ax.set_xticks([-1, 0, 1])
+        ax.set_yticks([-1, 0, 1])
+        if k % 4 == 0:
+            ax.set_ylabel("v (up)")
+        if k >= 4:
+            ax.set_xlabel("u (world +y)")
+    fig.colorbar(img, ax=fig.axes, shrink=0.6, label="smallest joint-limit margin (deg); "
+                 "x = not reachable with margin")
+    ax = fig.add_subplot(3, 2, 5)
+    frac = reach.reachable.mean(axis=0)
+    ax.plot(reach.depths, 100 * frac, "k.-")
+    ax.set_ylabel("% of 15x15 reachable")
+    ax.set_xlabel("depth d (normalized units; + = away from the robot)")
+    ax.set_ylim(0, 105)
+    ax = fig.add_subplot(3, 2, 6)
+    margin = np.where(reach.ik_ok, np.degrees(reach.joint_margin), np.nan)
+    ax.plot(reach.depths, np.nanmin(margin, axis=0), "b.-", label="min joint margin (IK-converged points)")
+    ax.axhline(np.degrees(rules.joint_margin), color="r", ls="--", label="rule (5 deg)")
+    ax.set_ylabel("deg")
+    ax.set_xlabel("depth d (normalized units)")
+    for a in fig.axes[-2:]:
+        if box is not None:
+            a.axvspan(*box, color="g", alpha=0.15, label="all reachable")
+        for d in grid_depths:
+            a.axvline(d, color="g", lw=0.8)
+    ax.legend(fontsize=8)
+    fig.suptitle(f"Reachability with the station's ToolIk: {n}x{n} square "
+                 f"(centre {ws.center}, {200 * ws.half_size:.0f} cm) along the normal "
+                 f"{ws.normal.round(3).tolist()}; green lines: chosen grid layers", fontsize=11)
+    fig.subplots_adjust(hspace=0.45)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Computes the map, chooses the box, writes the figure and the CSV."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--grid", type=int, default=15, help="plane grid n (n x n)")
+    parser.add_argument("--near", type=float, default=-2 / 7, help="nearest depth (units)")
+    parser.add_argument("--far", type=float, default=6 / 7, help="farthest depth (units)")
+    parser.add_argument("--step", type=float, default=1 / 28, help="map depth step (units)")
+    parser.add_argument("--center", type=float, nargs=3, default=None,
+                        help="workspace centre (m), default the station's")
+    parser.add_argument("--half-size", type=float, default=None, help="m per unit")
+    parser.add_argument("--out", type=Path, default=DOCS / "threed_reachability")
+    args = parser.parse_args(argv)
+    config = StationConfig()
+    if args.center is not None:
+        config.workspace.center = list(args.center)
+    if args.half_size is not None:
+        config.workspace.half_size = args.half_size
+    tools = ReachTools(config)
+    count = int(round((args.far - args.near) / args.step)) + 1
+    depths = args.near + args.step * np.arange(count)
+    depths[np.argmin(np.abs(depths))] = 0.0
+    reach = reach_map(depths, tools=tools, grid=args.grid)
+    box = reachable_interval(reach)
+    grid_depths = box_grid_depths(box) if box is not None else np.zeros(0)
+    check = (reach_map(grid_depths, tools=tools, grid=args.grid)
+             if grid_depths.size else None)
+    rows = summary_rows(reach)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    with open(args.out.with_suffix(".csv"), "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    plot(reach, box, grid_depths, args.out.with_suffix(".png"))
+    ws = config.workspace
+    print(f"map: {reach.solves} solves in {reach.seconds:.1f} s "
+          f"({1e3 * reach.seconds / reach.solves:.2f} ms per point, "
+          f"{reach.iterations.mean():.1f} IK iterations on average)")
+    print("| d (units) | d (cm) | IK ok | reachable with margin | min joint margin (deg) "
+          "| binding | min self distance (mm) |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['depth_units']:+.3f} | {100 * r['depth_m']:+.1f} | {r['ik_ok']}/{r['points']} "
+              f"| {r['reachable_with_margin']}/{r['points']} | {r['min_joint_margin_deg']} "
+              f"| {r['binding_joint']} | {r['min_self_distance_mm']} |")
+    if box is None:
+        print("no depth interval around the plane is reachable everywhere")
+        return 1
+    print(f"every point reachable with margin for d in [{box[0]:+.4f}, {box[1]:+.4f}] units "
+          f"= [{100 * ws.to_metres(box[0]):+.1f}, {100 * ws.to_metres(box[1]):+.1f}] cm "
+          f"(map step {args.step:.4f} units)")
+    centre = 0.5 * (grid_depths[0] + grid_depths[-1])
+    half = 0.5 * (grid_depths[-1] - grid_depths[0])
+    print(f"grid at spacing {GRID_SPACING:.4f} units: n = {grid_depths.size} layers at d = "
+          f"{np.round(grid_depths, 4).tolist()}; half-extent {half:.4f} units "
+          f"({100 * ws.to_metres(half):.2f} cm), centre offset {centre:+.4f} units "
+          f"({100 * ws.to_metres(centre):+.2f} cm)")
+    assert check is not None
+    print(f"check of that grid: {int(check.reachable.sum())}/{check.reachable.size} reachable "
+          f"with margin, min joint margin {np.degrees(check.joint_margin.min()):.2f} deg, "
+          f"min self distance {1000 * check.self_distance.min():.1f} mm")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
