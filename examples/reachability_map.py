@@ -116,6 +116,35 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
     plt.close(fig)
 
 
+#: Candidate squares (half size m, centre z m) for ``--candidates``; centre x 0.55, y 0.
+CANDIDATES = [(0.30, 0.60), (0.30, 0.55), (0.30, 0.50), (0.30, 0.45), (0.25, 0.55),
+              (0.25, 0.50), (0.20, 0.55), (0.20, 0.50), (0.20, 0.45)]
+
+
+def candidates(grid: int, far: float, step: float) -> list[dict[str, float | int | str]]:
+    """For each candidate square: the reachable depth interval and its grid."""
+    rows = []
+    for half_size, z in CANDIDATES:
+        config = StationConfig()
+        config.workspace.center = [0.55, 0.0, z]
+        config.workspace.half_size = half_size
+        ws = config.workspace
+        depths = step * np.arange(-1, int(round(far / step)) + 1)
+        reach = reach_map(depths, tools=ReachTools(config), grid=grid)
+        box = reachable_interval(reach)
+        layers = box_grid_depths(box) if box is not None else np.zeros(0)
+        rows.append({
+            "square_cm": round(200 * half_size), "centre_z_m": z,
+            "depth_units": "none" if box is None else f"[{box[0]:.3f}, {box[1]:.3f}]",
+            "depth_cm": "none" if box is None else
+            f"[{100 * ws.to_metres(box[0]):.1f}, {100 * ws.to_metres(box[1]):.1f}]",
+            "layers": int(layers.size),
+            "plane_reachable": f"{int(reach.reachable[:, 1].sum())}/{reach.plane.shape[0]}",
+            "seconds": round(reach.seconds, 1)})
+        print(rows[-1], flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     """Computes the map, chooses the box, writes the figure and the CSV."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -127,7 +156,23 @@ def main(argv: list[str] | None = None) -> int:
                         help="workspace centre (m), default the station's")
     parser.add_argument("--half-size", type=float, default=None, help="m per unit")
     parser.add_argument("--out", type=Path, default=DOCS / "threed_reachability")
+    parser.add_argument("--candidates", action="store_true",
+                        help="only the table of candidate squares (CANDIDATES), "
+                        "depths -step..far at --step, into <out>_candidates.csv")
     args = parser.parse_args(argv)
+    if args.candidates:
+        rows = candidates(args.grid, args.far, args.step)
+        path = args.out.parent / (args.out.name + "_candidates.csv")
+        with open(path, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        print("| square (cm) | centre z (m) | depth (units) | depth (cm) | layers at 2/14 "
+              "| plane reachable | map (s) |")
+        print("|---|---|---|---|---|---|---|")
+        for r in rows:
+            print("| " + " | ".join(str(v) for v in r.values()) + " |")
+        return 0
     config = StationConfig()
     if args.center is not None:
         config.workspace.center = list(args.center)

@@ -256,3 +256,19 @@ def reachable_interval(reach: ReachMap) -> tuple[float, float] | None:
     while hi < len(ok) - 1 and ok[hi + 1]:
         hi += 1
     return float(reach.depths[lo]), float(reach.depths[hi])
+
+
+#: The box chosen for the default workspace (docs/threed_reachability.md): the
+#: 60 x 60 cm square extended away from the robot, every point of its
+#: 15 x 15 x 2 grid at the plane spacing reachable with margin.  Normalized
+#: units along the workspace normal: centre offset from today's plane and
+#: half-extent (``workspace.depth``); the layers sit at d = 0 and 2/14.
+BOX_DEPTH_OFFSET = 1.0 / 14
+BOX_DEPTH_HALF = 1.0 / 14
+BOX_DEPTH_LAYERS = 2
+
+
+def box_depths(offset: float = BOX_DEPTH_OFFSET, half: float = BOX_DEPTH_HALF,
+               spacing: float = GRID_SPACING) -> np.ndarray:
+    """The depth layers (normalized) of a box ``offset +- half`` at ``spacing``."""
+    return box_grid_depths((offset - half, offset + half), spacing)
