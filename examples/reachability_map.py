@@ -65,11 +65,9 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
 
     ws, rules = reach.workspace, reach.rules
     n = int(round(np.sqrt(reach.plane.shape[0])))
-    picks = np.unique(np.concatenate([
-        [np.argmin(np.abs(reach.depths - d)) for d in (-1 / 7, -1 / 14)],
-        [np.argmin(np.abs(reach.depths - d)) for d in grid_depths],
-        [np.argmin(np.abs(reach.depths - d)) for d in (3 / 14, 2 / 7, 4 / 7, 6 / 7)]]))
-    picks = picks[:8]
+    far = box[1] if box is not None else 0.0
+    targets = [-1 / 7, -1 / 14, 0.0, far / 2, far, far + 1 / 28, far + 2 / 7, reach.depths[-1]]
+    picks = np.unique([int(np.argmin(np.abs(reach.depths - d))) for d in targets])[:8]
     fig = plt.figure(figsize=(16, 9.5))
     norm = Normalize(0, 20)
     cmap = plt.get_cmap("viridis")
@@ -80,7 +78,8 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
                         cmap=cmap, norm=norm)
         bad = ~reach.reachable[:, j]
         ax.plot(reach.plane[bad, 0], reach.plane[bad, 1], "rx", ms=5)
-        ax.set_title(f"d = {reach.depths[j]:+.3f} u ({100 * ws.to_metres(reach.depths[j]):+.1f} cm)"
+        d = reach.depths[j]
+        ax.set_title(f"d = {d:+.3f} u ({100 * ws.to_metres(d):+.1f} cm)"
                      f": {int((~bad).sum())}/{bad.size}", fontsize=9)
         ax.set_xticks([-1, 0, 1])
         ax.set_yticks([-1, 0, 1])
@@ -88,8 +87,10 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
             ax.set_ylabel("v (up)")
         if k >= 4:
             ax.set_xlabel("u (world +y)")
-    fig.colorbar(img, ax=fig.axes, shrink=0.6, label="smallest joint-limit margin (deg); "
-                 "x = not reachable with margin")
+    fig.subplots_adjust(hspace=0.45, right=0.88)
+    fig.colorbar(img, cax=fig.add_axes([0.9, 0.42, 0.012, 0.45]),
+                 label="smallest joint-limit margin (deg); x = not reachable with margin")
+    slices = list(fig.axes)
     ax = fig.add_subplot(3, 2, 5)
     frac = reach.reachable.mean(axis=0)
     ax.plot(reach.depths, 100 * frac, "k.-")
@@ -98,11 +99,12 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
     ax.set_ylim(0, 105)
     ax = fig.add_subplot(3, 2, 6)
     margin = np.where(reach.ik_ok, np.degrees(reach.joint_margin), np.nan)
-    ax.plot(reach.depths, np.nanmin(margin, axis=0), "b.-", label="min joint margin (IK-converged points)")
+    ax.plot(reach.depths, np.nanmin(margin, axis=0), "b.-",
+            label="min joint margin (IK-converged points)")
     ax.axhline(np.degrees(rules.joint_margin), color="r", ls="--", label="rule (5 deg)")
     ax.set_ylabel("deg")
     ax.set_xlabel("depth d (normalized units)")
-    for a in fig.axes[-2:]:
+    for a in [a for a in fig.axes if a not in slices][-2:]:
         if box is not None:
             a.axvspan(*box, color="g", alpha=0.15, label="all reachable")
         for d in grid_depths:
@@ -111,7 +113,6 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
     fig.suptitle(f"Reachability with the station's ToolIk: {n}x{n} square "
                  f"(centre {ws.center}, {200 * ws.half_size:.0f} cm) along the normal "
                  f"{ws.normal.round(3).tolist()}; green lines: chosen grid layers", fontsize=11)
-    fig.subplots_adjust(hspace=0.45)
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
@@ -130,7 +131,7 @@ def candidates(grid: int, far: float, step: float) -> list[dict[str, float | int
         config.workspace.half_size = half_size
         ws = config.workspace
         depths = step * np.arange(-1, int(round(far / step)) + 1)
-        reach = reach_map(depths, tools=ReachTools(config), grid=grid)
+        reach = reach_map(depths, tools=ReachTools(config), grid=grid, stop_after=2)
         box = reachable_interval(reach)
         layers = box_grid_depths(box) if box is not None else np.zeros(0)
         rows.append({
@@ -202,7 +203,8 @@ def main(argv: list[str] | None = None) -> int:
           "| binding | min self distance (mm) |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['depth_units']:+.3f} | {100 * r['depth_m']:+.1f} | {r['ik_ok']}/{r['points']} "
+        print(f"| {r['depth_units']:+.3f} | {100 * r['depth_m']:+.1f} "
+              f"| {r['ik_ok']}/{r['points']} "
               f"| {r['reachable_with_margin']}/{r['points']} | {r['min_joint_margin_deg']} "
               f"| {r['binding_joint']} | {r['min_self_distance_mm']} |")
     if box is None:

@@ -37,6 +37,7 @@ class ReachRules:
       returned joint positions.
     - ``joint_margin``: 5 deg from every joint limit, the rule the station
       already holds the 2-D square to (docs/station.md, test_station.py).
+    - iterations: the tracker's budget (see the fields).
     - ``self_distance``: 1 cm between any two arm geometries that the station
       does not filter (``SafetyConfig.margin``: the stop's distance rule).
       The station stops on any self-contact, so 0 is the hard bound.
@@ -46,7 +47,11 @@ class ReachRules:
     orientation_tolerance: float = TRACKING_TOLERANCES["orientation_tolerance"]
     joint_margin: float = math.radians(5.0)
     self_distance: float = 0.01
-    max_iterations: int = 300
+    #: Iterations of a warm-started solve: the tracker's (``ToolIk.solve``'s
+    #: default, 100).  The first point of a line starts from the nominal pose
+    #: and gets the station's start-pose budget (300, ``MakeStation``).
+    max_iterations: int = 100
+    first_iterations: int = 300
 
 
 @dataclass
@@ -63,7 +68,7 @@ class ReachMap:
     joint_margin: np.ndarray  # (P, D) rad, smallest distance to a joint limit
     binding_joint: np.ndarray  # (P, D) int, joint index (0-based) of that margin
     self_distance: np.ndarray  # (P, D) m, smallest arm-arm signed distance
-    iterations: np.ndarray  # (P, D) IK iterations
+    iterations: np.ndarray  # (P, D) IK iterations (0: not solved, see reach_map)
     seconds: float = 0.0  # wall time of the map
     solves: int = 0
 
@@ -168,7 +173,8 @@ def _errors(ik: ToolIk, q: np.ndarray, p_W: np.ndarray,
 def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
               plane: np.ndarray | None = None, grid: int = 15,
               rules: ReachRules | None = None,
-              tools: ReachTools | None = None) -> ReachMap:
+              tools: ReachTools | None = None,
+              stop_after: int | None = None) -> ReachMap:
     """Reachability of the box ``plane x depths`` with the station's ToolIk.
 
     ``depths``: normalized offsets along the workspace normal (0 = today's
@@ -181,6 +187,10 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
     the last two reachable solutions (the tracker's seeding).  The solution
     does not depend on the seed where it converges (null-space objective),
     only the iteration count does.  Margins are computed vectorized at the end.
+
+    ``stop_after``: stop a half-line after that many consecutive points
+    failed the IK; the rest count as unreachable, unsolved (for scans of
+    candidate boxes, where only the interval around the plane matters).
     """
     t0 = time.perf_counter()
     config = config or (tools.config if tools is not None else StationConfig())
@@ -198,15 +208,22 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
     iters = np.zeros((P, D), int)
     self_dist = np.full((P, D), -np.inf)
     ik = tools.ik
-    tolerances = dict(TRACKING_TOLERANCES, max_iterations=rules.max_iterations)
+    budget = {True: dict(TRACKING_TOLERANCES, max_iterations=rules.first_iterations),
+              False: dict(TRACKING_TOLERANCES, max_iterations=rules.max_iterations)}
     start = int(np.argmin(np.abs(depths)))
     order = [list(range(start, D)), list(range(start, -1, -1))]
     for i in range(P):
         for k, line in enumerate(order):
             history: list[np.ndarray] = []
+            failures = 0
             for j in line:
+                if stop_after is not None and failures >= stop_after:
+                    break
                 if k == 1 and j == start:
-                    history = [q[i, j]]  # the shared start point, already solved
+                    # The shared start point, already solved (a seed if it converged).
+                    history = [q[i, j]] if iters[i, j] and np.isfinite(pos_err[i, j]) and (
+                        pos_err[i, j] <= rules.position_tolerance
+                        and rot_err[i, j] <= rules.orientation_tolerance) else []
                     continue
                 if not history:
                     seed = ik.q_nominal
@@ -214,7 +231,7 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
                     seed = history[-1]
                 else:
                     seed = np.clip(2 * history[-1] - history[-2], tools.lower, tools.upper)
-                result = ik.solve(points[i, j], seed, **tolerances)
+                result = ik.solve(points[i, j], seed, **budget[not history])
                 q[i, j] = result.q
                 iters[i, j] = result.iterations
                 pos_err[i, j], rot_err[i, j] = _errors(ik, result.q, points[i, j], axis)
@@ -222,13 +239,16 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
                 if (pos_err[i, j] <= rules.position_tolerance
                         and rot_err[i, j] <= rules.orientation_tolerance):
                     history = (history + [result.q])[-2:]
+                    failures = 0
+                else:
+                    failures += 1
     to_lower, to_upper = q - tools.lower, tools.upper - q
     margins = np.minimum(to_lower, to_upper)
     return ReachMap(workspace=ws, rules=rules, plane=plane, depths=depths, q=q,
                     position_error=pos_err, orientation_error=rot_err,
                     joint_margin=margins.min(axis=2), binding_joint=margins.argmin(axis=2),
                     self_distance=self_dist, iterations=iters,
-                    seconds=time.perf_counter() - t0, solves=P * D)
+                    seconds=time.perf_counter() - t0, solves=int((iters > 0).sum()))
 
 
 #: The plane grid's spacing (15 x 15 over [-1, 1]): the depth layers use it too.
