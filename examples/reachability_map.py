@@ -27,7 +27,7 @@ import numpy as np
 
 from srnn_drake.station.config import StationConfig
 from srnn_drake.station.reach import (GRID_SPACING, ReachMap, ReachTools, box_grid_depths,
-                                      reach_map, reachable_interval)
+                                      lowest_arm_z, reach_map, reachable_interval)
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -51,6 +51,8 @@ def summary_rows(reach: ReachMap) -> list[dict[str, float | int | str]]:
             "min_joint_margin_deg": round(float(margin.min()), 2) if margin.size else "",
             "binding_joint": f"q{bind[worst] + 1}" if margin.size else "",
             "min_self_distance_mm": round(1000 * float(reach.self_distance[:, j].min()), 1),
+            "max_speed_ratio": round(float(reach.speed_ratio[ik_ok, j].max()), 3)
+            if ik_ok.any() else "",
             "max_position_error_um": round(1e6 * float(reach.position_error[ik_ok, j].max()), 3)
             if ik_ok.any() else "",
         })
@@ -91,24 +93,33 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
     fig.colorbar(img, cax=fig.add_axes([0.9, 0.42, 0.012, 0.45]),
                  label="smallest joint-limit margin (deg); x = not reachable with margin")
     slices = list(fig.axes)
-    ax = fig.add_subplot(3, 2, 5)
+    ax = fig.add_subplot(3, 3, 7)
     frac = reach.reachable.mean(axis=0)
     ax.plot(reach.depths, 100 * frac, "k.-")
     ax.set_ylabel("% of 15x15 reachable")
     ax.set_xlabel("depth d (normalized units; + = away from the robot)")
     ax.set_ylim(0, 105)
-    ax = fig.add_subplot(3, 2, 6)
+    ax = fig.add_subplot(3, 3, 8)
     margin = np.where(reach.ik_ok, np.degrees(reach.joint_margin), np.nan)
     ax.plot(reach.depths, np.nanmin(margin, axis=0), "b.-",
             label="min joint margin (IK-converged points)")
     ax.axhline(np.degrees(rules.joint_margin), color="r", ls="--", label="rule (5 deg)")
     ax.set_ylabel("deg")
     ax.set_xlabel("depth d (normalized units)")
-    for a in [a for a in fig.axes if a not in slices][-2:]:
+    for a in [a for a in fig.axes if a not in slices]:
         if box is not None:
             a.axvspan(*box, color="g", alpha=0.15, label="all reachable")
         for d in grid_depths:
             a.axvline(d, color="g", lw=0.8)
+    ax.legend(fontsize=8)
+    ax = fig.add_subplot(3, 3, 9)
+    ratio = np.where(reach.ik_ok & np.isfinite(reach.speed_ratio), reach.speed_ratio, np.nan)
+    ax.plot(reach.depths, np.nanmax(ratio, axis=0), "m.-", label="worst joint speed / limit")
+    ax.axhline(rules.speed_fraction, color="r", ls="--", label="rule")
+    ax.set_ylim(0, 2.5)
+    ax.set_xlabel(f"depth d (units); tool at {rules.tool_speed} m/s")
+    if box is not None:
+        ax.axvspan(*box, color="g", alpha=0.15)
     ax.legend(fontsize=8)
     fig.suptitle(f"Reachability with the station's ToolIk: {n}x{n} square "
                  f"(centre {ws.center}, {200 * ws.half_size:.0f} cm) along the normal "
@@ -118,8 +129,9 @@ def plot(reach: ReachMap, box: tuple[float, float] | None, grid_depths: np.ndarr
 
 
 #: Candidate squares (half size m, centre z m) for ``--candidates``; centre x 0.55, y 0.
-CANDIDATES = [(0.30, 0.60), (0.30, 0.55), (0.30, 0.50), (0.30, 0.45), (0.25, 0.55),
-              (0.25, 0.50), (0.20, 0.55), (0.20, 0.50), (0.20, 0.45)]
+CANDIDATES = [(0.30, 0.60), (0.30, 0.55), (0.30, 0.50), (0.30, 0.45),
+              (0.25, 0.55), (0.25, 0.50), (0.25, 0.45),
+              (0.20, 0.55), (0.20, 0.50), (0.20, 0.45), (0.20, 0.40), (0.20, 0.35)]
 
 
 def candidates(grid: int, far: float, step: float) -> list[dict[str, float | int | str]]:
@@ -131,7 +143,8 @@ def candidates(grid: int, far: float, step: float) -> list[dict[str, float | int
         config.workspace.half_size = half_size
         ws = config.workspace
         depths = step * np.arange(-1, int(round(far / step)) + 1)
-        reach = reach_map(depths, tools=ReachTools(config), grid=grid, stop_after=2)
+        tools = ReachTools(config)
+        reach = reach_map(depths, tools=tools, grid=grid, stop_after=2)
         box = reachable_interval(reach)
         layers = box_grid_depths(box) if box is not None else np.zeros(0)
         rows.append({
@@ -141,6 +154,8 @@ def candidates(grid: int, far: float, step: float) -> list[dict[str, float | int
             f"[{100 * ws.to_metres(box[0]):.1f}, {100 * ws.to_metres(box[1]):.1f}]",
             "layers": int(layers.size),
             "plane_reachable": f"{int(reach.reachable[:, 1].sum())}/{reach.plane.shape[0]}",
+            "lowest_arm_z_m": "" if box is None else round(lowest_arm_z(
+                tools, reach.q[:, (reach.depths >= box[0]) & (reach.depths <= box[1])]), 3),
             "seconds": round(reach.seconds, 1)})
         print(rows[-1], flush=True)
     return rows
@@ -169,8 +184,8 @@ def main(argv: list[str] | None = None) -> int:
             writer.writeheader()
             writer.writerows(rows)
         print("| square (cm) | centre z (m) | depth (units) | depth (cm) | layers at 2/14 "
-              "| plane reachable | map (s) |")
-        print("|---|---|---|---|---|---|---|")
+              "| plane reachable | lowest arm z (m) | map (s) |")
+        print("|---|---|---|---|---|---|---|---|")
         for r in rows:
             print("| " + " | ".join(str(v) for v in r.values()) + " |")
         return 0
@@ -200,13 +215,14 @@ def main(argv: list[str] | None = None) -> int:
           f"({1e3 * reach.seconds / reach.solves:.2f} ms per point, "
           f"{reach.iterations.mean():.1f} IK iterations on average)")
     print("| d (units) | d (cm) | IK ok | reachable with margin | min joint margin (deg) "
-          "| binding | min self distance (mm) |")
-    print("|---|---|---|---|---|---|---|")
+          "| binding | min self distance (mm) | worst joint speed / limit |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['depth_units']:+.3f} | {100 * r['depth_m']:+.1f} "
               f"| {r['ik_ok']}/{r['points']} "
               f"| {r['reachable_with_margin']}/{r['points']} | {r['min_joint_margin_deg']} "
-              f"| {r['binding_joint']} | {r['min_self_distance_mm']} |")
+              f"| {r['binding_joint']} | {r['min_self_distance_mm']} "
+              f"| {r['max_speed_ratio']} |")
     if box is None:
         print("no depth interval around the plane is reachable everywhere")
         return 1
@@ -222,7 +238,10 @@ def main(argv: list[str] | None = None) -> int:
     assert check is not None
     print(f"check of that grid: {int(check.reachable.sum())}/{check.reachable.size} reachable "
           f"with margin, min joint margin {np.degrees(check.joint_margin.min()):.2f} deg, "
-          f"min self distance {1000 * check.self_distance.min():.1f} mm")
+          f"min self distance {1000 * check.self_distance.min():.1f} mm "
+          f"worst joint speed / limit {check.speed_ratio.max():.3f} "
+          f"({' / '.join(tools.collision.closest_pair(check.q))}), lowest arm surface "
+          f"z {lowest_arm_z(tools, check.q):.3f} m, {check.seconds:.1f} s")
     return 0
 
 

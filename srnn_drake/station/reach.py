@@ -38,6 +38,8 @@ class ReachRules:
     - ``joint_margin``: 5 deg from every joint limit, the rule the station
       already holds the 2-D square to (docs/station.md, test_station.py).
     - iterations: the tracker's budget (see the fields).
+    - joint speeds: the station IK's own solution, differentiated by finite
+      differences along x, y, z, at the plan speed (see the fields).
     - ``self_distance``: 1 cm between any two arm geometries that the station
       does not filter (``SafetyConfig.margin``: the stop's distance rule).
       The station stops on any self-contact, so 0 is the hard bound.
@@ -47,6 +49,18 @@ class ReachRules:
     orientation_tolerance: float = TRACKING_TOLERANCES["orientation_tolerance"]
     joint_margin: float = math.radians(5.0)
     self_distance: float = 0.01
+    #: Joint speed at ``tool_speed`` in the worst direction, as a fraction of
+    #: each joint's velocity limit, at most ``speed_fraction``.  0.144 m/s is
+    #: the 2-D default plan speed (0.48 units/s, docs/station.md).  The
+    #: stretched arm (the far face of a box) runs into this before its IK
+    #: fails; today's square needs up to ~0.55 of a limit somewhere.
+    tool_speed: float = 0.144
+    speed_fraction: float = 1.0
+    #: Central-difference step (m) of the speed check: +-5 mm, where the
+    #: tracker's null-space tolerance (1e-3 rad) adds at most 0.1 rad/m,
+    #: ~0.015 rad/s at the plan speed.  A point whose +-5 mm neighbours the IK
+    #: does not reach counts as unreachable.
+    speed_step: float = 0.005
     #: Iterations of a warm-started solve: the tracker's (``ToolIk.solve``'s
     #: default, 100).  The first point of a line starts from the nominal pose
     #: and gets the station's start-pose budget (300, ``MakeStation``).
@@ -69,6 +83,7 @@ class ReachMap:
     binding_joint: np.ndarray  # (P, D) int, joint index (0-based) of that margin
     self_distance: np.ndarray  # (P, D) m, smallest arm-arm signed distance
     iterations: np.ndarray  # (P, D) IK iterations (0: not solved, see reach_map)
+    speed_ratio: np.ndarray  # (P, D) worst joint speed / limit at rules.tool_speed (inf: n/a)
     seconds: float = 0.0  # wall time of the map
     solves: int = 0
 
@@ -84,7 +99,8 @@ class ReachMap:
         """(P, D) bool: IK ok, joint margin and self distance both kept."""
         r = self.rules
         return (self.ik_ok & (self.joint_margin >= r.joint_margin)
-                & (self.self_distance >= r.self_distance))
+                & (self.self_distance >= r.self_distance)
+                & (self.speed_ratio <= r.speed_fraction))
 
     def points_world(self) -> np.ndarray:
         """(P, D, 3) world points (m)."""
@@ -146,6 +162,12 @@ class SelfCollision:
                          self._inspector.GetName(pair.id_B))
         return best, names
 
+    def closest_pair(self, qs: np.ndarray) -> tuple[str, str]:
+        """Names of the closest pair over the configurations ``qs`` (..., n)."""
+        qs = np.asarray(qs, float).reshape(-1, self._plant.num_positions())
+        best = min((self.min_distance(q) for q in qs), key=lambda r: r[0])
+        return best[1] or ("none within max_distance", "")
+
 
 @dataclass
 class ReachTools:
@@ -158,7 +180,51 @@ class ReachTools:
         self.ik: ToolIk = MakeIk(self.config, self.plant)
         self.lower = self.plant.GetPositionLowerLimits()
         self.upper = self.plant.GetPositionUpperLimits()
+        self.velocity_limit = self.plant.GetVelocityUpperLimits()
         self.collision = SelfCollision(self.config)
+
+
+#: Radius of the arm's link capsules (models/lwr/lwr4plus.urdf).
+LINK_RADIUS = 0.07
+
+
+def lowest_arm_z(tools: ReachTools, qs: np.ndarray) -> float:
+    """Lowest world z (m) of the arm's surface over ``qs`` (..., n): the lowest
+    origin of links 2-7 minus the capsule radius.  The model has no table or
+    floor; this says how far below the base (z = 0) the elbow swings."""
+    plant = tools.plant
+    context = plant.CreateDefaultContext()
+    bodies = [plant.GetBodyByName(f"link_{i}") for i in range(2, 8)]
+    lowest = np.inf
+    for q in np.asarray(qs, float).reshape(-1, plant.num_positions()):
+        plant.SetPositions(context, q)
+        for body in bodies:
+            lowest = min(lowest, body.EvalPoseInWorld(context).translation()[2])
+    return float(lowest - LINK_RADIUS)
+
+
+def speed_ratio(tools: ReachTools, p_W: np.ndarray, q: np.ndarray,
+                rules: ReachRules) -> float:
+    """Worst joint speed / velocity limit when the tip moves at ``rules.tool_speed``.
+
+    dq/dp of the station's IK solution ``q`` at ``p_W`` by central
+    differences (+-``rules.speed_step`` along world x, y, z, each solved
+    from ``q`` to the tracker's tolerances); for joint i the worst unit
+    direction gives |row i of dq/dp|.  inf when a solve fails.
+    """
+    ik = tools.ik
+    tolerances = dict(TRACKING_TOLERANCES, max_iterations=rules.max_iterations)
+    dq_dp = np.zeros((q.shape[0], 3))
+    for k in range(3):
+        step = np.zeros(3)
+        step[k] = rules.speed_step
+        ahead = ik.solve(p_W + step, q, **tolerances)
+        behind = ik.solve(p_W - step, q, **tolerances)
+        if max(ahead.position_error, behind.position_error) > rules.position_tolerance:
+            return math.inf
+        dq_dp[:, k] = (ahead.q - behind.q) / (2 * rules.speed_step)
+    speeds = rules.tool_speed * np.linalg.norm(dq_dp, axis=1)
+    return float(np.max(speeds / tools.velocity_limit))
 
 
 def _errors(ik: ToolIk, q: np.ndarray, p_W: np.ndarray,
@@ -207,6 +273,7 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
     pos_err, rot_err = np.full((P, D), np.inf), np.full((P, D), np.inf)
     iters = np.zeros((P, D), int)
     self_dist = np.full((P, D), -np.inf)
+    speeds = np.full((P, D), np.inf)
     ik = tools.ik
     budget = {True: dict(TRACKING_TOLERANCES, max_iterations=rules.first_iterations),
               False: dict(TRACKING_TOLERANCES, max_iterations=rules.max_iterations)}
@@ -238,6 +305,7 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
                 self_dist[i, j] = tools.collision.min_distance(result.q)[0]
                 if (pos_err[i, j] <= rules.position_tolerance
                         and rot_err[i, j] <= rules.orientation_tolerance):
+                    speeds[i, j] = speed_ratio(tools, points[i, j], result.q, rules)
                     history = (history + [result.q])[-2:]
                     failures = 0
                 else:
@@ -247,7 +315,7 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
     return ReachMap(workspace=ws, rules=rules, plane=plane, depths=depths, q=q,
                     position_error=pos_err, orientation_error=rot_err,
                     joint_margin=margins.min(axis=2), binding_joint=margins.argmin(axis=2),
-                    self_distance=self_dist, iterations=iters,
+                    self_distance=self_dist, iterations=iters, speed_ratio=speeds,
                     seconds=time.perf_counter() - t0, solves=int((iters > 0).sum()))
 
 
