@@ -172,6 +172,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="workspace centre (m), default the station's")
     parser.add_argument("--half-size", type=float, default=None, help="m per unit")
     parser.add_argument("--out", type=Path, default=DOCS / "threed_reachability")
+    parser.add_argument("--layers", type=int, default=None,
+                        help="at most this many depth layers (default: as many as fit)")
     parser.add_argument("--candidates", action="store_true",
                         help="only the table of candidate squares (CANDIDATES), "
                         "depths -step..far at --step, into <out>_candidates.csv")
@@ -201,6 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     reach = reach_map(depths, tools=tools, grid=args.grid)
     box = reachable_interval(reach)
     grid_depths = box_grid_depths(box) if box is not None else np.zeros(0)
+    if args.layers is not None:
+        grid_depths = grid_depths[:args.layers]
     check = (reach_map(grid_depths, tools=tools, grid=args.grid)
              if grid_depths.size else None)
     rows = summary_rows(reach)
@@ -231,7 +235,8 @@ def main(argv: list[str] | None = None) -> int:
           f"(map step {args.step:.4f} units)")
     centre = 0.5 * (grid_depths[0] + grid_depths[-1])
     half = 0.5 * (grid_depths[-1] - grid_depths[0])
-    print(f"grid at spacing {GRID_SPACING:.4f} units: n = {grid_depths.size} layers at d = "
+    print(f"grid at spacing {GRID_SPACING:.4f} units: n = {grid_depths.size} layers "
+          f"(at most {box_grid_depths(box).size} fit) at d = "
           f"{np.round(grid_depths, 4).tolist()}; half-extent {half:.4f} units "
           f"({100 * ws.to_metres(half):.2f} cm), centre offset {centre:+.4f} units "
           f"({100 * ws.to_metres(centre):+.2f} cm)")

@@ -360,3 +360,21 @@ def box_depths(offset: float = BOX_DEPTH_OFFSET, half: float = BOX_DEPTH_HALF,
                spacing: float = GRID_SPACING) -> np.ndarray:
     """The depth layers (normalized) of a box ``offset +- half`` at ``spacing``."""
     return box_grid_depths((offset - half, offset + half), spacing)
+
+
+#: The deep box recommended for 3-D runs (docs/threed_reachability.md): a
+#: 40 x 40 cm square, z in [0.25, 0.65] m, extended 20 cm away from the robot;
+#: its 15 x 15 x 8 grid (spacing 2/14 units = 2.86 cm) is reachable with margin.
+DEEP_BOX_CENTER = (0.55, 0.0, 0.45)
+DEEP_BOX_HALF_SIZE = 0.20
+DEEP_BOX_DEPTH_OFFSET = 0.5
+DEEP_BOX_DEPTH_HALF = 0.5
+DEEP_BOX_LAYERS = 8
+
+
+def deep_box_config() -> StationConfig:
+    """A StationConfig whose workspace is the deep box's square."""
+    config = StationConfig()
+    config.workspace.center = list(DEEP_BOX_CENTER)
+    config.workspace.half_size = DEEP_BOX_HALF_SIZE
+    return config
