@@ -6,9 +6,10 @@ world +x by default): a point is ``(u, v, d)`` in normalized units, at
 *reachable with margin* when the station's ``ToolIk`` (``MakeIk``, the solver
 the CartesianTracker uses) puts the tool tip there with the tool along the
 normal to the tracker's tolerances, every joint stays ``joint_margin`` from
-its limit, and no two arm geometries the station checks come closer than
+its limit, no two arm geometries the station checks come closer than
 ``self_distance`` (SceneGraph signed distance, the station's own collision
-filters).  See docs/threed_reachability.md.
+filters), and moving the tip at the plan speed needs no joint faster than its
+velocity limit (``ReachRules``).  See docs/threed_reachability.md.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ class ReachRules:
     #: each joint's velocity limit, at most ``speed_fraction``.  0.144 m/s is
     #: the 2-D default plan speed (0.48 units/s, docs/station.md).  The
     #: stretched arm (the far face of a box) runs into this before its IK
-    #: fails; today's square needs up to ~0.55 of a limit somewhere.
+    #: fails; today's plane needs at most 0.52 of a limit.
     tool_speed: float = 0.144
     speed_fraction: float = 1.0
     #: Central-difference step (m) of the speed check: +-5 mm, where the
@@ -96,7 +97,7 @@ class ReachMap:
 
     @property
     def reachable(self) -> np.ndarray:
-        """(P, D) bool: IK ok, joint margin and self distance both kept."""
+        """(P, D) bool: IK ok, joint margin, self distance and joint speed kept."""
         r = self.rules
         return (self.ik_ok & (self.joint_margin >= r.joint_margin)
                 & (self.self_distance >= r.self_distance)
