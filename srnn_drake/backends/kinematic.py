@@ -45,16 +45,19 @@ class SrnnMethod:
         # The direction of the step the safety stop halted in the last segment
         # (None: it ended without a stop), for ``planner.start_after_stop``.
         self._stopped: np.ndarray | None = None
+        # Seconds without a reached via point at the end of the last segment.
+        self._stalled_for = 0.0
 
     def plan(self, position: np.ndarray, via: int, start_time: float) -> MentalPlan:
         plan, _, _ = self.srnn.plan(self.weights, position, via, self._rngs["planner"],
-                                    start_time, self._stopped)
+                                    start_time, self._stopped, self._stalled_for)
         return plan
 
     def observe(self, plan: MentalPlan, execution: Execution, stalled_for: float) -> None:
         """Keeps the stopped step's direction for the next plan (the network
         learns from a segment only after the next plan)."""
         k = execution.stop_step
+        self._stalled_for = stalled_for
         self._stopped = (None if k is None
                          else plan.positions[k] - execution.executed[k - 1])
 

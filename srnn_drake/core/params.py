@@ -157,6 +157,11 @@ class PlannerParams:
     # a neuron ahead of the stop (along the stopped step) within this many grid
     # spacings of it (0 = none).
     close_after_stop: float = 0.0
+    # Lookahead only. While no via point is reached, the veto gives its margin
+    # back: its fraction rises from veto_fraction to 1 (only the deepest
+    # inhibition stays closed) as the stall goes from reopen_after s to twice
+    # that (0 = off; the learner's outcome dissonance has the same shape).
+    reopen_after: float = 0.0
     # Lookahead only. "graded": the transitions are the learned weights' (the
     # network's own); "veto_only": the untrained prior's, with the vetoed
     # neurons closed (learned changes weaker than the veto's level are ignored);
@@ -196,6 +201,8 @@ class PlannerParams:
         _check_choice("planner.route", self.route, ROUTES)
         _check_choice("planner.veto_scope", self.veto_scope, VETO_SCOPES)
         _check_choice("planner.veto_arm", self.veto_arm, VETO_ARMS)
+        _check(self.reopen_after >= 0,
+               f"planner.reopen_after must be >= 0 s (0: off), got {self.reopen_after}")
         _check(self.close_after_stop >= 0,
                f"planner.close_after_stop must be >= 0 grid spacings, got {self.close_after_stop}")
         _check_choice("planner.inhibition", self.inhibition, INHIBITIONS)

@@ -19,6 +19,7 @@ from srnn_drake.core.decoding import causal_kernel
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
 from srnn_drake.core.learning import LearningResult, learn
+from srnn_drake.core.lifelong import outcome_dissonance
 from srnn_drake.core.network import (ContextTables, SegmentSamples, not_ahead, plan_from_samples,
                                      sample_segment)
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
@@ -113,19 +114,22 @@ class Srnn:
 
     def plan(self, weights: np.ndarray | BandedWeights, start: np.ndarray, via_index: int,
              rng: np.random.Generator, start_time: float = 0.0,
-             stopped: np.ndarray | None = None
+             stopped: np.ndarray | None = None, stalled_for: float = 0.0
              ) -> tuple[MentalPlan, SegmentSamples, np.ndarray]:
         """Sample a segment toward via point ``via_index`` and average the kept samples.
 
         ``stopped``: the direction of the step a safety stop halted in the
         segment that just ended (None: no stop); see ``network.start_neurons``.
+        ``stalled_for``: seconds since a via point was last reached
+        (``planner.reopen_after``).
 
         Returns:
             The mental plan, the raw samples and the mask of kept samples.
         """
         blobs: list[np.ndarray] = []
         if self.planner.method == "lookahead":
-            samples, blobs = self._look_ahead(weights, start, via_index, rng, stopped)
+            samples, blobs = self._look_ahead(weights, start, via_index, rng, stopped,
+                                              stalled_for)
         else:
             samples = sample_segment(weights, self.grid, self.context_weights[via_index], start,
                                      self.network, self.planner, rng,
@@ -143,8 +147,8 @@ class Srnn:
         return plan, samples, keep
 
     def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
-                    via_index: int, rng: np.random.Generator, stopped: np.ndarray | None
-                    ) -> tuple[SegmentSamples, list[np.ndarray]]:
+                    via_index: int, rng: np.random.Generator, stopped: np.ndarray | None,
+                    stalled_for: float = 0.0) -> tuple[SegmentSamples, list[np.ndarray]]:
         """Samples of the lookahead planner, and the positions of each region its veto
         closed (for ``route: side``; none for the other routes).
 
@@ -153,18 +157,24 @@ class Srnn:
         space nothing is learned, and most plans reuse them).
         """
         post, values = lookahead.kept_stencil(weights, self.grid, self.rules.cutoff)
+        fraction = self.planner.veto_fraction
+        if self.planner.reopen_after > 0 and fraction > 0:
+            stall = outcome_dissonance(stalled_for, self.planner.reopen_after)
+            fraction += (1.0 - fraction) * stall
         if stopped is not None and self.planner.close_after_stop > 0:
             # The neurons just ahead of the stop are closed for this plan only.
             ahead = ~not_ahead(self.grid, start, stopped)
             near = (np.linalg.norm(self.grid.positions - np.reshape(start, (1, 2)), axis=1)
                     <= self.planner.close_after_stop * self.grid.spacing)
-            table, beta, blobs = self._messages_for(post, values, via_index, ahead & near)
+            table, beta, blobs = self._messages_for(post, values, via_index, fraction,
+                                                    ahead & near)
             return lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
                                               self.planner, rng, stopped), blobs
-        key = hashlib.blake2b(values.tobytes(), digest_size=16).digest()
+        key = hashlib.blake2b(values.tobytes() + np.float64(fraction).tobytes(),
+                              digest_size=16).digest()
         cached = self._messages.get(via_index)
         if cached is None or cached[0] != key:
-            cached = (key, self._messages_for(post, values, via_index))
+            cached = (key, self._messages_for(post, values, via_index, fraction))
             self._messages[via_index] = cached
         table, beta, blobs = cached[1]
         samples = lookahead.sample_lookahead(table, beta, self.grid, start, self.network,
@@ -172,7 +182,7 @@ class Srnn:
         return samples, blobs
 
     def _messages_for(self, post: np.ndarray, values: np.ndarray, via_index: int,
-                      closed: np.ndarray | None = None
+                      fraction: float, closed: np.ndarray | None = None
                       ) -> tuple[lookahead.Transitions, np.ndarray, list[np.ndarray]]:
         """(transitions, backward messages, vetoed regions' positions) toward one via
         point; ``closed``: (K,) bool neurons vetoed besides the learned veto."""
@@ -182,7 +192,7 @@ class Srnn:
         arm = lookahead.task_pull(log_phi, post, rules.temperature, reach)
         # The via point's goal neurons are free space by the task's definition.
         side = self.grid.n if self.planner.veto_scope == "region" else None
-        vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm, side)
+        vetoed = lookahead.veto_mask(change, fraction, arm, side)
         if closed is not None:
             vetoed |= closed
         vetoed &= ~goal

@@ -11,6 +11,7 @@ from pydrake.systems.framework import Context, DiscreteValues, LeafSystem
 from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
+from srnn_drake.core.task import last_reach
 from srnn_drake.core.timing import SegmentClock
 from srnn_drake.systems.segment_scheduler import declare_planning_event
 
@@ -41,6 +42,8 @@ class SrnnPlanner(LeafSystem):
     only with ``planner.start_after_stop: not_ahead``: a stop within the
     executing segment gives the next plan the direction of the step it
     halted (the executing plan's row at the stop minus the tool position).
+    The time since a via point was last reached (read from ``task`` at each
+    plan) is the stall that ``planner.reopen_after`` grades the veto by.
     """
 
     def __init__(self, srnn: Srnn, seed: np.random.SeedSequence, clock: SegmentClock,
@@ -59,6 +62,9 @@ class SrnnPlanner(LeafSystem):
         empty = MentalPlan(np.zeros((clock.steps + 1, 2)), 0.0, clock.step_duration)
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
+        # [via points reached, time of the last reach] (task.last_reach), for
+        # the stall that planner.reopen_after reads.
+        self._progress = self.DeclareDiscreteState(2)
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         declare_planning_event(self, clock, self._lead, self._Update)
         self.DeclareAbstractOutputPort(
@@ -79,13 +85,18 @@ class SrnnPlanner(LeafSystem):
 
     def _Plan(self, context: Context, discrete_state: DiscreteValues, segment: int) -> None:
         rng = np.random.default_rng(segment_seed(self._seed, segment))
-        via = int(self._task.Eval(context)[0])
+        task = self._task.Eval(context)
+        via = int(task[0])
+        seen, last = context.get_discrete_state(self._progress).get_value()
+        progress = last_reach(seen, last, task)
         tic = time.perf_counter()
         tool = self._tool.Eval(context)
         plan, _, _ = self._srnn.plan(self._weights.Eval(context), tool, via, rng,
                                      start_time=self._clock.segment_start(segment),
-                                     stopped=self._Stopped(context, tool))
+                                     stopped=self._Stopped(context, tool),
+                                     stalled_for=context.get_time() - progress[1])
         seconds = time.perf_counter() - tic
+        discrete_state.set_value(self._progress, list(progress))
         discrete_state.set_value(self._plan, plan_to_vector(plan))
         discrete_state.set_value(self._made, [float(segment + 1), seconds, float(via)])
 

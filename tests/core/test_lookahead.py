@@ -231,3 +231,26 @@ def test_the_side_route_never_averages_across_an_inhibited_region():
 
     assert worst("average") < 0.5 * RADIUS  # through the middle of the blob
     assert worst("side") > RADIUS
+
+
+@pytest.mark.parametrize("reopen_after, stalled_for, closed", [
+    (0.0, 60.0, 9),    # off: the stall changes nothing
+    (10.0, 5.0, 9),    # before reopen_after: the whole inhibited blob is closed
+    (10.0, 20.0, 1),   # a full stall: only the deepest neuron stays closed
+])
+def test_a_stall_gives_the_vetos_margin_back(reopen_after, stalled_for, closed):
+    """planner.reopen_after: a blob learned -X deep at its centre and -0.6 X around it
+    (scripted weights, dense) is closed whole while the task progresses, and down to its
+    centre once no via point has been reached for twice reopen_after."""
+    planner = PlannerParams(reopen_after=reopen_after, route="side")
+    srnn = Srnn(NetworkParams(weight_storage="dense"), planner, LearnerParams(),
+                [[0.6, 0.0]], np.random.default_rng(0))
+    weights = np.array(srnn.initial_weights(), dtype=float)
+    centre = int(srnn.grid.nearest(np.array([[0.0, 0.0]]))[0])
+    ring = (np.linalg.norm(srnn.grid.positions - srnn.grid.positions[centre], axis=1)
+            <= 1.5 * srnn.grid.spacing)
+    weights[:, ring] -= 0.6 * 200.0
+    weights[:, centre] -= 0.4 * 200.0
+    _, blobs = srnn._look_ahead(weights, np.array([-0.6, 0.0]), 0, np.random.default_rng(1),
+                                None, stalled_for)
+    assert sum(len(b) for b in blobs) == closed
