@@ -108,6 +108,10 @@ CONDITIONS: dict[str, tuple[str, ...]] = {
     "lookahead_veto_only": ("{planner: {inhibition: veto_only}}",),
     "lookahead_no_veto": ("{planner: {veto_fraction: 0.0}}",),
     "lookahead_segment_arm": ("{planner: {veto_arm: segment}}",),
+    # The after-stop closure with the segment-armed veto that a stall reopens
+    # (docs/learning.md 7.8): the candidate for the next default.
+    "lookahead_reopen": ("{planner: {close_after_stop: 1.5, veto_arm: segment, "
+                         "reopen_after: 10.0}}",),
     # The learner's switches ablated under the lookahead planner.
     "lookahead_inhibit_only": ("{learner: {preset: inhibit_only}}",),
     "lookahead_no_reach": ("{learner: {model_reach: 0.0}}",),
