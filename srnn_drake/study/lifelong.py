@@ -109,7 +109,7 @@ CONDITIONS: dict[str, tuple[str, ...]] = {
     "lookahead_no_veto": ("{planner: {veto_fraction: 0.0}}",),
     "lookahead_segment_arm": ("{planner: {veto_arm: segment}}",),
     # The after-stop closure with the segment-armed veto that a stall reopens
-    # (docs/learning.md 7.8): the candidate for the next default.
+    # (docs/learning.md 7.8): fewer, later collisions than the default.
     "lookahead_reopen": ("{planner: {close_after_stop: 1.5, veto_arm: segment, "
                          "reopen_after: 10.0}}",),
     # The learner's switches ablated under the lookahead planner.
