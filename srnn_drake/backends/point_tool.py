@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from srnn_drake.core.geometry import Obstacle, first_entry
+from srnn_drake.core.geometry import Obstacle, obstacle_entry
 
 
 @dataclass
@@ -15,7 +15,7 @@ class Execution:
     """What the tool did during one segment.
 
     Attributes:
-        executed: (T + 1, 2) tool positions at the plan's steps; row 0 is the
+        executed: (T + 1, D) tool positions at the plan's steps; row 0 is the
             position the segment started from.
         stop_step: first row at the stop position, or None.
         stop_offset: time (s) from the segment start to the stop, or None.
@@ -35,7 +35,8 @@ class Execution:
 def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
             obstacles: Sequence[Obstacle], clearance: float, lag: float = 0.0,
             noise: float = 0.0, rng: np.random.Generator | None = None,
-            retract_distance: float = 0.0, retract_speed: float = 0.5) -> Execution:
+            retract_distance: float = 0.0, retract_speed: float = 0.5,
+            bounds: np.ndarray | None = None) -> Execution:
     """Move the tool from ``position`` along ``plan`` rows 1..T.
 
     With ``lag`` > 0 the tool follows each row through a first-order lag of
@@ -45,7 +46,8 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
     station's safety margin, ``Scenario.kinematic_stop_clearance``); then it
     holds there for the rest of the segment, or,
     with ``retract_distance`` > 0, backs off along its approach path at
-    ``retract_speed`` (units/s) and holds.
+    ``retract_speed`` (units/s) and holds. The tool stays in the workspace:
+    [-1, 1] on every axis, or within ``bounds`` (D,) half-extents (a 3-D box).
     """
     plan = np.asarray(plan, dtype=float)
     executed = np.empty_like(plan)
@@ -55,8 +57,9 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
     for k in range(1, plan.shape[0]):
         target = x + gain * (plan[k] - x)
         if noise > 0.0:
-            target = target + noise * rng.standard_normal(2)
-        target = np.clip(target, -1.0, 1.0)
+            target = target + noise * rng.standard_normal(x.size)
+        target = np.clip(target, -1.0, 1.0) if bounds is None else np.clip(target, -bounds,
+                                                                           bounds)
         hit = _first_hit(x, target, obstacles, clearance)
         if hit is not None:
             s, j = hit
@@ -76,8 +79,7 @@ def execute(plan: np.ndarray, position: np.ndarray, step_duration: float,
 def _first_hit(a, b, obstacles, clearance):
     best = None
     for j, obstacle in enumerate(obstacles):
-        s = first_entry(a, b, np.asarray(obstacle.center, dtype=float),
-                        obstacle.radius + clearance)
+        s = obstacle_entry(a, b, obstacle, clearance)
         if s is not None and (best is None or s < best[0]):
             best = (s, j)
     return best

@@ -13,47 +13,99 @@ from srnn_drake.core.weights import BandedWeights, band_radius, stencil, storage
 
 @dataclass
 class StateGrid:
-    """n x n state neurons on a uniform grid over [-1, 1]^2.
+    """State neurons on a uniform grid: n x n over [-1, 1]^2, or n x n x layers in 3-D.
 
-    Neuron k = row * n + col has preferred position ``positions[k]`` =
-    (x_col, y_row).
+    2-D: neuron k = row * n + col has preferred position ``positions[k]`` =
+    (x_col, y_row). 3-D (``layers`` >= 2): neuron k = (layer * n + row) * n +
+    col at (x_col, y_row, z_layer), the depth axis at the plane's spacing,
+    centred on the plane: z in [-h, h], h = (layers - 1) * spacing / 2.
     """
 
     n: int
+    layers: int = 0
 
     def __post_init__(self) -> None:
         if int(self.n) != self.n or self.n < 3:
             raise ConfigError(f"grid size must be an integer >= 3, got {self.n}")
-        self.n = int(self.n)
+        if int(self.layers) != self.layers or self.layers == 1 or self.layers < 0:
+            raise ConfigError(f"grid depth layers must be 0 (2-D) or an integer >= 2, "
+                              f"got {self.layers}")
+        self.n, self.layers = int(self.n), int(self.layers)
         axis = np.linspace(-1.0, 1.0, self.n)
-        xs, ys = np.meshgrid(axis, axis)
-        self.positions = np.column_stack([xs.ravel(), ys.ravel()])
+        if self.layers:
+            zs, ys, xs = np.meshgrid(self.depth_axis, axis, axis, indexing="ij")
+            self.positions = np.column_stack([xs.ravel(), ys.ravel(), zs.ravel()])
+        else:
+            xs, ys = np.meshgrid(axis, axis)
+            self.positions = np.column_stack([xs.ravel(), ys.ravel()])
+
+    @property
+    def dim(self) -> int:
+        """2 or 3: the number of coordinates of a position."""
+        return 3 if self.layers else 2
+
+    @property
+    def dims(self) -> tuple[int, ...]:
+        """Neurons along each axis, (x, y) or (x, y, depth)."""
+        return (self.n, self.n, self.layers) if self.layers else (self.n, self.n)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The grid as an array, slowest axis first: (n, n) or (layers, n, n)."""
+        return tuple(reversed(self.dims))
+
+    @property
+    def depth_axis(self) -> np.ndarray:
+        """Preferred depths of the layers (3-D), centred on 0 at the plane's spacing."""
+        return (np.arange(self.layers) - 0.5 * (self.layers - 1)) * self.spacing
+
+    @property
+    def lower(self) -> np.ndarray:
+        """The smallest preferred coordinate along each axis."""
+        return self.positions.min(axis=0)
 
     @property
     def size(self) -> int:
-        """Number of state neurons K = n^2."""
-        return self.n * self.n
+        """Number of state neurons K = n^2 (2-D) or n^2 * layers (3-D)."""
+        return self.n * self.n * (self.layers or 1)
 
     @property
     def spacing(self) -> float:
         """Distance between neighbouring preferred positions."""
         return 2.0 / (self.n - 1)
 
+    def _indices(self, points: np.ndarray) -> np.ndarray:
+        """Per-axis index (..., D) of the nearest neuron of each point (3-D)."""
+        counts = np.array(self.dims)
+        return np.clip(np.rint((points - self.lower) / self.spacing), 0, counts - 1)
+
+    def flat(self, indices: np.ndarray) -> np.ndarray:
+        """Flat neuron index of per-axis indices (..., D) in (x, y[, depth]) order."""
+        indices = np.asarray(indices)
+        out = indices[..., 1] * self.n + indices[..., 0]
+        if self.layers:
+            out = out + indices[..., 2] * (self.n * self.n)
+        return out.astype(np.intp)
+
     def nearest(self, points: np.ndarray) -> np.ndarray:
-        """Index of the neuron nearest to each point (..., 2)."""
+        """Index of the neuron nearest to each point (..., D)."""
         points = np.asarray(points, dtype=float)
+        if self.layers:
+            return self.flat(self._indices(points))
         cols = np.clip(np.rint((points[..., 0] + 1.0) / self.spacing), 0, self.n - 1)
         rows = np.clip(np.rint((points[..., 1] + 1.0) / self.spacing), 0, self.n - 1)
         return (rows * self.n + cols).astype(np.intp)
 
     def bilinear(self, point: np.ndarray) -> np.ndarray:
-        """(K,) bilinear-interpolation weights of ``point`` (2,) on the grid.
+        """(K,) bilinear (trilinear in 3-D) interpolation weights of ``point`` on the grid.
 
-        At most the four neurons of the cell around the point carry weight;
+        At most the 2^D neurons of the cell around the point carry weight;
         the weights sum to 1 and their weighted mean of preferred positions
         is the point itself (clipped to the grid), which no single neuron
         is: the unbiased way to encode a position by one spike.
         """
+        if self.layers:
+            return self._trilinear(point)
         point = np.clip(np.asarray(point, dtype=float).reshape(2), -1.0, 1.0)
         u = (point + 1.0) / self.spacing
         lower = np.minimum(np.floor(u), self.n - 2).astype(int)
@@ -64,12 +116,25 @@ class StateGrid:
                 weights[(lower[1] + dr) * self.n + lower[0] + dc] += wr * wc
         return weights
 
+    def _trilinear(self, point: np.ndarray) -> np.ndarray:
+        counts = np.array(self.dims)
+        low, high = self.lower, self.positions.max(axis=0)
+        point = np.clip(np.asarray(point, dtype=float).reshape(3), low, high)
+        u = (point - low) / self.spacing
+        corner = np.minimum(np.floor(u), counts - 2).astype(int)
+        frac = u - corner
+        weights = np.zeros(self.size)
+        for offset in np.ndindex(2, 2, 2):
+            share = np.prod([f if o else 1.0 - f for o, f in zip(offset, frac)])
+            weights[self.flat(corner + np.array(offset))] += share
+        return weights
+
     def responsibilities(self, points: np.ndarray, width: float,
                          truncation: float | None = None) -> np.ndarray:
         """Normalized Gaussian responsibilities of every neuron for each point.
 
         Args:
-            points: (M, 2) positions.
+            points: (M, D) positions.
             width: Gaussian std in normalized units.
             truncation: if given, responsibilities of neurons farther than
                 ``truncation * width`` from the point are set to exactly 0
@@ -96,6 +161,16 @@ class StateGrid:
         nearest neuron.
         """
         points = np.atleast_2d(np.asarray(points, dtype=float))
+        if self.layers:
+            counts = np.array(self.dims)
+            lo = np.floor((points.min(axis=0) - radius - self.lower) / self.spacing)
+            hi = np.ceil((points.max(axis=0) + radius - self.lower) / self.spacing)
+            lo = np.clip(lo, 0, counts - 1).astype(int)
+            hi = np.clip(hi, 0, counts - 1).astype(int)
+            ranges = [np.arange(a, b + 1) for a, b in zip(lo, hi)]
+            cols, rows, layers = np.meshgrid(*ranges, indexing="ij")
+            cube = np.stack([cols, rows, layers], axis=-1).reshape(-1, 3)
+            return np.sort(self.flat(cube))
         lo = np.floor((points.min(axis=0) - radius + 1.0) / self.spacing)
         hi = np.ceil((points.max(axis=0) + radius + 1.0) / self.spacing)
         lo = np.clip(lo, 0, self.n - 1).astype(int)
@@ -123,6 +198,23 @@ class StateGrid:
         far[np.arange(len(points)), nearest] = False
         r[far] = 0.0
         return r / r.sum(axis=1, keepdims=True)
+
+
+def depth_layers(network: NetworkParams, depth: float) -> int:
+    """Neurons along the depth axis: 0 for a 2-D workspace (``depth`` 0), else
+    ``network.depth_size`` or the rule round(depth / spacing) + 1 (at least 2)."""
+    if depth <= 0.0:
+        return 0
+    if network.depth_size:
+        return int(network.depth_size)
+    spacing = 2.0 / (int(network.grid_size) - 1)
+    return max(2, int(round(depth / spacing)) + 1)
+
+
+def make_grid(network: NetworkParams, depth: float = 0.0) -> StateGrid:
+    """The state grid of ``network`` in a workspace of ``depth`` (normalized units;
+    0: the plane [-1, 1]^2)."""
+    return StateGrid(network.grid_size, depth_layers(network, depth))
 
 
 def recurrent_weights(grid: StateGrid, params: NetworkParams) -> np.ndarray:
@@ -153,16 +245,17 @@ def banded_recurrent_weights(grid: StateGrid, params: NetworkParams) -> BandedWe
 
 def initial_weights(grid: StateGrid, params: NetworkParams) -> np.ndarray | BandedWeights:
     """The initial recurrent weights in the representation ``params`` selects."""
-    if storage_of(params) == "dense":
+    if storage_of(params, grid.dim) == "dense":
         return recurrent_weights(grid, params)
     return banded_recurrent_weights(grid, params)
 
 
 def context_positions(via_point: np.ndarray, params: NetworkParams,
                       rng: np.random.Generator) -> np.ndarray:
-    """Positions (N, 2) of one via point's context neurons, Gaussian-scattered."""
-    via_point = np.asarray(via_point, dtype=float).reshape(2)
-    return via_point + params.context_spread * rng.standard_normal((params.context_neurons, 2))
+    """Positions (N, D) of one via point's context neurons, Gaussian-scattered."""
+    via_point = np.asarray(via_point, dtype=float).reshape(-1)
+    return via_point + params.context_spread * rng.standard_normal(
+        (params.context_neurons, via_point.size))
 
 
 def context_weights(positions: np.ndarray, grid: StateGrid,

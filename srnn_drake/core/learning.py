@@ -154,7 +154,8 @@ def evidence_width(width: float, stop: np.ndarray, stops: np.ndarray | None,
     """
     if stops is None or radius <= 0.0:
         return width
-    stops = np.asarray(stops, dtype=float).reshape(-1, 2)
+    stop = np.asarray(stop, dtype=float)
+    stops = np.asarray(stops, dtype=float).reshape(-1, stop.size)
     n = int(np.count_nonzero(np.linalg.norm(stops - np.asarray(stop, dtype=float), axis=1)
                              <= radius))
     return max(min(floor, width), width / np.sqrt(1.0 + n))
@@ -202,7 +203,7 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
                                       params.model_reach * grid.spacing)
     if params.replay_mode == "expected":
         change = _expected_change(mental, executed, data_rate, rate, grid, width, params,
-                                  local=storage_of(network) == "banded")
+                                  local=storage_of(network, grid.dim) == "banded")
     else:
         pre, post, values = _sampled_pairs(mental, executed, data_rate, rate, grid,
                                            width, params, rng)

@@ -45,18 +45,20 @@ class StopMemory:
     """The stop positions the network has experienced (normalized units)."""
 
     positions: list[np.ndarray] = field(default_factory=list)
+    # Coordinates per position: 2, or 3 in a 3-D workspace.
+    dim: int = 2
 
     def add(self, position: np.ndarray) -> None:
-        self.positions.append(np.asarray(position, dtype=float).reshape(2).copy())
+        self.positions.append(np.asarray(position, dtype=float).reshape(self.dim).copy())
 
     def as_array(self) -> np.ndarray:
-        """(M, 2), M >= 0."""
-        return np.asarray(self.positions, dtype=float).reshape(-1, 2)
+        """(M, D), M >= 0."""
+        return np.asarray(self.positions, dtype=float).reshape(-1, self.dim)
 
 
 def forgotten_neurons(grid: StateGrid, stops: np.ndarray, spare: float) -> np.ndarray:
     """(K,) bool: the neurons farther than ``spare`` (normalized units) from every stop."""
-    stops = np.asarray(stops, dtype=float).reshape(-1, 2)
+    stops = np.asarray(stops, dtype=float).reshape(-1, grid.dim)
     if spare <= 0.0 or not len(stops):
         return np.ones(grid.size, dtype=bool)
     distance = np.linalg.norm(grid.positions[:, None, :] - stops[None, :, :], axis=2)

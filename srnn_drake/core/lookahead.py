@@ -105,20 +105,47 @@ class Transitions:
         return np.einsum("ij,ij->i", self.prob, np.append(beta, 0.0).take(self.post))
 
 
-def _offsets(cutoff: float) -> tuple[int, np.ndarray]:
+def _offsets(cutoff: float, dim: int = 2) -> tuple[int, np.ndarray]:
     """Stencil radius and the mask of its offsets within ``cutoff`` spacings."""
     radius = max(1, int(math.floor(cutoff + 1e-9)))
     r = np.arange(-radius, radius + 1)
+    if dim != 2:
+        axes = np.meshgrid(*(r,) * dim, indexing="ij")
+        return radius, (sum(a ** 2 for a in axes)).ravel() <= cutoff * cutoff + 1e-9
     d_row, d_col = np.meshgrid(r, r, indexing="ij")
     return radius, (d_row ** 2 + d_col ** 2).ravel() <= cutoff * cutoff + 1e-9
 
 
-def stencil_values(weights: np.ndarray | BandedWeights, n: int, radius: int) -> np.ndarray:
+def grid_stencil(grid: StateGrid, radius: int) -> tuple[np.ndarray, np.ndarray]:
+    """(post, valid), each (K, M): the cube of half-width ``radius`` around every neuron
+    of ``grid`` in row-major (d_layer, d_row, d_col) order; post is K off the grid.
+    2-D: ``weights.stencil``'s tables."""
+    if grid.dim == 2:
+        st = stencil(grid.n, radius)
+        return st.post, st.valid
+    r = np.arange(-radius, radius + 1)
+    axes = np.meshgrid(*(r,) * 3, indexing="ij")  # d_layer, d_row, d_col
+    offsets = np.column_stack([a.ravel() for a in axes[::-1]])  # (d_col, d_row, d_layer)
+    index = np.column_stack(np.unravel_index(np.arange(grid.size), grid.shape)[::-1])
+    target = index[:, None, :] + offsets[None, :, :]
+    valid = np.all((target >= 0) & (target < np.array(grid.dims)), axis=2)
+    post = np.where(valid, grid.flat(np.where(valid[..., None], target, 0)), grid.size)
+    return post.astype(np.intp), valid
+
+
+def stencil_values(weights: np.ndarray | BandedWeights, grid: StateGrid,
+                   radius: int) -> np.ndarray:
     """w[pre, post] on the square stencil of ``radius`` around every pre neuron, (K, M).
 
     Off-grid slots hold -inf. Banded weights with a band at least as wide are
     read from their own slots; narrower ones through their dense matrix.
     """
+    n = grid.n
+    if grid.dim != 2:
+        post, valid = grid_stencil(grid, radius)
+        pre = np.broadcast_to(np.arange(grid.size)[:, None], post.shape)
+        values = np.asarray(weights)[pre, np.minimum(post, grid.size - 1)]
+        return np.where(valid, values, -np.inf)
     st = stencil(n, radius)
     pre = np.broadcast_to(np.arange(n * n)[:, None], st.post.shape)
     if isinstance(weights, BandedWeights) and weights.radius >= radius:
@@ -136,9 +163,9 @@ def kept_stencil(weights: np.ndarray | BandedWeights, grid: StateGrid,
                  cutoff: float) -> tuple[np.ndarray, np.ndarray]:
     """(post, w) of the transitions within ``cutoff`` spacings, each (K, M'); post is K
     and w -inf on off-grid slots; the centre (staying put) is slot M' // 2."""
-    radius, keep = _offsets(cutoff)
-    post = stencil(grid.n, radius).post[:, keep]
-    return post, stencil_values(weights, grid.n, radius)[:, keep]
+    radius, keep = _offsets(cutoff, grid.dim)
+    post = grid_stencil(grid, radius)[0][:, keep]
+    return post, stencil_values(weights, grid, radius)[:, keep]
 
 
 def normalised(post: np.ndarray, values: np.ndarray, vetoed: np.ndarray | None = None,
@@ -257,13 +284,13 @@ def learned_change(values: np.ndarray, prior: np.ndarray, post: np.ndarray,
     return total / np.maximum(count, 1)
 
 
-def veto_mask(change: np.ndarray, fraction: float, arm: float, n: int | None = None
-              ) -> np.ndarray:
+def veto_mask(change: np.ndarray, fraction: float, arm: float,
+              n: int | tuple[int, ...] | None = None) -> np.ndarray:
     """(K,) bool: neurons whose learned change is at most ``fraction`` of the most
     negative one, once that is below ``-arm`` nats; none otherwise.
 
-    With ``n`` (the grid's side) the most negative change is taken per region:
-    each 8-connected region of neurons below ``-arm`` is closed down to
+    With ``n`` (the grid's side, or its array shape ``StateGrid.shape``) the
+    most negative change is taken per region: each 8- (26- in 3-D) connected region of neurons below ``-arm`` is closed down to
     ``fraction`` of its own deepest change, so a second obstacle learned less
     deeply than the first is closed too.
     """
@@ -292,7 +319,7 @@ def sample_lookahead(table: Transitions, beta: np.ndarray, grid: StateGrid,
                      stopped: np.ndarray | None = None) -> SegmentSamples:
     """S samples of one segment from the messages ``beta``: start neurons as the
     forward sampler picks them (``network.start_neurons``), chains, decoding."""
-    start = np.asarray(start, dtype=float).reshape(2)
+    start = np.asarray(start, dtype=float).reshape(grid.dim)
     first = start_neurons(grid, start, network, planner, rng, stopped)
     spikes = sample_chains(table, beta, first, rng)
     decoded = _decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
@@ -336,7 +363,7 @@ def cap_steps(positions: np.ndarray, cap: float, ramp: int = 0) -> None:
     for t in range(1, len(positions)):
         limit = cap * min(1.0, t / ramp) if ramp > 0 else cap
         step = positions[t] - positions[t - 1]
-        length = float(np.hypot(*step))
+        length = float(np.hypot(*step)) if step.size == 2 else float(np.linalg.norm(step))
         if length > limit:
             positions[t] = positions[t - 1] + step * (limit / length)
 
@@ -374,7 +401,8 @@ _TRIP_SEGMENTS = 40
 
 def longest_edge(via_points: np.ndarray) -> float:
     """The longest edge of the via-point loop (units); 2 (the square's side) for one point."""
-    via = np.asarray(via_points, dtype=float).reshape(-1, 2)
+    via = np.asarray(via_points, dtype=float)
+    via = via.reshape(-1, via.shape[-1])
     if len(via) < 2:
         return 2.0
     return float(np.linalg.norm(via - np.roll(via, -1, axis=0), axis=1).max())
@@ -384,7 +412,9 @@ def calibration_edge(grid: StateGrid, edge: float) -> tuple[np.ndarray, np.ndarr
     """Start and via point of the free-space calibration: ``edge`` apart (at most
     0.95 of the square's side) along the x axis through the centre."""
     half = 0.5 * min(edge, 0.95 * 2.0)
-    return np.array([-half, 0.0]), np.array([half, 0.0])
+    start, via = np.zeros(grid.dim), np.zeros(grid.dim)
+    start[0], via[0] = -half, half
+    return start, via
 
 
 @dataclass
@@ -396,9 +426,10 @@ class FreeEdge:
     edge: float
     tolerance: float
     cutoff: float
+    grid: StateGrid | None = None  # None: the network's 2-D grid
 
     def __post_init__(self) -> None:
-        self.grid = StateGrid(self.network.grid_size)
+        self.grid = self.grid or StateGrid(self.network.grid_size)
         self.start, self.via = calibration_edge(self.grid, self.edge)
         cloud = np.repeat(self.via[None], self.network.context_neurons, axis=0)
         self.theta = context_weights(cloud, self.grid, self.network)
@@ -428,7 +459,8 @@ class FreeEdge:
 
 
 def lookahead_rules(network: NetworkParams, planner: PlannerParams,
-                    via_points: np.ndarray, tolerance: float) -> LookaheadRules:
+                    via_points: np.ndarray, tolerance: float,
+                    grid: StateGrid | None = None) -> LookaheadRules:
     """The rules, applied in order; a value set in ``planner`` overrides its rule.
 
     1. cutoff: ``transition_cutoff`` (the prior's -10-nat radius);
@@ -448,7 +480,7 @@ def lookahead_rules(network: NetworkParams, planner: PlannerParams,
        same number of steps (bisection on log a; the crossing shortens as a grows).
     """
     cutoff = planner.cutoff or transition_cutoff(network)
-    free = FreeEdge(network, planner, longest_edge(via_points), tolerance, cutoff)
+    free = FreeEdge(network, planner, longest_edge(via_points), tolerance, cutoff, grid)
     crossing, max_step = free.forward_steps()
     speed = free.length / crossing
     horizon = int(planner.horizon) or max(int(planner.steps),
@@ -468,9 +500,12 @@ _RULES: dict[str, LookaheadRules] = {}
 
 
 def cached_rules(network: NetworkParams, planner: PlannerParams, via_points: np.ndarray,
-                 tolerance: float) -> LookaheadRules:
-    """``lookahead_rules``, computed once per process for each distinct input."""
+                 tolerance: float, grid: StateGrid | None = None) -> LookaheadRules:
+    """``lookahead_rules``, computed once per process for each distinct input (the
+    grid's dims with it: a 3-D grid)."""
     key = repr((network, planner, longest_edge(via_points), tolerance))
+    if grid is not None and grid.dim != 2:
+        key += repr(grid.dims)
     if key not in _RULES:
-        _RULES[key] = lookahead_rules(network, planner, via_points, tolerance)
+        _RULES[key] = lookahead_rules(network, planner, via_points, tolerance, grid)
     return _RULES[key]

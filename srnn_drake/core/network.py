@@ -366,7 +366,7 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
             ``planner.start_after_stop: not_ahead`` (``start_neurons``).
     """
     banded = isinstance(weights, BandedWeights)
-    start = np.asarray(start, dtype=float).reshape(2)
+    start = np.asarray(start, dtype=float).reshape(grid.dim)
     samples, steps = int(planner.samples), int(planner.steps)
     history = len(causal_kernel(network.decode_width)) - 1
     first = start_neurons(grid, start, network, planner, rng, stopped)
@@ -382,7 +382,7 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
         return SegmentSamples(decoded=decoded, spikes=spikes)
 
     length = history + 1 + steps
-    sums = np.zeros((samples, length, 2))
+    sums = np.zeros((samples, length, grid.dim))
     counts = np.zeros((samples, length))
     sums[:, :history + 1] = start
     counts[:, :history + 1] = 1.0
@@ -409,7 +409,7 @@ def _decode_wta(start: np.ndarray, positions: np.ndarray, width: float) -> np.nd
     g = causal_kernel(width)
     history = len(g) - 1
     samples, steps = positions.shape[:2]
-    xy = np.empty((samples, history + 1 + steps, 2))
+    xy = np.empty((samples, history + 1 + steps, positions.shape[-1]))
     xy[:, :history + 1] = start
     xy[:, history + 1:] = positions
     out = g[0] * xy[:, history:]
@@ -428,8 +428,9 @@ def not_ahead(grid: StateGrid, position: np.ndarray, direction: np.ndarray) -> n
     A neuron p is ahead when (p - position) . direction > 0: the side the
     stopped step was heading into. With a zero direction no neuron is ahead.
     """
-    direction = np.asarray(direction, dtype=float).reshape(2)
-    return (grid.positions - np.asarray(position, dtype=float).reshape(2)) @ direction <= 0.0
+    direction = np.asarray(direction, dtype=float).reshape(grid.dim)
+    return (grid.positions - np.asarray(position, dtype=float).reshape(grid.dim)) @ direction \
+        <= 0.0
 
 
 def _nearest_eligible(grid: StateGrid, position: np.ndarray, eligible: np.ndarray) -> int:

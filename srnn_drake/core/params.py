@@ -39,8 +39,13 @@ def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
 class NetworkParams:
     """The state-neuron grid, context neurons, weights and decoding."""
 
-    # State neurons per dimension: the grid has grid_size^2 neurons (>= 3).
+    # State neurons along x and along y: a 2-D grid has grid_size^2 neurons (>= 3).
     grid_size: int = 15
+    # 3-D workspaces only (station.workspace.depth > 0): state neurons along the
+    # depth axis (>= 2), at the plane's spacing; 0 = the rule: as many as fit
+    # the workspace depth at that spacing, round(depth / spacing) + 1 (8 for
+    # the provisional depth 1.0 at grid_size 15). A grid is n x n x depth_size.
+    depth_size: int = 0
     # Recurrent init w_ik = A exp(-|p_i - p_k|^2 / (2 sigma^2)) + c: A.
     recurrent_gain: float = 16.0
     # sigma of the recurrent init, in grid spacings (> 0). Also the width of
@@ -77,6 +82,10 @@ class NetworkParams:
     def validate(self) -> None:
         _check(int(self.grid_size) == self.grid_size and self.grid_size >= 3,
                f"network.grid_size must be an integer >= 3, got {self.grid_size}")
+        _check(int(self.depth_size) == self.depth_size and (self.depth_size == 0
+                                                           or self.depth_size >= 2),
+               f"network.depth_size must be 0 (the rule) or an integer >= 2, "
+               f"got {self.depth_size}")
         _check(self.recurrent_width > 0,
                f"network.recurrent_width must be > 0, got {self.recurrent_width}")
         _check(int(self.context_neurons) == self.context_neurons and self.context_neurons >= 1,

@@ -12,7 +12,7 @@ class MentalPlan:
     """A planned tool path in normalized workspace units.
 
     Attributes:
-        positions: (T + 1, 2) array; row 0 is the actual tool position the plan
+        positions: (T + 1, D) array (D = 2, or 3 in a 3-D workspace); row 0 is the actual tool position the plan
             starts from, row k the planned position at ``start_time + k *
             step_duration``.
         start_time: simulation time (s) at which execution of row 0 begins.
@@ -25,9 +25,9 @@ class MentalPlan:
 
     def __post_init__(self) -> None:
         self.positions = np.asarray(self.positions, dtype=float)
-        if self.positions.ndim != 2 or self.positions.shape[1] != 2:
-            raise ValueError(
-                f"MentalPlan.positions must have shape (T + 1, 2), got {self.positions.shape}")
+        if self.positions.ndim != 2 or self.positions.shape[1] not in (2, 3):
+            raise ValueError("MentalPlan.positions must have shape (T + 1, 2) or (T + 1, 3), "
+                             f"got {self.positions.shape}")
         if self.positions.shape[0] < 2:
             raise ValueError("MentalPlan.positions needs at least 2 rows (start and one step)")
         if not self.step_duration > 0:

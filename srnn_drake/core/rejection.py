@@ -14,7 +14,7 @@ import numpy as np
 
 
 def pairwise_angles(directions: np.ndarray) -> np.ndarray:
-    """Angles (S, S) in radians between direction vectors (S, 2).
+    """Angles (S, S) in radians between direction vectors (S, D).
 
     A zero vector has no direction; its angle to anything is taken as 90
     degrees, so it neither attracts the reference nor is rejected by it.
@@ -30,7 +30,7 @@ def select_samples(decoded: np.ndarray, max_angle_deg: float = 90.0,
     """Reference sample index and the mask of samples to average.
 
     Args:
-        decoded: (S, T + 1, 2) decoded sample trajectories.
+        decoded: (S, T + 1, D) decoded sample trajectories.
         max_angle_deg: samples within this angle of the reference are kept.
         fraction: the reference minimizes the mean angle to its closest
             ``ceil(fraction * (S - 1))`` other samples.
@@ -49,21 +49,28 @@ def select_samples(decoded: np.ndarray, max_angle_deg: float = 90.0,
 
 
 def average_plan(decoded: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """Step-wise mean (T + 1, 2) of the kept samples."""
+    """Step-wise mean (T + 1, D) of the kept samples."""
     return decoded[keep].mean(axis=0)
 
 
-def regions(mask: np.ndarray, n: int) -> list[np.ndarray]:
-    """The 8-connected regions of ``mask`` (K,) on an n x n grid, as index arrays."""
-    grid = mask.reshape(n, n)
-    label = np.where(grid, np.arange(n * n).reshape(n, n), n * n)
+def regions(mask: np.ndarray, shape: int | tuple[int, ...]) -> list[np.ndarray]:
+    """The connected regions of ``mask`` (K,) on a grid, as index arrays.
+
+    ``shape``: the grid's side n (an n x n grid) or its array shape, (n, n)
+    or (layers, n, n); neighbours are the 8 (2-D) or 26 (3-D) surrounding cells.
+    """
+    shape = (shape, shape) if isinstance(shape, (int, np.integer)) else tuple(shape)
+    size = int(np.prod(shape))
+    grid = mask.reshape(shape)
+    label = np.where(grid, np.arange(size).reshape(shape), size)
+    offsets = list(np.ndindex(*(3,) * len(shape)))
     while True:  # every cell takes the smallest label among its masked neighbours
-        padded = np.pad(label, 1, constant_values=n * n)
+        padded = np.pad(label, 1, constant_values=size)
         lowest = label.copy()
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                lowest = np.minimum(lowest, padded[1 + dr:n + 1 + dr, 1 + dc:n + 1 + dc])
-        lowest = np.where(grid, lowest, n * n)
+        for offset in offsets:
+            window = tuple(slice(o, o + n) for o, n in zip(offset, shape))
+            lowest = np.minimum(lowest, padded[window])
+        lowest = np.where(grid, lowest, size)
         if np.array_equal(lowest, label):
             break
         label = lowest
@@ -79,23 +86,47 @@ def swept_angles(decoded: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return ((step + np.pi) % (2.0 * np.pi) - np.pi).sum(axis=1)
 
 
+def pass_directions(decoded: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Unit direction (S, D) in which each sample passes ``centre``: the offset of its
+    closest point from the centre, across the sample's own travel direction (start
+    to end); zero where it has no such offset."""
+    travel = decoded[:, -1] - decoded[:, 0]
+    norms = np.linalg.norm(travel, axis=1, keepdims=True)
+    travel = np.divide(travel, norms, out=np.zeros_like(travel), where=norms > 1e-12)
+    rel = decoded - np.asarray(centre, dtype=float)
+    closest = rel[np.arange(len(rel)), np.argmin(np.linalg.norm(rel, axis=2), axis=1)]
+    across = closest - (closest * travel).sum(axis=1, keepdims=True) * travel
+    lengths = np.linalg.norm(across, axis=1, keepdims=True)
+    return np.divide(across, lengths, out=np.zeros_like(across), where=lengths > 1e-12)
+
+
 def same_side(decoded: np.ndarray, blobs: list[np.ndarray], reach: float) -> np.ndarray:
     """Mask of the largest group of samples that pass every nearby region on one side.
 
-    ``blobs``: (B_i, 2) neuron positions of each strongly inhibited region. A
+    ``blobs``: (B_i, D) neuron positions of each strongly inhibited region. A
     region is nearby when some sample comes within ``reach`` of one of its
-    neurons; a sample's side of it is the sign of the angle its path sweeps
-    around the region's centre (left and right of it sweep opposite ways).
-    Samples with the same signs form a group; ties go to the first group seen.
+    neurons. In 2-D a sample's side of it is the sign of the angle its path
+    sweeps around the region's centre (left and right of it sweep opposite
+    ways); samples with the same signs form a group; ties go to the first
+    group seen. In 3-D a side is a direction around the region
+    (``pass_directions``): the group is the samples that pass every nearby
+    region within 90 degrees of one reference sample, the one with the most
+    such companions (the first on ties).
     """
     signs = []
-    points = decoded.reshape(-1, 2)
-    for blob in blobs:
-        gap = np.linalg.norm(points[:, None, :] - blob[None, :, :], axis=-1).min()
-        if gap <= reach:
-            signs.append(np.sign(swept_angles(decoded, blob.mean(axis=0))))
-    if not signs:
+    points = decoded.reshape(-1, decoded.shape[-1])
+    nearby = [blob for blob in blobs
+              if np.linalg.norm(points[:, None, :] - blob[None, :, :], axis=-1).min() <= reach]
+    if not nearby:
         return np.ones(decoded.shape[0], dtype=bool)
+    if decoded.shape[-1] != 2:
+        together = np.ones((decoded.shape[0],) * 2, dtype=bool)
+        for blob in nearby:
+            way = pass_directions(decoded, blob.mean(axis=0))
+            together &= way @ way.T >= -1e-12
+        return together[int(np.argmax(together.sum(axis=1)))]
+    for blob in nearby:
+        signs.append(np.sign(swept_angles(decoded, blob.mean(axis=0))))
     keys = np.stack(signs, axis=1)
     unique, inverse, counts = np.unique(keys, axis=0, return_inverse=True,
                                         return_counts=True)

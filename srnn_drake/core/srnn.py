@@ -17,7 +17,7 @@ import numpy as np
 from srnn_drake.core import lookahead
 from srnn_drake.core.decoding import causal_kernel
 from srnn_drake.core.errors import ConfigError
-from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
+from srnn_drake.core.grid import context_positions, context_weights, initial_weights, make_grid
 from srnn_drake.core.learning import LearningResult, learn
 from srnn_drake.core.network import (ContextTables, SegmentSamples, plan_from_samples,
                                      sample_segment)
@@ -45,13 +45,17 @@ class Srnn:
 
     def __init__(self, network: NetworkParams, planner: PlannerParams,
                  learner: LearnerParams, via_points: Sequence[Sequence[float]],
-                 rng: np.random.Generator, via_tolerance: float = 0.1) -> None:
+                 rng: np.random.Generator, via_tolerance: float = 0.1,
+                 depth: float = 0.0) -> None:
         """Validates the parameters and places each via point's context neurons.
 
         Args:
             rng: draws the context-neuron positions (used only here).
             via_tolerance: the task's reach distance (units), which the
                 lookahead's rules measure the free-space crossing time with.
+            depth: the workspace's depth (normalized units); 0 for the plane,
+                > 0 for a 3-D box (``grid.make_grid``); the via points then
+                have three coordinates.
         """
         network.validate()
         planner.validate()
@@ -61,8 +65,8 @@ class Srnn:
                               "and needs network.spiking: wta (or planner.method: forward), "
                               f"got network.spiking: {network.spiking}")
         self.network, self.planner, self.learner = network, planner, learner.resolved()
-        self.grid = StateGrid(network.grid_size)
-        self.via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        self.grid = make_grid(network, depth)
+        self.via_points = np.asarray(via_points, dtype=float).reshape(-1, self.grid.dim)
         self.context_positions = [context_positions(v, network, rng) for v in self.via_points]
         self.context_weights = [context_weights(c, self.grid, network)
                                 for c in self.context_positions]
@@ -78,7 +82,7 @@ class Srnn:
         if self.planner.method != "lookahead":
             return None
         return lookahead.cached_rules(self.network, self.planner, self.via_points,
-                                      self._via_tolerance)
+                                      self._via_tolerance, self.grid)
 
     @cached_property
     def _prior_stencil(self) -> np.ndarray:
@@ -170,7 +174,7 @@ class Srnn:
         change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
         arm = lookahead.task_pull(log_phi, post, rules.temperature, rules.horizon)
         # The via point's goal neurons are free space by the task's definition.
-        side = self.grid.n if self.planner.veto_scope == "region" else None
+        side = self.grid.shape if self.planner.veto_scope == "region" else None
         vetoed = lookahead.veto_mask(change, self.planner.veto_fraction, arm, side) & ~goal
         if self.planner.inhibition == "clipped":
             seen = np.maximum(values, self._prior_stencil - arm)
@@ -179,7 +183,7 @@ class Srnn:
         table = lookahead.normalised(post, seen, vetoed, goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
                                            rules.temperature, rules.horizon, goal)
-        blobs = ([self.grid.positions[r] for r in regions(vetoed, self.grid.n)]
+        blobs = ([self.grid.positions[r] for r in regions(vetoed, self.grid.shape)]
                  if self.planner.route == "side" else [])
         return table, beta, blobs
 

@@ -50,7 +50,7 @@ class TaskUpdate:
 def update_task(state: TaskState, positions: np.ndarray, via_points: np.ndarray,
                 tolerance: float, times: np.ndarray | None = None,
                 timeout: float | None = None) -> TaskUpdate:
-    """Walk the tool positions (L, 2) in order; switch via points when reached or timed out.
+    """Walk the tool positions (L, D) in order; switch via points when reached or timed out.
 
     Args:
         times: (L,) time (s) of each position row; needed for a timeout and
@@ -62,7 +62,7 @@ def update_task(state: TaskState, positions: np.ndarray, via_points: np.ndarray,
     A row may switch at most one via point; reaching wins over timing out.
     """
     via_points = np.asarray(via_points, dtype=float)
-    positions = np.asarray(positions, dtype=float).reshape(-1, 2)
+    positions = np.asarray(positions, dtype=float).reshape(-1, via_points.shape[-1])
     timed = timeout is not None and timeout > 0
     if times is not None:
         times = np.asarray(times, dtype=float).reshape(-1)

@@ -44,26 +44,34 @@ def band_radius(params: NetworkParams) -> int:
     return max(1, math.ceil(reach) - 1)
 
 
-def storage_of(params: NetworkParams) -> str:
+def storage_of(params: NetworkParams, dim: int = 2) -> str:
     """"dense" or "banded": the representation ``params.weight_storage`` selects.
 
     "auto" is "banded" when the stencil ((2R + 1)^2 slots per neuron) is
     smaller than the grid (K neurons), else "dense" (on small grids the
-    dense sampler is as fast and the dense matrix as small).
+    dense sampler is as fast and the dense matrix as small). In 3-D
+    (``dim`` 3) "auto" is always "dense": the stencil of today's kernel,
+    (2R + 1)^3 = 17^3 = 4913 slots, exceeds every 3-D grid up to 17^3 neurons,
+    and banded weights are 2-D only in this version (docs/threed.md).
     """
     if params.weight_storage not in WEIGHT_STORAGES:
         raise ConfigError(f"network.weight_storage must be one of {list(WEIGHT_STORAGES)}, "
                           f"got {params.weight_storage!r}")
+    if dim != 2:
+        if params.weight_storage == "banded":
+            raise ConfigError("network.weight_storage: banded is 2-D only in this version; "
+                              "a 3-D workspace needs 'auto' or 'dense'")
+        return "dense"
     if params.weight_storage != "auto":
         return params.weight_storage
     side = 2 * band_radius(params) + 1
     return "banded" if side * side < params.grid_size ** 2 else "dense"
 
 
-def as_storage(weights: np.ndarray | BandedWeights,
-               params: NetworkParams) -> np.ndarray | BandedWeights:
+def as_storage(weights: np.ndarray | BandedWeights, params: NetworkParams,
+               dim: int = 2) -> np.ndarray | BandedWeights:
     """``weights`` in the representation ``params`` selects (a copy when converted)."""
-    want = storage_of(params)
+    want = storage_of(params, dim)
     if want == "dense":
         return weights.dense() if isinstance(weights, BandedWeights) else weights
     if isinstance(weights, BandedWeights):
