@@ -170,3 +170,37 @@ e3_timeline:
                                  [-0.6, 0.6]]}
     - {time: 900.0, add_obstacle: {center: [0.6, 0.0], radius: 0.2}}
     - {time: 900.0, via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]}
+
+# 3-D (issue 25; kinematic backend only in this version, docs/threed.md). The
+# workspace is a box: the square [-1, 1]^2 of the board plane times a depth
+# along its normal, z in [-depth / 2, depth / 2] (normalized units; 1.0 =
+# 30 cm, provisional until the station's reachability map fixes the box).
+# E1 in 3-D: the E1 square tilted about the y axis out of the board plane
+# (left edge at z = -0.3, right edge at z = +0.3); a sphere blocks the right
+# edge. The state grid is 15 x 15 x 8 (network.depth_size by its rule).
+e1_3d: &e1_3d
+  <<: *e1
+  description: E1 in 3-D - the square tilted out of the board plane, a sphere on its right edge
+  via_points: [[-0.6, -0.6, -0.3], [0.6, -0.6, 0.3], [0.6, 0.6, 0.3], [-0.6, 0.6, -0.3]]
+  obstacles:
+    - {center: [0.6, 0.0, 0.3], radius: 0.2}
+  station:
+    workspace: {depth: 1.0}
+
+# E2 in 3-D: E1_3d's sphere plus a second one on the left edge; start from an
+# e1_3d model (--model).
+e2_3d:
+  <<: *e1_3d
+  description: E2 in 3-D - e1_3d's sphere plus a second one on the left edge; start from an e1_3d model
+  obstacles:
+    - {center: [0.6, 0.0, 0.3], radius: 0.2}
+    - {center: [-0.6, 0.0, -0.3], radius: 0.18}
+
+# Crowded in 3-D: a sphere and a box on both legs next to the corner via
+# point (0.6, 0.6, 0.3) of the tilted square.
+crowd_corner_3d:
+  <<: *e1_3d
+  description: crowded 3-D - a sphere and a box on both legs next to the corner via point (0.6, 0.6, 0.3)
+  obstacles:
+    - {center: [0.6, 0.3, 0.3], radius: 0.15}
+    - {center: [0.3, 0.6, 0.15], size: [0.26, 0.26, 0.26]}

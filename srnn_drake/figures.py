@@ -1,4 +1,10 @@
-"""Paper-style figures of a run: paths, dissonance over time, weight-change map."""
+"""Paper-style figures of a run: paths, dissonance over time, weight-change map.
+
+A 3-D run is drawn as its projection on the x-y plane (the board): paths and
+stops by their first two coordinates, obstacles by their outline seen along
+the depth axis, and the weight-change map as the most negative change over
+the depth layers of each (x, y) column.
+"""
 
 from __future__ import annotations
 
@@ -31,11 +37,20 @@ def label_workspace_axes(ax, metres_per_unit: float = METRES_PER_UNIT) -> None:
     ax.set_ylabel(f"y ({scale})")
 
 
+def obstacle_patch(obstacle: Obstacle, **style):
+    """The obstacle's outline on the x-y plane: a circle (disc, sphere) or a rectangle."""
+    centre = np.asarray(obstacle.center, dtype=float)[:2]
+    if obstacle.size is None:
+        return plt.Circle(centre, obstacle.radius, **style)
+    width, height = np.asarray(obstacle.size, dtype=float)[:2]
+    return plt.Rectangle(centre - 0.5 * np.array([width, height]), width, height, **style)
+
+
 def draw_workspace(ax, via_points: np.ndarray, obstacles: Sequence[Obstacle],
                    metres_per_unit: float = METRES_PER_UNIT) -> None:
     """Obstacles, the via-point loop and the via points on a labelled [-1, 1]^2 square."""
     for obstacle in obstacles:
-        ax.add_patch(plt.Circle(obstacle.center, obstacle.radius, color="tab:red", alpha=0.5))
+        ax.add_patch(obstacle_patch(obstacle, color="tab:red", alpha=0.5))
     loop = np.vstack([via_points, via_points[:1]])
     ax.plot(loop[:, 0], loop[:, 1], ":", color="0.6", lw=0.8)
     ax.plot(via_points[:, 0], via_points[:, 1], "s", color="k", ms=6, label="via points")
@@ -66,7 +81,8 @@ def group_points(points: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndar
     Single linkage: a point joins every group it is near, so no two groups' markers
     overlap (merging into a group's first point alone left near misses as two markers).
     """
-    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    points = np.asarray(points, dtype=float)
+    points = points.reshape(-1, points.shape[-1] if points.size else 2)[:, :2]
     group = np.arange(len(points))
     near = np.linalg.norm(points[:, None] - points[None], axis=-1) <= radius
     changed = True
@@ -160,7 +176,7 @@ def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
     The colours span the data's own range on each side of zero (white), so a
     map that only lost weight still uses the whole blue scale.
     """
-    field = incoming_mean.reshape(grid_size, grid_size)
+    field = np.asarray(incoming_mean).reshape(-1, grid_size, grid_size).min(axis=0)
     low, high = min(float(field.min()), 0.0), max(float(field.max()), 0.0)
     if low < 0.0 < high:
         cmap, norm = plt.get_cmap("RdBu_r"), TwoSlopeNorm(0.0, low, high)
@@ -171,10 +187,10 @@ def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
     image = ax.imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap=cmap,
                       norm=norm, interpolation="nearest")
     for obstacle in obstacles:
-        ax.add_patch(plt.Circle(obstacle.center, obstacle.radius, fill=False,
-                                color="k", lw=1.2))
+        ax.add_patch(obstacle_patch(obstacle, fill=False, color="k", lw=1.2))
     if via_points is not None and len(via_points):
-        via = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        via = np.asarray(via_points, dtype=float)
+        via = via.reshape(-1, via.shape[-1])[:, :2]
         ax.plot(via[:, 0], via[:, 1], "s", mfc="none", mec="k", ms=7, label="via points")
     label_workspace_axes(ax, metres_per_unit)
     bar = ax.figure.colorbar(image, ax=ax, label=label)

@@ -135,7 +135,8 @@ def write_run_folder(result: RunResult, out: Path, replace: bool = False) -> Pat
             json.dumps(summary, indent=2, default=_json_default) + "\n")
         (tmp / "scenario.yaml").write_text(_scenario_text(scenario, summary))
         if result.weights is not None:
-            save_model(tmp / "model.npz", result.weights, scenario.network, result.stops)
+            save_model(tmp / "model.npz", result.weights, scenario.network, result.stops,
+                       result.srnn.grid.dims if result.srnn is not None else None)
         if result.occupancy is not None:
             with open(tmp / "occupancy.npz", "wb") as f:
                 np.savez_compressed(f, **result.occupancy.arrays())

@@ -17,7 +17,7 @@ from srnn_drake.core.astar import AstarParams
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
-from srnn_drake.core.timeline import Event, Timeline, check_free, check_point
+from srnn_drake.core.timeline import Event, Timeline, check_free, check_obstacle, check_point
 from srnn_drake.packaged import packaged_folder
 from srnn_drake.schema import check_fields
 from srnn_drake.station.config import StationConfig
@@ -139,6 +139,20 @@ class Scenario:
     visualization: VisualizationConfig = dc.field(default_factory=VisualizationConfig)
 
     @property
+    def depth(self) -> float:
+        """The workspace depth (normalized units, ``station.workspace.depth``); 0: the plane."""
+        return float(self.station.workspace.depth)
+
+    @property
+    def dim(self) -> int:
+        """2 (the plane) or 3 (a 3-D workspace box): coordinates of every position."""
+        return 3 if self.depth > 0.0 else 2
+
+    def bounds(self) -> np.ndarray | None:
+        """Half-extents of the 3-D box the kinematic tool stays in; None in 2-D ([-1, 1]^2)."""
+        return None if self.dim == 2 else np.array([1.0, 1.0, 0.5 * self.depth])
+
+    @property
     def tool_radius(self) -> float:
         """The tool radius in normalized units, derived from ``station.tool_radius`` (m)."""
         return self.station.tool_radius / self.station.workspace.half_size
@@ -174,11 +188,17 @@ class Scenario:
         """The obstacles and via points in force over time (ConfigError for a bad event)."""
         segment = self.planner.steps * self.planner.step_duration
         return Timeline.from_events(self.obstacles, self.via_points, self.events, segment,
-                                    self.simulation_duration, self.tool_radius)
+                                    self.simulation_duration, self.tool_radius, self.depth)
 
     def check_backend(self, backend: str) -> None:
         """Raise ConfigError for an option that ``backend`` cannot honour."""
         safety = self.station.safety
+        if backend in ("drake", "live") and self.dim == 3:
+            raise ConfigError("station.workspace.depth > 0: 3-D scenarios run on the kinematic "
+                              "backend only in this version (allowed: --backend kinematic)")
+        if backend in ("drake", "live") and any(o.size is not None for o in self.obstacles):
+            raise ConfigError("obstacles[].size: box obstacles run on the kinematic backend "
+                              "only in this version (allowed: --backend kinematic)")
         if backend == "drake" and safety.post_stop != "hold":
             raise ConfigError(f"station.safety.post_stop = {safety.post_stop!r} needs the "
                               "kinematic backend; the drake backend allows only 'hold'")
@@ -201,18 +221,16 @@ class Scenario:
                 f"got {self.simulation_duration:g}")
         if len(self.via_points) < 1:
             raise ConfigError("via_points must hold at least 1 via point")
+        self.station.workspace.validate()
         for i, via in enumerate(self.via_points):
-            check_point(f"via_points[{i}]", via)
+            check_point(f"via_points[{i}]", via, self.depth)
         if not 0 < self.via_tolerance < np.inf:
             raise ConfigError(f"via_tolerance must be > 0, got {self.via_tolerance}")
         if self.via_timeout is not None and not 0 <= self.via_timeout < np.inf:
             raise ConfigError(
                 f"via_timeout must be >= 0 s (0 or null: never skip), got {self.via_timeout}")
         for i, obstacle in enumerate(self.obstacles):
-            check_point(f"obstacles[{i}].center", obstacle.center)
-            if not 0 < obstacle.radius < np.inf:
-                raise ConfigError(f"obstacles[{i}].radius must be > 0, got {obstacle.radius}")
-        self.station.workspace.validate()
+            check_obstacle(f"obstacles[{i}]", obstacle, self.depth)
         if not 0 < self.station.tool_radius < np.inf:
             raise ConfigError(
                 f"station.tool_radius must be > 0 m, got {self.station.tool_radius}")
@@ -220,7 +238,7 @@ class Scenario:
             check_free(f"via_points[{i}]", via, self.obstacles, self.tool_radius)
         start = self.station.initial_position
         if start is not None:
-            check_point("station.initial_position", start)
+            check_point("station.initial_position", start, self.depth)
             check_free("station.initial_position", start, self.obstacles, self.tool_radius)
         for name in ("lag", "noise"):
             value = getattr(self.kinematic, name)

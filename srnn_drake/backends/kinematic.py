@@ -41,7 +41,7 @@ class SrnnMethod:
         self.prior = self.srnn.relaxation_prior()
         self._rngs = rngs
         # The stop memory continues the saved model's.
-        self.stops = StopMemory(list(saved_stops))
+        self.stops = StopMemory(list(saved_stops), self.srnn.grid.dim)
         # The direction of the step the safety stop halted in the last segment
         # (None: it ended without a stop), for ``planner.start_after_stop``.
         self._stopped: np.ndarray | None = None
@@ -83,7 +83,7 @@ class AstarMethod:
     """The baseline: A* on an occupancy grid that blocks cells around each contact."""
 
     def __init__(self, scenario: Scenario) -> None:
-        self.grid = initial_grid(scenario.astar, scenario.tool_radius)
+        self.grid = initial_grid(scenario.astar, scenario.tool_radius, scenario.depth)
         # Indexed like the network's context neurons: every loop of the timeline.
         self._via_points = scenario.timeline().all_via_points
         self._steps = scenario.planner.steps
@@ -234,7 +234,8 @@ def _execute(scenario: Scenario, phase, plan: MentalPlan, position: np.ndarray,
     retract, retract_speed = scenario.retract()
     execution = execute(plan.positions, position, step, phase.present(),
                         scenario.kinematic_stop_clearance(), scenario.kinematic.lag,
-                        scenario.kinematic.noise, rng, retract, retract_speed)
+                        scenario.kinematic.noise, rng, retract, retract_speed,
+                        scenario.bounds())
     if execution.obstacle is not None:
         execution.obstacle = phase.present_indices()[execution.obstacle]
     update = update_task(task, execution.executed, phase.via_points, scenario.via_tolerance,

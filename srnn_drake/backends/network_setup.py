@@ -34,9 +34,12 @@ def make_network(scenario: Scenario
     """
     srnn = Srnn(scenario.network, scenario.planner, scenario.learner,
                 scenario.timeline().all_via_points,
-                make_rngs(scenario.random_seed)["context"], scenario.via_tolerance)
+                make_rngs(scenario.random_seed)["context"], scenario.via_tolerance,
+                scenario.depth)
     srnn.rules  # the lookahead's rules now, before any clock runs (live mode paces from t = 0)
     if scenario.initial_model:
-        saved = load_model(scenario.initial_model, scenario.network.grid_size)
-        return srnn, as_storage(saved.weights, scenario.network).copy(), saved.stops
-    return srnn, srnn.initial_weights(), np.zeros((0, 2))
+        saved = load_model(scenario.initial_model, scenario.network.grid_size,
+                           srnn.grid.dims)
+        return (srnn, as_storage(saved.weights, scenario.network, srnn.grid.dim).copy(),
+                saved.stops)
+    return srnn, srnn.initial_weights(), np.zeros((0, srnn.grid.dim))

@@ -31,6 +31,11 @@ arm keeps probing the least-blocked way (each new contact refines the map)
 until the via point is reached or the task's timeout skips it. ``PathResult.blocked`` says when a
 path crosses blocked cells other than the ones it starts in.
 
+In a 3-D workspace (depth d > 0) the grid is a box of cells of the same side
+over [-1, 1]^2 x [-d/2, d/2], A* is 26-connected (a move past a blocked cell
+of the cube it crosses counts as entering it), the heuristic is the
+Euclidean distance and a contact blocks a ball: the same rules in 3-D.
+
 Note: no ``from __future__ import annotations`` here, since ``AstarParams``
 is a scenario field read by Drake's ``yaml_load_typed``.
 """
@@ -134,18 +139,29 @@ class OccupancyGrid:
     """
 
     def __init__(self, params: AstarParams, tool_radius: float,
-                 depth: np.ndarray | None = None) -> None:
-        """Args: depth: a previous grid's ``depth`` (n * n,), e.g. from Drake state."""
+                 depth: np.ndarray | None = None, workspace_depth: float = 0.0) -> None:
+        """Args: depth: a previous grid's ``depth`` (cells,), e.g. from Drake state;
+        workspace_depth: the 3-D box's depth (normalized units; 0: the plane)."""
         params.validate()
         self.params = params
         self.tool_radius = float(tool_radius)
         self.n = int(round(2.0 / params.cell_size))
         self.cell = 2.0 / self.n
         axis = -1.0 + self.cell * (np.arange(self.n) + 0.5)
-        xs, ys = np.meshgrid(axis, axis)
-        self.centers = np.column_stack([xs.ravel(), ys.ravel()])
+        # Cells along the depth axis (3-D), at the same side, centred on the plane.
+        self.layers = max(1, int(round(workspace_depth / self.cell))) if workspace_depth > 0 \
+            else 0
+        if self.layers:
+            z = self.cell * (np.arange(self.layers) - 0.5 * (self.layers - 1))
+            zs, ys, xs = np.meshgrid(z, axis, axis, indexing="ij")
+            self.centers = np.column_stack([xs.ravel(), ys.ravel(), zs.ravel()])
+            self._low = np.array([-1.0, -1.0, -0.5 * self.layers * self.cell])
+            self._counts = np.array([self.n, self.n, self.layers])
+        else:
+            xs, ys = np.meshgrid(axis, axis)
+            self.centers = np.column_stack([xs.ravel(), ys.ravel()])
         # depth[c] in [0, 1]: 0 free; > 0 blocked, 1 at a blocking disc's centre.
-        self.depth = np.zeros(self.n * self.n)
+        self.depth = np.zeros(len(self.centers))
         if depth is not None:
             self.depth[:] = np.clip(np.asarray(depth, dtype=float).ravel(), 0.0, 1.0)
         self.contacts: list[np.ndarray] = []
@@ -178,6 +194,8 @@ class OccupancyGrid:
 
     def cell_of(self, point: np.ndarray) -> int:
         """Flat index of the cell containing ``point`` (clipped to the square)."""
+        if self.layers:
+            return int(self.cells_of(np.asarray(point, float)[None])[0])
         col, row = np.clip(np.floor((np.asarray(point, float) + 1.0) / self.cell),
                            0, self.n - 1).astype(int)
         return int(row * self.n + col)
@@ -215,7 +233,8 @@ class OccupancyGrid:
         counts as entering it (no corner cutting).
         """
         start, goal = np.asarray(start, float), np.asarray(goal, float)
-        cells = self._astar(self.cell_of(start), self.cell_of(goal))
+        search = self._astar_3d if self.layers else self._astar
+        cells = search(self.cell_of(start), self.cell_of(goal))
         starting = self._starting_blocked(cells)
         blocked = any(self.depth[c] > 0.0 for c in cells[len(starting):])
         points = np.vstack([start, self.centers[cells[1:-1]], goal]) if len(cells) > 1 \
@@ -282,6 +301,48 @@ class OccupancyGrid:
             path.append(parent[path[-1]])
         return path[::-1]
 
+    def _astar_3d(self, source: int, target: int) -> list[int]:
+        """``_astar`` on the 3-D box: 26 neighbours, Euclidean heuristic; a move that
+        changes several coordinates enters the most blocked cell of the cube it spans."""
+        counts, depth, centers = self._counts, self.depth, self.centers
+        strides = np.array([1, self.n, self.n * self.n])
+        goal = centers[target]
+        moves = [np.array(m) - 1 for m in np.ndindex(3, 3, 3) if m != (1, 1, 1)]
+        # The cube a move spans: every partial move (each subset of its axes).
+        spans = [[m * np.array(b) for b in np.ndindex(2, 2, 2) if any(b) and any(m * b)]
+                 for m in moves]
+        lengths = [self.cell * float(np.linalg.norm(m)) for m in moves]
+        cost = {source: 0.0}
+        parent = {source: -1}
+        frontier = [(float(np.linalg.norm(centers[source] - goal)), 0, source)]
+        counter = 1
+        done = set()
+        while frontier:
+            _, _, cell = heapq.heappop(frontier)
+            if cell == target:
+                break
+            if cell in done:
+                continue
+            done.add(cell)
+            here = np.array([cell % self.n, (cell // self.n) % self.n, cell // (self.n ** 2)])
+            for move, span, length in zip(moves, spans, lengths):
+                there = here + move
+                if np.any(there < 0) or np.any(there >= counts):
+                    continue
+                nxt = int(there @ strides)
+                into = max(depth[int((here + part) @ strides)] for part in span)
+                step = length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
+                new = cost[cell] + step
+                if new < cost.get(nxt, math.inf):
+                    cost[nxt], parent[nxt] = new, cell
+                    heuristic = float(np.linalg.norm(centers[nxt] - goal))
+                    heapq.heappush(frontier, (new + heuristic, counter, nxt))
+                    counter += 1
+        path = [target]
+        while parent[path[-1]] != -1:
+            path.append(parent[path[-1]])
+        return path[::-1]
+
     def _starting_blocked(self, cells: list[int]) -> list[int]:
         """The leading run of blocked cells of a path (where it escapes from)."""
         run = []
@@ -292,7 +353,11 @@ class OccupancyGrid:
         return run
 
     def cells_of(self, points: np.ndarray) -> np.ndarray:
-        """Flat cell indices of points (M, 2), clipped to the square."""
+        """Flat cell indices of points (M, D), clipped to the square (box)."""
+        if self.layers:
+            idx = np.clip(np.floor((np.asarray(points, float) - self._low) / self.cell), 0,
+                          self._counts - 1).astype(np.intp)
+            return idx[:, 0] + self.n * (idx[:, 1] + self.n * idx[:, 2])
         idx = np.clip(np.floor((np.asarray(points, float) + 1.0) / self.cell), 0, self.n - 1)
         return (idx[:, 1] * self.n + idx[:, 0]).astype(np.intp)
 
@@ -312,7 +377,7 @@ class OccupancyGrid:
 
         Blocked cells of the raw path itself (an unavoidable crossing) stay allowed.
         """
-        allowed = np.zeros(self.n * self.n, dtype=bool)
+        allowed = np.zeros(len(self.centers), dtype=bool)
         allowed[cells] = True
         kept = [0]
         while kept[-1] < len(points) - 1:
@@ -326,21 +391,24 @@ class OccupancyGrid:
     def arrays(self) -> dict[str, np.ndarray]:
         """The grid for ``occupancy.npz``: blocked and depth (n, n) [row = y, col = x],
         the touched points."""
-        return {"blocked": self.blocked.reshape(self.n, self.n),
-                "depth": self.depth.reshape(self.n, self.n).copy(),
+        shape = (self.layers, self.n, self.n) if self.layers else (self.n, self.n)
+        return {"blocked": self.blocked.reshape(shape),
+                "depth": self.depth.reshape(shape).copy(),
                 "cell_size": np.array(self.cell),
                 "block_radius": np.array(self.params.block_radius),
                 "tool_radius": np.array(self.tool_radius),
-                "contacts": np.array(self.contacts, dtype=float).reshape(-1, 2)}
+                "contacts": np.array(self.contacts, dtype=float).reshape(
+                    -1, self.centers.shape[1])}
 
 
-def initial_grid(params: AstarParams, tool_radius: float) -> OccupancyGrid:
+def initial_grid(params: AstarParams, tool_radius: float,
+                 workspace_depth: float = 0.0) -> OccupancyGrid:
     """An empty grid, or the one saved in ``params.initial_occupancy``.
 
     Raises:
         ModelFileError: the file is unreadable or its grid has another size.
     """
-    grid = OccupancyGrid(params, tool_radius)
+    grid = OccupancyGrid(params, tool_radius, workspace_depth=workspace_depth)
     if params.initial_occupancy is None:
         return grid
     try:
@@ -349,26 +417,28 @@ def initial_grid(params: AstarParams, tool_radius: float) -> OccupancyGrid:
     except (OSError, KeyError, ValueError) as exc:
         raise ModelFileError(f"cannot read occupancy grid {params.initial_occupancy}: "
                              f"{exc}") from None
-    if depth.shape != (grid.n, grid.n):
+    shape = grid.arrays()["depth"].shape
+    if depth.shape != shape:
         raise ModelFileError(
-            f"occupancy grid {params.initial_occupancy} is {depth.shape[0]} x "
-            f"{depth.shape[-1]} cells; astar.cell_size {params.cell_size} needs "
-            f"{grid.n} x {grid.n}")
-    grid = OccupancyGrid(params, tool_radius, depth)
-    grid.contacts = [c.copy() for c in np.asarray(contacts, float).reshape(-1, 2)]
+            f"occupancy grid {params.initial_occupancy} is "
+            f"{' x '.join(map(str, depth.shape))} cells; astar.cell_size {params.cell_size} "
+            f"needs {' x '.join(map(str, shape))}")
+    grid = OccupancyGrid(params, tool_radius, depth, workspace_depth)
+    grid.contacts = [c.copy() for c in
+                     np.asarray(contacts, float).reshape(-1, grid.centers.shape[1])]
     return grid
 
 
 def walk(points: np.ndarray, speed: float, steps: int) -> np.ndarray:
-    """Positions (steps + 1, 2) along a polyline at ``speed`` per step, holding at its end."""
+    """Positions (steps + 1, D) along a polyline at ``speed`` per step, holding at its end."""
     points = np.asarray(points, dtype=float)
     lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
     keep = np.concatenate([[True], lengths > 1e-12])
     points, lengths = points[keep], lengths[lengths > 1e-12]
     arc = np.concatenate([[0.0], np.cumsum(lengths)])
     s = np.minimum(speed * np.arange(steps + 1), arc[-1])
-    rows = np.empty((steps + 1, 2))
-    for k in range(2):
+    rows = np.empty((steps + 1, points.shape[1]))
+    for k in range(points.shape[1]):
         rows[:, k] = np.interp(s, arc, points[:, k])
     rows[0] = points[0]
     return rows

@@ -224,6 +224,15 @@ def recurrent_weights(grid: StateGrid, params: NetworkParams) -> np.ndarray:
     a uniform random-walk prior with small steps in every direction.
     """
     sigma = params.recurrent_width * grid.spacing
+    if grid.dim != 2:  # axis by axis: no (K, K, 3) temporary
+        d2 = np.zeros((grid.size, grid.size))
+        for axis in grid.positions.T:
+            d2 += (axis[:, None] - axis[None, :]) ** 2
+        d2 *= -1.0 / (2.0 * sigma * sigma)
+        np.exp(d2, out=d2)
+        d2 *= params.recurrent_gain
+        d2 += params.recurrent_offset
+        return d2
     d2 = ((grid.positions[:, None, :] - grid.positions[None, :, :]) ** 2).sum(-1)
     return params.recurrent_gain * np.exp(-d2 / (2.0 * sigma * sigma)) + params.recurrent_offset
 

@@ -203,7 +203,8 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
                                       params.model_reach * grid.spacing)
     if params.replay_mode == "expected":
         change = _expected_change(mental, executed, data_rate, rate, grid, width, params,
-                                  local=storage_of(network, grid.dim) == "banded")
+                                  local=grid.dim != 2
+                                  or storage_of(network, grid.dim) == "banded")
     else:
         pre, post, values = _sampled_pairs(mental, executed, data_rate, rate, grid,
                                            width, params, rng)

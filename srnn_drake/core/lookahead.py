@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -119,10 +119,16 @@ def _offsets(cutoff: float, dim: int = 2) -> tuple[int, np.ndarray]:
 def grid_stencil(grid: StateGrid, radius: int) -> tuple[np.ndarray, np.ndarray]:
     """(post, valid), each (K, M): the cube of half-width ``radius`` around every neuron
     of ``grid`` in row-major (d_layer, d_row, d_col) order; post is K off the grid.
-    2-D: ``weights.stencil``'s tables."""
+    2-D: ``weights.stencil``'s tables. Cached, read-only."""
     if grid.dim == 2:
         st = stencil(grid.n, radius)
         return st.post, st.valid
+    return _cube_stencil(grid.n, grid.layers, radius)
+
+
+@lru_cache(maxsize=8)
+def _cube_stencil(n: int, layers: int, radius: int) -> tuple[np.ndarray, np.ndarray]:
+    grid = StateGrid(n, layers)
     r = np.arange(-radius, radius + 1)
     axes = np.meshgrid(*(r,) * 3, indexing="ij")  # d_layer, d_row, d_col
     offsets = np.column_stack([a.ravel() for a in axes[::-1]])  # (d_col, d_row, d_layer)
@@ -130,7 +136,10 @@ def grid_stencil(grid: StateGrid, radius: int) -> tuple[np.ndarray, np.ndarray]:
     target = index[:, None, :] + offsets[None, :, :]
     valid = np.all((target >= 0) & (target < np.array(grid.dims)), axis=2)
     post = np.where(valid, grid.flat(np.where(valid[..., None], target, 0)), grid.size)
-    return post.astype(np.intp), valid
+    post = post.astype(np.intp)
+    for array in (post, valid):
+        array.flags.writeable = False
+    return post, valid
 
 
 def stencil_values(weights: np.ndarray | BandedWeights, grid: StateGrid,
@@ -165,6 +174,10 @@ def kept_stencil(weights: np.ndarray | BandedWeights, grid: StateGrid,
     and w -inf on off-grid slots; the centre (staying put) is slot M' // 2."""
     radius, keep = _offsets(cutoff, grid.dim)
     post = grid_stencil(grid, radius)[0][:, keep]
+    if grid.dim != 2:  # dense weights: gather the kept slots only
+        pre = np.broadcast_to(np.arange(grid.size)[:, None], post.shape)
+        values = np.asarray(weights)[pre, np.minimum(post, grid.size - 1)]
+        return post, np.where(post < grid.size, values, -np.inf)
     return post, stencil_values(weights, grid, radius)[:, keep]
 
 

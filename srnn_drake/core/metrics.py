@@ -11,7 +11,8 @@
 - skipped via point: one given up on after the task's timeout (not reached).
 - detours: for each pass by an obstacle between two via points, the side
   (left or right, seen travelling from one via point to the next) it was
-  passed on.
+  passed on; in a 3-D workspace also "near" or "far" (a pass in front of or
+  behind it along the depth axis, when that offset is the larger one).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from srnn_drake.core.geometry import Obstacle, inside_any, obstacle_arrays
+from srnn_drake.core.geometry import Obstacle, inside_any, obstacle_arrays, surface_distance
 from srnn_drake.core.timeline import Timeline
 
 
@@ -59,9 +60,7 @@ def planned_stop(plan: np.ndarray, obstacle: Obstacle, clearance: float) -> bool
     """True when a planned row (1..T) comes within ``clearance`` of the obstacle's surface
     and closer than the plan's start (row 0): the approach the station's safety stop halts
     (after a stop it re-arms at the tool's distance, so moving along or away is free)."""
-    plan = np.asarray(plan, dtype=float)
-    surface = np.linalg.norm(plan - np.asarray(obstacle.center, dtype=float),
-                             axis=1) - obstacle.radius
+    surface = surface_distance(np.asarray(plan, dtype=float), obstacle)
     return bool(np.any(surface[1:] < min(clearance, surface[0])))
 
 
@@ -82,6 +81,15 @@ def pass_side(path: np.ndarray, a: np.ndarray, b: np.ndarray, center: np.ndarray
     near = np.abs(along) <= radius
     if not np.any(near):
         return None
+    if rel.shape[-1] == 3:  # left/right in the plane, near/far along the depth axis
+        left = np.array([-axis[1], axis[0], 0.0])
+        left /= max(float(np.linalg.norm(left)), 1e-12)
+        offset = rel[near].mean(axis=0)
+        offset = offset - (offset @ axis) * axis
+        sideways, depth = float(offset @ left), float(offset[2])
+        if abs(depth) > abs(sideways):
+            return "far" if depth > 0.0 else "near"
+        return "left" if sideways > 0.0 else "right"
     across = rel[near, 0] * -axis[1] + rel[near, 1] * axis[0]  # >0: left of the travel axis
     return "left" if across.mean() > 0.0 else "right"
 
@@ -98,7 +106,7 @@ def detours(records: Sequence[SegmentRecord], via_points: np.ndarray,
     """
     via_points = np.asarray(via_points, dtype=float)
     centers, radii = obstacle_arrays(obstacles)
-    counts = [{"left": 0, "right": 0} for _ in obstacles]
+    counts = [dict.fromkeys(detour_sides(len(via_points[0])), 0) for _ in obstacles]
     leg_start = np.asarray(start_position, dtype=float)
     leg_path: list[np.ndarray] = []
     for record in records:
@@ -114,6 +122,11 @@ def detours(records: Sequence[SegmentRecord], via_points: np.ndarray,
             leg_start, leg_path, begin = target, [], row + 1
         leg_path.append(record.executed[begin:])
     return counts
+
+
+def detour_sides(dim: int) -> tuple[str, ...]:
+    """The sides a pass can take: left and right, and near and far in 3-D."""
+    return ("left", "right") if dim == 2 else ("left", "right", "near", "far")
 
 
 def record_via_at(record: SegmentRecord, row: int, via_points: np.ndarray) -> int:
@@ -210,7 +223,8 @@ def summarize(records: Sequence[SegmentRecord], via_points: np.ndarray,
         "via_points_skipped": sum(skipped_per_via),
         "via_points_skipped_per_via": skipped_per_via,
         "throughput_per_min": reached / (sim_time / 60.0) if sim_time > 0 else 0.0,
-        "detours": {side: sum(c[side] for c in side_counts) for side in ("left", "right")},
+        "detours": {side: sum(c[side] for c in side_counts)
+                    for side in detour_sides(timeline.phases[0].via_points.shape[1])},
         "per_obstacle": [dict(p, detours=c) for p, c in zip(per_obstacle, side_counts)],
         "plan_ms_median": float(np.median([r.plan_ms for r in records])) if records else None,
         # Over all segments (most learn nothing), and over the learning segments alone.
@@ -229,7 +243,8 @@ def _skips_and_detours(groups: list[tuple], timeline: Timeline, tool_radius: flo
                        start_position: np.ndarray) -> tuple[list[int], list[dict]]:
     """Via points skipped (per via point of every loop) and detours (per obstacle slot)."""
     skipped_per_via = [0] * len(timeline.all_via_points)
-    side_counts = [{"left": 0, "right": 0} for _ in range(timeline.slots)]
+    sides = detour_sides(timeline.phases[0].via_points.shape[1])
+    side_counts = [dict.fromkeys(sides, 0) for _ in range(timeline.slots)]
     leg_start = np.asarray(start_position, dtype=float)
     for phase, group, _ in groups:
         for record in group:

@@ -49,16 +49,20 @@ class SavedModel:
 
 
 def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
-               network: NetworkParams, stops: np.ndarray | None = None) -> Path:
+               network: NetworkParams, stops: np.ndarray | None = None,
+               dims: tuple[int, ...] | None = None) -> Path:
     """Write the model atomically (temporary file, then rename); returns the path.
 
     Args:
-        stops: (M, 2) stop positions the network experienced, if any.
+        stops: (M, D) stop positions the network experienced, if any.
+        dims: the grid's neurons per axis (``StateGrid.dims``); None: n x n.
+            A 3-D grid is saved with ``grid_dims``.
     """
-    k = network.grid_size ** 2
+    dims = tuple(int(v) for v in (dims or (network.grid_size, network.grid_size)))
+    k = int(np.prod(dims))
     if weights.shape != (k, k):
-        raise ValueError(f"weights shape {weights.shape} does not match grid_size "
-                         f"{network.grid_size} (expected {(k, k)})")
+        raise ValueError(f"weights shape {weights.shape} does not match the grid "
+                         f"{' x '.join(map(str, dims))} (expected {(k, k)})")
     if isinstance(weights, BandedWeights):
         fields = {"storage": np.array("banded"), "weights": weights.values,
                   "band_radius": np.array(weights.radius), "band_far": np.array(weights.far),
@@ -68,7 +72,9 @@ def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
     else:
         fields = {"storage": np.array("dense"), "weights": np.asarray(weights)}
     if stops is not None:
-        fields["stop_positions"] = np.asarray(stops, dtype=float).reshape(-1, 2)
+        fields["stop_positions"] = np.asarray(stops, dtype=float).reshape(-1, len(dims))
+    if len(dims) != 2:
+        fields["grid_dims"] = np.array(dims)
 
     def write(f) -> None:
         np.savez(f, magic=np.array(_MAGIC), format_version=np.array(FORMAT_VERSION),
@@ -111,12 +117,14 @@ def _read_weights(path: Path, fields: dict, version: int,
                          float(fields["band_dropped"]), pre, post, delta)
 
 
-def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -> SavedModel:
+def load_model(path: str | os.PathLike, expected_grid_size: int | None = None,
+               expected_dims: tuple[int, ...] | None = None) -> SavedModel:
     """Read a model written by :func:`save_model` (format 1 or 2).
 
     Raises:
         ModelFileError: missing or damaged file, wrong format version, or a
-            grid size other than ``expected_grid_size``.
+            grid size other than ``expected_grid_size`` (or grid dims other
+            than ``expected_dims``: a 2-D model in a 3-D scenario or back).
     """
     path = Path(path)
     if not path.exists():
@@ -143,14 +151,25 @@ def load_model(path: str | os.PathLike, expected_grid_size: int | None = None) -
     if expected_grid_size is not None and grid_size != expected_grid_size:
         raise ModelFileError(f"model file {path} has grid size {grid_size}; "
                              f"the scenario expects network.grid_size = {expected_grid_size}")
-    weights = _read_weights(path, fields, version, grid_size)
+    dims = tuple(int(v) for v in fields.get("grid_dims", np.array([grid_size, grid_size])))
+    if expected_dims is not None and dims != tuple(expected_dims):
+        raise ModelFileError(f"model file {path} has a {' x '.join(map(str, dims))} grid; "
+                             f"the scenario expects {' x '.join(map(str, expected_dims))}")
+    if len(dims) != 2:
+        weights = fields["weights"]
+        k = int(np.prod(dims))
+        if weights.shape != (k, k) or not np.all(np.isfinite(weights)):
+            raise ModelFileError(f"model file {path} has weights of shape {weights.shape} "
+                                 f"(expected {(k, k)}, all finite)")
+    else:
+        weights = _read_weights(path, fields, version, grid_size)
     try:
         network = NetworkParams(**json.loads(str(fields["network"])))
     except (TypeError, ValueError) as exc:
         raise ModelFileError(
             f"model file {path} has unreadable network parameters ({exc})") from None
-    stops = np.asarray(fields.get("stop_positions", np.zeros((0, 2))), dtype=float)
-    if stops.ndim != 2 or stops.shape[1] != 2 or not np.all(np.isfinite(stops)):
+    stops = np.asarray(fields.get("stop_positions", np.zeros((0, len(dims)))), dtype=float)
+    if stops.ndim != 2 or stops.shape[1] != len(dims) or not np.all(np.isfinite(stops)):
         raise ModelFileError(f"model file {path} has stop_positions of shape {stops.shape} "
-                             "(expected (M, 2), finite)")
+                             f"(expected (M, {len(dims)}), finite)")
     return SavedModel(weights=weights, network=network, format_version=version, stops=stops)

@@ -70,7 +70,7 @@ DENSE_TABLE_SPREAD = 700.0
 
 def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps: int,
                rate: float, block: int, rng: np.random.Generator,
-               tables: ContextTables | None = None) -> np.ndarray:
+               tables: ContextTables | None = None, cumsum: bool = False) -> np.ndarray:
     """WTA chains on dense weights, exactly: the inverse CDF in two levels.
 
     P(post = k | pre = z, y) is proportional to exp(w[z, k]) exp(ctx_k(y)),
@@ -81,7 +81,9 @@ def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps:
     grid row) by the inverse CDF of the block sums, the second the neuron
     within that block by the inverse CDF of its entries, so P(k) = (block
     mass / total) (q_k / block mass). The context spikes and the uniforms of
-    all steps are drawn up front. Weights and drives spanning more than
+    all steps are drawn up front. ``cumsum``: the block sums' cumulative sum
+    by ``np.cumsum`` instead of a triangular matmul (3-D grids: 120 blocks,
+    where the matmul was measured 30 ms per step on this machine). Weights and drives spanning more than
     ``DENSE_TABLE_SPREAD`` nats (or not finite) use the Gumbel-max reference.
     """
     samples, neurons = first.size, theta.shape[0]
@@ -124,7 +126,8 @@ def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps:
             np.exp(q, out=q)
         q *= ectx.take(pattern[t], axis=0)
         q = q.reshape(samples * blocks, block)
-        cdf = (q @ ones).reshape(samples, blocks) @ of_blocks
+        sums = (q @ ones).reshape(samples, blocks)
+        cdf = np.cumsum(sums, axis=1) if cumsum else sums @ of_blocks
         b = (cdf > uniform[0, t] * cdf[:, -1:]).argmax(axis=1)
         b += base
         cdf = q.take(b, axis=0) @ in_block
@@ -377,7 +380,7 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
             spikes = _banded_wta(weights, tables, first, steps, network.context_rate, rng)
         else:
             spikes = _dense_wta(np.asarray(weights, dtype=float), theta, first, steps,
-                                network.context_rate, grid.n, rng, tables)
+                                network.context_rate, grid.n, rng, tables, grid.dim != 2)
         decoded = _decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
         return SegmentSamples(decoded=decoded, spikes=spikes)
 

@@ -98,15 +98,23 @@ class Srnn:
         return [lookahead.goal_neurons(self.grid, v, self._via_tolerance)
                 for v in self.via_points]
 
+    @cached_property
+    def _initial(self) -> np.ndarray | BandedWeights:
+        weights = initial_weights(self.grid, self.network)
+        if isinstance(weights, np.ndarray):
+            weights.flags.writeable = False
+        return weights
+
     def initial_weights(self) -> np.ndarray | BandedWeights:
-        """Recurrent weights of the untrained network (``network.weight_storage``)."""
-        return initial_weights(self.grid, self.network)
+        """Recurrent weights of the untrained network (``network.weight_storage``), a
+        fresh copy each call."""
+        return self._initial.copy()
 
     def relaxation_prior(self) -> np.ndarray | BandedWeights | None:
         """The untrained prior that forgetting and the outcome restoration relax the
         weights toward (also in a run from a saved model); None when both are off."""
         if self.learner.forget_rate > 0 or self.learner.outcome_rate > 0:
-            return self.initial_weights()
+            return self._initial  # shared, read only
         return None
 
     def context_tables(self, via_index: int) -> ContextTables:

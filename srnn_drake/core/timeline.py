@@ -10,6 +10,10 @@ does exactly one thing:
 - ``{time: t, via_points: [[x, y], ...]}``: the via-point loop is replaced;
   its first via point becomes the active one.
 
+In a 3-D workspace (``station.workspace.depth`` > 0) every centre and via
+point has three coordinates [x, y, z]; an added obstacle may be a box
+(``size``), and a moved one keeps its shape.
+
 Obstacle ``i`` is the i-th obstacle ever defined: the scenario's
 ``obstacles`` first, then every ``add_obstacle`` in time order. An index
 never changes meaning, so a removed obstacle leaves a gap and one put back
@@ -29,7 +33,7 @@ from typing import Optional
 import numpy as np
 
 from srnn_drake.core.errors import ConfigError
-from srnn_drake.core.geometry import Obstacle
+from srnn_drake.core.geometry import Obstacle, surface_distance
 from srnn_drake.core.task import TaskState
 
 # Note: no ``from __future__ import annotations`` here, since Drake's
@@ -48,7 +52,7 @@ class Event:
     time: float = 0.0
     # Index of an obstacle to move to ``center`` (and to ``radius``, if given).
     move_obstacle: Optional[int] = None
-    # New centre [x, y] (with move_obstacle).
+    # New centre [x, y] ([x, y, z] in 3-D) (with move_obstacle).
     center: Optional[list[float]] = None
     # Index of an obstacle to give the new ``radius``.
     resize_obstacle: Optional[int] = None
@@ -110,11 +114,13 @@ class Timeline:
     @classmethod
     def from_events(cls, obstacles: Sequence[Obstacle], via_points,
                     events: Sequence[Event], segment_duration: float,
-                    simulation_duration: float, tool_radius: float) -> "Timeline":
+                    simulation_duration: float, tool_radius: float,
+                    depth: float = 0.0) -> "Timeline":
         """The phases that ``events`` make; ConfigError naming the first bad event field.
 
         The first phase (t = 0) is checked by the scenario's own validation;
-        the events at t = 0 are folded into it.
+        the events at t = 0 are folded into it. ``depth``: the workspace's
+        depth (normalized units; 0: the plane), which every position must fit.
         """
         last_start = (np.floor(simulation_duration / segment_duration + 1e-9) - 1) \
             * segment_duration
@@ -132,7 +138,7 @@ class Timeline:
                 current = Phase(start, list(current.obstacles), current.via_points,
                                 current.via_offset)
                 phases.append(current)
-            if _apply(f"events[{i}]", event, current):
+            if _apply(f"events[{i}]", event, current, depth):
                 current.via_offset = _loop_offset(loops, current.via_points)
             current.events.append(i)
         _check_phase(phases[-1], tool_radius)
@@ -172,7 +178,8 @@ def restart_loop(state: TaskState, time: float) -> TaskState:
 
 
 def _points(via_points) -> np.ndarray:
-    return np.asarray(via_points, dtype=float).reshape(-1, 2)
+    points = np.asarray(via_points, dtype=float)
+    return points.reshape(-1, points.shape[-1] if points.ndim == 2 else 2)
 
 
 def _loop_offset(loops: list[np.ndarray], via_points: np.ndarray) -> int:
@@ -205,7 +212,7 @@ def _effective_time(name: str, event: Event, segment: float, last_start: float,
     return start
 
 
-def _apply(name: str, event: Event, phase: Phase) -> bool:
+def _apply(name: str, event: Event, phase: Phase, depth: float = 0.0) -> bool:
     """Applies one event to ``phase`` in place; True when it replaced the via points."""
     given = [key for key in ACTIONS if getattr(event, key) is not None]
     if len(given) != 1:
@@ -221,14 +228,14 @@ def _apply(name: str, event: Event, phase: Phase) -> bool:
         if len(event.via_points) < 1:
             raise ConfigError(f"{name}.via_points must hold at least 1 via point")
         for j, via in enumerate(event.via_points):
-            check_point(f"{name}.via_points[{j}]", via)
+            check_point(f"{name}.via_points[{j}]", via, depth)
         phase.via_points = _points(event.via_points)
         return True
     if action == "add_obstacle":
         new = event.add_obstacle
-        check_point(f"{name}.add_obstacle.center", new.center)
-        _check_radius(f"{name}.add_obstacle.radius", new.radius)
-        phase.obstacles.append(Obstacle(center=list(new.center), radius=float(new.radius)))
+        check_obstacle(f"{name}.add_obstacle", new, depth)
+        phase.obstacles.append(Obstacle(center=list(new.center), radius=float(new.radius),
+                                        size=None if new.size is None else list(new.size)))
         return False
     index = getattr(event, action)
     present = phase.present_indices()
@@ -243,14 +250,14 @@ def _apply(name: str, event: Event, phase: Phase) -> bool:
     if action == "move_obstacle":
         if event.center is None:
             raise ConfigError(f"{name}.center is needed with move_obstacle")
-        check_point(f"{name}.center", event.center)
+        check_point(f"{name}.center", event.center, depth)
         center = list(event.center)
     elif event.radius is None:
         raise ConfigError(f"{name}.radius is needed with resize_obstacle")
     if event.radius is not None:
         _check_radius(f"{name}.radius", event.radius)
         radius = float(event.radius)
-    phase.obstacles[index] = Obstacle(center=center, radius=radius)
+    phase.obstacles[index] = Obstacle(center=center, radius=radius, size=old.size)
     return False
 
 
@@ -264,10 +271,30 @@ def _check_phase(phase: Phase, tool_radius: float) -> None:
                    via.tolist(), phase.obstacles, tool_radius)
 
 
-def check_point(name: str, point: Sequence[float]) -> None:
-    """A position must be [x, y], finite, within the workspace square."""
-    if len(point) != 2 or not all(abs(v) <= 1.0 for v in point):  # NaN fails too
-        raise ConfigError(f"{name} = {point} must be [x, y] within [-1, 1]")
+def check_point(name: str, point: Sequence[float], depth: float = 0.0) -> None:
+    """A position must be [x, y], finite, within the workspace square; in a 3-D
+    workspace of ``depth`` > 0, [x, y, z] with |z| <= depth / 2."""
+    if depth <= 0.0:
+        if len(point) != 2 or not all(abs(v) <= 1.0 for v in point):  # NaN fails too
+            raise ConfigError(f"{name} = {point} must be [x, y] within [-1, 1]")
+        return
+    half = 0.5 * depth
+    if (len(point) != 3 or not all(abs(v) <= 1.0 for v in point[:2])
+            or not abs(point[2]) <= half):
+        raise ConfigError(f"{name} = {point} must be [x, y, z] within [-1, 1] x [-1, 1] x "
+                          f"[{-half:g}, {half:g}] (station.workspace.depth = {depth:g})")
+
+
+def check_obstacle(name: str, obstacle: Obstacle, depth: float = 0.0) -> None:
+    """An obstacle's centre fits the workspace; a radius > 0, a box's ``size`` one
+    positive edge per coordinate."""
+    check_point(f"{name}.center", obstacle.center, depth)
+    _check_radius(f"{name}.radius", obstacle.radius)
+    if obstacle.size is not None:
+        size = obstacle.size
+        if len(size) != len(obstacle.center) or not all(0 < v < np.inf for v in size):
+            raise ConfigError(f"{name}.size = {size} must be {len(obstacle.center)} edge "
+                              "lengths > 0 (one per coordinate of the centre)")
 
 
 def check_free(name: str, point: Sequence[float], obstacles: Sequence[Optional[Obstacle]],
@@ -275,6 +302,14 @@ def check_free(name: str, point: Sequence[float], obstacles: Sequence[Optional[O
     """A position must lie outside every obstacle (None: absent) grown by the tool radius."""
     for j, obstacle in enumerate(obstacles):
         if obstacle is None:
+            continue
+        if obstacle.size is not None or len(point) != 2:
+            gap = float(surface_distance(np.asarray(point, dtype=float), obstacle))
+            if gap < tool_radius:
+                shape = "its surface" if obstacle.size is not None else "its surface (sphere)"
+                raise ConfigError(
+                    f"{name} = {list(point)} lies inside obstacles[{j}]: it must be at least "
+                    f"tool_radius = {tool_radius:.4g} from {shape}, centre {obstacle.center}")
             continue
         clearance = obstacle.radius + tool_radius
         if np.hypot(*np.subtract(point, obstacle.center)) < clearance:

@@ -36,6 +36,12 @@ class Workspace:
     y_axis: list[float] = field(default_factory=lambda: [0.0, 0.0, 1.0])
     # Metres per normalized unit: half the side of the square (0.30 -> 60 cm).
     half_size: float = 0.30
+    # Depth of a 3-D workspace box along the normal, normalized units, centred on
+    # the plane: z in [-depth / 2, depth / 2]. 0 (the default): the plane alone,
+    # a 2-D workspace. Provisional 3-D value 1.0 (30 cm at half_size 0.30, the
+    # issue-25 cost table's 15 x 15 x 8 grid) until the reachability map fixes
+    # the box; the kinematic backend only in this version (docs/threed.md).
+    depth: float = 0.0
 
     def validate(self) -> None:
         """Raises ConfigError unless the axes are orthonormal and sizes valid."""
@@ -50,6 +56,9 @@ class Workspace:
             raise ConfigError("workspace.x_axis and workspace.y_axis must be orthogonal")
         if not self.half_size > 0:
             raise ConfigError(f"workspace.half_size must be > 0, got {self.half_size}")
+        if not 0 <= self.depth <= 2.0:
+            raise ConfigError(f"workspace.depth must be in [0, 2] normalized units "
+                              f"(0: the plane), got {self.depth}")
 
     @property
     def normal(self) -> np.ndarray:

@@ -253,9 +253,10 @@ class StationConfig:
         if not self.tracker.update_period > 0:
             raise ConfigError(
                 f"tracker.update_period must be > 0, got {self.tracker.update_period}")
-        if self.initial_position is None or len(self.initial_position) != 2:
-            raise ConfigError("initial_position must be [x, y] in normalized units, "
-                              f"got {self.initial_position}")
+        coordinates = 3 if self.workspace.depth > 0 else 2  # [x, y, z] in a 3-D box
+        if self.initial_position is None or len(self.initial_position) != coordinates:
+            raise ConfigError(f"initial_position must be [x, y{', z' * (coordinates == 3)}] "
+                              f"in normalized units, got {self.initial_position}")
         if self.scene.obstacle_front >= self.tool_length - self.safety.margin:
             raise ConfigError(
                 "scene.obstacle_front must be < tool_length - safety.margin, so that "
