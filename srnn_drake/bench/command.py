@@ -24,6 +24,8 @@ def add_bench_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="core: grid sizes the lookahead planner is timed on, beside the "
                         "forward sampler (default 15,30,60; the rules take about a minute "
                         "at 60 x 60)")
+    p.add_argument("--threed", action=argparse.BooleanOptionalAction, default=True,
+                   help="core: also time the 3-D grid of e1_3d, 15 x 15 x 8 (default on)")
     p.add_argument("--cpu-time", action="store_true",
                    help="core: time by process CPU time instead of wall time (a busy machine)")
     p.add_argument("--segments", type=int, default=20_000,
@@ -71,7 +73,8 @@ def bench_command(args: argparse.Namespace) -> int:
             raise UsageError(f"--lookahead-grids must be a comma-separated subset of "
                              f"{list(GRID_SIZES)}, got {args.lookahead_grids!r}")
         result = bench_core(repetitions=args.repetitions,
-                            clock="cpu" if args.cpu_time else "wall", lookahead_grids=grids)
+                            clock="cpu" if args.cpu_time else "wall", lookahead_grids=grids,
+                            threed=args.threed)
         print(json.dumps(result, indent=2) if args.json else format_core_table(result))
         return 0
     if args.target == "soak":

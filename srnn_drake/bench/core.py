@@ -217,6 +217,78 @@ def bench_lookahead(n: int, repetitions: int, seed: int = 0) -> dict:
             "lookahead_recurrent_width": network.recurrent_width}
 
 
+# The tilted E1 square of the e1_3d scenario and its depth (diagrams/online_adaptation.yaml).
+E1_3D_VIA_POINTS = [[-0.6, -0.6, -0.3], [0.6, -0.6, 0.3], [0.6, 0.6, 0.3], [-0.6, 0.6, -0.3]]
+E1_3D_DEPTH = 1.0
+
+
+def bench_threed(repetitions: int, n: int = 15, depth: float = E1_3D_DEPTH,
+                 seed: int = 0) -> dict:
+    """The default planner and learner on the 3-D grid of e1_3d (15 x 15 x 8 by default).
+
+    ``plan_ms``: a lookahead plan whose messages are reused (weights unchanged
+    since the last plan toward that via point); ``plan_cold_ms``: one that
+    computes them (the first plan after a learning segment);
+    ``plan_forward_ms``: the forward sampler; ``learn_ms``: the default
+    learner's update of one collision (``collision_experience`` lifted to the
+    plane z = 0); ``learn_apply_ms``: that plus applying it to dense weights;
+    ``run_weights_mb``: the weight copies a kinematic run holds (weights, their
+    start for the weight-change map, the shared untrained prior).
+    """
+    rng = np.random.default_rng(seed)
+    network = NetworkParams(grid_size=n)
+    tic = time.perf_counter()
+    ahead = Srnn(network, PlannerParams(), LearnerParams(), E1_3D_VIA_POINTS, rng, depth=depth)
+    rules = ahead.rules
+    rules_s = time.perf_counter() - tic
+    forward = Srnn(network, PlannerParams(method="forward", route="average"), LearnerParams(),
+                   E1_3D_VIA_POINTS, rng, depth=depth)
+    weights, start = ahead.initial_weights(), np.array(E1_3D_VIA_POINTS[0])
+    plan2, executed2, stop = collision_experience(ahead.planner.steps)
+    plan = np.column_stack([plan2, np.zeros(len(plan2))])
+    executed = np.column_stack([executed2, np.zeros(len(executed2))])
+
+    def cold() -> None:
+        ahead._messages.clear()
+        ahead.plan(weights, start, 1, rng)
+
+    ahead.plan(weights, start, 1, rng)
+    forward.plan(weights, start, 1, rng)
+    reps = max(2, repetitions // 8)
+    target = weights.copy()
+    row = {"dims": list(ahead.grid.dims), "neurons": ahead.grid.size,
+           "storage": storage_of(network, 3), "depth": depth,
+           "plan_ms": _median_ms(lambda: ahead.plan(weights, start, 1, rng), reps),
+           "plan_cold_ms": _median_ms(cold, reps),
+           "plan_forward_ms": _median_ms(lambda: forward.plan(weights, start, 1, rng), reps),
+           "learn_ms": _median_ms(lambda: ahead.learn(plan, executed, rng, stop), reps),
+           "learn_apply_ms": _median_ms(
+               lambda: ahead.learn(plan, executed, rng, stop).change.apply(target), reps),
+           "weights_mb": memory_bytes(weights) / 2 ** 20,
+           "run_weights_mb": 3 * memory_bytes(weights) / 2 ** 20,
+           "rules_s": rules_s, "horizon": rules.horizon, "temperature": rules.temperature}
+    tracemalloc.start()
+    cold()
+    ahead.learn(plan, executed, rng, stop)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    row["plan_learn_peak_mb"] = peak / 2 ** 20
+    return row
+
+
+def format_threed_table(rows: list[dict]) -> str:
+    """A plain-text table of :func:`bench_threed` rows."""
+    columns = [("grid", "grid", 10, ""), ("K", "neurons", 6, ""), ("storage", "storage", 7, ""),
+               ("plan_ms", "plan_ms", 8, ".3f"), ("cold_ms", "plan_cold_ms", 9, ".3f"),
+               ("fwd_ms", "plan_forward_ms", 8, ".3f"), ("learn_ms", "learn_ms", 9, ".3f"),
+               ("learn+apply", "learn_apply_ms", 12, ".3f"), ("H", "horizon", 4, ""),
+               ("weights_MB", "weights_mb", 11, ".2f"), ("run_MB", "run_weights_mb", 8, ".1f"),
+               ("peak_MB", "plan_learn_peak_mb", 8, ".2f")]
+    rows = [dict(r, grid="x".join(map(str, r["dims"]))) for r in rows]
+    return "\n".join(["3-D (the default lookahead planner and learner, e1_3d's via points):",
+                      *format_columns(columns, rows)])
+
+
 def _outside_share(weights: BandedWeights, change) -> float:
     """Share of a change's summed |delta| that falls outside the band."""
     total = float(np.abs(change.delta).sum())
@@ -228,8 +300,9 @@ def _outside_share(weights: BandedWeights, change) -> float:
 
 def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
                reference: bool = True, clock: str = "wall",
-               lookahead_grids: tuple[int, ...] = GRID_SIZES) -> dict:
-    """Benchmark every grid size (and the dense reference, with ``reference``).
+               lookahead_grids: tuple[int, ...] = GRID_SIZES, threed: bool = True) -> dict:
+    """Benchmark every grid size (and the dense reference, with ``reference``), and
+    with ``threed`` the 3-D grid of e1_3d (``bench_threed``).
 
     ``clock``: "wall" (perf_counter) or "cpu" (process CPU time, which also
     counts BLAS threads but not time spent waiting for a busy machine).
@@ -246,6 +319,7 @@ def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
         "replays": LearnerParams().replays,
         "grids": [bench_grid(n, repetitions, reference=reference, lookahead=n in lookahead_grids)
                   for n in grid_sizes],
+        "threed": [bench_threed(repetitions)] if threed else [],
     }
 
 
@@ -312,7 +386,10 @@ def format_core_table(result: dict) -> str:
                ("split_def", "split", 24, ""),
                ("weights_MB", "weights_mb", 11, ".2f"), ("network_MB", "network_mb", 11, ".2f"),
                ("peak_MB", "plan_learn_peak_mb", 8, ".2f")]
-    return "\n".join([head, *format_columns(columns, rows)])
+    table = "\n".join([head, *format_columns(columns, rows)])
+    if result.get("threed"):
+        table += "\n" + format_threed_table(result["threed"])
+    return table
 
 
 def band_report(srnn: Srnn, weights, via_index: int = 0, chunk: int = 16,

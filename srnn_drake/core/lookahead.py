@@ -142,6 +142,22 @@ def _cube_stencil(n: int, layers: int, radius: int) -> tuple[np.ndarray, np.ndar
     return post, valid
 
 
+@lru_cache(maxsize=8)
+def _kept_flat(n: int, layers: int, radius: int, cutoff: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices pre * K + post of a 3-D grid's kept stencil slots (off-grid slots
+    point at pre * K + K - 1) and the mask of the off-grid ones, (K, M') each."""
+    grid = StateGrid(n, layers)
+    _, keep = _offsets(cutoff, 3)
+    post = grid_stencil(grid, radius)[0][:, keep]
+    size = grid.size
+    flat = np.arange(size)[:, None] * size + np.minimum(post, size - 1)
+    dead = post >= size
+    for array in (flat, dead):
+        array.flags.writeable = False
+    return flat, dead
+
+
 def stencil_values(weights: np.ndarray | BandedWeights, grid: StateGrid,
                    radius: int) -> np.ndarray:
     """w[pre, post] on the square stencil of ``radius`` around every pre neuron, (K, M).
@@ -174,10 +190,11 @@ def kept_stencil(weights: np.ndarray | BandedWeights, grid: StateGrid,
     and w -inf on off-grid slots; the centre (staying put) is slot M' // 2."""
     radius, keep = _offsets(cutoff, grid.dim)
     post = grid_stencil(grid, radius)[0][:, keep]
-    if grid.dim != 2:  # dense weights: gather the kept slots only
-        pre = np.broadcast_to(np.arange(grid.size)[:, None], post.shape)
-        values = np.asarray(weights)[pre, np.minimum(post, grid.size - 1)]
-        return post, np.where(post < grid.size, values, -np.inf)
+    if grid.dim != 2:  # dense weights: gather the kept slots only, by flat index
+        flat, dead = _kept_flat(grid.n, grid.layers, radius, cutoff)
+        values = np.ravel(np.asarray(weights)).take(flat)
+        values[dead] = -np.inf
+        return post, values
     return post, stencil_values(weights, grid, radius)[:, keep]
 
 

@@ -110,8 +110,9 @@ def same_side(decoded: np.ndarray, blobs: list[np.ndarray], reach: float) -> np.
     ways); samples with the same signs form a group; ties go to the first
     group seen. In 3-D a side is a direction around the region
     (``pass_directions``): the group is the samples that pass every nearby
-    region within 90 degrees of one reference sample, the one with the most
-    such companions (the first on ties).
+    region within 90 degrees of one reference sample, the one whose
+    directions agree most with all others (largest summed cosine; the first
+    on ties), so opposite passes, whose average would cut through, split.
     """
     signs = []
     points = decoded.reshape(-1, decoded.shape[-1])
@@ -120,11 +121,14 @@ def same_side(decoded: np.ndarray, blobs: list[np.ndarray], reach: float) -> np.
     if not nearby:
         return np.ones(decoded.shape[0], dtype=bool)
     if decoded.shape[-1] != 2:
+        agreement = np.zeros((decoded.shape[0],) * 2)
         together = np.ones((decoded.shape[0],) * 2, dtype=bool)
         for blob in nearby:
             way = pass_directions(decoded, blob.mean(axis=0))
-            together &= way @ way.T >= -1e-12
-        return together[int(np.argmax(together.sum(axis=1)))]
+            cosine = way @ way.T
+            agreement += cosine
+            together &= cosine >= -1e-12
+        return together[int(np.argmax(agreement.sum(axis=1)))]
     for blob in nearby:
         signs.append(np.sign(swept_angles(decoded, blob.mean(axis=0))))
     keys = np.stack(signs, axis=1)
