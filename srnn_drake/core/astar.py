@@ -301,20 +301,41 @@ class OccupancyGrid:
             path.append(parent[path[-1]])
         return path[::-1]
 
+    def _moves_3d(self) -> tuple[np.ndarray, np.ndarray, list[float]]:
+        """(neighbour (cells, 26), span (cells, 26, 7), lengths): each move's target
+        cell (-1 off the box), the cells of the cube it spans (every partial move;
+        ``cells`` pads), and its length. Built once per grid."""
+        if getattr(self, "_moves", None) is None:
+            cells = len(self.centers)
+            index = np.column_stack(np.unravel_index(np.arange(cells), self._shape()))[:, ::-1]
+            moves = [np.array(m) - 1 for m in np.ndindex(3, 3, 3) if m != (1, 1, 1)]
+            strides = np.array([1, self.n, self.n * self.n])
+            neighbour = np.full((cells, len(moves)), -1, dtype=np.intp)
+            span = np.full((cells, len(moves), 7), cells, dtype=np.intp)
+            for j, move in enumerate(moves):
+                there = index + move
+                inside = np.all((there >= 0) & (there < self._counts), axis=1)
+                neighbour[inside, j] = there[inside] @ strides
+                parts = [move * np.array(b) for b in np.ndindex(2, 2, 2)
+                         if any(b) and any(move * b)]
+                for slot, part in enumerate(parts):
+                    span[inside, j, slot] = (index[inside] + part) @ strides
+            lengths = [self.cell * float(np.linalg.norm(m)) for m in moves]
+            self._moves = (neighbour, span, lengths)
+        return self._moves
+
+    def _shape(self) -> tuple[int, ...]:
+        return (self.layers, self.n, self.n) if self.layers else (self.n, self.n)
+
     def _astar_3d(self, source: int, target: int) -> list[int]:
         """``_astar`` on the 3-D box: 26 neighbours, Euclidean heuristic; a move that
         changes several coordinates enters the most blocked cell of the cube it spans."""
-        counts, depth, centers = self._counts, self.depth, self.centers
-        strides = np.array([1, self.n, self.n * self.n])
-        goal = centers[target]
-        moves = [np.array(m) - 1 for m in np.ndindex(3, 3, 3) if m != (1, 1, 1)]
-        # The cube a move spans: every partial move (each subset of its axes).
-        spans = [[m * np.array(b) for b in np.ndindex(2, 2, 2) if any(b) and any(m * b)]
-                 for m in moves]
-        lengths = [self.cell * float(np.linalg.norm(m)) for m in moves]
+        neighbour, span, lengths = self._moves_3d()
+        into_all = np.append(self.depth, 0.0)[span].max(axis=2)
+        heuristic_all = np.linalg.norm(self.centers - self.centers[target], axis=1)
         cost = {source: 0.0}
         parent = {source: -1}
-        frontier = [(float(np.linalg.norm(centers[source] - goal)), 0, source)]
+        frontier = [(float(heuristic_all[source]), 0, source)]
         counter = 1
         done = set()
         while frontier:
@@ -324,19 +345,15 @@ class OccupancyGrid:
             if cell in done:
                 continue
             done.add(cell)
-            here = np.array([cell % self.n, (cell // self.n) % self.n, cell // (self.n ** 2)])
-            for move, span, length in zip(moves, spans, lengths):
-                there = here + move
-                if np.any(there < 0) or np.any(there >= counts):
+            here = cost[cell]
+            for nxt, into, length in zip(neighbour[cell].tolist(), into_all[cell].tolist(),
+                                         lengths):
+                if nxt < 0:
                     continue
-                nxt = int(there @ strides)
-                into = max(depth[int((here + part) @ strides)] for part in span)
-                step = length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
-                new = cost[cell] + step
+                new = here + length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
                 if new < cost.get(nxt, math.inf):
                     cost[nxt], parent[nxt] = new, cell
-                    heuristic = float(np.linalg.norm(centers[nxt] - goal))
-                    heapq.heappush(frontier, (new + heuristic, counter, nxt))
+                    heapq.heappush(frontier, (new + float(heuristic_all[nxt]), counter, nxt))
                     counter += 1
         path = [target]
         while parent[path[-1]] != -1:
@@ -391,7 +408,7 @@ class OccupancyGrid:
     def arrays(self) -> dict[str, np.ndarray]:
         """The grid for ``occupancy.npz``: blocked and depth (n, n) [row = y, col = x],
         the touched points."""
-        shape = (self.layers, self.n, self.n) if self.layers else (self.n, self.n)
+        shape = self._shape()
         return {"blocked": self.blocked.reshape(shape),
                 "depth": self.depth.reshape(shape).copy(),
                 "cell_size": np.array(self.cell),

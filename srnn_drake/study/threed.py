@@ -1,0 +1,142 @@
+"""The 3-D measurements of issue 25 on the kinematic backend (docs/threed.md).
+
+``python -m srnn_drake.study.threed --seeds 0-19 --out runs/threed`` runs
+``e1_3d`` with the default planner for every seed (saving each model), the
+3-D A* baseline once (it draws nothing at random), ``e2_3d`` from every
+``e1_3d`` model, and writes ``rows.csv``, ``summary.json`` and ``table.md``
+into ``--out``. Runs are serial, in this process (one heavy process).
+
+Per run: colliding segments, first -> last collision (s), collision-free in
+the last 300 s (no stop after ``duration - 300`` s), stuck (no via point
+reached in the last 60 s) and throughput relative to the 3-D A*'s; for
+e2_3d the new obstacle's (index 1) collisions and adaptation as well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from srnn_drake.backends.kinematic import run_kinematic
+from srnn_drake.core.model_io import save_model
+from srnn_drake.packaged import packaged_folder
+from srnn_drake.scenario import load_scenario
+from srnn_drake.study.tables import count, format_seeds, markdown_table, median_iqr, write_csv
+
+# The stretch at the end of a run that must be collision-free (s), and the one in
+# which a run that reaches no via point is stuck (DESIGN.md section 5).
+LATE_WINDOW = 300.0
+STUCK_WINDOW = 60.0
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``0-19`` or ``1,4,7`` -> seeds."""
+    if "-" in text:
+        first, last = text.split("-")
+        return list(range(int(first), int(last) + 1))
+    return [int(v) for v in text.split(",") if v]
+
+
+def run_row(name: str, seed: int, duration: float, text: str = "{}",
+            scenarios: Path | None = None) -> tuple[dict, object]:
+    """One kinematic run's row of metrics, and its result."""
+    scenario = load_scenario(filename=str(scenarios) if scenarios else None, scenario_name=name,
+                             scenario_text=text)
+    scenario.simulation_duration = duration
+    scenario.random_seed = seed
+    result = run_kinematic(scenario)
+    s = result.summary
+    last = s["last_collision_time_s"]
+    reached = s["last_via_point_time_s"]
+    row = {"scenario": name, "seed": seed, "method": scenario.method,
+           "collisions": s["collisions"],
+           "first_to_last_s": s["adaptation_time_s"] or 0.0,
+           "free_late": last is None or last < duration - LATE_WINDOW,
+           "stuck": reached is None or reached < duration - STUCK_WINDOW,
+           "throughput_per_min": s["throughput_per_min"],
+           "planned_hits": s["planned_hits"],
+           "plan_ms_median": s["plan_ms_median"],
+           "learn_ms_median_learning_segments": s["learn_ms_median_learning_segments"],
+           "wall_time_s": s["wall_time_s"]}
+    if len(s["per_obstacle"]) > 1:
+        new = s["per_obstacle"][1]
+        row["new_collisions"] = new["collisions"]
+        row["new_first_to_last_s"] = new["adaptation_time_s"] or 0.0
+        row["old_collisions"] = s["per_obstacle"][0]["collisions"]
+    return row, result
+
+
+def table(rows: list[dict], astar: dict) -> str:
+    """Markdown: median [IQR] of each metric per scenario, beside the 3-D A*."""
+    header = ["scenario", "seeds", "colliding segments", "first → last (s)",
+              "collision-free last 300 s", "stuck", "throughput (/min)", "× 3-D A*",
+              "plan ms", "learn ms (learning segments)"]
+    lines = []
+    for name in dict.fromkeys(r["scenario"] for r in rows):
+        group = [r for r in rows if r["scenario"] == name]
+        lines.append([name, format_seeds([r["seed"] for r in group]),
+                      median_iqr([r["collisions"] for r in group]),
+                      median_iqr([r["first_to_last_s"] for r in group], 2),
+                      count([r["free_late"] for r in group]),
+                      count([r["stuck"] for r in group]),
+                      median_iqr([r["throughput_per_min"] for r in group], 2),
+                      median_iqr([r["throughput_per_min"] / astar["throughput_per_min"]
+                                  for r in group], 2),
+                      median_iqr([r["plan_ms_median"] for r in group], 1),
+                      median_iqr([r["learn_ms_median_learning_segments"] for r in group], 1)])
+    lines.append(["A* (3-D, e1_3d)", "any", astar["collisions"],
+                  f"{astar['first_to_last_s']:.2f}", str(astar["free_late"]),
+                  str(astar["stuck"]), f"{astar['throughput_per_min']:.2f}", "1.00", "", ""])
+    out = markdown_table(header, lines)
+    e2 = [r for r in rows if r["scenario"] == "e2_3d"]
+    if e2:
+        out += "\n\ne2_3d, the new obstacle: colliding segments " + median_iqr(
+            [r["new_collisions"] for r in e2]) + ", first → last (s) " + median_iqr(
+            [r["new_first_to_last_s"] for r in e2], 2) + "; the e1_3d obstacle: " + \
+            median_iqr([r["old_collisions"] for r in e2]) + " colliding segments"
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", default="0-19")
+    parser.add_argument("--duration", type=float, default=400.0)
+    parser.add_argument("--out", type=Path, default=Path("runs/threed"))
+    parser.add_argument("--no-e2", action="store_true", help="skip e2_3d")
+    parser.add_argument("--scenario-file", type=Path, default=None,
+                        help="scenario file (default: the packaged one)")
+    args = parser.parse_args(argv)
+    scenarios = args.scenario_file or packaged_folder("diagrams") / "online_adaptation.yaml"
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    tic = time.perf_counter()
+    astar, _ = run_row("e1_3d", 0, args.duration, "{method: astar}", scenarios)
+    print("astar", astar, flush=True)
+    for seed in parse_seeds(args.seeds):
+        row, result = run_row("e1_3d", seed, args.duration, scenarios=scenarios)
+        model = args.out / f"e1_3d-seed{seed}.npz"
+        save_model(model, result.weights, result.scenario.network, result.stops,
+                   result.srnn.grid.dims)
+        rows.append(row)
+        print(row, flush=True)
+    if not args.no_e2:
+        for seed in parse_seeds(args.seeds):
+            model = args.out / f"e1_3d-seed{seed}.npz"
+            row, _ = run_row("e2_3d", seed, args.duration, f"{{initial_model: {model}}}",
+                             scenarios)
+            rows.append(row)
+            print(row, flush=True)
+    write_csv(args.out / "rows.csv", rows + [astar])
+    text = table(rows, astar)
+    (args.out / "table.md").write_text(text + "\n")
+    (args.out / "summary.json").write_text(json.dumps(
+        {"seeds": args.seeds, "duration": args.duration, "astar": astar, "rows": rows,
+         "wall_s": time.perf_counter() - tic}, indent=2) + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
