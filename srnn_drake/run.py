@@ -16,6 +16,7 @@ from tqdm import tqdm
 
 from srnn_drake.cli import INTERRUPTED
 from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.grid import make_grid
 from srnn_drake.core.model_io import load_model
 from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.run_folder import check_output_folder, write_run_folder
@@ -49,7 +50,8 @@ def scenario_from_args(args: argparse.Namespace) -> tuple[Scenario, str | None]:
     if notice:
         scenario.validate()
     if scenario.initial_model:
-        load_model(scenario.initial_model, scenario.network.grid_size)  # fail before running
+        load_model(scenario.initial_model, scenario.network.grid_size,  # fail before running
+                   make_grid(scenario.network, scenario.depth).dims)
     return scenario, notice
 
 
