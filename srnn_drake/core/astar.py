@@ -266,20 +266,9 @@ class OccupancyGrid:
             dr, dc = abs(r - tr), abs(c - tc)
             return self.cell * (dr + dc + diagonal * min(dr, dc))
 
-        cost = {source: 0.0}
-        parent = {source: -1}
-        # (f, tie-breaker, cell): equal f pops in insertion order, deterministic.
-        frontier = [(heuristic(source), 0, source)]
-        counter = 1
-        done = set()
         moves = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
-        while frontier:
-            _, _, cell = heapq.heappop(frontier)
-            if cell == target:
-                break
-            if cell in done:
-                continue
-            done.add(cell)
+
+        def steps(cell: int):
             r, c = divmod(cell, n)
             for dr, dc in moves:
                 rr, cc = r + dr, c + dc
@@ -290,16 +279,9 @@ class OccupancyGrid:
                 into = depth[nxt]
                 if dr and dc:  # no corner cutting past a blocked neighbour
                     into = max(into, depth[r * n + cc], depth[rr * n + c])
-                step = length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
-                new = cost[cell] + step
-                if new < cost.get(nxt, math.inf):
-                    cost[nxt], parent[nxt] = new, cell
-                    heapq.heappush(frontier, (new + heuristic(nxt), counter, nxt))
-                    counter += 1
-        path = [target]
-        while parent[path[-1]] != -1:
-            path.append(parent[path[-1]])
-        return path[::-1]
+                yield nxt, length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
+
+        return best_first(source, target, heuristic, steps)
 
     def _moves_3d(self) -> tuple[np.ndarray, np.ndarray, list[float]]:
         """(neighbour (cells, 26), span (cells, 26, 7), lengths): each move's target
@@ -333,32 +315,14 @@ class OccupancyGrid:
         neighbour, span, lengths = self._moves_3d()
         into_all = np.append(self.depth, 0.0)[span].max(axis=2)
         heuristic_all = np.linalg.norm(self.centers - self.centers[target], axis=1)
-        cost = {source: 0.0}
-        parent = {source: -1}
-        frontier = [(float(heuristic_all[source]), 0, source)]
-        counter = 1
-        done = set()
-        while frontier:
-            _, _, cell = heapq.heappop(frontier)
-            if cell == target:
-                break
-            if cell in done:
-                continue
-            done.add(cell)
-            here = cost[cell]
+
+        def steps(cell: int):
             for nxt, into, length in zip(neighbour[cell].tolist(), into_all[cell].tolist(),
                                          lengths):
-                if nxt < 0:
-                    continue
-                new = here + length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
-                if new < cost.get(nxt, math.inf):
-                    cost[nxt], parent[nxt] = new, cell
-                    heapq.heappush(frontier, (new + float(heuristic_all[nxt]), counter, nxt))
-                    counter += 1
-        path = [target]
-        while parent[path[-1]] != -1:
-            path.append(parent[path[-1]])
-        return path[::-1]
+                if nxt >= 0:
+                    yield nxt, length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
+
+        return best_first(source, target, lambda cell: float(heuristic_all[cell]), steps)
 
     def _starting_blocked(self, cells: list[int]) -> list[int]:
         """The leading run of blocked cells of a path (where it escapes from)."""
@@ -416,6 +380,38 @@ class OccupancyGrid:
                 "tool_radius": np.array(self.tool_radius),
                 "contacts": np.array(self.contacts, dtype=float).reshape(
                     -1, self.centers.shape[1])}
+
+
+def best_first(source: int, target: int, heuristic, steps) -> list[int]:
+    """A*: the cheapest path of cells from ``source`` to ``target`` (both included).
+
+    ``heuristic(cell)``: an admissible estimate of the cost to the target;
+    ``steps(cell)``: (neighbour, cost) of every move from ``cell``. Equal
+    priorities pop in insertion order (deterministic).
+    """
+    cost = {source: 0.0}
+    parent = {source: -1}
+    # (f, tie-breaker, cell): equal f pops in insertion order, deterministic.
+    frontier = [(heuristic(source), 0, source)]
+    counter = 1
+    done = set()
+    while frontier:
+        _, _, cell = heapq.heappop(frontier)
+        if cell == target:
+            break
+        if cell in done:
+            continue
+        done.add(cell)
+        for nxt, step in steps(cell):
+            new = cost[cell] + step
+            if new < cost.get(nxt, math.inf):
+                cost[nxt], parent[nxt] = new, cell
+                heapq.heappush(frontier, (new + heuristic(nxt), counter, nxt))
+                counter += 1
+    path = [target]
+    while parent[path[-1]] != -1:
+        path.append(parent[path[-1]])
+    return path[::-1]
 
 
 def initial_grid(params: AstarParams, tool_radius: float,
