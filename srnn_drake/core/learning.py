@@ -161,6 +161,19 @@ def evidence_width(width: float, stop: np.ndarray, stops: np.ndarray | None,
     return max(min(floor, width), width / np.sqrt(1.0 + n))
 
 
+def dimension_factor(dim: int, width_spacings: float, rule: str = "peak") -> float:
+    """The learning-rate factor of a ``dim``-dimensional grid (1 in 2-D).
+
+    A normalized Gaussian responsibility of width w (grid spacings) peaks at
+    about (2 pi w^2)^(-D/2); the expected update is a product of two, so its
+    largest entry falls by 2 pi w^2 per dimension beyond 2. "peak" restores
+    it: (2 pi w^2)^(D - 2). "none": 1.
+    """
+    if dim == 2 or rule == "none":
+        return 1.0
+    return float((2.0 * np.pi * width_spacings ** 2) ** (dim - 2))
+
+
 def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
           network: NetworkParams, params: LearnerParams, rng: np.random.Generator,
           stop_step: int | None = None, stops: np.ndarray | None = None) -> LearningResult:
@@ -197,6 +210,9 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
                                params.evidence_radius * grid.spacing,
                                params.evidence_floor * grid.spacing)
     rate = params.eta * alpha
+    if grid.dim != 2:
+        rate = rate * dimension_factor(grid.dim, params.responsibility_width
+                                       or network.recurrent_width, params.dimension_rule)
     data_rate = rate * data_step_mask(steps, stop_step, params.data_after_stop)
     if params.model_reach > 0.0 and stop_step is not None:
         rate = rate * model_step_mask(mental, executed[stop_step], stop_step,

@@ -234,6 +234,7 @@ PRESETS["lifelong"] = dict(PRESETS["inhibit_only"], forget_rate=0.08, forget_aft
 PRESETS["default"] = dict(PRESETS["inhibit_only"], model_reach=1.5, outcome_rate=0.08,
                           outcome_after=10.0, outcome_radius=0.7, stop_alpha=0.03)
 GATINGS = ("per_step", "segment_peak", "constant")
+DIMENSION_RULES = ("peak", "none")
 
 
 @dataclass
@@ -334,6 +335,13 @@ class LearnerParams:
     # from). Without it a plan that runs only millimetres into the safety
     # margin is stopped every segment and never learned from.
     stop_alpha: Optional[float] = None
+    # The learning rate in a 3-D workspace (core/learning.py: dimension_factor):
+    # "peak" multiplies eta by 2 pi w^2 (w = the learning width in grid
+    # spacings; 14.1 at w = 1.5), so that one experience changes its most
+    # changed transition as much as in 2-D (each normalized responsibility's
+    # peak is 1 / sqrt(2 pi w^2) lower per extra dimension, and the update is a
+    # product of two); "none": eta as given. No effect in 2-D.
+    dimension_rule: str = "peak"
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -391,5 +399,6 @@ class LearnerParams:
         _check(0 <= params.stop_alpha <= params.alpha_max,
                f"learner.stop_alpha must be in [0, alpha_max={params.alpha_max}], "
                f"got {params.stop_alpha}")
+        _check_choice("learner.dimension_rule", params.dimension_rule, DIMENSION_RULES)
         _check(params.evidence_floor > 0,
                f"learner.evidence_floor must be > 0 grid spacings, got {params.evidence_floor}")
