@@ -168,3 +168,22 @@ def test_learning_in_3d_rejects_2d_trajectories():
     with pytest.raises(ValueError):
         learn(np.zeros((5, 2)), np.zeros((5, 3)), grid, NetworkParams(grid_size=5),
               LearnerParams(), np.random.default_rng(0))
+
+
+def test_the_dimension_rule_keeps_one_experience_as_strong_as_in_2d():
+    """The largest per-transition change of the same stopped straight segment: 3-D with
+    ``dimension_rule: peak`` near the 2-D one, without it about 2 pi w^2 = 14 times weaker."""
+    steps = 16
+    xy = np.column_stack([np.full(steps + 1, 0.3), np.linspace(-0.5, 0.1, steps + 1)])
+    executed = xy.copy()
+    executed[4:] = xy[3] + 0.5 * (xy[4] - xy[3])
+    peaks = {}
+    for dim, rule in ((2, "peak"), (3, "peak"), (3, "none")):
+        grid = StateGrid(15, 8 if dim == 3 else 0)
+        lift = (lambda a: a) if dim == 2 else (lambda a: np.column_stack([a, np.zeros(len(a))]))
+        change = learn(lift(xy), lift(executed), grid, NetworkParams(),
+                       LearnerParams(dimension_rule=rule), np.random.default_rng(0),
+                       stop_step=4).change
+        peaks[dim, rule] = np.abs(change.delta).max()
+    assert 0.5 < peaks[3, "peak"] / peaks[2, "peak"] < 2.0
+    assert 8.0 < peaks[2, "peak"] / peaks[3, "none"] < 25.0
