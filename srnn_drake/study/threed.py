@@ -3,8 +3,10 @@
 ``python -m srnn_drake.study.threed --seeds 0-19 --out runs/threed`` runs
 ``e1_3d`` with the default planner for every seed (saving each model), the
 3-D A* baseline once (it draws nothing at random), ``e2_3d`` from every
-``e1_3d`` model, and writes ``rows.csv``, ``summary.json`` and ``table.md``
-into ``--out``. Runs are serial, in this process (one heavy process).
+``e1_3d`` model (and the A* from its ``e1_3d`` occupancy grid), with
+``--crowd-seeds`` ``crowd_corner_3d`` (and its A*), and writes ``rows.csv``,
+``summary.json`` and ``table.md`` into ``--out``. Runs are serial, in this
+process (one heavy process).
 
 Per run: colliding segments, first -> last collision (s), collision-free in
 the last 300 s (no stop after ``duration - 300`` s), stuck (no via point
@@ -18,6 +20,8 @@ import argparse
 import json
 import time
 from pathlib import Path
+
+import numpy as np
 
 from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.core.model_io import save_model
@@ -68,14 +72,16 @@ def run_row(name: str, seed: int, duration: float, text: str = "{}",
     return row, result
 
 
-def table(rows: list[dict], astar: dict) -> str:
-    """Markdown: median [IQR] of each metric per scenario, beside the 3-D A*."""
+def table(rows: list[dict], astars: dict[str, dict]) -> str:
+    """Markdown: median [IQR] of each metric per scenario, beside the 3-D A* of the same
+    scenario (``astars``: scenario -> its A* row)."""
     header = ["scenario", "seeds", "colliding segments", "first → last (s)",
               "collision-free last 300 s", "stuck", "throughput (/min)", "× 3-D A*",
               "plan ms", "learn ms (learning segments)"]
     lines = []
     for name in dict.fromkeys(r["scenario"] for r in rows):
         group = [r for r in rows if r["scenario"] == name]
+        astar = astars[name]
         lines.append([name, format_seeds([r["seed"] for r in group]),
                       median_iqr([r["collisions"] for r in group]),
                       median_iqr([r["first_to_last_s"] for r in group], 2),
@@ -86,9 +92,11 @@ def table(rows: list[dict], astar: dict) -> str:
                                   for r in group], 2),
                       median_iqr([r["plan_ms_median"] for r in group], 1),
                       median_iqr([r["learn_ms_median_learning_segments"] for r in group], 1)])
-    lines.append(["A* (3-D, e1_3d)", "any", astar["collisions"],
-                  f"{astar['first_to_last_s']:.2f}", str(astar["free_late"]),
-                  str(astar["stuck"]), f"{astar['throughput_per_min']:.2f}", "1.00", "", ""])
+    for name, astar in astars.items():
+        lines.append([f"A* {name}", "any", astar["collisions"],
+                      f"{astar['first_to_last_s']:.2f}", str(astar["free_late"]),
+                      str(astar["stuck"]), f"{astar['throughput_per_min']:.2f}", "1.00",
+                      f"{astar['plan_ms_median']:.1f}", ""])
     out = markdown_table(header, lines)
     e2 = [r for r in rows if r["scenario"] == "e2_3d"]
     if e2:
@@ -105,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=400.0)
     parser.add_argument("--out", type=Path, default=Path("runs/threed"))
     parser.add_argument("--no-e2", action="store_true", help="skip e2_3d")
+    parser.add_argument("--crowd-seeds", default="", help="crowd_corner_3d seeds (default none)")
     parser.add_argument("--scenario-file", type=Path, default=None,
                         help="scenario file (default: the packaged one)")
     args = parser.parse_args(argv)
@@ -112,7 +121,11 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []
     tic = time.perf_counter()
-    astar, _ = run_row("e1_3d", 0, args.duration, "{method: astar}", scenarios)
+    astar, result = run_row("e1_3d", 0, args.duration, "{method: astar}", scenarios)
+    occupancy = args.out / "astar-e1_3d-occupancy.npz"
+    with open(occupancy, "wb") as f:
+        np.savez_compressed(f, **result.occupancy.arrays())
+    astars = {"e1_3d": astar}
     print("astar", astar, flush=True)
     for seed in parse_seeds(args.seeds):
         row, result = run_row("e1_3d", seed, args.duration, scenarios=scenarios)
@@ -122,17 +135,28 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         print(row, flush=True)
     if not args.no_e2:
+        astars["e2_3d"], _ = run_row(
+            "e2_3d", 0, args.duration,
+            f"{{method: astar, astar: {{initial_occupancy: {occupancy}}}}}", scenarios)
+        print("astar", astars["e2_3d"], flush=True)
         for seed in parse_seeds(args.seeds):
             model = args.out / f"e1_3d-seed{seed}.npz"
             row, _ = run_row("e2_3d", seed, args.duration, f"{{initial_model: {model}}}",
                              scenarios)
             rows.append(row)
             print(row, flush=True)
-    write_csv(args.out / "rows.csv", rows + [astar])
-    text = table(rows, astar)
+    if args.crowd_seeds:
+        astars["crowd_corner_3d"], _ = run_row("crowd_corner_3d", 0, args.duration,
+                                               "{method: astar}", scenarios)
+        for seed in parse_seeds(args.crowd_seeds):
+            row, _ = run_row("crowd_corner_3d", seed, args.duration, scenarios=scenarios)
+            rows.append(row)
+            print(row, flush=True)
+    write_csv(args.out / "rows.csv", rows + list(astars.values()))
+    text = table(rows, astars)
     (args.out / "table.md").write_text(text + "\n")
     (args.out / "summary.json").write_text(json.dumps(
-        {"seeds": args.seeds, "duration": args.duration, "astar": astar, "rows": rows,
+        {"seeds": args.seeds, "duration": args.duration, "astar": astars, "rows": rows,
          "wall_s": time.perf_counter() - tic}, indent=2) + "\n")
     print(text)
     return 0
