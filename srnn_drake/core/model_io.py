@@ -61,8 +61,10 @@ def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
     dims = tuple(int(v) for v in (dims or (network.grid_size, network.grid_size)))
     k = int(np.prod(dims))
     if weights.shape != (k, k):
-        raise ValueError(f"weights shape {weights.shape} does not match the grid "
-                         f"{' x '.join(map(str, dims))} (expected {(k, k)})")
+        grid = (f"grid_size {network.grid_size}" if len(dims) == 2
+                else f"the grid {' x '.join(map(str, dims))}")
+        raise ValueError(f"weights shape {weights.shape} does not match {grid} "
+                         f"(expected {(k, k)})")
     if isinstance(weights, BandedWeights):
         fields = {"storage": np.array("banded"), "weights": weights.values,
                   "band_radius": np.array(weights.radius), "band_far": np.array(weights.far),
