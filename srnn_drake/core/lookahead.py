@@ -320,8 +320,9 @@ def veto_mask(change: np.ndarray, fraction: float, arm: float,
     negative one, once that is below ``-arm`` nats; none otherwise.
 
     With ``n`` (the grid's side, or its array shape ``StateGrid.shape``) the
-    most negative change is taken per region: each 8- (26- in 3-D) connected region of neurons below ``-arm`` is closed down to
-    ``fraction`` of its own deepest change, so a second obstacle learned less
+    most negative change is taken per region: each 8- (26- in 3-D) connected
+    region of neurons below ``-arm`` is closed down to ``fraction`` of its own
+    deepest change, so a second obstacle learned less
     deeply than the first is closed too.
     """
     lowest = float(change.min())

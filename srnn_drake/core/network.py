@@ -83,8 +83,9 @@ def _dense_wta(weights: np.ndarray, theta: np.ndarray, first: np.ndarray, steps:
     mass / total) (q_k / block mass). The context spikes and the uniforms of
     all steps are drawn up front. ``cumsum``: the block sums' cumulative sum
     by ``np.cumsum`` instead of a triangular matmul (3-D grids: 120 blocks,
-    where the matmul was measured 30 ms per step on this machine). Weights and drives spanning more than
-    ``DENSE_TABLE_SPREAD`` nats (or not finite) use the Gumbel-max reference.
+    where the matmul was measured 30 ms per step on this machine). Weights
+    and drives spanning more than ``DENSE_TABLE_SPREAD`` nats (or not finite)
+    use the Gumbel-max reference.
     """
     samples, neurons = first.size, theta.shape[0]
     size = weights.shape[1]

@@ -12,9 +12,9 @@ class MentalPlan:
     """A planned tool path in normalized workspace units.
 
     Attributes:
-        positions: (T + 1, D) array (D = 2, or 3 in a 3-D workspace); row 0 is the actual tool position the plan
-            starts from, row k the planned position at ``start_time + k *
-            step_duration``.
+        positions: (T + 1, D) array (D = 2, or 3 in a 3-D workspace); row 0
+            is the actual tool position the plan starts from, row k the
+            planned position at ``start_time + k * step_duration``.
         start_time: simulation time (s) at which execution of row 0 begins.
         step_duration: time (s) between consecutive rows.
     """
