@@ -31,6 +31,11 @@ arm keeps probing the least-blocked way (each new contact refines the map)
 until the via point is reached or the task's timeout skips it. ``PathResult.blocked`` says when a
 path crosses blocked cells other than the ones it starts in.
 
+In a 3-D workspace (depth d > 0) the grid is a box of cells of the same side
+over [-1, 1]^2 x [-d/2, d/2], A* is 26-connected (a move past a blocked cell
+of the cube it crosses counts as entering it), the heuristic is the
+Euclidean distance and a contact blocks a ball: the same rules in 3-D.
+
 Note: no ``from __future__ import annotations`` here, since ``AstarParams``
 is a scenario field read by Drake's ``yaml_load_typed``.
 """
@@ -134,18 +139,29 @@ class OccupancyGrid:
     """
 
     def __init__(self, params: AstarParams, tool_radius: float,
-                 depth: np.ndarray | None = None) -> None:
-        """Args: depth: a previous grid's ``depth`` (n * n,), e.g. from Drake state."""
+                 depth: np.ndarray | None = None, workspace_depth: float = 0.0) -> None:
+        """Args: depth: a previous grid's ``depth`` (cells,), e.g. from Drake state;
+        workspace_depth: the 3-D box's depth (normalized units; 0: the plane)."""
         params.validate()
         self.params = params
         self.tool_radius = float(tool_radius)
         self.n = int(round(2.0 / params.cell_size))
         self.cell = 2.0 / self.n
         axis = -1.0 + self.cell * (np.arange(self.n) + 0.5)
-        xs, ys = np.meshgrid(axis, axis)
-        self.centers = np.column_stack([xs.ravel(), ys.ravel()])
+        # Cells along the depth axis (3-D), at the same side, centred on the plane.
+        self.layers = max(1, int(round(workspace_depth / self.cell))) if workspace_depth > 0 \
+            else 0
+        if self.layers:
+            z = self.cell * (np.arange(self.layers) - 0.5 * (self.layers - 1))
+            zs, ys, xs = np.meshgrid(z, axis, axis, indexing="ij")
+            self.centers = np.column_stack([xs.ravel(), ys.ravel(), zs.ravel()])
+            self._low = np.array([-1.0, -1.0, -0.5 * self.layers * self.cell])
+            self._counts = np.array([self.n, self.n, self.layers])
+        else:
+            xs, ys = np.meshgrid(axis, axis)
+            self.centers = np.column_stack([xs.ravel(), ys.ravel()])
         # depth[c] in [0, 1]: 0 free; > 0 blocked, 1 at a blocking disc's centre.
-        self.depth = np.zeros(self.n * self.n)
+        self.depth = np.zeros(len(self.centers))
         if depth is not None:
             self.depth[:] = np.clip(np.asarray(depth, dtype=float).ravel(), 0.0, 1.0)
         self.contacts: list[np.ndarray] = []
@@ -178,6 +194,8 @@ class OccupancyGrid:
 
     def cell_of(self, point: np.ndarray) -> int:
         """Flat index of the cell containing ``point`` (clipped to the square)."""
+        if self.layers:
+            return int(self.cells_of(np.asarray(point, float)[None])[0])
         col, row = np.clip(np.floor((np.asarray(point, float) + 1.0) / self.cell),
                            0, self.n - 1).astype(int)
         return int(row * self.n + col)
@@ -215,7 +233,8 @@ class OccupancyGrid:
         counts as entering it (no corner cutting).
         """
         start, goal = np.asarray(start, float), np.asarray(goal, float)
-        cells = self._astar(self.cell_of(start), self.cell_of(goal))
+        search = self._astar_3d if self.layers else self._astar
+        cells = search(self.cell_of(start), self.cell_of(goal))
         starting = self._starting_blocked(cells)
         blocked = any(self.depth[c] > 0.0 for c in cells[len(starting):])
         points = np.vstack([start, self.centers[cells[1:-1]], goal]) if len(cells) > 1 \
@@ -247,20 +266,9 @@ class OccupancyGrid:
             dr, dc = abs(r - tr), abs(c - tc)
             return self.cell * (dr + dc + diagonal * min(dr, dc))
 
-        cost = {source: 0.0}
-        parent = {source: -1}
-        # (f, tie-breaker, cell): equal f pops in insertion order, deterministic.
-        frontier = [(heuristic(source), 0, source)]
-        counter = 1
-        done = set()
         moves = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
-        while frontier:
-            _, _, cell = heapq.heappop(frontier)
-            if cell == target:
-                break
-            if cell in done:
-                continue
-            done.add(cell)
+
+        def steps(cell: int):
             r, c = divmod(cell, n)
             for dr, dc in moves:
                 rr, cc = r + dr, c + dc
@@ -271,16 +279,50 @@ class OccupancyGrid:
                 into = depth[nxt]
                 if dr and dc:  # no corner cutting past a blocked neighbour
                     into = max(into, depth[r * n + cc], depth[rr * n + c])
-                step = length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
-                new = cost[cell] + step
-                if new < cost.get(nxt, math.inf):
-                    cost[nxt], parent[nxt] = new, cell
-                    heapq.heappush(frontier, (new + heuristic(nxt), counter, nxt))
-                    counter += 1
-        path = [target]
-        while parent[path[-1]] != -1:
-            path.append(parent[path[-1]])
-        return path[::-1]
+                yield nxt, length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
+
+        return best_first(source, target, heuristic, steps)
+
+    def _moves_3d(self) -> tuple[np.ndarray, np.ndarray, list[float]]:
+        """(neighbour (cells, 26), span (cells, 26, 7), lengths): each move's target
+        cell (-1 off the box), the cells of the cube it spans (every partial move;
+        ``cells`` pads), and its length. Built once per grid."""
+        if getattr(self, "_moves", None) is None:
+            cells = len(self.centers)
+            index = np.column_stack(np.unravel_index(np.arange(cells), self._shape()))[:, ::-1]
+            moves = [np.array(m) - 1 for m in np.ndindex(3, 3, 3) if m != (1, 1, 1)]
+            strides = np.array([1, self.n, self.n * self.n])
+            neighbour = np.full((cells, len(moves)), -1, dtype=np.intp)
+            span = np.full((cells, len(moves), 7), cells, dtype=np.intp)
+            for j, move in enumerate(moves):
+                there = index + move
+                inside = np.all((there >= 0) & (there < self._counts), axis=1)
+                neighbour[inside, j] = there[inside] @ strides
+                parts = [move * np.array(b) for b in np.ndindex(2, 2, 2)
+                         if any(b) and any(move * b)]
+                for slot, part in enumerate(parts):
+                    span[inside, j, slot] = (index[inside] + part) @ strides
+            lengths = [self.cell * float(np.linalg.norm(m)) for m in moves]
+            self._moves = (neighbour, span, lengths)
+        return self._moves
+
+    def _shape(self) -> tuple[int, ...]:
+        return (self.layers, self.n, self.n) if self.layers else (self.n, self.n)
+
+    def _astar_3d(self, source: int, target: int) -> list[int]:
+        """``_astar`` on the 3-D box: 26 neighbours, Euclidean heuristic; a move that
+        changes several coordinates enters the most blocked cell of the cube it spans."""
+        neighbour, span, lengths = self._moves_3d()
+        into_all = np.append(self.depth, 0.0)[span].max(axis=2)
+        heuristic_all = np.linalg.norm(self.centers - self.centers[target], axis=1)
+
+        def steps(cell: int):
+            for nxt, into, length in zip(neighbour[cell].tolist(), into_all[cell].tolist(),
+                                         lengths):
+                if nxt >= 0:
+                    yield nxt, length * (BLOCKED_COST * (1.0 + into) if into > 0.0 else 1.0)
+
+        return best_first(source, target, lambda cell: float(heuristic_all[cell]), steps)
 
     def _starting_blocked(self, cells: list[int]) -> list[int]:
         """The leading run of blocked cells of a path (where it escapes from)."""
@@ -292,7 +334,11 @@ class OccupancyGrid:
         return run
 
     def cells_of(self, points: np.ndarray) -> np.ndarray:
-        """Flat cell indices of points (M, 2), clipped to the square."""
+        """Flat cell indices of points (M, D), clipped to the square (box)."""
+        if self.layers:
+            idx = np.clip(np.floor((np.asarray(points, float) - self._low) / self.cell), 0,
+                          self._counts - 1).astype(np.intp)
+            return idx[:, 0] + self.n * (idx[:, 1] + self.n * idx[:, 2])
         idx = np.clip(np.floor((np.asarray(points, float) + 1.0) / self.cell), 0, self.n - 1)
         return (idx[:, 1] * self.n + idx[:, 0]).astype(np.intp)
 
@@ -312,7 +358,7 @@ class OccupancyGrid:
 
         Blocked cells of the raw path itself (an unavoidable crossing) stay allowed.
         """
-        allowed = np.zeros(self.n * self.n, dtype=bool)
+        allowed = np.zeros(len(self.centers), dtype=bool)
         allowed[cells] = True
         kept = [0]
         while kept[-1] < len(points) - 1:
@@ -326,21 +372,56 @@ class OccupancyGrid:
     def arrays(self) -> dict[str, np.ndarray]:
         """The grid for ``occupancy.npz``: blocked and depth (n, n) [row = y, col = x],
         the touched points."""
-        return {"blocked": self.blocked.reshape(self.n, self.n),
-                "depth": self.depth.reshape(self.n, self.n).copy(),
+        shape = self._shape()
+        return {"blocked": self.blocked.reshape(shape),
+                "depth": self.depth.reshape(shape).copy(),
                 "cell_size": np.array(self.cell),
                 "block_radius": np.array(self.params.block_radius),
                 "tool_radius": np.array(self.tool_radius),
-                "contacts": np.array(self.contacts, dtype=float).reshape(-1, 2)}
+                "contacts": np.array(self.contacts, dtype=float).reshape(
+                    -1, self.centers.shape[1])}
 
 
-def initial_grid(params: AstarParams, tool_radius: float) -> OccupancyGrid:
+def best_first(source: int, target: int, heuristic, steps) -> list[int]:
+    """A*: the cheapest path of cells from ``source`` to ``target`` (both included).
+
+    ``heuristic(cell)``: an admissible estimate of the cost to the target;
+    ``steps(cell)``: (neighbour, cost) of every move from ``cell``. Equal
+    priorities pop in insertion order (deterministic).
+    """
+    cost = {source: 0.0}
+    parent = {source: -1}
+    # (f, tie-breaker, cell): equal f pops in insertion order, deterministic.
+    frontier = [(heuristic(source), 0, source)]
+    counter = 1
+    done = set()
+    while frontier:
+        _, _, cell = heapq.heappop(frontier)
+        if cell == target:
+            break
+        if cell in done:
+            continue
+        done.add(cell)
+        for nxt, step in steps(cell):
+            new = cost[cell] + step
+            if new < cost.get(nxt, math.inf):
+                cost[nxt], parent[nxt] = new, cell
+                heapq.heappush(frontier, (new + heuristic(nxt), counter, nxt))
+                counter += 1
+    path = [target]
+    while parent[path[-1]] != -1:
+        path.append(parent[path[-1]])
+    return path[::-1]
+
+
+def initial_grid(params: AstarParams, tool_radius: float,
+                 workspace_depth: float = 0.0) -> OccupancyGrid:
     """An empty grid, or the one saved in ``params.initial_occupancy``.
 
     Raises:
         ModelFileError: the file is unreadable or its grid has another size.
     """
-    grid = OccupancyGrid(params, tool_radius)
+    grid = OccupancyGrid(params, tool_radius, workspace_depth=workspace_depth)
     if params.initial_occupancy is None:
         return grid
     try:
@@ -349,26 +430,28 @@ def initial_grid(params: AstarParams, tool_radius: float) -> OccupancyGrid:
     except (OSError, KeyError, ValueError) as exc:
         raise ModelFileError(f"cannot read occupancy grid {params.initial_occupancy}: "
                              f"{exc}") from None
-    if depth.shape != (grid.n, grid.n):
+    shape = grid.arrays()["depth"].shape
+    if depth.shape != shape:
         raise ModelFileError(
-            f"occupancy grid {params.initial_occupancy} is {depth.shape[0]} x "
-            f"{depth.shape[-1]} cells; astar.cell_size {params.cell_size} needs "
-            f"{grid.n} x {grid.n}")
-    grid = OccupancyGrid(params, tool_radius, depth)
-    grid.contacts = [c.copy() for c in np.asarray(contacts, float).reshape(-1, 2)]
+            f"occupancy grid {params.initial_occupancy} is "
+            f"{' x '.join(map(str, depth.shape))} cells; astar.cell_size {params.cell_size} "
+            f"needs {' x '.join(map(str, shape))}")
+    grid = OccupancyGrid(params, tool_radius, depth, workspace_depth)
+    grid.contacts = [c.copy() for c in
+                     np.asarray(contacts, float).reshape(-1, grid.centers.shape[1])]
     return grid
 
 
 def walk(points: np.ndarray, speed: float, steps: int) -> np.ndarray:
-    """Positions (steps + 1, 2) along a polyline at ``speed`` per step, holding at its end."""
+    """Positions (steps + 1, D) along a polyline at ``speed`` per step, holding at its end."""
     points = np.asarray(points, dtype=float)
     lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
     keep = np.concatenate([[True], lengths > 1e-12])
     points, lengths = points[keep], lengths[lengths > 1e-12]
     arc = np.concatenate([[0.0], np.cumsum(lengths)])
     s = np.minimum(speed * np.arange(steps + 1), arc[-1])
-    rows = np.empty((steps + 1, 2))
-    for k in range(2):
+    rows = np.empty((steps + 1, points.shape[1]))
+    for k in range(points.shape[1]):
         rows[:, k] = np.interp(s, arc, points[:, k])
     rows[0] = points[0]
     return rows

@@ -40,8 +40,13 @@ def _check_choice(name: str, value: str, choices: tuple[str, ...]) -> None:
 class NetworkParams:
     """The state-neuron grid, context neurons, weights and decoding."""
 
-    # State neurons per dimension: the grid has grid_size^2 neurons (>= 3).
+    # State neurons along x and along y: a 2-D grid has grid_size^2 neurons (>= 3).
     grid_size: int = 15
+    # 3-D workspaces only (station.workspace.depth > 0): state neurons along the
+    # depth axis (>= 2), at the plane's spacing; 0 = the rule: as many as fit
+    # the workspace depth at that spacing, round(depth / spacing) + 1 (8 for
+    # the provisional depth 1.0 at grid_size 15). A grid is n x n x depth_size.
+    depth_size: int = 0
     # Recurrent init w_ik = A exp(-|p_i - p_k|^2 / (2 sigma^2)) + c: A.
     recurrent_gain: float = 16.0
     # sigma of the recurrent init, in grid spacings (> 0). Also the width of
@@ -78,6 +83,10 @@ class NetworkParams:
     def validate(self) -> None:
         _check(int(self.grid_size) == self.grid_size and self.grid_size >= 3,
                f"network.grid_size must be an integer >= 3, got {self.grid_size}")
+        _check(int(self.depth_size) == self.depth_size and (self.depth_size == 0
+                                                           or self.depth_size >= 2),
+               f"network.depth_size must be 0 (the rule) or an integer >= 2, "
+               f"got {self.depth_size}")
         _check(self.recurrent_width > 0,
                f"network.recurrent_width must be > 0, got {self.recurrent_width}")
         _check(int(self.context_neurons) == self.context_neurons and self.context_neurons >= 1,
@@ -244,6 +253,7 @@ PRESETS["lifelong"] = dict(PRESETS["inhibit_only"], forget_rate=0.08, forget_aft
 PRESETS["default"] = dict(PRESETS["inhibit_only"], model_reach=1.5, outcome_rate=0.08,
                           outcome_after=10.0, outcome_radius=0.7, stop_alpha=0.03)
 GATINGS = ("per_step", "segment_peak", "constant")
+DIMENSION_RULES = ("peak", "none")
 
 
 @dataclass
@@ -344,6 +354,13 @@ class LearnerParams:
     # from). Without it a plan that runs only millimetres into the safety
     # margin is stopped every segment and never learned from.
     stop_alpha: Optional[float] = None
+    # The learning rate in a 3-D workspace (core/learning.py: dimension_factor):
+    # "peak" multiplies eta by 2 pi w^2 (w = the learning width in grid
+    # spacings; 14.1 at w = 1.5), so that one experience changes its most
+    # changed transition as much as in 2-D (each normalized responsibility's
+    # peak is 1 / sqrt(2 pi w^2) lower per extra dimension, and the update is a
+    # product of two); "none": eta as given. No effect in 2-D.
+    dimension_rule: str = "peak"
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -401,5 +418,6 @@ class LearnerParams:
         _check(0 <= params.stop_alpha <= params.alpha_max,
                f"learner.stop_alpha must be in [0, alpha_max={params.alpha_max}], "
                f"got {params.stop_alpha}")
+        _check_choice("learner.dimension_rule", params.dimension_rule, DIMENSION_RULES)
         _check(params.evidence_floor > 0,
                f"learner.evidence_floor must be > 0 grid spacings, got {params.evidence_floor}")

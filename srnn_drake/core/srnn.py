@@ -17,7 +17,7 @@ import numpy as np
 from srnn_drake.core import lookahead
 from srnn_drake.core.decoding import causal_kernel
 from srnn_drake.core.errors import ConfigError
-from srnn_drake.core.grid import StateGrid, context_positions, context_weights, initial_weights
+from srnn_drake.core.grid import context_positions, context_weights, initial_weights, make_grid
 from srnn_drake.core.learning import LearningResult, learn
 from srnn_drake.core.lifelong import outcome_dissonance
 from srnn_drake.core.network import (ContextTables, SegmentSamples, not_ahead, plan_from_samples,
@@ -46,13 +46,17 @@ class Srnn:
 
     def __init__(self, network: NetworkParams, planner: PlannerParams,
                  learner: LearnerParams, via_points: Sequence[Sequence[float]],
-                 rng: np.random.Generator, via_tolerance: float = 0.1) -> None:
+                 rng: np.random.Generator, via_tolerance: float = 0.1,
+                 depth: float = 0.0) -> None:
         """Validates the parameters and places each via point's context neurons.
 
         Args:
             rng: draws the context-neuron positions (used only here).
             via_tolerance: the task's reach distance (units), which the
                 lookahead's rules measure the free-space crossing time with.
+            depth: the workspace's depth (normalized units); 0 for the plane,
+                > 0 for a 3-D box (``grid.make_grid``); the via points then
+                have three coordinates.
         """
         network.validate()
         planner.validate()
@@ -62,8 +66,8 @@ class Srnn:
                               "and needs network.spiking: wta (or planner.method: forward), "
                               f"got network.spiking: {network.spiking}")
         self.network, self.planner, self.learner = network, planner, learner.resolved()
-        self.grid = StateGrid(network.grid_size)
-        self.via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        self.grid = make_grid(network, depth)
+        self.via_points = np.asarray(via_points, dtype=float).reshape(-1, self.grid.dim)
         self.context_positions = [context_positions(v, network, rng) for v in self.via_points]
         self.context_weights = [context_weights(c, self.grid, network)
                                 for c in self.context_positions]
@@ -79,7 +83,7 @@ class Srnn:
         if self.planner.method != "lookahead":
             return None
         return lookahead.cached_rules(self.network, self.planner, self.via_points,
-                                      self._via_tolerance)
+                                      self._via_tolerance, self.grid)
 
     @cached_property
     def _prior_stencil(self) -> np.ndarray:
@@ -95,15 +99,23 @@ class Srnn:
         return [lookahead.goal_neurons(self.grid, v, self._via_tolerance)
                 for v in self.via_points]
 
+    @cached_property
+    def _initial(self) -> np.ndarray | BandedWeights:
+        weights = initial_weights(self.grid, self.network)
+        if isinstance(weights, np.ndarray):
+            weights.flags.writeable = False
+        return weights
+
     def initial_weights(self) -> np.ndarray | BandedWeights:
-        """Recurrent weights of the untrained network (``network.weight_storage``)."""
-        return initial_weights(self.grid, self.network)
+        """Recurrent weights of the untrained network (``network.weight_storage``), a
+        fresh copy each call."""
+        return self._initial.copy()
 
     def relaxation_prior(self) -> np.ndarray | BandedWeights | None:
         """The untrained prior that forgetting and the outcome restoration relax the
         weights toward (also in a run from a saved model); None when both are off."""
         if self.learner.forget_rate > 0 or self.learner.outcome_rate > 0:
-            return self.initial_weights()
+            return self._initial  # shared, read only
         return None
 
     def context_tables(self, via_index: int) -> ContextTables:
@@ -164,7 +176,7 @@ class Srnn:
         if stopped is not None and self.planner.close_after_stop > 0:
             # The neurons just ahead of the stop are closed for this plan only.
             ahead = ~not_ahead(self.grid, start, stopped)
-            near = (np.linalg.norm(self.grid.positions - np.reshape(start, (1, 2)), axis=1)
+            near = (np.linalg.norm(self.grid.positions - np.reshape(start, (1, -1)), axis=1)
                     <= self.planner.close_after_stop * self.grid.spacing)
             table, beta, blobs = self._messages_for(post, values, via_index, fraction,
                                                     ahead & near)
@@ -191,7 +203,7 @@ class Srnn:
         reach = rules.horizon if self.planner.veto_arm == "horizon" else self.planner.steps
         arm = lookahead.task_pull(log_phi, post, rules.temperature, reach)
         # The via point's goal neurons are free space by the task's definition.
-        side = self.grid.n if self.planner.veto_scope == "region" else None
+        side = self.grid.shape if self.planner.veto_scope == "region" else None
         vetoed = lookahead.veto_mask(change, fraction, arm, side)
         if closed is not None:
             vetoed |= closed
@@ -203,7 +215,7 @@ class Srnn:
         table = lookahead.normalised(post, seen, vetoed, goal)
         beta = lookahead.backward_messages(table, log_phi, rules.horizon, self.planner.steps,
                                            rules.temperature, rules.horizon, goal)
-        blobs = ([self.grid.positions[r] for r in regions(vetoed, self.grid.n)]
+        blobs = ([self.grid.positions[r] for r in regions(vetoed, self.grid.shape)]
                  if self.planner.route == "side" else [])
         return table, beta, blobs
 
