@@ -21,6 +21,7 @@ from srnn_drake.core.timeline import Event, Timeline, check_free, check_point
 from srnn_drake.packaged import packaged_folder
 from srnn_drake.schema import check_fields
 from srnn_drake.station.config import StationConfig
+from srnn_drake.station.joints import lwr_joint_limits
 
 DEFAULT_SCENARIO_FILE = "online_adaptation.yaml"
 # Planners a scenario can select with ``method`` (docs/baseline.md).
@@ -173,8 +174,10 @@ class Scenario:
     def timeline(self) -> Timeline:
         """The obstacles and via points in force over time (ConfigError for a bad event)."""
         segment = self.planner.steps * self.planner.step_duration
+        limits = lwr_joint_limits() if any(e.joint_fault is not None for e in self.events) \
+            else None
         return Timeline.from_events(self.obstacles, self.via_points, self.events, segment,
-                                    self.simulation_duration, self.tool_radius)
+                                    self.simulation_duration, self.tool_radius, limits)
 
     def check_backend(self, backend: str) -> None:
         """Raise ConfigError for an option that ``backend`` cannot honour."""
@@ -185,6 +188,11 @@ class Scenario:
         if backend == "kinematic" and not safety.enabled:
             raise ConfigError("station.safety.enabled = false needs the drake backend; the "
                               "kinematic tool always stops at obstacles (allowed: true)")
+        if backend == "kinematic":
+            faults = [i for i, e in enumerate(self.events) if e.joint_fault is not None]
+            if faults:
+                raise ConfigError(f"events[{faults[0]}].joint_fault needs the drake backend "
+                                  "(the kinematic point tool has no joints)")
         if backend == "kinematic" and self.visualization.meshcat:
             raise ConfigError("visualization.meshcat = true needs the drake backend (the "
                               "kinematic backend has no 3-D scene; allowed: false)")

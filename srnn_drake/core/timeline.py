@@ -9,6 +9,11 @@ does exactly one thing:
 - ``{time: t, add_obstacle: {center: [x, y], radius: r}}``
 - ``{time: t, via_points: [[x, y], ...]}``: the via-point loop is replaced;
   its first via point becomes the active one.
+- ``{time: t, joint_fault: {joint: J, kind: lock}}``: joint J (a name of the
+  arm model, ``joint_1`` ... ``joint_7``) freezes where it is;
+  ``{kind: limit, lower: a, upper: b}`` (rad) its range shrinks to [a, b];
+  ``{kind: repaired}`` ends the fault of a faulted joint (Drake backend only;
+  only the plant changes, docs/faults.md).
 
 Obstacle ``i`` is the i-th obstacle ever defined: the scenario's
 ``obstacles`` first, then every ``add_obstacle`` in time order. An index
@@ -23,7 +28,7 @@ planner never sees obstacles anyway).
 """
 
 import dataclasses as dc
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Optional
 
 import numpy as np
@@ -36,7 +41,23 @@ from srnn_drake.core.task import TaskState
 # yaml_load_typed reads the field types of ``Event`` at run time.
 
 #: The keys of which an event holds exactly one.
-ACTIONS = ("move_obstacle", "resize_obstacle", "remove_obstacle", "add_obstacle", "via_points")
+ACTIONS = ("move_obstacle", "resize_obstacle", "remove_obstacle", "add_obstacle", "via_points",
+           "joint_fault")
+#: The kinds of joint fault (``JointFault.kind``).
+FAULT_KINDS = ("lock", "limit", "repaired")
+
+
+@dc.dataclass
+class JointFault:
+    """A joint of the arm that locks, loses range, or is repaired (angles in rad)."""
+
+    # The joint's name in the arm model (joint_1 ... joint_7 for the LWR).
+    joint: str = ""
+    # "lock" (frozen where it is), "limit" (range [lower, upper]) or "repaired".
+    kind: str = "lock"
+    # The new range (rad), with kind: limit only; inside the joint's own limits.
+    lower: Optional[float] = None
+    upper: Optional[float] = None
 
 
 @dc.dataclass
@@ -60,6 +81,8 @@ class Event:
     add_obstacle: Optional[Obstacle] = None
     # The via points that replace the current ones from this time on.
     via_points: Optional[list[list[float]]] = None
+    # A joint fault (or its repair); Drake backend only.
+    joint_fault: Optional[JointFault] = None
 
 
 @dc.dataclass
@@ -80,6 +103,8 @@ class Phase:
     via_offset: int = 0
     # Indices (in the scenario's ``events``) of the events that made it.
     events: list[int] = dc.field(default_factory=list)
+    # The joint faults in force: joint name -> its fault (kind lock or limit).
+    faults: dict[str, JointFault] = dc.field(default_factory=dict)
 
     def present(self) -> list[Obstacle]:
         """The obstacles in force (indices are lost; see ``present_indices``)."""
@@ -110,11 +135,14 @@ class Timeline:
     @classmethod
     def from_events(cls, obstacles: Sequence[Obstacle], via_points,
                     events: Sequence[Event], segment_duration: float,
-                    simulation_duration: float, tool_radius: float) -> "Timeline":
+                    simulation_duration: float, tool_radius: float,
+                    joint_limits: Optional[Mapping[str, tuple[float, float]]] = None
+                    ) -> "Timeline":
         """The phases that ``events`` make; ConfigError naming the first bad event field.
 
         The first phase (t = 0) is checked by the scenario's own validation;
-        the events at t = 0 are folded into it.
+        the events at t = 0 are folded into it.  ``joint_limits`` (joint name
+        -> (lower, upper) rad, the arm model's) is needed for joint faults.
         """
         last_start = (np.floor(simulation_duration / segment_duration + 1e-9) - 1) \
             * segment_duration
@@ -130,9 +158,9 @@ class Timeline:
             if start > current.start:
                 _check_phase(current, tool_radius)
                 current = Phase(start, list(current.obstacles), current.via_points,
-                                current.via_offset)
+                                current.via_offset, faults=dict(current.faults))
                 phases.append(current)
-            if _apply(f"events[{i}]", event, current):
+            if _apply(f"events[{i}]", event, current, joint_limits):
                 current.via_offset = _loop_offset(loops, current.via_points)
             current.events.append(i)
         _check_phase(phases[-1], tool_radius)
@@ -156,6 +184,29 @@ class Timeline:
         """Every obstacle index of the run -> the obstacle at ``time``, or None (absent)."""
         obstacles = self.at(time).obstacles
         return obstacles + [None] * (self.slots - len(obstacles))
+
+    def faults_at(self, time: float) -> dict[str, JointFault]:
+        """The joint faults in force at ``time``: joint name -> fault (lock or limit)."""
+        return dict(self.at(time).faults)
+
+    @property
+    def has_faults(self) -> bool:
+        """Whether any phase has a joint fault in force."""
+        return any(p.faults for p in self.phases)
+
+    def first_fault_time(self) -> Optional[float]:
+        """The start (s) of the first phase with a joint fault in force, or None."""
+        return next((p.start for p in self.phases if p.faults), None)
+
+    def repair_time(self) -> Optional[float]:
+        """The start (s) of the first phase without faults after one with, or None."""
+        seen = False
+        for phase in self.phases:
+            if phase.faults:
+                seen = True
+            elif seen:
+                return phase.start
+        return None
 
     def every_obstacle(self) -> list[Obstacle]:
         """Every distinct obstacle placement of the run (for evaluation only)."""
@@ -205,13 +256,17 @@ def _effective_time(name: str, event: Event, segment: float, last_start: float,
     return start
 
 
-def _apply(name: str, event: Event, phase: Phase) -> bool:
+def _apply(name: str, event: Event, phase: Phase,
+           joint_limits: Optional[Mapping[str, tuple[float, float]]] = None) -> bool:
     """Applies one event to ``phase`` in place; True when it replaced the via points."""
     given = [key for key in ACTIONS if getattr(event, key) is not None]
     if len(given) != 1:
         raise ConfigError(f"{name} must hold exactly one of {', '.join(ACTIONS)}; "
                           f"got {', '.join(given) or 'none'}")
     (action,) = given
+    if action == "joint_fault":
+        _apply_fault(f"{name}.joint_fault", event.joint_fault, phase, joint_limits)
+        return False
     if event.center is not None and action != "move_obstacle":
         raise ConfigError(f"{name}.center goes only with move_obstacle, not {action}")
     if event.radius is not None and action not in ("move_obstacle", "resize_obstacle"):
@@ -252,6 +307,42 @@ def _apply(name: str, event: Event, phase: Phase) -> bool:
         radius = float(event.radius)
     phase.obstacles[index] = Obstacle(center=center, radius=radius)
     return False
+
+
+def _apply_fault(name: str, fault: JointFault, phase: Phase,
+                 joint_limits: Optional[Mapping[str, tuple[float, float]]]) -> None:
+    """Checks one joint fault and puts it in force in ``phase`` (a repair removes it)."""
+    if joint_limits is None:
+        raise ConfigError(f"{name}: joint faults need the arm model's joint limits "
+                          "(the drake backend)")
+    if fault.joint not in joint_limits:
+        raise ConfigError(f"{name}.joint = {fault.joint!r}: no such joint; allowed: "
+                          f"{', '.join(joint_limits)}")
+    if fault.kind not in FAULT_KINDS:
+        raise ConfigError(f"{name}.kind = {fault.kind!r}; allowed: {', '.join(FAULT_KINDS)}")
+    bounds = [b for b in (fault.lower, fault.upper) if b is not None]
+    if fault.kind != "limit" and bounds:
+        raise ConfigError(f"{name}.lower and .upper go only with kind: limit, not "
+                          f"{fault.kind}")
+    if fault.kind == "repaired":
+        if fault.joint not in phase.faults:
+            raise ConfigError(f"{name}: kind repaired for {fault.joint}, which has no fault "
+                              f"at t = {phase.start:g} s (faulted: "
+                              f"{', '.join(phase.faults) or 'none'})")
+        del phase.faults[fault.joint]
+        return
+    if fault.kind == "limit":
+        low, high = joint_limits[fault.joint]
+        if fault.lower is None or fault.upper is None:
+            raise ConfigError(f"{name}.lower and .upper (rad) are needed with kind: limit")
+        for key in ("lower", "upper"):
+            value = getattr(fault, key)
+            if not low <= value <= high:  # NaN fails too
+                raise ConfigError(f"{name}.{key} = {value} rad must be within the joint's "
+                                  f"limits [{low:g}, {high:g}] rad")
+        if not fault.lower < fault.upper:
+            raise ConfigError(f"{name}.lower = {fault.lower} must be < upper = {fault.upper}")
+    phase.faults[fault.joint] = dc.replace(fault)
 
 
 def _check_phase(phase: Phase, tool_radius: float) -> None:
