@@ -9,6 +9,7 @@ safety stops itself) takes the place of the planner and the learner.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -21,7 +22,8 @@ from srnn_drake.backends.kinematic import astar_summary
 from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
 from srnn_drake.core.learning import dissonance
-from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
+from srnn_drake.core.metrics import (SegmentRecord, fault_metrics, summarize,
+                                     weight_change_near_obstacles)
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.timeline import Timeline
 from srnn_drake.core.timing import SegmentClock
@@ -121,6 +123,16 @@ class OnlineLoop:
             return None
         return self.planner.Grid(self.planner.GetMyContextFromRoot(context))
 
+    def tracking_stop_segments(self, context: Context,
+                               records: list[SegmentRecord]) -> set[int]:
+        """The segments whose stop was a tracking stop (none without a TrackingStop)."""
+        if not self.station.HasSubsystemNamed("tracking_stop"):
+            return set()
+        system = self.station.GetSubsystemByName("tracking_stop")
+        times = np.array(system.LatchTimes(system.GetMyContextFromRoot(context)))
+        return {r.index for r in records if r.stop_time is not None and times.size
+                and np.min(np.abs(times - r.stop_time)) < 1e-9}
+
     def series(self, context: Context) -> dict[str, np.ndarray]:
         """The time-series loggers' samples, rows in time order, and their ``time``.
 
@@ -155,7 +167,13 @@ class OnlineLoop:
         sim_time = len(records) * self.clock.segment_duration
         via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
         timeline = self.timeline
-        summary = summarize(records, via_points, scenario.obstacles, scenario.tool_radius,
+        tracking = self.tracking_stop_segments(context, records)
+        # Collisions are contact stops: a segment held by the tracking stop alone
+        # is counted apart (``tracking_stops``).
+        contact_records = [dataclasses.replace(r, stop_step=None, stop_time=None,
+                                               collided_obstacle=None)
+                           if r.index in tracking else r for r in records]
+        summary = summarize(contact_records, via_points, scenario.obstacles, scenario.tool_radius,
                             scenario.start(), sim_time, wall_time, self.clock.step_duration,
                             timeline=timeline, cpu_time=cpu_time,
                             stop_clearance=scenario.stop_distance)
@@ -177,6 +195,9 @@ class OnlineLoop:
             "via_points_skipped_live": int(task[3]),
             "method": scenario.method,
         })
+        if self.station.HasSubsystemNamed("tracking_stop") or timeline.has_faults:
+            summary.update(fault_metrics(records, timeline, self.clock.segment_duration,
+                                         self.clock.step_duration, sorted(tracking)))
         if self.learner is None:
             planner_context = self.planner.GetMyContextFromRoot(context)
             summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}

@@ -162,8 +162,14 @@ class Scenario:
         return np.asarray(self.via_points[-1], dtype=float)
 
     def station_config(self) -> StationConfig:
-        """The station's config with the start position filled in (for ``MakeStation``)."""
-        return dc.replace(self.station, initial_position=[float(v) for v in self.start()])
+        """The station's config with the start position filled in (for ``MakeStation``),
+        and the tracking stop on when the scenario has joint faults (unless set)."""
+        tracking = self.station.tracking_stop
+        if tracking.enabled is None:
+            faults = any(e.joint_fault is not None for e in self.events)
+            tracking = dc.replace(tracking, enabled=faults)
+        return dc.replace(self.station, initial_position=[float(v) for v in self.start()],
+                          tracking_stop=tracking)
 
     def retract(self) -> tuple[float, float]:
         """(distance, speed) of the post-stop retract in normalized units; distance 0: hold."""

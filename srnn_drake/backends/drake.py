@@ -13,6 +13,7 @@ from srnn_drake.backends.result import Interruption, RunResult
 from srnn_drake.builder import BuildOnlineLoop, OnlineLoop
 from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.scenario import Scenario
+from srnn_drake.station.faults import JointFaults
 from srnn_drake.station.obstacles import ObstacleSlots
 
 
@@ -94,7 +95,8 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
 
     Each change is applied in the running simulation at its time (a segment
     boundary): obstacles by ``ObstacleSlots``, so the safety stop sees them at
-    once, and a new via-point loop by ``ViaPointTask.ReplaceLoop``.
+    once, a new via-point loop by ``ViaPointTask.ReplaceLoop``, joint faults by
+    ``JointFaults`` (only the plant changes; docs/faults.md).
     Returns the mean incoming-weight change just before each change (SRNN
     only; the learning from the segment ending there may still be pending).
     """
@@ -102,20 +104,42 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     timeline = loop.timeline
     slots = ObstacleSlots(loop.station, scenario.station_config())
     context = simulator.get_mutable_context()
+    faults = JointFaults(loop.station) if timeline.has_faults else None
+    if faults is not None:
+        faults.Apply(context, timeline.phases[0].faults)
     changes = []
     for before, now in zip(timeline.phases, timeline.phases[1:]):
         change_time = loop.clock.grid_time(now.start)
-        simulator.AdvanceTo(change_time)
-        if context.get_time() < change_time:  # the watcher ended the run
+        if not _advance(simulator, loop, change_time, faults):
             return changes
         weights = loop.final_weights(context)
         if weights is not None:
             changes.append(incoming_mean_change(weights, loop.initial_weights))
         slots.apply(context, timeline.slots_at(now.start))
+        if faults is not None:
+            faults.Apply(context, now.faults)
         if now.via_offset != before.via_offset:
             loop.task.ReplaceLoop(context, now.via_offset, len(now.via_points))
-    simulator.AdvanceTo(loop.clock.grid_time(scenario.simulation_duration))
+    _advance(simulator, loop, loop.clock.grid_time(scenario.simulation_duration), faults)
     return changes
+
+
+def _advance(simulator: Simulator, loop: OnlineLoop, end: float,
+             faults: JointFaults | None) -> bool:
+    """``AdvanceTo(end)``; while a limit fault's bound is wider than stated (the joint
+    was beyond it), one segment at a time, tightening it at each boundary.  False when
+    the watcher ended the run first."""
+    context = simulator.get_context()
+    while faults is not None and faults.Tighten(context):
+        boundary = loop.clock.grid_time(loop.clock.segment_start(
+            loop.clock.segment_at(context.get_time() + 1e-9) + 1))
+        if boundary >= end - 1e-9:
+            break
+        simulator.AdvanceTo(boundary)
+        if context.get_time() < boundary:
+            return False
+    simulator.AdvanceTo(end)
+    return context.get_time() >= end
 
 
 class _Watcher:

@@ -346,3 +346,43 @@ def weight_change_near_obstacles(incoming_change: np.ndarray, positions: np.ndar
         return {"share": None, "near_mean": None}
     return {"share": float(np.abs(incoming_change[near]).sum() / total),
             "near_mean": float(incoming_change[near].mean())}
+
+
+def fault_metrics(records: Sequence[SegmentRecord], timeline: Timeline,
+                  segment_duration: float, step_duration: float,
+                  tracking_segments: Sequence[int] = (), window: float = 100.0) -> dict:
+    """The joint-fault metrics of ``summary.json`` (empty without a fault).
+
+    - ``fault_time_s``: the first boundary with a fault in force;
+      ``repair_time_s``: the first without one after it (None: never).
+    - ``dissonant_segments_after_fault``: learning segments (dissonance past
+      the threshold) that start in [fault, repair); ``fault_recovery_s``: from
+      the fault to the end of the last of them (0 when there is none).
+    - ``tracking_stops`` (segments with a tracking stop, whole run) and
+      ``tracking_stops_after_fault`` (in [fault, repair)).
+    - ``throughput_before_repair_per_min``: via points per minute over the last
+      ``window`` s before the repair (or the run's end).
+    """
+    fault = timeline.first_fault_time()
+    tracking = set(tracking_segments)
+    out: dict = {"tracking_stops": len(tracking)}
+    if fault is None:
+        return out
+    repair = timeline.repair_time()
+    end = repair if repair is not None else len(records) * segment_duration
+    during = [r for r in records if fault - 1e-9 <= r.start_time < end - 1e-9]
+    dissonant = [r for r in during if np.any(r.alpha > 0.0)]
+    start = max(fault, end - window)
+    reached = sum(1 for r in records for row in r.reached_rows
+                  if start - 1e-9 <= r.start_time + row * step_duration < end - 1e-9)
+    out.update({
+        "fault_time_s": fault,
+        "repair_time_s": repair,
+        "dissonant_segments_after_fault": len(dissonant),
+        "fault_recovery_s": (dissonant[-1].start_time + segment_duration - fault
+                             if dissonant else 0.0),
+        "tracking_stops_after_fault": sum(1 for r in during if r.index in tracking),
+        "throughput_before_repair_per_min": (reached / ((end - start) / 60.0)
+                                             if end > start else None),
+    })
+    return out

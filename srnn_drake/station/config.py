@@ -117,6 +117,34 @@ class TrackerConfig:
 
 
 @dataclass
+class TrackingStopConfig:
+    """The tracking stop: hold the arm when the tool falls behind its reference.
+
+    A joint fault (docs/faults.md) makes the tool lag the tracker's
+    reference; past ``bound`` the station holds as after a contact stop.
+    """
+
+    # True: a TrackingStop in the station; False: none; null (the default):
+    # on exactly when the scenario has joint-fault events (a station built
+    # from a StationConfig alone: off).  Off, the station is unchanged.
+    enabled: Optional[bool] = None
+    # The tool-tip distance (m) between the reference's and the measured
+    # joints' forward kinematics above which it stops.  The rule: the contact
+    # stop's margin (1 cm), ~300x the free-space tracking error (0.034 mm max,
+    # docs/station.md) and just above the learner's dissonance threshold
+    # (0.03 units = 9 mm): an error the learner would learn from anyway.
+    bound: float = 0.01
+    # Period of the check (s): the contact stop's.
+    period: float = 0.005
+
+    def validate(self) -> None:
+        """Raises ConfigError for values the tracking stop cannot use."""
+        if not (0 < self.bound < float("inf") and 0 < self.period < float("inf")):
+            raise ConfigError("tracking_stop.bound and tracking_stop.period must be > 0, got "
+                              f"{self.bound} and {self.period}")
+
+
+@dataclass
 class SceneConfig:
     """Board and obstacle cylinders around the workspace plane (m)."""
 
@@ -235,6 +263,7 @@ class StationConfig:
     controller: ControllerGains = field(default_factory=ControllerGains)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
+    tracking_stop: TrackingStopConfig = field(default_factory=TrackingStopConfig)
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def validate(self) -> None:
@@ -250,6 +279,7 @@ class StationConfig:
         if not (self.tool_length > 0 and self.tool_radius > 0 and self.tool_mass > 0):
             raise ConfigError("tool_length, tool_radius and tool_mass must be > 0")
         self.safety.validate()
+        self.tracking_stop.validate()
         if not self.tracker.update_period > 0:
             raise ConfigError(
                 f"tracker.update_period must be > 0, got {self.tracker.update_period}")

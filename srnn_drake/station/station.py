@@ -37,6 +37,7 @@ from srnn_drake.station.obstacles import ObstacleGeometry
 from srnn_drake.station.config import ControllerGains, SceneConfig, StationConfig
 from srnn_drake.systems.cartesian_tracker import CartesianTracker
 from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
+from srnn_drake.systems.tracking_stop import TrackingStop
 from srnn_drake.station.ik import ToolIk
 from srnn_drake.systems.tool_position import ToolPosition
 
@@ -294,6 +295,9 @@ def MakeStation(config: StationConfig | None = None,
       - ``arm_state`` (14: q, v), ``arm_torque`` (7, commanded),
         ``desired_state`` (14), ``desired_acceleration`` (7).
       - ``query_object`` (for visualizers), ``contact_results``.
+      - with ``config.tracking_stop.enabled``: ``tracking_stop`` (1),
+        ``tracking_error`` (1, m), ``tracking_stops`` (1); ``stop`` and
+        ``stop_time`` are then either stop's (``TrackingStop``).
     """
     config = config or StationConfig()
     config.validate()
@@ -337,13 +341,29 @@ def MakeStation(config: StationConfig | None = None,
     builder.Connect(state, tracker.GetInputPort("measured_state"))
     builder.Connect(state, tool.GetInputPort("arm_state"))
     builder.Connect(scene_graph.get_query_output_port(), safety.GetInputPort("query_object"))
-    if config.safety.enabled:
+    stops = safety
+    if config.tracking_stop.enabled:
+        stops = builder.AddNamedSystem("tracking_stop", TrackingStop(
+            control_plant, tool_frame, bound=config.tracking_stop.bound,
+            period=config.tracking_stop.period))
+        builder.Connect(tracker.GetOutputPort("desired_state"),
+                        stops.GetInputPort("desired_state"))
+        builder.Connect(state, stops.GetInputPort("measured_state"))
+        if config.safety.enabled:
+            builder.Connect(safety.GetOutputPort("stop"), stops.GetInputPort("contact_stop"))
+        else:
+            never = builder.AddNamedSystem("no_contact_stop", ConstantVectorSource([0.0]))
+            builder.Connect(never.get_output_port(), stops.GetInputPort("contact_stop"))
+        builder.Connect(safety.GetOutputPort("stop_time"),
+                        stops.GetInputPort("contact_stop_time"))
+        builder.Connect(stops.GetOutputPort("stop"), tracker.GetInputPort("stop"))
+    elif config.safety.enabled:
         builder.Connect(safety.GetOutputPort("stop"), tracker.GetInputPort("stop"))
     else:
         never = builder.AddNamedSystem("no_stop", ConstantVectorSource([0.0]))
         builder.Connect(never.get_output_port(), tracker.GetInputPort("stop"))
 
-    _ExportPorts(builder, plant, scene_graph, tracker, safety, tool, torque, state)
+    _ExportPorts(builder, plant, scene_graph, tracker, safety, tool, torque, state, stops)
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
@@ -351,13 +371,20 @@ def MakeStation(config: StationConfig | None = None,
 
 def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
                  tracker: CartesianTracker, safety: ContactSafetyStop, tool: ToolPosition,
-                 torque: OutputPort, state: OutputPort) -> None:
+                 torque: OutputPort, state: OutputPort,
+                 stops: ContactSafetyStop | TrackingStop) -> None:
     """The station's exported ports (listed in ``MakeStation``'s docstring)."""
     builder.ExportInput(tracker.GetInputPort("mental_plan"), "mental_plan")
     builder.ExportInput(safety.GetInputPort("reset"), "reset")
     builder.ExportOutput(tool.GetOutputPort("tool_position"), "tool_position")
     builder.ExportOutput(tool.GetOutputPort("tool_position_W"), "tool_position_W")
-    for port in ("stop", "stop_time", "contact_point", "contact_point_W"):
+    for port in ("stop", "stop_time"):
+        builder.ExportOutput(stops.GetOutputPort(port), port)
+    if stops is not safety:
+        builder.ConnectInput("reset", stops.GetInputPort("reset"))
+        for port in ("tracking_stop", "tracking_error", "tracking_stops"):
+            builder.ExportOutput(stops.GetOutputPort(port), port)
+    for port in ("contact_point", "contact_point_W"):
         builder.ExportOutput(safety.GetOutputPort(port), port)
     builder.ExportOutput(safety.GetOutputPort("distance"), "obstacle_distance")
     builder.ExportOutput(safety.GetOutputPort("speed_violations"), "safety_speed_violations")

@@ -1,0 +1,129 @@
+"""TrackingStop: hold the arm when the tool falls too far behind its reference.
+
+A joint that locks or loses range (docs/faults.md) leaves the tool short of
+where the tracker's reference puts it; nobody tells the tracker.  This system
+compares the tool tip of the reference (desired joint positions) with the tool
+tip of the measured joints at a fixed period and latches a *tracking stop*
+when they are farther apart than ``bound``: the station then holds exactly as
+after a contact stop.  It also merges the contact stop into the station's
+``stop`` and ``stop_time``, so the tracker, the learner and the A* baseline
+see one stop of either cause.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
+
+
+class TrackingStop(LeafSystem):
+    """Latches ``tracking_stop`` when |tip(q_desired) - tip(q_measured)| > ``bound``.
+
+    .. pydrake_system::
+
+        name: TrackingStop
+        input_ports:
+        - desired_state
+        - measured_state
+        - reset
+        - contact_stop
+        - contact_stop_time
+        output_ports:
+        - stop
+        - stop_time
+        - tracking_stop
+        - tracking_error
+        - tracking_stops
+
+    - ``desired_state``, ``measured_state`` (2n): the tracker's reference and the arm's [q; v].
+    - ``reset`` (1): the segment counter; a change clears the latch (as the contact stop's).
+    - ``contact_stop``, ``contact_stop_time`` (1): the ContactSafetyStop's outputs.
+    - ``stop`` (1): 1 when either stop is latched; ``stop_time`` (1): the earlier latch
+      time (NaN when neither).  Computed from the inputs and this system's state.
+    - ``tracking_stop`` (1), ``tracking_error`` (1, m, at the last check) and
+      ``tracking_stops`` (1, how many latched so far): state.
+
+    The times of every tracking latch are abstract state (``LatchTimes``), so a
+    run's records can tell tracking stops from contact stops.
+    """
+
+    def __init__(self, plant: MultibodyPlant, tool_frame: Frame, *, bound: float = 0.01,
+                 period: float = 0.005) -> None:
+        super().__init__()
+        self._plant = plant
+        # Scratch context for kinematics: overwritten before every use.
+        self._plant_context = plant.CreateDefaultContext()
+        self._frame = tool_frame
+        self._bound = float(bound)
+        n = plant.num_positions()
+        self._n = n
+        self._desired = self.DeclareVectorInputPort("desired_state", 2 * n)
+        self._measured = self.DeclareVectorInputPort("measured_state", 2 * n)
+        self._reset = self.DeclareVectorInputPort("reset", 1)
+        self._contact = self.DeclareVectorInputPort("contact_stop", 1)
+        self._contact_time = self.DeclareVectorInputPort("contact_stop_time", 1)
+        # [latched (0/1), latch time (NaN when not), last reset value seen]
+        self._latch = self.DeclareDiscreteState([0.0, np.nan, np.nan])
+        self._error = self.DeclareDiscreteState(1)
+        self._count = self.DeclareDiscreteState(1)
+        self._times = self.DeclareAbstractState(AbstractValue.Make(()))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._Update)
+        self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
+        latch = {self.discrete_state_ticket(self._latch)}
+        self.DeclareVectorOutputPort(
+            "stop", 1, self._CalcStop,
+            prerequisites_of_calc=latch | {self._contact.ticket()})
+        self.DeclareVectorOutputPort(
+            "stop_time", 1, self._CalcStopTime,
+            prerequisites_of_calc=latch | {self._contact_time.ticket()})
+        self.DeclareVectorOutputPort("tracking_stop", 1, self._CalcTrackingStop,
+                                     prerequisites_of_calc=latch)
+        self.DeclareStateOutputPort("tracking_error", self._error)
+        self.DeclareStateOutputPort("tracking_stops", self._count)
+
+    @property
+    def bound(self) -> float:
+        """The tracking error (m) beyond which the arm is held."""
+        return self._bound
+
+    def LatchTimes(self, context: Context) -> tuple[float, ...]:
+        """The time of every tracking stop so far, in order."""
+        return context.get_abstract_state(self._times).get_value()
+
+    def _Tip(self, q: np.ndarray) -> np.ndarray:
+        self._plant.SetPositions(self._plant_context, q)
+        return self._frame.CalcPoseInWorld(self._plant_context).translation()
+
+    def _Update(self, context: Context, state: State) -> None:
+        latched, since, last_reset = context.get_discrete_state(self._latch).value()
+        reset_value = self._reset.Eval(context)[0]
+        if not (reset_value == last_reset or (np.isnan(reset_value) and np.isnan(last_reset))):
+            latched, since = 0.0, np.nan
+        error = float(np.linalg.norm(self._Tip(self._desired.Eval(context)[:self._n])
+                                     - self._Tip(self._measured.Eval(context)[:self._n])))
+        state.get_mutable_discrete_state(self._error).set_value([error])
+        contact = self._contact.Eval(context)[0] > 0.5
+        if latched < 0.5 and not contact and error > self._bound:
+            t = context.get_time()
+            latched, since = 1.0, t
+            count = context.get_discrete_state(self._count).GetAtIndex(0)
+            state.get_mutable_discrete_state(self._count).set_value([count + 1.0])
+            times = context.get_abstract_state(self._times).get_value()
+            state.get_mutable_abstract_state(self._times).set_value(times + (t,))
+        state.get_mutable_discrete_state(self._latch).set_value([latched, since, reset_value])
+
+    def _CalcStop(self, context: Context, output: BasicVector) -> None:
+        latched = context.get_discrete_state(self._latch).GetAtIndex(0) > 0.5
+        output.SetAtIndex(0, 1.0 if latched or self._contact.Eval(context)[0] > 0.5 else 0.0)
+
+    def _CalcStopTime(self, context: Context, output: BasicVector) -> None:
+        since = context.get_discrete_state(self._latch).GetAtIndex(1)
+        contact = self._contact_time.Eval(context)[0]
+        times = [t for t in (since, contact) if not np.isnan(t)]
+        output.SetAtIndex(0, min(times) if times else np.nan)
+
+    def _CalcTrackingStop(self, context: Context, output: BasicVector) -> None:
+        output.SetAtIndex(0, context.get_discrete_state(self._latch).GetAtIndex(0))
