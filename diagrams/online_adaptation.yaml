@@ -170,3 +170,51 @@ e3_timeline:
                                  [-0.6, 0.6]]}
     - {time: 900.0, add_obstacle: {center: [0.6, 0.0], radius: 0.2}}
     - {time: 900.0, via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]}
+
+# E4, the robot itself changes (issue 24, docs/faults.md): E1's loop, a joint
+# fault at 100 s; planner, learner, IK and controller are not told.  The
+# tracking stop (station.tracking_stop) is on because there are fault events.
+# The limit: joint_4 (the elbow, which alone sets the shoulder-wrist distance)
+# may bend at most 1.92 rad, the largest bend the healthy IK needs inside any
+# via point's tolerance disc (rounded up to 0.01 rad), and no longer the other
+# way (lower 0; the healthy IK uses 0.63-2.0 rad).  It removes 15 % of the
+# board, a region at the bottom centre that the loop's bottom edge crosses
+# (python -m srnn_drake.station.fault_maps).
+e4_limit:
+  <<: *e1
+  description: E4 - E1's loop, the elbow (joint_4) loses range at 100 s (at most 1.92 rad)
+  events:
+    - {time: 100.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
+
+# The same fault from the start: the best the network could do.
+e4_limit_from_start:
+  <<: *e1
+  description: E4 baseline - the elbow limit of e4_limit from t = 0
+  events:
+    - {time: 0.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
+
+# The lock: joint_6 (the wrist bend), the joint whose lock at the workspace
+# centre's pose leaves the largest share of the board that the unmodified
+# station still follows (24 % on an 11 x 11 grid; joints 1-5: 3-17 %).
+e4_lock:
+  <<: *e1
+  description: E4 - E1's loop, the wrist (joint_6) locks where it is at 100 s
+  events:
+    - {time: 100.0, joint_fault: {joint: joint_6, kind: lock}}
+
+e4_lock_from_start:
+  <<: *e1
+  description: E4 baseline - the wrist lock of e4_lock from t = 0 (at the start pose)
+  events:
+    - {time: 0.0, joint_fault: {joint: joint_6, kind: lock}}
+
+# The limit of e4_limit, repaired at 250 s; from then on the loop has a via
+# point in the freed region ([0, -0.7]), which must be reached again.
+e4_repair:
+  <<: *e1
+  description: E4 - the elbow limit of e4_limit at 100 s, repaired at 250 s with a via point in the freed region
+  events:
+    - {time: 100.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
+    - {time: 250.0, joint_fault: {joint: joint_4, kind: repaired}}
+    - {time: 250.0, via_points: [[-0.6, -0.6], [0.0, -0.7], [0.6, -0.6], [0.6, 0.6],
+                                 [-0.6, 0.6]]}

@@ -21,6 +21,12 @@ def packaged_folder(name: str) -> Path:
     """The folder of the data package ``srnn_drake.<name>`` (``diagrams`` or ``models``)."""
     if name not in DATA_FOLDERS:
         raise ValueError(f"unknown data folder {name!r}; allowed: {sorted(DATA_FOLDERS)}")
+    # The folder beside the imported code wins: an editable install maps the
+    # data packages to its own checkout, which need not be the one imported
+    # (another worktree first on PYTHONPATH).
+    beside = Path(__file__).resolve().parent.parent / name
+    if (beside / DATA_FOLDERS[name]).is_file():
+        return beside
     try:
         folder = Path(str(importlib.resources.files(f"srnn_drake.{name}")))
         if (folder / DATA_FOLDERS[name]).is_file():
