@@ -198,6 +198,11 @@ class OnlineLoop:
         if self.station.HasSubsystemNamed("tracking_stop") or timeline.has_faults:
             summary.update(fault_metrics(records, timeline, self.clock.segment_duration,
                                          self.clock.step_duration, sorted(tracking)))
+            station_context = self.station.GetMyContextFromRoot(context)
+            if self.station.HasSubsystemNamed("tracking_stop"):
+                # The largest joint lag behind the reference while not stopped (rad).
+                summary["tracking_error_max_rad"] = float(self.station.GetOutputPort(
+                    "tracking_error_max").Eval(station_context)[0])
         if self.learner is None:
             planner_context = self.planner.GetMyContextFromRoot(context)
             summary["weight_change_near_obstacles"] = {"share": None, "near_mean": None}

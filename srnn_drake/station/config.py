@@ -128,12 +128,12 @@ class TrackingStopConfig:
     # on exactly when the scenario has joint-fault events (a station built
     # from a StationConfig alone: off).  Off, the station is unchanged.
     enabled: Optional[bool] = None
-    # The tool-tip distance (m) between the reference's and the measured
-    # joints' forward kinematics above which it stops.  The rule: the contact
-    # stop's margin (1 cm), ~300x the free-space tracking error (0.034 mm max,
-    # docs/station.md) and just above the learner's dissonance threshold
-    # (0.03 units = 9 mm): an error the learner would learn from anyway.
-    bound: float = 0.01
+    # The largest lag (rad) of any joint behind the tracker's reference before
+    # it stops.  The rule: a lag that moves the tool by the contact stop's
+    # margin (1 cm) at the arm's longest lever, shoulder to tool tip (0.40 +
+    # 0.39 + 0.078 + 0.045 m): 0.01 / 0.913 = 0.011 rad.  Measured free-space
+    # lag in E1 (docs/faults.md): far below it.
+    bound: float = 0.011
     # Period of the check (s): the contact stop's.
     period: float = 0.005
 

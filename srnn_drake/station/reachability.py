@@ -9,9 +9,8 @@ square, each point is
   ``InverseKinematics``, solved from several seeds); the rest is the
   *unreachable set*;
 - *tracked* when the station, which is not told, follows it anyway: the
-  tracker's own (healthy) IK solution keeps the faulty joint inside its range,
-  or, for a lock, puts the tool within the tracking-stop bound of the point
-  with the joint frozen.
+  tracker's own (healthy) IK solution keeps the faulty joint inside its range
+  (for a lock: within the tracking stop's bound of the locked value).
 
 ``inhibited_inside`` compares a learned map with it: the share of inhibited
 neurons (the planner's own wall rule, ``veto_mask``) that lie in the
@@ -86,7 +85,6 @@ def fault_map(config: StationConfig, fault: JointFault, lock_value: float | None
         raise ValueError(f"no map for a fault of kind {fault.kind!r}")
     ws = config.workspace
     tip = plant.GetFrameByName(TOOL_TIP_FRAME)
-    scratch = plant.CreateDefaultContext()
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     rng = np.random.default_rng(0)
     extra = [rng.uniform(lower, upper) for _ in range(seeds)]
@@ -99,14 +97,8 @@ def fault_map(config: StationConfig, fault: JointFault, lock_value: float | None
         for ix, x in enumerate(axis):
             p_W = ws.to_world([x, y])
             q_healthy = healthy.solve(p_W, healthy.q_nominal, max_iterations=300).q
-            if fault.kind == "limit":
-                tracked[iy, ix] = low <= q_healthy[j] <= high
-            else:
-                q = q_healthy.copy()
-                q[j] = low
-                plant.SetPositions(scratch, q)
-                tip_W = tip.CalcPoseInWorld(scratch).translation()
-                tracked[iy, ix] = np.linalg.norm(tip_W - p_W) <= bound
+            slack = bound if fault.kind == "lock" else 0.0
+            tracked[iy, ix] = low - slack <= q_healthy[j] <= high + slack
             starts = [q_healthy, healthy.q_nominal] + ([previous] if previous is not None
                                                        else []) + extra
             solution = _faulty_ik(plant, tip, ws.normal, p_W, j, low, high, starts)

@@ -296,7 +296,7 @@ def MakeStation(config: StationConfig | None = None,
         ``desired_state`` (14), ``desired_acceleration`` (7).
       - ``query_object`` (for visualizers), ``contact_results``.
       - with ``config.tracking_stop.enabled``: ``tracking_stop`` (1),
-        ``tracking_error`` (1, m), ``tracking_stops`` (1); ``stop`` and
+        ``tracking_error`` (1, rad), ``tracking_stops`` (1); ``stop`` and
         ``stop_time`` are then either stop's (``TrackingStop``).
     """
     config = config or StationConfig()
@@ -344,7 +344,7 @@ def MakeStation(config: StationConfig | None = None,
     stops = safety
     if config.tracking_stop.enabled:
         stops = builder.AddNamedSystem("tracking_stop", TrackingStop(
-            control_plant, tool_frame, bound=config.tracking_stop.bound,
+            control_plant.num_positions(), bound=config.tracking_stop.bound,
             period=config.tracking_stop.period))
         builder.Connect(tracker.GetOutputPort("desired_state"),
                         stops.GetInputPort("desired_state"))
@@ -382,7 +382,8 @@ def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sc
         builder.ExportOutput(stops.GetOutputPort(port), port)
     if stops is not safety:
         builder.ConnectInput("reset", stops.GetInputPort("reset"))
-        for port in ("tracking_stop", "tracking_error", "tracking_stops"):
+        for port in ("tracking_stop", "tracking_error", "tracking_stops",
+                     "tracking_error_max"):
             builder.ExportOutput(stops.GetOutputPort(port), port)
     for port in ("contact_point", "contact_point_W"):
         builder.ExportOutput(safety.GetOutputPort(port), port)

@@ -1,11 +1,14 @@
 """TrackingStop: hold the arm when the tool falls too far behind its reference.
 
-A joint that locks or loses range (docs/faults.md) leaves the tool short of
-where the tracker's reference puts it; nobody tells the tracker.  This system
-compares the tool tip of the reference (desired joint positions) with the tool
-tip of the measured joints at a fixed period and latches a *tracking stop*
-when they are farther apart than ``bound``: the station then holds exactly as
-after a contact stop.  It also merges the contact stop into the station's
+A joint that locks or loses range (docs/faults.md) lags the tracker's
+reference; nobody tells the tracker.  This system compares the desired and the
+measured joint positions at a fixed period and latches a *tracking stop* when
+any joint lags by more than ``bound`` (rad): the station then holds exactly as
+after a contact stop.  Joint space, not the tool tip: a joint held at a limit
+while the others follow their references lets the tool slide off the plane
+and tilt, and its tip error grows several times slower than the reference
+moves (measured: 3 cm into the region a limit removes before a 1 cm tip
+bound fired), so the arm was held where no healthy IK solution is.  It also merges the contact stop into the station's
 ``stop`` and ``stop_time``, so the tracker, the learner and the A* baseline
 see one stop of either cause.
 """
@@ -14,13 +17,11 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, State
 
 
 class TrackingStop(LeafSystem):
-    """Latches ``tracking_stop`` when |tip(q_desired) - tip(q_measured)| > ``bound``.
+    """Latches ``tracking_stop`` when max_i |q_desired,i - q_measured,i| > ``bound`` (rad).
 
     .. pydrake_system::
 
@@ -37,28 +38,26 @@ class TrackingStop(LeafSystem):
         - tracking_stop
         - tracking_error
         - tracking_stops
+        - tracking_error_max
 
     - ``desired_state``, ``measured_state`` (2n): the tracker's reference and the arm's [q; v].
     - ``reset`` (1): the segment counter; a change clears the latch (as the contact stop's).
     - ``contact_stop``, ``contact_stop_time`` (1): the ContactSafetyStop's outputs.
     - ``stop`` (1): 1 when either stop is latched; ``stop_time`` (1): the earlier latch
       time (NaN when neither).  Computed from the inputs and this system's state.
-    - ``tracking_stop`` (1), ``tracking_error`` (1, m, at the last check) and
-      ``tracking_stops`` (1, how many latched so far): state.
+    - ``tracking_stop`` (1), ``tracking_error`` (1, rad, at the last check) and
+      ``tracking_stops`` (1, how many latched so far), ``tracking_error_max`` (1,
+      rad, the largest error seen while not stopped): state.
 
     The times of every tracking latch are abstract state (``LatchTimes``), so a
     run's records can tell tracking stops from contact stops.
     """
 
-    def __init__(self, plant: MultibodyPlant, tool_frame: Frame, *, bound: float = 0.01,
+    def __init__(self, num_positions: int, *, bound: float = 0.011,
                  period: float = 0.005) -> None:
         super().__init__()
-        self._plant = plant
-        # Scratch context for kinematics: overwritten before every use.
-        self._plant_context = plant.CreateDefaultContext()
-        self._frame = tool_frame
         self._bound = float(bound)
-        n = plant.num_positions()
+        n = num_positions
         self._n = n
         self._desired = self.DeclareVectorInputPort("desired_state", 2 * n)
         self._measured = self.DeclareVectorInputPort("measured_state", 2 * n)
@@ -69,6 +68,7 @@ class TrackingStop(LeafSystem):
         self._latch = self.DeclareDiscreteState([0.0, np.nan, np.nan])
         self._error = self.DeclareDiscreteState(1)
         self._count = self.DeclareDiscreteState(1)
+        self._max = self.DeclareDiscreteState(1)
         self._times = self.DeclareAbstractState(AbstractValue.Make(()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._Update)
         self.DeclareForcedUnrestrictedUpdateEvent(self._Update)
@@ -83,29 +83,29 @@ class TrackingStop(LeafSystem):
                                      prerequisites_of_calc=latch)
         self.DeclareStateOutputPort("tracking_error", self._error)
         self.DeclareStateOutputPort("tracking_stops", self._count)
+        self.DeclareStateOutputPort("tracking_error_max", self._max)
 
     @property
     def bound(self) -> float:
-        """The tracking error (m) beyond which the arm is held."""
+        """The joint tracking error (rad) beyond which the arm is held."""
         return self._bound
 
     def LatchTimes(self, context: Context) -> tuple[float, ...]:
         """The time of every tracking stop so far, in order."""
         return context.get_abstract_state(self._times).get_value()
 
-    def _Tip(self, q: np.ndarray) -> np.ndarray:
-        self._plant.SetPositions(self._plant_context, q)
-        return self._frame.CalcPoseInWorld(self._plant_context).translation()
-
     def _Update(self, context: Context, state: State) -> None:
         latched, since, last_reset = context.get_discrete_state(self._latch).value()
         reset_value = self._reset.Eval(context)[0]
         if not (reset_value == last_reset or (np.isnan(reset_value) and np.isnan(last_reset))):
             latched, since = 0.0, np.nan
-        error = float(np.linalg.norm(self._Tip(self._desired.Eval(context)[:self._n])
-                                     - self._Tip(self._measured.Eval(context)[:self._n])))
+        error = float(np.max(np.abs(self._desired.Eval(context)[:self._n]
+                                    - self._measured.Eval(context)[:self._n])))
         state.get_mutable_discrete_state(self._error).set_value([error])
         contact = self._contact.Eval(context)[0] > 0.5
+        if latched < 0.5 and not contact:
+            worst = context.get_discrete_state(self._max).GetAtIndex(0)
+            state.get_mutable_discrete_state(self._max).set_value([max(worst, error)])
         if latched < 0.5 and not contact and error > self._bound:
             t = context.get_time()
             latched, since = 1.0, t
