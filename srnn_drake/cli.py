@@ -143,8 +143,12 @@ def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
                     "lifelong: the lifelong-learning study of docs/learning.md (kinematic; "
                     "E1, the runs from its model, a persistent E1 of 3 x --duration, the "
                     "crowded and held-out layouts; rows merged into OUT.csv, tables in "
-                    "OUT.md). Lifelong conditions: " + ", ".join(CONDITIONS))
-    p.add_argument("name", choices=["e1", "e2", "e3", "lifelong"])
+                    "OUT.md); "
+                    "e4: joint faults (Drake) - e4_limit, e4_lock, e4_repair, the faults from "
+                    "t = 0 and the A* baseline, judged against issue 24's bars "
+                    "(docs/faults.md; --conditions picks some). Lifelong conditions: "
+                    + ", ".join(CONDITIONS))
+    p.add_argument("name", choices=["e1", "e2", "e3", "e4", "lifelong"])
     p.add_argument("--seeds", default="0-4", help="seed range A-B or list (default 0-4)")
     p.add_argument("--backend", choices=["drake", "kinematic"], default=None,
                    help="execution backend (default: drake; lifelong: kinematic only)")
@@ -152,7 +156,7 @@ def _add_experiment_parser(subparsers: argparse._SubParsersAction) -> None:
                    help="override simulation_duration (lifelong: default 400)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--conditions", default=None,
-                   help="lifelong: comma-separated conditions (default: all)")
+                   help="lifelong, e4: comma-separated conditions (default: all)")
     p.add_argument("--out", default=None,
                    help="folder for all runs and tables (default runs/experiments); "
                         "lifelong: path prefix of OUT.csv and OUT.md, or OUT.md "
@@ -276,8 +280,10 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     if args.name == "lifelong":
         return _experiment_lifelong(args)
+    if args.name == "e4":
+        return _experiment_e4(args)
     if args.conditions is not None:
-        raise UsageError(f"--conditions is for experiment lifelong, not {args.name}")
+        raise UsageError(f"--conditions is for experiment lifelong and e4, not {args.name}")
     from srnn_drake.study.experiments import experiment_e1, experiment_e2, experiment_e3
 
     run = {"e1": experiment_e1, "e2": experiment_e2, "e3": experiment_e3}[args.name]
@@ -286,6 +292,26 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
                   args.duration)
     print(json.dumps(medians, indent=2))
     print(out / f"{args.name}.md")
+    return 0
+
+
+def _experiment_e4(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from srnn_drake.study.e4 import CONDITIONS, experiment_e4
+
+    conditions = None
+    if args.conditions is not None:
+        conditions = [c.strip() for c in args.conditions.split(",") if c.strip()]
+        unknown = [c for c in conditions if c not in CONDITIONS]
+        if unknown or not conditions:
+            raise UsageError(f"--conditions: unknown {', '.join(unknown) or '(none given)'}; "
+                             f"allowed: {', '.join(CONDITIONS)}")
+    out = Path(args.out or "runs/experiments/e4")
+    verdicts = experiment_e4(out, parse_seeds(args.seeds), args.backend or "drake",
+                             args.workers, args.duration, conditions)
+    print(json.dumps(verdicts, indent=2))
+    print(out / "e4.md")
     return 0
 
 

@@ -44,7 +44,7 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
     wall_start, cpu_start = time.perf_counter(), time.process_time()
     with interruption, interruption.deferred():
         simulator.Initialize()
-        phase_changes = _simulate(simulator, loop)
+        phase_changes, fault_log = _simulate(simulator, loop)
         if not interruption.interrupted:
             simulator.AdvancePendingEvents()  # the events of the segment ending now
     wall_time = time.perf_counter() - wall_start
@@ -58,6 +58,9 @@ def run_drake(scenario: Scenario, progress: Callable[[int, int], None] | None = 
         files["replay.html"] = OpenControls(meshcat.StaticHtml())
     result = collect_result(loop, context, wall_time, not interruption.interrupted, files,
                             phase_changes, cpu_time)
+    if fault_log is not None:
+        # Each joint-fault change as applied, with the joint's position then (rad).
+        result.summary["joint_faults"] = fault_log
     if progress is not None and not interruption.interrupted:
         # The last segment is in the log only once the run has ended.
         progress(result.summary["segments"], result.summary["segments"])
@@ -90,7 +93,8 @@ def collect_result(loop: OnlineLoop, context: Context, wall_time: float, complet
                      occupancy=loop.occupancy(context), stops=loop.stops(context))
 
 
-def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
+def _simulate(simulator: Simulator,
+              loop: OnlineLoop) -> tuple[list[np.ndarray], list[dict] | None]:
     """Advance to the end of the run, changing the obstacles at each change of the timeline.
 
     Each change is applied in the running simulation at its time (a segment
@@ -98,7 +102,8 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     once, a new via-point loop by ``ViaPointTask.ReplaceLoop``, joint faults by
     ``JointFaults`` (only the plant changes; docs/faults.md).
     Returns the mean incoming-weight change just before each change (SRNN
-    only; the learning from the segment ending there may still be pending).
+    only; the learning from the segment ending there may still be pending)
+    and the joint faults' log (None without faults).
     """
     scenario = loop.scenario
     timeline = loop.timeline
@@ -111,7 +116,7 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
     for before, now in zip(timeline.phases, timeline.phases[1:]):
         change_time = loop.clock.grid_time(now.start)
         if not _advance(simulator, loop, change_time, faults):
-            return changes
+            return changes, None if faults is None else faults.log
         weights = loop.final_weights(context)
         if weights is not None:
             changes.append(incoming_mean_change(weights, loop.initial_weights))
@@ -121,7 +126,7 @@ def _simulate(simulator: Simulator, loop: OnlineLoop) -> list[np.ndarray]:
         if now.via_offset != before.via_offset:
             loop.task.ReplaceLoop(context, now.via_offset, len(now.via_points))
     _advance(simulator, loop, loop.clock.grid_time(scenario.simulation_duration), faults)
-    return changes
+    return changes, None if faults is None else faults.log
 
 
 def _advance(simulator: Simulator, loop: OnlineLoop, end: float,

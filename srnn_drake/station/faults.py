@@ -48,6 +48,8 @@ class JointFaults:
                               for name, j in self._joints.items()}
         #: joint name -> (stated lower, stated upper, lower in force, upper in force).
         self._limits: dict[str, tuple[float, float, float, float]] = {}
+        #: Every change made: time, joint, kind, the joint's position then (rad).
+        self.log: list[dict] = []
 
     @property
     def model_limits(self) -> dict[str, tuple[float, float]]:
@@ -62,6 +64,13 @@ class JointFaults:
         for name, joint in self._joints.items():
             fault = faults.get(name)
             kind = None if fault is None else fault.kind
+            was = ("lock" if joint.is_locked(plant_context) else
+                   "limit" if name in self._limits else None)
+            if kind != was or (kind == "limit" and self._limits[name][:2]
+                               != (float(fault.lower), float(fault.upper))):
+                self.log.append({"time": float(context.get_time()), "joint": name,
+                                 "kind": kind or "repaired",
+                                 "position": float(q[joint.position_start()])})
             if kind == "lock":
                 if not joint.is_locked(plant_context):
                     joint.Lock(plant_context)
