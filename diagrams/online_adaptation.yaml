@@ -179,7 +179,7 @@ e3_timeline:
 # via point's tolerance disc (rounded up to 0.01 rad), and no longer the other
 # way (lower 0; the healthy IK uses 0.63-2.0 rad).  It removes 15 % of the
 # board, a region at the bottom centre that the loop's bottom edge crosses
-# (python -m srnn_drake.station.fault_maps).
+# (python -m srnn_drake.station.reachability --scenario e4_limit).
 e4_limit:
   <<: *e1
   description: E4 - E1's loop, the elbow (joint_4) loses range at 100 s (at most 1.92 rad)

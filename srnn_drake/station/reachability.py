@@ -141,3 +141,71 @@ def inhibited_inside(change: np.ndarray, positions: np.ndarray, unreachable: np.
     return {"inhibited_neurons": count, "inhibited_inside": inside,
             "inhibited_inside_share": inside / count if count else None,
             "unreachable_neurons": int(np.sum(unreachable))}
+
+
+def via_disc_max(config: StationConfig, joint: str, via_points: np.ndarray,
+                 tolerance: float, rings: int = 6, spokes: int = 24) -> list[float]:
+    """The largest position (rad) of ``joint`` the healthy IK needs inside each via
+    point's tolerance disc (the rule behind e4_limit's bound)."""
+    plant = MakeControlPlant(config)
+    ik = MakeIk(config, plant)
+    j = plant.GetJointByName(joint).position_start()
+    out = []
+    for via in np.asarray(via_points, float).reshape(-1, 2):
+        worst = -np.inf
+        for r in np.linspace(0.0, tolerance, rings):
+            for a in np.linspace(0.0, 2 * np.pi, spokes, endpoint=False):
+                p = via + r * np.array([np.cos(a), np.sin(a)])
+                q = ik.solve(config.workspace.to_world(p), ik.q_nominal, max_iterations=300).q
+                worst = max(worst, float(q[j]))
+        out.append(worst)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m srnn_drake.station.reachability``: the map of a packaged fault."""
+    import argparse
+
+    from srnn_drake.scenario import load_scenario
+
+    parser = argparse.ArgumentParser(
+        prog="python -m srnn_drake.station.reachability",
+        description="The part of the board a packaged joint fault leaves reachable "
+                    "(IK with the fault, tool axis held) and the part the unmodified "
+                    "station still tracks; '#' unreachable, '+' reachable but not "
+                    "tracked, '.' both.")
+    parser.add_argument("--scenario", default="e4_limit")
+    parser.add_argument("--lock-value", type=float, default=None,
+                        help="a lock fault's joint position (rad; default: the nominal pose's)")
+    parser.add_argument("--points", type=int, default=31, help="grid side (default 31)")
+    parser.add_argument("--out", default=None, help="also save the maps to this .npz")
+    args = parser.parse_args(argv)
+    scenario = load_scenario(scenario_name=args.scenario)
+    timeline = scenario.timeline()
+    fault_time = timeline.first_fault_time()
+    if fault_time is None:
+        parser.error(f"scenario {args.scenario} has no joint fault")
+    fault = next(iter(timeline.faults_at(fault_time).values()))
+    config = scenario.station_config()
+    lock = args.lock_value
+    if fault.kind == "lock" and lock is None:
+        plant = MakeControlPlant(config)
+        lock = float(MakeIk(config, plant).q_nominal[
+            plant.GetJointByName(fault.joint).position_start()])
+    result = fault_map(config, fault, lock, n=args.points)
+    print(f"{args.scenario}: {fault}" + ("" if lock is None else f", locked at {lock:.4f} rad"))
+    print(f"unreachable share {1 - result.reachable.mean():.3f}, untracked share "
+          f"{1 - result.tracked.mean():.3f}")
+    print("max position of the joint needed in each via point's tolerance disc (rad):",
+          [round(v, 4) for v in via_disc_max(config, fault.joint, np.array(scenario.via_points),
+                                             scenario.via_tolerance)])
+    for iy in range(args.points - 1, -1, -1):
+        print("".join("#" if not r else "+" if not t else "."
+                      for r, t in zip(result.reachable[iy], result.tracked[iy])))
+    if args.out:
+        np.savez(args.out, axis=result.axis, reachable=result.reachable, tracked=result.tracked)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
