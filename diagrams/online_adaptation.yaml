@@ -193,9 +193,13 @@ e4_limit_from_start:
   events:
     - {time: 0.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
 
-# The lock: joint_6 (the wrist bend), the joint whose lock at the workspace
-# centre's pose leaves the largest share of the board that the unmodified
-# station still follows (24 % on an 11 x 11 grid; joints 1-5: 3-17 %).
+# The lock: joint_6 (the wrist bend).  The same rule as the limit's: remove as
+# much of the board as possible while every via point stays reachable.  Locked
+# at the workspace centre's pose, only joint_3 (4.3 % of the board removed)
+# and joint_6 (5.2 %) keep all four via points reachable with the fault
+# (joints 1, 2, 4, 5 remove 21-99 % and a via point; docs/faults/lock_rule.py).
+# Whatever the joint, the unmodified station tracks only 1-4 % of the board
+# with a locked joint (docs/faults.md).
 e4_lock:
   <<: *e1
   description: E4 - E1's loop, the wrist (joint_6) locks where it is at 100 s
