@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from srnn_drake.core.files import atomic_write_text
-from srnn_drake.study.engine import RunSpec, require_ok, run_specs
+from srnn_drake.study.engine import RunSpec, run_specs
 from srnn_drake.study.tables import count, median, median_iqr
 
 #: condition -> (scenario, overrides)
@@ -123,17 +123,25 @@ def experiment_e4(out: Path, seeds: list[int], backend: str, workers: int,
                          workers=workers, desc="experiment e4", resume=True)
     rows = {}
     for spec, outcome in zip(specs, outcomes):
-        if outcome.status == "skipped":
-            cached = Path(spec.out) / "e4_measure.json"
-            rows[(spec.tags["condition"], spec.seed)] = json.loads(cached.read_text())
-    for spec, row in zip([s for s, o in zip(specs, outcomes) if o.status != "skipped"],
-                         require_ok([o for o in outcomes if o.status != "skipped"])):
-        atomic_write_text(Path(spec.out) / "e4_measure.json", json.dumps(row))
-        rows[(spec.tags["condition"], spec.seed)] = row
+        key = (spec.tags["condition"], spec.seed)
+        if outcome.status == "ok":
+            row = outcome.row
+            atomic_write_text(_measure_file(spec), json.dumps(row))
+        elif outcome.status == "skipped" and _measure_file(spec).exists():
+            row = json.loads(_measure_file(spec).read_text())
+        else:
+            raise RuntimeError(f"{spec.label} seed {spec.seed}: {outcome.error or 'its run '
+                               f'folder is complete but {_measure_file(spec)} is missing'}")
+        rows[key] = row
     verdicts = _verdicts(rows, conditions, seeds)
     _write(out, rows, verdicts, conditions, seeds)
     _figures(out, rows, conditions, seeds)
     return verdicts
+
+
+def _measure_file(spec: RunSpec) -> Path:
+    """Where a run's e4 measurements are kept, beside its run folder."""
+    return Path(spec.out + ".e4.json")
 
 
 def _value(row: dict, key: str):
