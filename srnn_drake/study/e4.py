@@ -130,8 +130,8 @@ def experiment_e4(out: Path, seeds: list[int], backend: str, workers: int,
         elif outcome.status == "skipped" and _measure_file(spec).exists():
             row = json.loads(_measure_file(spec).read_text())
         else:
-            raise RuntimeError(f"{spec.label} seed {spec.seed}: {outcome.error or 'its run '
-                               f'folder is complete but {_measure_file(spec)} is missing'}")
+            why = outcome.error or f"run folder complete, {_measure_file(spec)} missing"
+            raise RuntimeError(f"{spec.label} seed {spec.seed}: {why}")
         rows[key] = row
     verdicts = _verdicts(rows, conditions, seeds)
     _write(out, rows, verdicts, conditions, seeds)
