@@ -41,7 +41,8 @@ MAP_POINTS = 31
 
 KEYS = ("fault_recovery_s", "dissonant_segments_after_fault", "tracking_stops",
         "collisions", "throughput_before_repair_per_min", "throughput_per_min",
-        "max_penetration_mm", "inhibited_inside_share", "repair_reach_s")
+        "max_penetration_mm", "inhibited_inside_share", "inhibited_inside_share_after_fault",
+        "repair_reach_s")
 
 
 @functools.lru_cache(maxsize=8)
@@ -102,6 +103,39 @@ def measure_e4(spec: RunSpec, result) -> dict:
     return out
 
 
+def after_fault_share(folder: Path, row: dict) -> float | None:
+    """The share of the inhibition learned *after* the fault (and before any repair) that
+    lies in the unreachable set, from the run folder's log: the final mean incoming change
+    (or the one at the repair) minus the one at the fault.  None for a fault from t = 0
+    (nothing was learned before it; ``inhibited_inside_share`` is the whole map then)."""
+    from srnn_drake.core.grid import StateGrid
+    from srnn_drake.scenario import load_scenario
+    from srnn_drake.station.reachability import inhibited_inside
+
+    log = folder / "log.npz"
+    if not log.exists():
+        return None
+    scenario = load_scenario(filename=str(folder / "scenario.yaml"))
+    timeline = scenario.timeline()
+    fault, repair = timeline.first_fault_time(), timeline.repair_time()
+    data = np.load(log)
+    if fault is None or fault <= 0 or "phase_weight_change" not in data:
+        return None
+    maps = data["phase_weight_change"]  # before each change, then the final map
+    starts = [p.start for p in timeline.phases[1:]]
+    after = maps[starts.index(repair)] if repair is not None else maps[-1]
+    change = after - maps[starts.index(fault)]
+    first = next(iter(timeline.faults_at(fault).values()))
+    lock = None
+    if first.kind == "lock":
+        lock = next((e["position"] for e in row["summary"].get("joint_faults", [])
+                     if e["joint"] == first.joint and e["kind"] == "lock"), None)
+    fault_map = _map(first.joint, first.kind, first.lower, first.upper, lock)
+    positions = StateGrid(scenario.network.grid_size).positions
+    return inhibited_inside(change, positions,
+                            ~fault_map.reachable_at(positions))["inhibited_inside_share"]
+
+
 def experiment_e4(out: Path, seeds: list[int], backend: str, workers: int,
                   duration: float | None = None,
                   conditions: list[str] | None = None) -> dict:
@@ -132,6 +166,7 @@ def experiment_e4(out: Path, seeds: list[int], backend: str, workers: int,
         else:
             why = outcome.error or f"run folder complete, {_measure_file(spec)} missing"
             raise RuntimeError(f"{spec.label} seed {spec.seed}: {why}")
+        row["inhibited_inside_share_after_fault"] = after_fault_share(Path(spec.out), row)
         rows[key] = row
     verdicts = _verdicts(rows, conditions, seeds)
     _write(out, rows, verdicts, conditions, seeds)
