@@ -298,7 +298,8 @@ def _figures(out: Path, rows: dict, conditions: list[str], seeds: list[int]) -> 
         share = row.get("inhibited_inside_share")
         ax.set_title(f"{condition} seed {seeds[0]}: inside {share if share is None else round(share, 2)}",
                      fontsize=9)
-    fig.suptitle("learned incoming-weight change; black: edge of the unreachable set")
+    fig.suptitle("learned incoming-weight change (red: inhibited); black: edge of the "
+                 "unreachable set", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "e4_maps.png", dpi=100)
     plt.close(fig)
