@@ -296,8 +296,8 @@ def _figures(out: Path, rows: dict, conditions: list[str], seeds: list[int]) -> 
             ax.contour(fault_map.axis, fault_map.axis, fault_map.reachable.astype(float), [0.5],
                        colors="k")
         share = row.get("inhibited_inside_share")
-        ax.set_title(f"{condition} seed {seeds[0]}: inside {share if share is None else round(share, 2)}",
-                     fontsize=9)
+        shown = "–" if share is None else f"{share:.2f}"
+        ax.set_title(f"{condition} seed {seeds[0]}: inhibited inside {shown}", fontsize=9)
     fig.suptitle("learned incoming-weight change (red: inhibited); black: edge of the "
                  "unreachable set", fontsize=9)
     fig.tight_layout()

@@ -8,9 +8,9 @@ after a contact stop.  Joint space, not the tool tip: a joint held at a limit
 while the others follow their references lets the tool slide off the plane
 and tilt, and its tip error grows several times slower than the reference
 moves (measured: 3 cm into the region a limit removes before a 1 cm tip
-bound fired), so the arm was held where no healthy IK solution is.  It also merges the contact stop into the station's
-``stop`` and ``stop_time``, so the tracker, the learner and the A* baseline
-see one stop of either cause.
+bound fired), so the arm was held where no healthy IK solution is.  It also
+merges the contact stop into the station's ``stop`` and ``stop_time``, so the
+tracker, the learner and the A* baseline see one stop of either cause.
 """
 
 from __future__ import annotations
