@@ -131,8 +131,8 @@ class TrackingStopConfig:
     # The largest lag (rad) of any joint behind the tracker's reference before
     # it stops.  The rule: a lag that moves the tool by the contact stop's
     # margin (1 cm) at the arm's longest lever, shoulder to tool tip (0.40 +
-    # 0.39 + 0.078 + 0.045 m): 0.01 / 0.913 = 0.011 rad.  Measured free-space
-    # lag in E1 (docs/faults.md): far below it.
+    # 0.39 + 0.078 + 0.045 m): 0.01 / 0.913 = 0.011 rad.  Before any fault it
+    # never latched in the e4 runs; after a repair it did (docs/faults.md).
     bound: float = 0.011
     # Period of the check (s): the contact stop's.
     period: float = 0.005
