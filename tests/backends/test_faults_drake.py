@@ -51,8 +51,8 @@ def test_the_inhibition_learned_after_the_fault_lies_in_the_unreachable_set(run)
     assert share["inhibited_inside_share"] >= 0.7
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24 bars not met: the arm creeps along the "
-                   "edge of the removed region with a tracking stop at step 1 of every "
+@pytest.mark.xfail(strict=True, reason="issue 24 bars not met: the arm is held inside the "
+                   "removed region and stopped at step 1 of almost every "
                    "segment (docs/faults.md)")
 def test_recovery_meets_the_issue_bars(run):
     assert run.summary["fault_recovery_s"] <= 10.0
