@@ -204,3 +204,55 @@ crowd_corner_3d:
   obstacles:
     - {center: [0.6, 0.3, 0.3], radius: 0.15}
     - {center: [0.3, 0.6, 0.15], size: [0.26, 0.26, 0.26]}
+
+# E4, the robot itself changes (issue 24, docs/faults.md): E1's loop, a joint
+# fault at 100 s; planner, learner, IK and controller are not told.  The
+# tracking stop (station.tracking_stop) is on because there are fault events.
+# The limit: joint_4 (the elbow, which alone sets the shoulder-wrist distance)
+# may bend at most 1.92 rad, the largest bend the healthy IK needs inside any
+# via point's tolerance disc (rounded up to 0.01 rad), and no longer the other
+# way (lower 0; the healthy IK uses 0.63-2.0 rad).  It removes 15 % of the
+# board, a region at the bottom centre that the loop's bottom edge crosses
+# (python -m srnn_drake.station.reachability --scenario e4_limit).
+e4_limit:
+  <<: *e1
+  description: E4 - E1's loop, the elbow (joint_4) loses range at 100 s (at most 1.92 rad)
+  events:
+    - {time: 100.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
+
+# The same fault from the start: the best the network could do.
+e4_limit_from_start:
+  <<: *e1
+  description: E4 baseline - the elbow limit of e4_limit from t = 0
+  events:
+    - {time: 0.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
+
+# The lock: joint_6 (the wrist bend).  The same rule as the limit's: remove as
+# much of the board as possible while every via point stays reachable.  Locked
+# at the workspace centre's pose, only joint_3 (4.3 % of the board removed)
+# and joint_6 (5.2 %) keep all four via points reachable with the fault
+# (joints 1, 2, 4, 5 remove 21-99 % and a via point; docs/faults/lock_rule.py).
+# Whatever the joint, the unmodified station tracks only 1-4 % of the board
+# with a locked joint (docs/faults.md).
+e4_lock:
+  <<: *e1
+  description: E4 - E1's loop, the wrist (joint_6) locks where it is at 100 s
+  events:
+    - {time: 100.0, joint_fault: {joint: joint_6, kind: lock}}
+
+e4_lock_from_start:
+  <<: *e1
+  description: E4 baseline - the wrist lock of e4_lock from t = 0 (at the start pose)
+  events:
+    - {time: 0.0, joint_fault: {joint: joint_6, kind: lock}}
+
+# The limit of e4_limit, repaired at 250 s; from then on the loop has a via
+# point in the freed region ([0, -0.7]), which must be reached again.
+e4_repair:
+  <<: *e1
+  description: E4 - the elbow limit of e4_limit at 100 s, repaired at 250 s with a via point in the freed region
+  events:
+    - {time: 100.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
+    - {time: 250.0, joint_fault: {joint: joint_4, kind: repaired}}
+    - {time: 250.0, via_points: [[-0.6, -0.6], [0.0, -0.7], [0.6, -0.6], [0.6, 0.6],
+                                 [-0.6, 0.6]]}
