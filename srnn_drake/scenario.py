@@ -197,8 +197,8 @@ class Scenario:
         limits = lwr_joint_limits() if any(e.joint_fault is not None for e in self.events) \
             else None
         return Timeline.from_events(self.obstacles, self.via_points, self.events, segment,
-                                    self.simulation_duration, self.tool_radius, self.depth,
-                                    limits)
+                                    self.simulation_duration, self.tool_radius,
+                                    depth=self.depth, joint_limits=limits)
 
     def check_backend(self, backend: str) -> None:
         """Raise ConfigError for an option that ``backend`` cannot honour."""

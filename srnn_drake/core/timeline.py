@@ -139,7 +139,7 @@ class Timeline:
     @classmethod
     def from_events(cls, obstacles: Sequence[Obstacle], via_points,
                     events: Sequence[Event], segment_duration: float,
-                    simulation_duration: float, tool_radius: float,
+                    simulation_duration: float, tool_radius: float, *,
                     depth: float = 0.0,
                     joint_limits: Optional[Mapping[str, tuple[float, float]]] = None
                     ) -> "Timeline":

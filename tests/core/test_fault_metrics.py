@@ -23,7 +23,7 @@ def _records(dissonant: set[int], reached: dict[int, list[int]], n: int = 50):
 
 
 def _timeline(*events):
-    return Timeline.from_events([], SQUARE, list(events), 0.8, 40.0, 0.03, LIMITS)
+    return Timeline.from_events([], SQUARE, list(events), 0.8, 40.0, 0.03, joint_limits=LIMITS)
 
 
 def test_recovery_counts_dissonant_segments_from_the_fault_to_the_repair():

@@ -10,7 +10,7 @@ LIMITS = {f"joint_{i}": (-2.0, 2.0) for i in range(1, 8)}
 
 
 def timeline(*events: Event, limits=LIMITS) -> Timeline:
-    return Timeline.from_events([], SQUARE, list(events), 0.8, 100.0, 0.03, limits)
+    return Timeline.from_events([], SQUARE, list(events), 0.8, 100.0, 0.03, joint_limits=limits)
 
 
 def fault(time: float, joint: str = "joint_2", kind: str = "lock", **bounds) -> Event:
