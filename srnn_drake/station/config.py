@@ -136,9 +136,21 @@ class TrackingStopConfig:
     bound: float = 0.011
     # Period of the check (s): the contact stop's.
     period: float = 0.005
+    # Where a tracking stop holds the arm.  "where": the measured position when
+    # the stop is first seen (as a contact stop).  "last_good": the measured
+    # position at the last check whose error was at most good_fraction * bound,
+    # i.e. a pose the arm last tracked well, outside the region a fault removed.
+    hold: str = "where"
+    good_fraction: float = 0.5
 
     def validate(self) -> None:
         """Raises ConfigError for values the tracking stop cannot use."""
+        if self.hold not in ("where", "last_good"):
+            raise ConfigError(f"tracking_stop.hold must be 'where' or 'last_good', "
+                              f"got {self.hold!r}")
+        if not 0 < self.good_fraction < 1:
+            raise ConfigError(f"tracking_stop.good_fraction must be in (0, 1), "
+                              f"got {self.good_fraction}")
         if not (0 < self.bound < float("inf") and 0 < self.period < float("inf")):
             raise ConfigError("tracking_stop.bound and tracking_stop.period must be > 0, got "
                               f"{self.bound} and {self.period}")

@@ -325,7 +325,9 @@ def MakeStation(config: StationConfig | None = None,
         ik, ws, control_plant.num_positions(),
         update_period=config.tracker.update_period,
         reference_period=config.tracker.reference_period,
-        plant_time_step=config.plant.time_step))
+        plant_time_step=config.plant.time_step,
+        hold_input=bool(config.tracking_stop.enabled)
+        and config.tracking_stop.hold == "last_good"))
     watched = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY, arm))
     safety = builder.AddNamedSystem("safety_stop", ContactSafetyStop(
         scene_ids, watched_ids=watched if config.safety.watch_tool_only else None,
@@ -345,7 +347,11 @@ def MakeStation(config: StationConfig | None = None,
     if config.tracking_stop.enabled:
         stops = builder.AddNamedSystem("tracking_stop", TrackingStop(
             control_plant.num_positions(), bound=config.tracking_stop.bound,
-            period=config.tracking_stop.period))
+            period=config.tracking_stop.period, hold=config.tracking_stop.hold,
+            good_fraction=config.tracking_stop.good_fraction))
+        if config.tracking_stop.hold == "last_good":
+            builder.Connect(stops.GetOutputPort("hold_position"),
+                            tracker.GetInputPort("hold_position"))
         builder.Connect(tracker.GetOutputPort("desired_state"),
                         stops.GetInputPort("desired_state"))
         builder.Connect(state, stops.GetInputPort("measured_state"))

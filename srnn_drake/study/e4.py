@@ -30,6 +30,8 @@ CONDITIONS = {
     "e4_lock_from_start": ("e4_lock_from_start", ()),
     "e4_repair": ("e4_repair", ()),
     "astar": ("e4_limit", ("{method: astar}",)),
+    # e4_limit with a tracking stop that holds the last well-tracked pose.
+    "e4_limit_last_good": ("e4_limit", ("{station: {tracking_stop: {hold: last_good}}}",)),
 }
 #: Issue 24's bars.
 RECOVERY_S, DISSONANT_SEGMENTS, THROUGHPUT_RATIO = 10.0, 5, 0.8

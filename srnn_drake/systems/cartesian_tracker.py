@@ -110,6 +110,7 @@ class CartesianTracker(LeafSystem):
         - mental_plan
         - stop
         - measured_state
+        - hold_position (with hold_input=True only)
         output_ports:
         - desired_state
         - desired_acceleration
@@ -125,6 +126,9 @@ class CartesianTracker(LeafSystem):
       it, and it is held until a *new* plan arrives after the stop has cleared
       (a plan taken up before the stop began but due after it counts as new).
     - ``measured_state`` (2n): the arm's [q; v].
+    - ``hold_position`` (n, only with ``hold_input=True``): where to hold when
+      a stop is first seen, if finite (the TrackingStop's last well-tracked
+      pose after a tracking stop); NaN: the measured position, as without it.
     - ``desired_state`` (2n): [q_d; v_d] for the InverseDynamicsController.
     - ``desired_acceleration`` (n): the feed-forward acceleration.
 
@@ -139,7 +143,7 @@ class CartesianTracker(LeafSystem):
 
     def __init__(self, ik: ToolIk, workspace: Workspace, num_positions: int, *,
                  update_period: float = 0.002, reference_period: float = 0.001,
-                 plant_time_step: float = 0.001) -> None:
+                 plant_time_step: float = 0.001, hold_input: bool = False) -> None:
         super().__init__()
         n = num_positions
         self._n = n
@@ -152,6 +156,8 @@ class CartesianTracker(LeafSystem):
             "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
         self._stop = self.DeclareVectorInputPort("stop", 1)
         self._measured = self.DeclareVectorInputPort("measured_state", 2 * n)
+        self._hold_position = (self.DeclareVectorInputPort("hold_position", n)
+                               if hold_input else None)
         initial = TrackerMemory(hold_q=_frozen(q_nominal), segments=(),
                                 stopped=False, plan_key=None)
         self._memory = self.DeclareAbstractState(AbstractValue.Make(initial))
@@ -210,7 +216,7 @@ class CartesianTracker(LeafSystem):
                 if stop_hold[0] > 0.5:
                     since, q = stop_hold[1], stop_hold[2:]
                 else:
-                    since, q = t, self._measured.Eval(context)[:self._n]
+                    since, q = t, self._HoldPosition(context)
                 # A plan taken up for a later segment (the next one, planned
                 # ahead) that had not started when the stop began has not run:
                 # forget it, so that it runs once the stop clears instead of
@@ -235,6 +241,15 @@ class CartesianTracker(LeafSystem):
         if key == memory.plan_key:
             return
         self._Set(state, self._StartPlan(memory, plan, key, t))
+
+    def _HoldPosition(self, context: Context) -> np.ndarray:
+        """Where a stop first seen now holds: ``hold_position`` if given and finite,
+        else the measured position."""
+        if self._hold_position is not None:
+            q = self._hold_position.Eval(context)
+            if np.all(np.isfinite(q)):
+                return np.array(q)
+        return self._measured.Eval(context)[:self._n]
 
     def _Set(self, state: State, memory: TrackerMemory) -> None:
         state.get_mutable_abstract_state(self._memory).set_value(memory)
@@ -311,7 +326,7 @@ class CartesianTracker(LeafSystem):
                 if stop_hold[0] > 0.5:
                     hold = stop_hold[2:]
                 else:
-                    hold = self._measured.Eval(context)[:self._n]
+                    hold = self._HoldPosition(context)
                     discrete_state.set_value(self._stop_hold,
                                              np.concatenate([[1.0, context.get_time()], hold]))
         elif stop_hold[0] > 0.5:

@@ -11,6 +11,15 @@ moves (measured: 3 cm into the region a limit removes before a 1 cm tip
 bound fired), so the arm was held where no healthy IK solution is.  It also
 merges the contact stop into the station's ``stop`` and ``stop_time``, so the
 tracker, the learner and the A* baseline see one stop of either cause.
+
+Where the arm is held (``hold``): ``"where"`` (the default) lets the tracker
+hold the measured position at the first sample that sees the stop, as after a
+contact stop; by then a limited joint has let the arm slide into the region
+the fault removed.  ``"last_good"`` keeps, as discrete state, the measured
+joint positions at the last check whose error was at most ``good_fraction *
+bound`` (and the stop not latched), and outputs them on ``hold_position``
+while a tracking stop is latched: the tracker then holds that pose, which it
+last tracked well, so the arm stops outside the removed region.
 """
 
 from __future__ import annotations
@@ -39,6 +48,7 @@ class TrackingStop(LeafSystem):
         - tracking_error
         - tracking_stops
         - tracking_error_max
+        - hold_position (with hold="last_good" only)
 
     - ``desired_state``, ``measured_state`` (2n): the tracker's reference and the arm's [q; v].
     - ``reset`` (1): the segment counter; a change clears the latch (as the contact stop's).
@@ -48,15 +58,24 @@ class TrackingStop(LeafSystem):
     - ``tracking_stop`` (1), ``tracking_error`` (1, rad, at the last check) and
       ``tracking_stops`` (1, how many latched so far), ``tracking_error_max`` (1,
       rad, the largest error seen while not stopped): state.
+    - ``hold_position`` (n, only with ``hold="last_good"``): while a tracking
+      stop is latched, the measured q at the last check with error <=
+      ``good_fraction * bound``; NaN otherwise (the tracker then holds the
+      measured q).  State, no feedthrough.
 
     The times of every tracking latch are abstract state (``LatchTimes``), so a
     run's records can tell tracking stops from contact stops.
     """
 
     def __init__(self, num_positions: int, *, bound: float = 0.011,
-                 period: float = 0.005) -> None:
+                 period: float = 0.005, hold: str = "where",
+                 good_fraction: float = 0.5) -> None:
         super().__init__()
+        if hold not in ("where", "last_good"):
+            raise ValueError(f"hold must be 'where' or 'last_good', got {hold!r}")
         self._bound = float(bound)
+        self._hold = hold
+        self._good_bound = float(good_fraction) * self._bound
         n = num_positions
         self._n = n
         self._desired = self.DeclareVectorInputPort("desired_state", 2 * n)
@@ -84,11 +103,22 @@ class TrackingStop(LeafSystem):
         self.DeclareStateOutputPort("tracking_error", self._error)
         self.DeclareStateOutputPort("tracking_stops", self._count)
         self.DeclareStateOutputPort("tracking_error_max", self._max)
+        if hold == "last_good":
+            # The measured q at the last check that tracked well (NaN until the first).
+            self._good = self.DeclareDiscreteState(np.full(n, np.nan))
+            self.DeclareVectorOutputPort(
+                "hold_position", n, self._CalcHoldPosition,
+                prerequisites_of_calc=latch | {self.discrete_state_ticket(self._good)})
 
     @property
     def bound(self) -> float:
         """The joint tracking error (rad) beyond which the arm is held."""
         return self._bound
+
+    @property
+    def hold(self) -> str:
+        """Where a tracking stop holds the arm: ``"where"`` or ``"last_good"``."""
+        return self._hold
 
     def LatchTimes(self, context: Context) -> tuple[float, ...]:
         """The time of every tracking stop so far, in order."""
@@ -99,8 +129,10 @@ class TrackingStop(LeafSystem):
         reset_value = self._reset.Eval(context)[0]
         if not (reset_value == last_reset or (np.isnan(reset_value) and np.isnan(last_reset))):
             latched, since = 0.0, np.nan
-        error = float(np.max(np.abs(self._desired.Eval(context)[:self._n]
-                                    - self._measured.Eval(context)[:self._n])))
+        q = self._measured.Eval(context)[:self._n]
+        error = float(np.max(np.abs(self._desired.Eval(context)[:self._n] - q)))
+        if self._hold == "last_good" and latched < 0.5 and error <= self._good_bound:
+            state.get_mutable_discrete_state(self._good).set_value(q)
         state.get_mutable_discrete_state(self._error).set_value([error])
         contact = self._contact.Eval(context)[0] > 0.5
         if latched < 0.5 and not contact:
@@ -127,3 +159,9 @@ class TrackingStop(LeafSystem):
 
     def _CalcTrackingStop(self, context: Context, output: BasicVector) -> None:
         output.SetAtIndex(0, context.get_discrete_state(self._latch).GetAtIndex(0))
+
+    def _CalcHoldPosition(self, context: Context, output: BasicVector) -> None:
+        if context.get_discrete_state(self._latch).GetAtIndex(0) > 0.5:
+            output.SetFromVector(context.get_discrete_state(self._good).value())
+        else:
+            output.SetFromVector(np.full(self._n, np.nan))
