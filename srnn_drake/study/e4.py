@@ -4,7 +4,8 @@ Conditions (packaged scenarios, docs/faults.md): ``e4_limit`` (the elbow loses
 range at 100 s), ``e4_limit_from_start`` (the same fault from t = 0: the best the
 network could do), ``e4_lock`` and ``e4_lock_from_start`` (the wrist locks),
 ``e4_repair`` (the limit repaired at 250 s, with a via point in the freed
-region) and ``astar`` (the A* baseline on ``e4_limit``, marking the cells where
+region), ``e4_limit_last_good`` (e4_limit with ``station.tracking_stop.hold:
+last_good``: a tracking stop holds the last well-tracked pose) and ``astar`` (the A* baseline on ``e4_limit``, marking the cells where
 tracking failed as it marks contacts).  Each run is compared with the offline
 ground truth (``station/reachability.py``): the share of the learned inhibition
 inside the unreachable set.

@@ -120,6 +120,13 @@ class TrackingStop(LeafSystem):
         """Where a tracking stop holds the arm: ``"where"`` or ``"last_good"``."""
         return self._hold
 
+    def LastGoodPosition(self, context: Context) -> np.ndarray | None:
+        """With ``hold="last_good"``: the measured q at the last check that tracked well
+        (NaN before the first); else None."""
+        if self._hold != "last_good":
+            return None
+        return context.get_discrete_state(self._good).value().copy()
+
     def LatchTimes(self, context: Context) -> tuple[float, ...]:
         """The time of every tracking stop so far, in order."""
         return context.get_abstract_state(self._times).get_value()
