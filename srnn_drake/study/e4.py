@@ -4,7 +4,8 @@ Conditions (packaged scenarios, docs/faults.md): ``e4_limit`` (the elbow loses
 range at 100 s), ``e4_limit_from_start`` (the same fault from t = 0: the best the
 network could do), ``e4_lock`` and ``e4_lock_from_start`` (the wrist locks),
 ``e4_repair`` (the limit repaired at 250 s, with a via point in the freed
-region) and ``astar`` (the A* baseline on ``e4_limit``, marking the cells where
+region), ``e4_limit_last_good`` (e4_limit with ``station.tracking_stop.hold:
+last_good``: a tracking stop holds the last well-tracked pose) and ``astar`` (the A* baseline on ``e4_limit``, marking the cells where
 tracking failed as it marks contacts).  Each run is compared with the offline
 ground truth (``station/reachability.py``): the share of the learned inhibition
 inside the unreachable set.
@@ -30,6 +31,8 @@ CONDITIONS = {
     "e4_lock_from_start": ("e4_lock_from_start", ()),
     "e4_repair": ("e4_repair", ()),
     "astar": ("e4_limit", ("{method: astar}",)),
+    # e4_limit with a tracking stop that holds the last well-tracked pose.
+    "e4_limit_last_good": ("e4_limit", ("{station: {tracking_stop: {hold: last_good}}}",)),
 }
 #: Issue 24's bars.
 RECOVERY_S, DISSONANT_SEGMENTS, THROUGHPUT_RATIO = 10.0, 5, 0.8
