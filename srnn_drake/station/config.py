@@ -136,11 +136,13 @@ class TrackingStopConfig:
     bound: float = 0.011
     # Period of the check (s): the contact stop's.
     period: float = 0.005
-    # Where a tracking stop holds the arm.  "where": the measured position when
-    # the stop is first seen (as a contact stop).  "last_good": the measured
-    # position at the last check whose error was at most good_fraction * bound,
-    # i.e. a pose the arm last tracked well, outside the region a fault removed.
-    hold: str = "where"
+    # Where a tracking stop holds the arm.  "last_good" (the default): the
+    # measured position at the last check whose error was at most
+    # good_fraction * bound, i.e. a pose the arm last tracked well, outside the
+    # region a fault removed (as a contact stop holds outside an obstacle).
+    # "where": the measured position when the stop is first seen, which after a
+    # limit is inside the removed region (docs/faults.md).
+    hold: str = "last_good"
     good_fraction: float = 0.5
 
     def validate(self) -> None:

@@ -4,9 +4,10 @@ Conditions (packaged scenarios, docs/faults.md): ``e4_limit`` (the elbow loses
 range at 100 s), ``e4_limit_from_start`` (the same fault from t = 0: the best the
 network could do), ``e4_lock`` and ``e4_lock_from_start`` (the wrist locks),
 ``e4_repair`` (the limit repaired at 250 s, with a via point in the freed
-region), ``e4_limit_last_good`` (e4_limit with ``station.tracking_stop.hold:
-last_good``: a tracking stop holds the last well-tracked pose) and ``astar`` (the A* baseline on ``e4_limit``, marking the cells where
-tracking failed as it marks contacts).  Each run is compared with the offline
+region), each of them with ``_where`` (``station.tracking_stop.hold: where``:
+a tracking stop holds where the arm is, not at its last well-tracked pose), and ``astar``
+(the A* baseline on ``e4_limit``, marking the cells where tracking failed as it
+marks contacts).  Each run is compared with the offline
 ground truth (``station/reachability.py``): the share of the learned inhibition
 inside the unreachable set.
 """
@@ -31,9 +32,11 @@ CONDITIONS = {
     "e4_lock_from_start": ("e4_lock_from_start", ()),
     "e4_repair": ("e4_repair", ()),
     "astar": ("e4_limit", ("{method: astar}",)),
-    # e4_limit with a tracking stop that holds the last well-tracked pose.
-    "e4_limit_last_good": ("e4_limit", ("{station: {tracking_stop: {hold: last_good}}}",)),
 }
+# Every fault condition with a tracking stop that holds where the arm is when it
+# latches (the default before the last-good hold).
+CONDITIONS.update({f"{name}_where": (scenario, ("{station: {tracking_stop: {hold: where}}}",))
+                   for name, (scenario, extra) in list(CONDITIONS.items()) if not extra})
 #: Issue 24's bars.
 RECOVERY_S, DISSONANT_SEGMENTS, THROUGHPUT_RATIO = 10.0, 5, 0.8
 REPAIR_REACH_S, REPAIR_SEEDS, INHIBITED_INSIDE = 30.0, 0.9, 0.7
