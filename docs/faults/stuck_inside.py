@@ -1,6 +1,6 @@
 """Where e4_limit's segments start after the fault:
 python docs/faults/stuck_inside.py RUNS/e4 [CONDITION]  (CONDITION: e4_limit, the default, or
-e4_limit_last_good).
+e4_limit_where).
 
 Per seed: segments after the fault, how many stopped, how many at step 1, and the share
 of them that start inside the unreachable set (the offline map of the elbow limit).
