@@ -1,35 +1,16 @@
 """Joint faults on a bare station: a locked joint stays, a limited one stays in range,
 a repaired one moves again; the tracking stop holds the arm when the tool lags."""
 
-import dataclasses as dc
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
 
 from srnn_drake.core.timeline import JointFault
 from srnn_drake.station.faults import JointFaults
-from srnn_drake.station.harness import BuildPlanDiagram
 from srnn_drake.station.joints import lwr_joint_limits
 from srnn_drake.station.station import MakeStation, StationConfig
-from srnn_drake.systems.plan_source import plans_along
 
 TARGET = np.array([0.5, 0.5])
-
-
-def _station(tracking: bool = False):
-    config = StationConfig()
-    config = dc.replace(config, tracking_stop=dc.replace(config.tracking_stop,
-                                                         enabled=tracking))
-    start = np.array(config.initial_position)
-    # Hold 0.8 s, then a straight 2.4 s step to TARGET, then hold.
-    path = [start] * 16 + [start + (TARGET - start) * min(1.0, k / 48) for k in range(81)]
-    run = BuildPlanDiagram(config, [], plans_along(np.array(path)))
-    simulator = Simulator(run.diagram)
-    simulator.Initialize()
-    simulator.AdvanceTo(0.8)
-    plant = run.station.GetSubsystemByName("plant")
-    return run, simulator, plant
 
 
 def _q(run, simulator, plant):
@@ -51,16 +32,16 @@ def test_model_limits_match_the_plant():
         assert joint.position_upper_limits()[0] == pytest.approx(high)
 
 
-def test_healthy_station_follows_the_step():
-    run, simulator, plant = _station()
+def test_healthy_station_follows_the_step(step_station):
+    run, simulator, plant = step_station()
     q0 = _q(run, simulator, plant)
     simulator.AdvanceTo(4.0)
     assert np.linalg.norm(_tool(run, simulator) - TARGET) < 1e-3
     assert abs(_q(run, simulator, plant)[1] - q0[1]) > 0.05  # joint_2 moves on this step
 
 
-def test_locked_joint_does_not_move_and_repaired_moves_again():
-    run, simulator, plant = _station()
+def test_locked_joint_does_not_move_and_repaired_moves_again(step_station):
+    run, simulator, plant = step_station()
     faults = JointFaults(run.station)
     context = simulator.get_mutable_context()
     q0 = _q(run, simulator, plant)
@@ -76,8 +57,8 @@ def test_locked_joint_does_not_move_and_repaired_moves_again():
     assert np.linalg.norm(_tool(run, simulator) - TARGET) < 1e-3
 
 
-def test_limited_joint_stays_within_its_new_range_and_repaired_moves_again():
-    run, simulator, plant = _station()
+def test_limited_joint_stays_within_its_new_range_and_repaired_moves_again(step_station):
+    run, simulator, plant = step_station()
     faults = JointFaults(run.station)
     context = simulator.get_mutable_context()
     q0 = _q(run, simulator, plant)
@@ -97,8 +78,8 @@ def test_limited_joint_stays_within_its_new_range_and_repaired_moves_again():
     assert np.linalg.norm(_tool(run, simulator) - TARGET) < 1e-3
 
 
-def test_a_joint_beyond_the_new_range_is_not_thrown_back_the_bound_follows_it():
-    run, simulator, plant = _station()
+def test_a_joint_beyond_the_new_range_is_not_thrown_back_the_bound_follows_it(step_station):
+    run, simulator, plant = step_station()
     faults = JointFaults(run.station)
     context = simulator.get_mutable_context()
     q0 = _q(run, simulator, plant)[1]
@@ -116,8 +97,8 @@ def test_a_joint_beyond_the_new_range_is_not_thrown_back_the_bound_follows_it():
     assert plant.GetJointByName("joint_2").position_lower_limits()[0] == pytest.approx(low)
 
 
-def test_tracking_stop_holds_the_arm_when_a_locked_joint_leaves_the_tool_behind():
-    run, simulator, plant = _station(tracking=True)
+def test_tracking_stop_holds_the_arm_when_a_locked_joint_leaves_the_tool_behind(step_station):
+    run, simulator, plant = step_station(tracking=True)
     station = run.station
     faults = JointFaults(station)
     context = simulator.get_mutable_context()
@@ -132,8 +113,8 @@ def test_tracking_stop_holds_the_arm_when_a_locked_joint_leaves_the_tool_behind(
     assert error < StationConfig().tracking_stop.bound  # held: the reference is the arm
 
 
-def test_tracking_stop_never_fires_on_a_healthy_station():
-    run, simulator, plant = _station(tracking=True)
+def test_tracking_stop_never_fires_on_a_healthy_station(step_station):
+    run, simulator, plant = step_station(tracking=True)
     simulator.AdvanceTo(4.0)
     station = run.station
     station_context = station.GetMyContextFromRoot(simulator.get_context())

@@ -1,36 +1,20 @@
 """tracking_stop.hold = last_good: a tracking stop holds the arm at the pose it last
 tracked well (error <= good_fraction * bound), not where it stands when the bound trips."""
 
-import dataclasses as dc
-
 import numpy as np
-from pydrake.systems.analysis import Simulator
 
 from srnn_drake.core.timeline import JointFault
 from srnn_drake.station.faults import JointFaults
-from srnn_drake.station.harness import BuildPlanDiagram
 from srnn_drake.station.station import StationConfig
-from srnn_drake.systems.plan_source import plans_along
-
-TARGET = np.array([0.5, 0.5])
 
 
-def _run(hold: str):
+def _run(step_station, hold: str):
     """A bare station; joint_2 limited to q0 +- 0.03 rad, then a step that needs more.
     Between the TrackingStop's 5 ms checks (midway, so each check has run), records
     (measured q, tracking error, last good q) until the stop latches; then
     the held reference (20 ms after the latch) and the measured q (250 ms after)."""
-    config = StationConfig()
-    config = dc.replace(config, tracking_stop=dc.replace(config.tracking_stop,
-                                                         enabled=True, hold=hold))
-    start = np.array(config.initial_position)
-    path = [start] * 16 + [start + (TARGET - start) * min(1.0, k / 48) for k in range(81)]
-    run = BuildPlanDiagram(config, [], plans_along(np.array(path)))
-    simulator = Simulator(run.diagram)
-    simulator.Initialize()
-    simulator.AdvanceTo(0.8)
+    run, simulator, plant = step_station(tracking=True, hold=hold)
     station = run.station
-    plant = station.GetSubsystemByName("plant")
     stops = station.GetSubsystemByName("tracking_stop")
     root = simulator.get_mutable_context()
     q0 = plant.GetPositions(plant.GetMyContextFromRoot(root))
@@ -53,11 +37,11 @@ def _run(hold: str):
     assert station.GetOutputPort("tracking_stops").Eval(station_context)[0] == 1
     assert np.array_equal(station.GetOutputPort("desired_state").Eval(station_context)[:7], held)
     settled = plant.GetPositions(plant.GetMyContextFromRoot(root)).copy()
-    return seen, held, settled, config.tracking_stop
+    return seen, held, settled, StationConfig().tracking_stop  # bound, good_fraction
 
 
-def test_last_good_holds_the_pose_before_the_error_grew():
-    seen, held, settled, tracking = _run("last_good")
+def test_last_good_holds_the_pose_before_the_error_grew(step_station):
+    seen, held, settled, tracking = _run(step_station, "last_good")
     good_bound = tracking.good_fraction * tracking.bound
     q_stop, error_stop, good = seen[-1]
     assert error_stop > tracking.bound
@@ -73,8 +57,8 @@ def test_last_good_holds_the_pose_before_the_error_grew():
     assert np.max(np.abs(settled - held)) < 0.5 * np.max(np.abs(q_stop - held))
 
 
-def test_where_holds_the_measured_pose_at_the_stop():
-    seen, held, _, tracking = _run("where")
+def test_where_holds_the_measured_pose_at_the_stop(step_station):
+    seen, held, _, tracking = _run(step_station, "where")
     q_stop, error_stop, good = seen[-1]
     assert good is None and error_stop > tracking.bound
     assert np.max(np.abs(held - q_stop)) < 5e-3  # within a check period of the latch
