@@ -68,6 +68,11 @@ class ReachRules:
     max_iterations: int = 100
     first_iterations: int = 300
 
+    def tracked(self, position_error, orientation_error):
+        """Whether (elementwise) the IK reached a point to the tracker's tolerances."""
+        return ((position_error <= self.position_tolerance)
+                & (orientation_error <= self.orientation_tolerance))
+
 
 @dataclass
 class ReachMap:
@@ -91,9 +96,7 @@ class ReachMap:
     @property
     def ik_ok(self) -> np.ndarray:
         """IK reached the point to the tracker's tolerances."""
-        r = self.rules
-        return ((self.position_error <= r.position_tolerance)
-                & (self.orientation_error <= r.orientation_tolerance))
+        return self.rules.tracked(self.position_error, self.orientation_error)
 
     @property
     def reachable(self) -> np.ndarray:
@@ -237,6 +240,17 @@ def _errors(ik: ToolIk, q: np.ndarray, p_W: np.ndarray,
             float(math.acos(max(-1.0, min(1.0, float(z @ axis))))))
 
 
+def _warm_seed(history: list[np.ndarray], nominal: np.ndarray, tools: "ReachTools"
+               ) -> np.ndarray:
+    """The IK seed along a depth line: the nominal pose, the last solution, or the
+    linear extrapolation of the last two (within the joint limits)."""
+    if not history:
+        return nominal
+    if len(history) == 1:
+        return history[-1]
+    return np.clip(2 * history[-1] - history[-2], tools.lower, tools.upper)
+
+
 def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
               plane: np.ndarray | None = None, grid: int = 15,
               rules: ReachRules | None = None,
@@ -289,23 +303,16 @@ def reach_map(depths: np.ndarray, *, config: StationConfig | None = None,
                     break
                 if k == 1 and j == start:
                     # The shared start point, already solved (a seed if it converged).
-                    history = [q[i, j]] if iters[i, j] and np.isfinite(pos_err[i, j]) and (
-                        pos_err[i, j] <= rules.position_tolerance
-                        and rot_err[i, j] <= rules.orientation_tolerance) else []
+                    history = [q[i, j]] if iters[i, j] and rules.tracked(
+                        pos_err[i, j], rot_err[i, j]) else []
                     continue
-                if not history:
-                    seed = ik.q_nominal
-                elif len(history) == 1:
-                    seed = history[-1]
-                else:
-                    seed = np.clip(2 * history[-1] - history[-2], tools.lower, tools.upper)
-                result = ik.solve(points[i, j], seed, **budget[not history])
+                result = ik.solve(points[i, j], _warm_seed(history, ik.q_nominal, tools),
+                                  **budget[not history])
                 q[i, j] = result.q
                 iters[i, j] = result.iterations
                 pos_err[i, j], rot_err[i, j] = _errors(ik, result.q, points[i, j], axis)
                 self_dist[i, j] = tools.collision.min_distance(result.q)[0]
-                if (pos_err[i, j] <= rules.position_tolerance
-                        and rot_err[i, j] <= rules.orientation_tolerance):
+                if rules.tracked(pos_err[i, j], rot_err[i, j]):
                     speeds[i, j] = speed_ratio(tools, points[i, j], result.q, rules)
                     history = (history + [result.q])[-2:]
                     failures = 0

@@ -343,36 +343,41 @@ def MakeStation(config: StationConfig | None = None,
     builder.Connect(state, tracker.GetInputPort("measured_state"))
     builder.Connect(state, tool.GetInputPort("arm_state"))
     builder.Connect(scene_graph.get_query_output_port(), safety.GetInputPort("query_object"))
-    stops = safety
-    if config.tracking_stop.enabled:
-        stops = builder.AddNamedSystem("tracking_stop", TrackingStop(
-            control_plant.num_positions(), bound=config.tracking_stop.bound,
-            period=config.tracking_stop.period, hold=config.tracking_stop.hold,
-            good_fraction=config.tracking_stop.good_fraction))
-        if config.tracking_stop.hold == "last_good":
-            builder.Connect(stops.GetOutputPort("hold_position"),
-                            tracker.GetInputPort("hold_position"))
-        builder.Connect(tracker.GetOutputPort("desired_state"),
-                        stops.GetInputPort("desired_state"))
-        builder.Connect(state, stops.GetInputPort("measured_state"))
-        if config.safety.enabled:
-            builder.Connect(safety.GetOutputPort("stop"), stops.GetInputPort("contact_stop"))
-        else:
-            never = builder.AddNamedSystem("no_contact_stop", ConstantVectorSource([0.0]))
-            builder.Connect(never.get_output_port(), stops.GetInputPort("contact_stop"))
-        builder.Connect(safety.GetOutputPort("stop_time"),
-                        stops.GetInputPort("contact_stop_time"))
-        builder.Connect(stops.GetOutputPort("stop"), tracker.GetInputPort("stop"))
-    elif config.safety.enabled:
-        builder.Connect(safety.GetOutputPort("stop"), tracker.GetInputPort("stop"))
-    else:
-        never = builder.AddNamedSystem("no_stop", ConstantVectorSource([0.0]))
-        builder.Connect(never.get_output_port(), tracker.GetInputPort("stop"))
+    stops = _AddStops(builder, config, control_plant.num_positions(), tracker, safety, state)
 
     _ExportPorts(builder, plant, scene_graph, tracker, safety, tool, torque, state, stops)
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
+
+
+def _AddStops(builder: DiagramBuilder, config: StationConfig, num_positions: int,
+              tracker: CartesianTracker, safety: ContactSafetyStop, state: OutputPort
+              ) -> ContactSafetyStop | TrackingStop:
+    """Wires what stops the tracker: the contact safety stop, and with
+    ``config.tracking_stop.enabled`` a TrackingStop that merges it with its own.
+    Returns the system whose ``stop`` the tracker reads."""
+    tracking = config.tracking_stop
+    if config.safety.enabled:
+        contact_stop = safety.GetOutputPort("stop")
+    else:
+        contact_stop = builder.AddNamedSystem(
+            "no_contact_stop", ConstantVectorSource([0.0])).get_output_port()
+    if not tracking.enabled:
+        builder.Connect(contact_stop, tracker.GetInputPort("stop"))
+        return safety
+    stops = builder.AddNamedSystem("tracking_stop", TrackingStop(
+        num_positions, bound=tracking.bound, period=tracking.period, hold=tracking.hold,
+        good_fraction=tracking.good_fraction))
+    if tracking.hold == "last_good":
+        builder.Connect(stops.GetOutputPort("hold_position"),
+                        tracker.GetInputPort("hold_position"))
+    builder.Connect(tracker.GetOutputPort("desired_state"), stops.GetInputPort("desired_state"))
+    builder.Connect(state, stops.GetInputPort("measured_state"))
+    builder.Connect(contact_stop, stops.GetInputPort("contact_stop"))
+    builder.Connect(safety.GetOutputPort("stop_time"), stops.GetInputPort("contact_stop_time"))
+    builder.Connect(stops.GetOutputPort("stop"), tracker.GetInputPort("stop"))
+    return stops
 
 
 def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: SceneGraph,
