@@ -141,7 +141,7 @@ class PlannerParams:
     method: str = "lookahead"
     # Lookahead only. Horizon in network steps (>= steps); 0 = the rule: a half
     # circle over the longest via-point edge at the forward sampler's
-    # free-space speed (core/lookahead.py: lookahead_rules).
+    # free-space speed (core/lookahead_rules.py).
     horizon: int = 0
     # Lookahead only. Temper of the task factor, phi^a per step (> 0); 0 = the
     # rule: the a at which a free edge takes as many steps as the forward

@@ -14,7 +14,7 @@ from functools import cached_property
 
 import numpy as np
 
-from srnn_drake.core import lookahead
+from srnn_drake.core import lookahead, lookahead_rules
 from srnn_drake.core.decoding import causal_kernel
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.grid import context_positions, context_weights, initial_weights, make_grid
@@ -76,13 +76,13 @@ class Srnn:
         self._messages: dict[int, tuple[bytes, tuple]] = {}
 
     @cached_property
-    def rules(self) -> lookahead.LookaheadRules | None:
-        """The lookahead planner's constants (``lookahead.lookahead_rules``), computed at
+    def rules(self) -> lookahead_rules.LookaheadRules | None:
+        """The lookahead planner's constants (``lookahead_rules.lookahead_rules``), computed at
         the first use (once per process for each network and task); None for the
         forward sampler."""
         if self.planner.method != "lookahead":
             return None
-        return lookahead.cached_rules(self.network, self.planner, self.via_points,
+        return lookahead_rules.cached_rules(self.network, self.planner, self.via_points,
                                       self._via_tolerance, self.grid)
 
     @cached_property

@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from srnn_drake.core import lookahead, network
+from srnn_drake.core import lookahead, lookahead_rules, network
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.rejection import regions, same_side
@@ -111,10 +111,10 @@ def test_the_rules_match_the_forward_samplers_free_space_crossing():
     one tenth), and a hotter one crosses faster: the speed is matched, not exceeded."""
     net, planner = NetworkParams(), PlannerParams(method="lookahead")
     via = np.array([[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]])
-    rules = lookahead.lookahead_rules(net, planner, via, 0.1)
+    rules = lookahead_rules.lookahead_rules(net, planner, via, 0.1)
     assert rules.edge == pytest.approx(1.2)
     assert rules.horizon == int(np.ceil(0.5 * np.pi * rules.edge / rules.speed))
-    free = lookahead.FreeEdge(net, planner, rules.edge, 0.1, rules.cutoff)
+    free = lookahead_rules.FreeEdge(net, planner, rules.edge, 0.1, rules.cutoff)
     forward_steps, longest = free.forward_steps()
     assert rules.speed == pytest.approx(free.length / forward_steps)
     assert rules.max_step == longest
