@@ -65,6 +65,10 @@ class Workspace:
         """Unit normal of the plane, x_axis x y_axis: the tool direction."""
         return np.cross(np.asarray(self.x_axis, float), np.asarray(self.y_axis, float))
 
+    def basis3(self) -> np.ndarray:
+        """(3, 3) matrix whose columns are x_axis, y_axis and the normal (world frame)."""
+        return np.array([self.x_axis, self.y_axis, self.normal], dtype=float).T
+
     def basis(self) -> np.ndarray:
         """(3, 2) matrix whose columns are x_axis and y_axis (world frame)."""
         # np.array of the two lists, transposed: cheaper than column_stack,
@@ -72,15 +76,24 @@ class Workspace:
         return np.array([self.x_axis, self.y_axis], dtype=float).T
 
     def to_world(self, points: np.ndarray) -> np.ndarray:
-        """Normalized points (..., 2) -> world points (..., 3) in the plane (m)."""
+        """Normalized points (..., 2) in the plane or (..., 3) in the box -> world (..., 3), m.
+
+        A third coordinate w is the offset along the normal: ``center + half_size * (u x_axis
+        + v y_axis + w normal)``.
+        """
         points = np.asarray(points, dtype=float)
+        if points.shape[-1] == 3:
+            return (np.asarray(self.center, float)
+                    + self.half_size * points @ self.basis3().T)
         return (np.asarray(self.center, float)
                 + self.half_size * points @ self.basis().T)
 
-    def to_normalized(self, points_W: np.ndarray) -> np.ndarray:
-        """World points (..., 3) -> normalized (..., 2), projected onto the plane."""
+    def to_normalized(self, points_W: np.ndarray, dim: int = 2) -> np.ndarray:
+        """World points (..., 3) -> normalized (..., dim): projected onto the plane (dim 2),
+        or with the offset along the normal as the third coordinate (dim 3, the box)."""
         points_W = np.asarray(points_W, dtype=float)
-        return (points_W - np.asarray(self.center, float)) @ self.basis() / self.half_size
+        basis = self.basis3() if dim == 3 else self.basis()
+        return (points_W - np.asarray(self.center, float)) @ basis / self.half_size
 
     def offset_from_plane(self, points_W: np.ndarray) -> np.ndarray:
         """Signed distance (m) of world points (..., 3) along the normal."""

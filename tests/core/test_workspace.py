@@ -32,6 +32,18 @@ def test_round_trip_and_projection():
     assert ws.to_units(0.30) == pytest.approx(1.0)
 
 
+def test_box_points_carry_the_depth_along_the_normal():
+    ws = Workspace(center=[0.65, 0.0, 0.45], half_size=0.20, depth=1.0)
+    rng = np.random.default_rng(1)
+    p = rng.uniform(-1, 1, size=(50, 3)) * [1.0, 1.0, 0.5]
+    world = ws.to_world(p)
+    np.testing.assert_allclose(ws.to_normalized(world, dim=3), p, atol=1e-12)
+    np.testing.assert_allclose(ws.to_normalized(world), p[:, :2], atol=1e-12)
+    np.testing.assert_allclose(ws.offset_from_plane(world), 0.20 * p[:, 2], atol=1e-12)
+    # The box's far face, w = +0.5, lies 10 cm beyond the plane away from the robot (+x).
+    np.testing.assert_allclose(ws.to_world([0.0, 0.0, 0.5]), [0.75, 0.0, 0.45])
+
+
 def test_tool_rotation_is_a_rotation_with_z_along_the_normal():
     ws = Workspace(center=[0.5, 0.1, 0.4], x_axis=[0.0, 0.0, 1.0],
                    y_axis=[-1.0, 0.0, 0.0], half_size=0.2)
