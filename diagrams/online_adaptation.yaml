@@ -171,10 +171,11 @@ e3_timeline:
     - {time: 900.0, add_obstacle: {center: [0.6, 0.0], radius: 0.2}}
     - {time: 900.0, via_points: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]}
 
-# 3-D (issue 25; kinematic backend only in this version, docs/threed.md). The
-# workspace is a box: the square [-1, 1]^2 of the board plane times a depth
-# along its normal, z in [-depth / 2, depth / 2] (normalized units; 1.0 =
-# 30 cm, provisional until the station's reachability map fixes the box).
+# 3-D (issue 25, docs/threed.md). The workspace is a box: a square [-1, 1]^2
+# times a depth along its normal, z in [-depth / 2, depth / 2] (normalized
+# units). The box is the one the arm reaches with margin
+# (docs/threed_reachability.md): a 40 x 40 cm square centred at z = 0.45 m,
+# 20 cm deep (depth 1.0 at 0.20 m per unit), x = 0.55-0.75 m.
 # E1 in 3-D: the E1 square tilted about the y axis out of the board plane
 # (left edge at z = -0.3, right edge at z = +0.3); a sphere blocks the right
 # edge. The state grid is 15 x 15 x 8 (network.depth_size by its rule).
@@ -185,7 +186,7 @@ e1_3d: &e1_3d
   obstacles:
     - {center: [0.6, 0.0, 0.3], radius: 0.2}
   station:
-    workspace: {depth: 1.0}
+    workspace: {center: [0.65, 0.0, 0.45], half_size: 0.20, depth: 1.0}
 
 # E2 in 3-D: E1_3d's sphere plus a second one on the left edge; start from an
 # e1_3d model (--model).
