@@ -18,7 +18,7 @@ from pydrake.geometry import Box, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
 from srnn_drake.core.workspace import Workspace
-from srnn_drake.station.replay_text import ReplayText
+from srnn_drake.station.replay_text import PLACARD_SIZE, ReplayText
 
 #: Colours the browser test looks for (RGBA); keep them far apart in hue.
 PLAN_RGBA = (0.10, 0.35, 1.00, 1.0)
@@ -28,6 +28,9 @@ VIA_RGBA = (0.10, 0.70, 0.20, 1.0)
 SQUARE_RGBA = (0.25, 0.25, 0.25, 1.0)
 ACTIVE_VIA_RGBA = (0.10, 0.90, 0.30, 0.35)
 MAP_RGBA = (0.60, 0.10, 0.80, 0.70)
+#: 3-D voxel colours, weakest to strongest inhibition: one purple, lighter to darker.
+VOXEL_RGBA = ((0.85, 0.60, 1.00, 0.45), (0.72, 0.38, 0.95, 0.60), (0.60, 0.18, 0.85, 0.75),
+              (0.45, 0.00, 0.65, 0.90))
 OBSTACLE_RGBA = (0.80, 0.15, 0.10, 0.9)  # the station's obstacle cylinders
 
 #: The camera looks through the see-through board from behind it, so the board reads as the
@@ -36,11 +39,20 @@ OBSTACLE_RGBA = (0.80, 0.15, 0.10, 0.9)  # the station's obstacle cylinders
 #: units (m), chosen from screenshots at 1280 x 800: the square left of the controls.
 CAMERA_OFFSET = np.array([-0.08, 0.18, 0.88])  # from the target
 TARGET_SHIFT = np.array([-0.02, -0.03, 0.0])  # target from the workspace centre
+#: A 3-D box seen from behind the board as in 2-D, but from above and from its right: the depth
+#: axis (the normal) then runs down-left on the screen instead of into it, the box's top and
+#: right faces show, and the via points at two depths no longer overlap (docs/replay.md,
+#: "In 3-D"). Same units as CAMERA_OFFSET, from the box's centre.
+CAMERA_OFFSET_3D = np.array([0.30, 0.30, 0.56])
+TARGET_SHIFT_3D = np.array([-0.04, -0.03, 0.0])
 
 # Tiles smaller than this fraction of the largest change are hidden.
 _MAP_FLOOR = 0.08
 # Tile sizes are quantized to this many levels, so small drifts add no frames.
 _MAP_LEVELS = 12
+# A voxel's side (a fraction of the grid spacing): gaps between neighbours let the camera see
+# into the learned region and the plan inside it.
+_VOXEL_SIDE = 0.55
 
 
 @dataclass
@@ -58,8 +70,8 @@ class ReplayFrame:
     """What one drawing tick sees (normalized units)."""
 
     time: float
-    tool: np.ndarray
-    plan: np.ndarray | None = None  # (T+1, 2), the current mental plan
+    tool: np.ndarray  # (2,) in the plane, (3,) (u, v, w) in a 3-D box
+    plan: np.ndarray | None = None  # (T+1, 2 or 3), the current mental plan
     active_via: int | None = None
     stop_time: float | None = None  # the latest safety stop's time (None: no stop yet)
     stop_point: np.ndarray | None = None  # where it fired (None: at the tool)
@@ -69,6 +81,12 @@ class ReplayFrame:
 
 class ReplayScene:
     """Meshcat objects for the plan, trail, stops, active via point and learned map.
+
+    In the plane (``workspace.depth`` 0) positions are (u, v) and the map is a
+    tile per neuron on the board; in a 3-D box they are (u, v, w), the box's
+    twelve edges are drawn, and the map is voxels: a small cube per neuron
+    whose inhibition passes the tiles' threshold, created when first needed and
+    afterwards only shown, hidden or recoloured.
 
     Drawing bookkeeping (last positions, which stop is shown) lives on this
     object, as Drake's MeshcatVisualizer keeps its own: it is a side effect
@@ -83,44 +101,57 @@ class ReplayScene:
                  root: str = "/replay") -> None:
         self._meshcat = meshcat
         self._ws = workspace
-        self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        self.dim = 3 if workspace.depth > 0 else 2
+        self._via = np.asarray(via_points, dtype=float).reshape(-1, self.dim)
         self._layout = layout or ReplayLayout()
         self._root = root
-        # Paths sit a few mm on the camera's side of the plane (towards the board), where
-        # the tool stick cannot hide them; the map lies on the board's back, where no
-        # obstacle hides it.
-        self._front = 0.008 * workspace.normal
         # Object x axis = plane normal, so the map's boxes lie flat on the board.
         self._rotation = RotationMatrix(np.column_stack(
             [workspace.normal, workspace.x_axis, workspace.y_axis]).astype(float))
-        self._board = (board_depth + board_thickness + 0.002) * workspace.normal
-        # Stop markers stand just off the board's back: no obstacle hides a contact point.
-        self._pin = (board_depth + board_thickness + 0.012) * workspace.normal
+        if self.dim == 2:
+            # Paths sit a few mm on the camera's side of the plane (towards the board), where
+            # the tool stick cannot hide them; the map lies on the board's back, where no
+            # obstacle hides it.
+            self._front = 0.008 * workspace.normal
+            self._board = (board_depth + board_thickness + 0.002) * workspace.normal
+            # Stop markers stand just off the board's back: no obstacle hides a contact point.
+            self._pin = (board_depth + board_thickness + 0.012) * workspace.normal
+        else:  # in a box everything is drawn where it is
+            self._front = self._board = self._pin = np.zeros(3)
         self._neurons = None if neuron_positions is None else np.asarray(neuron_positions)
         self._trail: list[np.ndarray] = []
         self._stops: list[float | None] = [None] * self._layout.stop_markers
         self._last_stop: float | None = None
         self._next_marker = 0
         self._plan_key: bytes | None = None
-        self._plan_points = np.zeros((0, 2))
+        self._plan_points = np.zeros((0, self.dim))
         self._active: int | None = None
         self._map_levels = None if self._neurons is None else np.zeros(len(self._neurons), int)
         self._map_scale = 0.0
+        # 3-D: the (neuron, level) cubes created so far, and the voxel's side (m).
+        self._voxels: set[tuple[int, int]] = set()
+        self._voxel_side = _VOXEL_SIDE * neuron_spacing * workspace.half_size
+        self._start = 0.0  # the recording's first time (Start)
         self._stop_count = 0
         self._CreateObjects(neuron_spacing)
         self._text = ReplayText(meshcat, workspace, self._Legend(), root=f"{root}/text",
-                                depth=board_depth + board_thickness + 0.002)
+                                depth=board_depth + board_thickness + 0.002,
+                                pose=self._PlacardPose() if self.dim == 3 else None)
 
     def _CreateObjects(self, spacing: float) -> None:
         m, L, root = self._meshcat, self._layout, self._root
         half = self._ws.half_size
-        # The square's border: four thin bars (lines would be one pixel wide).
-        for i, (centre, along) in enumerate((([0, -1], 0), ([0, 1], 0), ([-1, 0], 1),
-                                             ([1, 0], 1))):
-            size = [0.003, 0.003, 0.003]
-            size[1 + along] = 2 * half + 0.003
-            m.SetObject(f"{root}/square/{i}", Box(*size), Rgba(*SQUARE_RGBA))
-            m.SetTransform(f"{root}/square/{i}", self._Pose(np.array(centre, float), self._front))
+        if self.dim == 2:
+            # The square's border: four thin bars (lines would be one pixel wide).
+            for i, (centre, along) in enumerate((([0, -1], 0), ([0, 1], 0), ([-1, 0], 1),
+                                                 ([1, 0], 1))):
+                size = [0.003, 0.003, 0.003]
+                size[1 + along] = 2 * half + 0.003
+                m.SetObject(f"{root}/square/{i}", Box(*size), Rgba(*SQUARE_RGBA))
+                m.SetTransform(f"{root}/square/{i}",
+                               self._Pose(np.array(centre, float), self._front))
+        else:
+            self._CreateBoxEdges()
         for i, p in enumerate(self._via):
             m.SetObject(f"{root}/via/{i}", Sphere(0.012), Rgba(*VIA_RGBA))
             m.SetTransform(f"{root}/via/{i}", self._Pose(p, self._front))
@@ -133,13 +164,42 @@ class ReplayScene:
                         Rgba(*TRAIL_RGBA[:3], fade))
         for j in range(L.stop_markers):
             m.SetObject(f"{root}/stop/{j}", Sphere(0.02), Rgba(*STOP_RGBA))
-        if self._neurons is not None:
+        if self._neurons is not None and self.dim == 2:
             side = 0.92 * spacing * half
             for k, p in enumerate(self._neurons):
                 path = f"{root}/map/{k}"
                 # A thin square tile flat on the board (the box's x axis is the normal).
                 m.SetObject(path, Box(0.002, side, side), Rgba(*MAP_RGBA))
                 m.SetTransform(path, self._Pose(p, self._board))
+
+    def _CreateBoxEdges(self) -> None:
+        """The 3-D box's twelve edges as 3 mm bars, ``box/<axis><i>``."""
+        half, extent = self._ws.half_size, np.array([1.0, 1.0, 0.5 * self._ws.depth])
+        for axis in range(3):  # along x_axis, y_axis, normal: object axes 1, 2, 0
+            size = [0.003, 0.003, 0.003]
+            size[(axis + 1) % 3] = 2 * extent[axis] * half + 0.003
+            others = [a for a in range(3) if a != axis]
+            for i, signs in enumerate(((-1, -1), (-1, 1), (1, -1), (1, 1))):
+                centre = np.zeros(3)
+                centre[others] = np.array(signs) * extent[others]
+                path = f"{self._root}/box/{'uvw'[axis]}{i}"
+                self._meshcat.SetObject(path, Box(*size), Rgba(*SQUARE_RGBA))
+                self._meshcat.SetTransform(path, self._Pose(centre, self._front))
+
+    def _PlacardPose(self) -> RigidTransform:
+        """The legend's lower-left corner in a 3-D box: left of the box as the camera sees it,
+        in the box's middle plane, turned to face the camera."""
+        ws = self._ws
+        axes = ws.basis3()
+        toward = axes @ CAMERA_OFFSET_3D
+        facing = toward - (toward @ axes[:, 1]) * axes[:, 1]  # level: keep y_axis up
+        facing /= np.linalg.norm(facing)
+        right = np.cross(axes[:, 1], facing)
+        rotation = RotationMatrix(np.column_stack([right, axes[:, 1], facing]))
+        w, h = PLACARD_SIZE
+        corner = (np.asarray(ws.center, float) - (1.25 * ws.half_size + w) * right
+                  - 0.5 * h * axes[:, 1])
+        return RigidTransform(rotation, corner)
 
     def _Legend(self) -> list:
         """The placard's rows: what each colour means."""
@@ -150,7 +210,8 @@ class ReplayScene:
                 ("via point (ring: active)", VIA_RGBA),
                 ("obstacle (unknown)", OBSTACLE_RGBA)]
         if self._neurons is not None:
-            rows.append(("learned inhibition", MAP_RGBA))
+            rows.append(("learned inhibition" if self.dim == 2
+                         else "learned inhibition (darker: more)", MAP_RGBA))
         return rows
 
     def Start(self, time: float = 0.0) -> None:
@@ -161,11 +222,12 @@ class ReplayScene:
         names += ["active_via"] + [f"plan/{j}" for j in range(self._layout.plan_points)]
         for name in names:
             self._SetVisible(f"{self._root}/{name}", False, time)
-        if self._neurons is not None:
+        if self._neurons is not None and self.dim == 2:
             for k in range(len(self._neurons)):
                 self._meshcat.SetProperty(f"{self._root}/map/{k}", "scale", [1.0, 0.0, 0.0],
                                           time)
                 self._SetVisible(f"{self._root}/map/{k}", False, time)
+        self._start = time
 
     def Update(self, frame: ReplayFrame) -> None:
         """Draws one tick: only what changed since the last one is sent."""
@@ -187,7 +249,11 @@ class ReplayScene:
             counters["learning segments"] = frame.learning_segments
         self._text.Show(counters, t)
         if frame.incoming_change is not None and self._neurons is not None:
-            self._DrawMap(np.asarray(frame.incoming_change, dtype=float), t)
+            change = np.asarray(frame.incoming_change, dtype=float)
+            if self.dim == 2:
+                self._DrawMap(change, t)
+            else:
+                self._DrawVoxels(change, t)
 
     def _DrawPlan(self, plan: np.ndarray, t: float) -> None:
         key = plan.tobytes()
@@ -199,7 +265,7 @@ class ReplayScene:
         # Resample to the pool's size so any plan length draws with every sphere.
         s = np.linspace(0.0, len(plan) - 1.0, n)
         points = np.column_stack([np.interp(s, np.arange(len(plan)), plan[:, i])
-                                  for i in range(2)])
+                                  for i in range(plan.shape[1])])
         for j, p in enumerate(points):
             path = f"{self._root}/plan/{j}"
             if not first:
@@ -235,12 +301,18 @@ class ReplayScene:
         self._SetVisible(path, True, t)
         self._stops[j] = t
 
-    def _DrawMap(self, change: np.ndarray, t: float) -> None:
+    def _MapFractions(self, change: np.ndarray) -> np.ndarray | None:
+        """Each neuron's inhibition over the largest so far (None while nothing is learned)."""
         inhibition = np.maximum(-change, 0.0)
         self._map_scale = max(self._map_scale, float(inhibition.max()))
         if self._map_scale <= 0.0:
+            return None
+        return inhibition / self._map_scale
+
+    def _DrawMap(self, change: np.ndarray, t: float) -> None:
+        fraction = self._MapFractions(change)
+        if fraction is None:
             return
-        fraction = inhibition / self._map_scale
         levels = np.where(fraction < _MAP_FLOOR, 0,
                           np.ceil(np.sqrt(fraction) * _MAP_LEVELS)).astype(int)
         for k in np.flatnonzero(levels != self._map_levels):
@@ -251,6 +323,42 @@ class ReplayScene:
             if (levels[k] == 0) != (self._map_levels[k] == 0):
                 self._SetVisible(path, bool(levels[k]), t)
         self._map_levels = levels
+
+    def _DrawVoxels(self, change: np.ndarray, t: float) -> None:
+        """The map in 3-D: neuron k's cube of its level's colour, ``map/<k>/<level>``.
+
+        The threshold is the tiles' (``_MAP_FLOOR`` of the largest inhibition so far);
+        above it ``len(VOXEL_RGBA)`` levels in equal steps of sqrt(fraction), as the tiles'
+        sizes. A colour change hides one cube and shows another (visibility is what a
+        recording and a live viewer both animate), so only changed voxels cost bytes.
+        """
+        fraction = self._MapFractions(change)
+        if fraction is None:
+            return
+        floor, count = np.sqrt(_MAP_FLOOR), len(VOXEL_RGBA)
+        steps = np.ceil((np.sqrt(fraction) - floor) / (1.0 - floor) * count)
+        levels = np.where(fraction < _MAP_FLOOR, 0, np.clip(steps, 1, count)).astype(int)
+        for k in np.flatnonzero(levels != self._map_levels):
+            old, new = int(self._map_levels[k]), int(levels[k])
+            if old:
+                self._SetVisible(f"{self._root}/map/{k}/{old}", False, t)
+            if new:
+                self._CreateVoxel(k, new)
+                self._SetVisible(f"{self._root}/map/{k}/{new}", True, t)
+        self._map_levels = levels
+
+    def _CreateVoxel(self, k: int, level: int) -> None:
+        """Neuron k's cube of colour ``level`` (1-based), hidden until shown, once."""
+        if (k, level) in self._voxels:
+            return
+        path = f"{self._root}/map/{k}/{level}"
+        side = self._voxel_side
+        self._meshcat.SetObject(path, Box(side, side, side), Rgba(*VOXEL_RGBA[level - 1]))
+        if not any((k, other) in self._voxels for other in range(1, len(VOXEL_RGBA) + 1)):
+            self._meshcat.SetTransform(f"{self._root}/map/{k}",
+                                       self._Pose(self._neurons[k], self._board))
+        self._voxels.add((k, level))
+        self._SetVisible(path, False, self._start)  # the track's first keyframe: hidden
 
     def _SetVisible(self, path: str, visible: bool, t: float) -> None:
         self._meshcat.SetProperty(path, "visible", visible, t)
@@ -279,10 +387,16 @@ class ReplayScene:
 
 
 def FrameCamera(meshcat: Meshcat, workspace: Workspace) -> None:
-    """A view through the board from behind it: the whole square, the arm behind it."""
+    """A view through the board from behind it: the whole square (box), the arm behind it.
+
+    A 3-D box is seen obliquely (``CAMERA_OFFSET_3D``) so that its depth shows.
+    """
     axes = np.column_stack([workspace.x_axis, workspace.y_axis, workspace.normal])
-    target = np.asarray(workspace.center, dtype=float) + axes @ TARGET_SHIFT
-    meshcat.SetCameraPose(target + axes @ CAMERA_OFFSET, target)
+    three_d = workspace.depth > 0
+    target = (np.asarray(workspace.center, dtype=float)
+              + axes @ (TARGET_SHIFT_3D if three_d else TARGET_SHIFT))
+    meshcat.SetCameraPose(target + axes @ (CAMERA_OFFSET_3D if three_d else CAMERA_OFFSET),
+                          target)
 
 
 def OpenControls(html: str) -> str:

@@ -88,17 +88,22 @@ class ReplayText:
     """The placard left of the board (as the replay's camera sees it) and its counters."""
 
     def __init__(self, meshcat: Meshcat, workspace: Workspace, legend: Legend, *,
-                 depth: float, root: str = "/replay/text") -> None:
-        """``depth`` (m, along the plane normal): where the placard faces the camera."""
+                 depth: float, root: str = "/replay/text",
+                 pose: RigidTransform | None = None) -> None:
+        """``depth`` (m, along the plane normal): where the placard faces the camera, left of
+        the square; ``pose`` (the placard's lower-left corner, its face along +z) instead."""
         self._meshcat, self._root = meshcat, root
         w, h = PLACARD_SIZE
-        # Quad x along the plane's x axis, y along its y axis, facing +normal (the camera).
-        rotation = RotationMatrix(np.column_stack(
-            [workspace.x_axis, workspace.y_axis, workspace.normal]).astype(float))
-        corner = (np.asarray(workspace.center, float) + depth * workspace.normal
-                  + workspace.half_size * (-1.45 * np.asarray(workspace.x_axis, float))
-                  - w * np.asarray(workspace.x_axis, float)
-                  - 0.5 * h * np.asarray(workspace.y_axis, float))
+        if pose is None:
+            # Quad x along the plane's x axis, y along its y axis, facing +normal (the camera).
+            rotation = RotationMatrix(np.column_stack(
+                [workspace.x_axis, workspace.y_axis, workspace.normal]).astype(float))
+            corner = (np.asarray(workspace.center, float) + depth * workspace.normal
+                      + workspace.half_size * (-1.45 * np.asarray(workspace.x_axis, float))
+                      - w * np.asarray(workspace.x_axis, float)
+                      - 0.5 * h * np.asarray(workspace.y_axis, float))
+        else:
+            rotation, corner = pose.rotation(), pose.translation()
         self._shown: dict[str, int | None] = {}
         with tempfile.TemporaryDirectory(prefix="srnn-text-") as folder:
             folder = Path(folder)

@@ -14,7 +14,8 @@ from srnn_drake.station.replay import ReplayFrame, ReplayScene
 class ReplayDrawer(LeafSystem):
     """Feeds a ``ReplayScene`` from the Diagram at ``period`` (a few hertz).
 
-    Inputs: ``mental_plan``, ``tool_position`` and ``contact_point`` (normalized),
+    Inputs: ``mental_plan``, ``tool_position`` and ``contact_point`` (normalized; 2 in
+    the plane, 3 in a 3-D box: the scene's ``dim``),
     ``stop_time`` (NaN before the first stop), and optionally ``task`` (the
     ViaPointTask's [active, ...]) and ``weights`` (the learner's weights; the
     map shows their incoming change from ``prior``).  Unconnected optional
@@ -29,8 +30,8 @@ class ReplayDrawer(LeafSystem):
         self._prior = prior
         self._plan = self.DeclareAbstractInputPort(
             "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
-        self._tool = self.DeclareVectorInputPort("tool_position", 2)
-        self._contact = self.DeclareVectorInputPort("contact_point", 2)
+        self._tool = self.DeclareVectorInputPort("tool_position", scene.dim)
+        self._contact = self.DeclareVectorInputPort("contact_point", scene.dim)
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
         self._task = self.DeclareVectorInputPort("task", 4)
         self._weights = self.DeclareAbstractInputPort(
