@@ -30,12 +30,13 @@ class _RecordingMeshcat:
 
     def __init__(self, fps=16.0):
         self.keys, self._fps = [], fps
+        self.objects, self.transforms = [], {}
 
-    def SetObject(self, *args):
-        pass
+    def SetObject(self, path, *args):
+        self.objects.append(path)
 
-    def SetTransform(self, *args):
-        pass
+    def SetTransform(self, path, X, *args):
+        self.transforms[path] = X
 
     def SetProperty(self, path, prop, value, time=None):
         self.keys.append((path, prop, value, time))
@@ -135,3 +136,101 @@ def test_changes_jump_instead_of_gliding_between_keyframes():
     assert [t for t, _ in tile] == [0.0, 8.0 - 1 / 16, 8.0]
     assert tile[1][1] == [1.0, 0.0, 0.0] and tile[2][1] == [1.0, 0.75, 0.75]  # sqrt(.5): 9/12
     assert len(fake.track("/replay/map/2", "scale")) == 1  # never changed: no frames
+
+
+# --- a 3-D box (workspace.depth > 0): positions (u, v, w), the map as voxels ---------------
+
+BOX = Workspace(center=[0.65, 0.0, 0.45], half_size=0.20, depth=1.0)  # e1_3d's box
+GRID3 = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.25], [0.0, 0.5, -0.25], [0.5, 0.5, 0.0]])
+
+
+def _scene3(meshcat):
+    return ReplayScene(meshcat, BOX, [[-0.6, -0.6, -0.3], [0.6, 0.6, 0.3]],
+                       neuron_positions=GRID3, neuron_spacing=0.25,
+                       layout=ReplayLayout(plan_points=5, trail_points=4, stop_markers=2,
+                                           stop_hold=1.0))
+
+
+def test_a_box_draws_its_twelve_edges_and_no_map_before_learning(meshcat):
+    scene = _scene3(meshcat)
+    assert scene.dim == 3
+    for axis in "uvw":
+        for i in range(4):
+            assert meshcat.HasPath(f"/replay/box/{axis}{i}")
+    assert not meshcat.HasPath("/replay/square/0")
+    assert not meshcat.HasPath("/replay/map/0")  # voxels are created when first needed
+
+
+def test_a_box_places_plan_trail_stops_and_via_points_at_their_three_coordinates():
+    fake = _RecordingMeshcat()
+    scene = _scene3(fake)
+    np.testing.assert_allclose(fake.transforms["/replay/via/1"].translation(),
+                               BOX.to_world(np.array([0.6, 0.6, 0.3])))
+    # Edge u0 runs along x_axis at v = -1, w = -depth / 2.
+    np.testing.assert_allclose(fake.transforms["/replay/box/u0"].translation(),
+                               BOX.to_world(np.array([0.0, -1.0, -0.5])))
+    scene.Start(0.0)
+    plan = np.linspace([0.0, 0.0, -0.4], [0.4, 0.2, 0.4], 9)
+    tool, contact = np.array([0.1, 0.2, 0.3]), np.array([0.2, 0.2, -0.1])
+    scene.Update(ReplayFrame(0.0, tool, plan=plan, active_via=1))
+    scene.Update(ReplayFrame(0.2, tool, stop_time=0.15, stop_point=contact))
+    ends = [fake.track(f"/replay/plan/{j}", "position")[-1][1] for j in (0, 2, 4)]
+    np.testing.assert_allclose(ends, BOX.to_world(plan[[0, 4, 8]]))
+    np.testing.assert_allclose(fake.track("/replay/trail/0", "position")[-1][1],
+                               BOX.to_world(tool))
+    np.testing.assert_allclose(fake.track("/replay/stop/0", "position")[-1][1],
+                               BOX.to_world(contact))
+    np.testing.assert_allclose(fake.track("/replay/active_via", "position")[-1][1],
+                               BOX.to_world(np.array([0.6, 0.6, 0.3])))
+
+
+def test_voxels_are_created_once_where_inhibited_and_only_changed_ones_are_sent():
+    fake = _RecordingMeshcat(fps=10.0)
+    scene = _scene3(fake)
+    scene.Start(0.0)
+    scene.Update(ReplayFrame(0.0, np.zeros(3), incoming_change=np.zeros(4)))
+    assert not [p for p in fake.objects if "/map/" in p]  # nothing learned: nothing made
+    # Neuron 0 the strongest (level 4 of 4), 1 at a quarter (sqrt 0.5: level 2), 2 under the
+    # floor (0.05 < 0.08), 3 gained.
+    change = np.array([-1.0, -0.25, -0.05, 0.3])
+    scene.Update(ReplayFrame(1.0, np.zeros(3), incoming_change=change))
+    assert sorted(p for p in fake.objects if "/map/" in p) == ["/replay/map/0/4",
+                                                               "/replay/map/1/2"]
+    np.testing.assert_allclose(fake.transforms["/replay/map/1"].translation(),
+                               BOX.to_world(GRID3[1]))
+    assert fake.track("/replay/map/0/4", "visible") == [(0.0, False), (1.0, True)]
+    sent = len(fake.keys)
+    scene.Update(ReplayFrame(1.2, np.zeros(3), incoming_change=change))  # the same map
+    assert not [k for k in fake.keys[sent:] if "/map/" in k[0]]
+    # Neuron 1 strengthens to the largest: its level-2 cube hides, a level-4 cube shows;
+    # neuron 0 is untouched.
+    sent = len(fake.keys)
+    scene.Update(ReplayFrame(2.0, np.zeros(3), incoming_change=np.array([-1.0, -1.0, -0.05,
+                                                                          0.3])))
+    assert sorted({k[0] for k in fake.keys[sent:] if "/map/" in k[0]}) == [
+        "/replay/map/1/2", "/replay/map/1/4"]
+    assert fake.track("/replay/map/1/2", "visible")[-1] == (2.0, False)
+    assert fake.track("/replay/map/1/4", "visible") == [(0.0, False), (2.0, True)]
+    # Back to the old level: the cube made before is reused, not made again.
+    scene.Update(ReplayFrame(3.0, np.zeros(3), incoming_change=change))
+    assert fake.objects.count("/replay/map/1/2") == 1
+    assert fake.track("/replay/map/1/2", "visible")[-1] == (3.0, True)
+
+
+def test_drawer_reads_three_coordinates_in_a_box():
+    fake = _RecordingMeshcat()
+    drawer = ReplayDrawer(_scene3(fake), prior=np.zeros((4, 4)), period=0.1)
+    simulator = Simulator(drawer)
+    context = simulator.get_mutable_context()
+    assert drawer.GetInputPort("tool_position").size() == 3
+    assert drawer.GetInputPort("contact_point").size() == 3
+    drawer.GetInputPort("tool_position").FixValue(context, [0.1, 0.2, 0.3])
+    drawer.GetInputPort("contact_point").FixValue(context, [np.nan] * 3)
+    drawer.GetInputPort("stop_time").FixValue(context, [np.nan])
+    weights = np.zeros((4, 4))
+    weights[:, 2] = -0.5
+    drawer.GetInputPort("weights").FixValue(context, weights)
+    simulator.AdvanceTo(0.15)
+    np.testing.assert_allclose(fake.track("/replay/trail/0", "position")[-1][1],
+                               BOX.to_world(np.array([0.1, 0.2, 0.3])))
+    assert "/replay/map/2/4" in fake.objects
