@@ -21,6 +21,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from srnn_drake.backends.kinematic import astar_summary
 from srnn_drake.backends.network_setup import make_network, seed_sequences
 from srnn_drake.core.astar import OccupancyGrid, initial_grid
+from srnn_drake.core.geometry import surface_distance
 from srnn_drake.core.learning import dissonance
 from srnn_drake.core.metrics import (SegmentRecord, fault_metrics, summarize,
                                      weight_change_near_obstacles)
@@ -165,7 +166,7 @@ class OnlineLoop:
         caller's CPU-time measurement of the simulation (None: not measured)."""
         scenario = self.scenario
         sim_time = len(records) * self.clock.segment_duration
-        via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, 2)
+        via_points = np.asarray(scenario.via_points, dtype=float).reshape(-1, scenario.dim)
         timeline = self.timeline
         tracking = self.tracking_stop_segments(context, records)
         # Collisions are contact stops: a segment held by the tracking stop alone
@@ -232,9 +233,13 @@ def _nearest_obstacle(timeline: Timeline, experience: Experience,
     phase = timeline.at(start_time)
     if experience.stop_step is None or not phase.present():
         return None
-    centers = np.array([o.center for o in phase.present()])
-    radii = np.array([o.radius for o in phase.present()])
-    gap = np.linalg.norm(centers - experience.executed[experience.stop_step], axis=1) - radii
+    point = experience.executed[experience.stop_step]
+    if any(o.is_box for o in phase.present()):
+        gap = np.array([surface_distance(point, o) for o in phase.present()])
+    else:
+        centers = np.array([o.center for o in phase.present()])
+        radii = np.array([o.radius for o in phase.present()])
+        gap = np.linalg.norm(centers - point, axis=1) - radii
     return phase.present_indices()[int(np.argmin(gap))]
 
 
@@ -266,10 +271,11 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
     srnn = weights = learner = None
     if scenario.method == "astar":
         planner = builder.AddNamedSystem("astar_planner", AstarPlanner(
-            initial_grid(scenario.astar, scenario.tool_radius),  # the file is read here
+            initial_grid(scenario.astar, scenario.tool_radius, scenario.depth),  # reads the file
             all_via_points, clock, lead,
             max_contacts=int(np.ceil(scenario.simulation_duration
-                                     / clock.segment_duration)) + 1))
+                                     / clock.segment_duration)) + 1,
+            workspace_depth=scenario.depth))
     else:
         srnn, weights, stops = make_network(scenario)
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(

@@ -203,12 +203,14 @@ class Scenario:
     def check_backend(self, backend: str) -> None:
         """Raise ConfigError for an option that ``backend`` cannot honour."""
         safety = self.station.safety
-        if backend in ("drake", "live") and self.dim == 3:
-            raise ConfigError("station.workspace.depth > 0: 3-D scenarios run on the kinematic "
-                              "backend only in this version (allowed: --backend kinematic)")
-        if backend in ("drake", "live") and any(o.size is not None for o in self.obstacles):
-            raise ConfigError("obstacles[].size: box obstacles run on the kinematic backend "
-                              "only in this version (allowed: --backend kinematic)")
+        if self.dim == 3 and (backend == "live" or (backend == "drake"
+                                                     and self.visualization.meshcat)):
+            raise ConfigError("station.workspace.depth > 0: the Meshcat replay and live mode "
+                              "are 2-D only in this version (allowed: visualization.meshcat "
+                              "false, no --html, no live mode)")
+        if backend == "live" and any(o.size is not None for o in self.obstacles):
+            raise ConfigError("obstacles[].size: live mode has no box obstacles in this "
+                              "version (allowed: circles, or the drake backend)")
         if backend == "drake" and safety.post_stop != "hold":
             raise ConfigError(f"station.safety.post_stop = {safety.post_stop!r} needs the "
                               "kinematic backend; the drake backend allows only 'hold'")

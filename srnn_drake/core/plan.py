@@ -54,10 +54,10 @@ class MentalPlan:
 
 
 def plan_to_vector(plan: MentalPlan) -> np.ndarray:
-    """[start_time, step_duration, x0, y0, x1, y1, ...]: a plan as discrete state."""
+    """[start_time, step_duration, x0, y0, (z0,) x1, ...]: a plan as discrete state."""
     return np.concatenate([[plan.start_time, plan.step_duration], plan.positions.ravel()])
 
 
-def plan_from_vector(vector: np.ndarray) -> MentalPlan:
-    """Inverse of :func:`plan_to_vector`."""
-    return MentalPlan(vector[2:].reshape(-1, 2).copy(), float(vector[0]), float(vector[1]))
+def plan_from_vector(vector: np.ndarray, dim: int = 2) -> MentalPlan:
+    """Inverse of :func:`plan_to_vector` for a plan of ``dim`` coordinates (2 or 3)."""
+    return MentalPlan(vector[2:].reshape(-1, dim).copy(), float(vector[0]), float(vector[1]))

@@ -1,9 +1,10 @@
 """Obstacles that change while the station simulates.
 
 Every obstacle index a run ever has (``Timeline.slots``) gets a world-anchored
-cylinder in the station (collision geometry ``obstacle_i`` and its visual
-``obstacle_i_visual``); an absent one is parked far behind the board, where
-nothing can touch it. ``ObstacleSlots.apply`` moves, resizes, parks and
+shape in the station (collision geometry ``obstacle_i`` and its visual
+``obstacle_i_visual``): in the plane a cylinder crossing it (a circle) or a
+prism (a rectangle, ``size``), in a 3-D box a sphere or an axis-aligned box;
+an absent one is parked far behind the board, where nothing can touch it. ``ObstacleSlots.apply`` moves, resizes, parks and
 unparks them in a running simulation with ``SceneGraph.ChangeShape`` on the
 simulation Context, so the safety stop's next check (made a full query, not a
 skipped one) sees the change at once.
@@ -15,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from pydrake.geometry import Cylinder, GeometryId, SceneGraph
+from pydrake.geometry import Box, Cylinder, GeometryId, SceneGraph, Shape, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, Diagram
@@ -31,24 +32,54 @@ PARKED_SIZE = 1e-5
 
 
 def ObstacleGeometry(config: StationConfig,
-                     obstacle: Obstacle | None) -> tuple[RigidTransform, Cylinder]:
-    """Pose in the world and shape of an obstacle's cylinder; parked when ``obstacle`` is None.
+                     obstacle: Obstacle | None) -> tuple[RigidTransform, Shape]:
+    """Pose in the world and shape of an obstacle; parked when ``obstacle`` is None.
 
-    The cylinder's axis is the plane normal; it runs from ``scene.obstacle_front``
-    in front of the plane into the board, so the tool stick hits its side.
+    In the plane (``workspace.depth`` 0) a circle is a cylinder whose axis is
+    the plane normal; it runs from ``scene.obstacle_front`` in front of the
+    plane into the board, so the tool stick hits its side (a rectangle, ``size``
+    [sx, sy], is a prism over the same span). In a 3-D box a centre [x, y, z] is
+    a sphere, and ``size`` [sx, sy, sz] a box with its edges along the
+    workspace's x_axis, y_axis and normal, both at ``to_world(center)``.
     """
     ws, scene = config.workspace, config.scene
+    three_d = ws.depth > 0
+    coordinates = 3 if three_d else 2
+    if obstacle is None:
+        center = (np.asarray(ws.center) + ws.normal * (BoardOffset(config) + PARK_DISTANCE))
+        if three_d:
+            return RigidTransform(center), Sphere(PARKED_SIZE)
+        return (RigidTransform(RotationMatrix(ws.tool_rotation()), center),
+                Cylinder(PARKED_SIZE, PARKED_SIZE))
+    if len(obstacle.center) != coordinates or not (obstacle.radius > 0 or obstacle.is_box):
+        raise ConfigError(f"obstacle: need center [x, y{', z' * three_d}] and radius > 0 "
+                          f"(or size), got {obstacle}")
+    if three_d:
+        center = ws.to_world(obstacle.center)
+        if obstacle.is_box:
+            edges = ws.to_metres(np.asarray(obstacle.size, dtype=float))
+            return RigidTransform(RotationMatrix(ws.basis3()), center), Box(*edges)
+        return RigidTransform(center), Sphere(ws.to_metres(obstacle.radius))
     length = scene.obstacle_front + scene.board_gap
     middle = ws.normal * (scene.board_gap - scene.obstacle_front) / 2
-    if obstacle is None:
-        center = np.asarray(ws.center) + ws.normal * (scene.board_gap + PARK_DISTANCE)
-        radius = length = PARKED_SIZE
-    else:
-        if len(obstacle.center) != 2 or not obstacle.radius > 0:
-            raise ConfigError(f"obstacle: need center [x, y] and radius > 0, got {obstacle}")
-        center, radius = ws.to_world(obstacle.center) + middle, ws.to_metres(obstacle.radius)
+    center = ws.to_world(obstacle.center) + middle
+    if obstacle.is_box:
+        sx, sy = ws.to_metres(np.asarray(obstacle.size, dtype=float))
+        return RigidTransform(RotationMatrix(ws.basis3()), center), Box(sx, sy, length)
     return (RigidTransform(RotationMatrix(ws.tool_rotation()), center),
-            Cylinder(radius, length))
+            Cylinder(ws.to_metres(obstacle.radius), length))
+
+
+def BoardOffset(config: StationConfig) -> float:
+    """Distance (m) along the normal from the workspace centre to the board's front face.
+
+    In the plane: ``scene.board_gap`` behind it. In a 3-D box: ``board_gap``
+    beyond the box's far face (w = depth / 2), so that the tool keeps the same
+    clearance from the board at its deepest point as a 2-D tool in the plane,
+    and no part of the box lies inside or behind the board.
+    """
+    ws = config.workspace
+    return config.scene.board_gap + ws.to_metres(0.5 * ws.depth)
 
 
 class ObstacleSlots:

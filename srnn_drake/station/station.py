@@ -4,7 +4,8 @@
 Drake's hardware_sim / manipulation ``MakeHardwareStation``: a discrete
 MultibodyPlant + SceneGraph (``station.plant``; 5 ms step by default) with
 the arm welded to the world, a board behind the workspace plane and
-cylinders crossing it (the obstacles); a C++ InverseDynamicsController on a
+cylinders crossing it (the obstacles; in a 3-D box spheres and boxes inside it,
+the board beyond its far face); a C++ InverseDynamicsController on a
 control-only plant with acceleration feed-forward (or PD-controlled
 actuators in the plant plus that feed-forward, ``AddArmControl``); the
 CartesianTracker, the ContactSafetyStop and the ToolPosition systems; and
@@ -33,7 +34,7 @@ from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.geometry import Obstacle
 from srnn_drake.packaged import packaged_folder
 from srnn_drake.station.controller import MakeController, MakeFeedForward
-from srnn_drake.station.obstacles import ObstacleGeometry
+from srnn_drake.station.obstacles import BoardOffset, ObstacleGeometry
 from srnn_drake.station.config import ControllerGains, SceneConfig, StationConfig
 from srnn_drake.systems.cartesian_tracker import CartesianTracker
 from srnn_drake.systems.contact_safety_stop import ContactSafetyStop
@@ -134,7 +135,8 @@ BOARD_RGBA = (0.85, 0.8, 0.7, 0.25)
 
 def AddScene(plant: MultibodyPlant, config: StationConfig,
              obstacles: Sequence[Obstacle | None]) -> tuple[GeometryId, list[GeometryId]]:
-    """Adds the board behind the plane and one cylinder per obstacle.
+    """Adds the board behind the plane (a 3-D box: beyond its far face, ``BoardOffset``)
+    and one shape per obstacle (``ObstacleGeometry``).
 
     Returns (board id, obstacle ids). A None obstacle is a slot parked far
     behind the board, for an obstacle that appears later (station/obstacles.py).
@@ -146,7 +148,7 @@ def AddScene(plant: MultibodyPlant, config: StationConfig,
     world = plant.world_body()
     side = 2 * ws.half_size + 2 * scene.board_border
     X_board = RigidTransform(
-        R, np.asarray(ws.center) + normal * (scene.board_gap + scene.board_thickness / 2))
+        R, np.asarray(ws.center) + normal * (BoardOffset(config) + scene.board_thickness / 2))
     board_shape = Box(side, side, scene.board_thickness)
     board = plant.RegisterCollisionGeometry(world, X_board, board_shape, "board", props)
     plant.RegisterVisualGeometry(world, X_board, board_shape, "board_visual",
@@ -288,8 +290,9 @@ def MakeStation(config: StationConfig | None = None,
       - ``reset`` (1): segment counter; a change clears the safety latch.
 
     Exported output ports:
-      - ``tool_position`` (2, normalized) and ``tool_position_W`` (3, m).
-      - ``stop`` (1), ``stop_time`` (1), ``contact_point`` (2, normalized),
+      - ``tool_position`` (2, normalized; 3, (u, v, w), in a 3-D box) and
+        ``tool_position_W`` (3, m).
+      - ``stop`` (1), ``stop_time`` (1), ``contact_point`` (2 or 3, normalized),
         ``contact_point_W`` (3), ``obstacle_distance`` (1, m),
         ``safety_speed_violations`` (1, see ``SafetyConfig.max_tool_speed``).
       - ``arm_state`` (14: q, v), ``arm_torque`` (7, commanded),

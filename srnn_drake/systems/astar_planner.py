@@ -48,8 +48,8 @@ class AstarPlanner(LeafSystem):
     no via point has been reached (``task``) for that long, and again after
     each further such period (``OccupancyGrid.clear_if_stalled``, as on the
     kinematic backend). The grid starts as ``start`` (empty, or one a
-    previous run saved; the builder reads the file). ``occupancy`` is its depth per cell (n * n,
-    0 = free). With no learner in the Diagram, this system also samples the
+    previous run saved; the builder reads the file). ``occupancy`` is its depth per cell (n * n, or
+    n * n * layers in a 3-D box; 0 = free). With no learner in the Diagram, this system also samples the
     executed rows as the learner would: one update per plan step (the segment
     clock's grid) records the tool position and, at a boundary, first closes
     the ending segment onto ``experience`` (an :class:`Experience` with zero
@@ -64,19 +64,24 @@ class AstarPlanner(LeafSystem):
     _LATCH_DELAY = 0.001
 
     def __init__(self, start: OccupancyGrid, via_points: np.ndarray, clock: SegmentClock,
-                 lead: float, max_contacts: int) -> None:
+                 lead: float, max_contacts: int, workspace_depth: float = 0.0) -> None:
+        """``workspace_depth``: the 3-D box's depth (normalized units), that of ``start``;
+        0: the plane."""
         super().__init__()
         self._params = start.params
         self._tool_radius = start.tool_radius
-        self._via_points = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        self._workspace_depth = float(workspace_depth)
+        # Coordinates of every position: 2 (the plane) or 3 (a 3-D box).
+        d = self._dim = 3 if workspace_depth > 0 else 2
+        self._via_points = np.asarray(via_points, dtype=float).reshape(-1, d)
         self._clock = clock
         self._steps, self._dt = clock.steps, clock.step_duration
         self._max_contacts = int(max_contacts)
         self._lead = float(lead)
-        self._tool = self.DeclareVectorInputPort("tool_position", 2)
+        self._tool = self.DeclareVectorInputPort("tool_position", d)
         self._task = self.DeclareVectorInputPort("task", 4)
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
-        empty = MentalPlan(np.zeros((self._steps + 1, 2)), 0.0, self._dt)
+        empty = MentalPlan(np.zeros((self._steps + 1, d)), 0.0, self._dt)
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
         self._depth = self.DeclareDiscreteState(start.depth)
@@ -87,13 +92,13 @@ class AstarPlanner(LeafSystem):
         self._progress = self.DeclareDiscreteState([0.0, 0.0, 0.0])
         # The touched points marked in this run; those of the initial grid are kept here.
         self._initial_contacts = [c.copy() for c in start.contacts]
-        self._contacts = self.DeclareDiscreteState(np.full(2 * self._max_contacts, np.nan))
+        self._contacts = self.DeclareDiscreteState(np.full(d * self._max_contacts, np.nan))
         # The executing plan (latched just after its segment starts) and its rows.
         self._current = self.DeclareDiscreteState(plan_to_vector(empty))
-        self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
+        self._rows = self.DeclareDiscreteState(np.zeros(d * (self._steps + 1)))
         # The finished segment: [segment, stop step (-1: none), stop time, plan..., rows...]
         self._finished = self.DeclareDiscreteState(np.concatenate(
-            [[-1.0, -1.0, np.nan], plan_to_vector(empty), np.zeros(2 * (self._steps + 1))]))
+            [[-1.0, -1.0, np.nan], plan_to_vector(empty), np.zeros(d * (self._steps + 1))]))
         self.DeclareInitializationDiscreteUpdateEvent(self._Initialize)
         declare_planning_event(self, clock, self._lead, self._Update)
         self.DeclarePeriodicDiscreteUpdateEvent(clock.step_duration, 0.0, self._Step)
@@ -118,32 +123,36 @@ class AstarPlanner(LeafSystem):
 
     def Grid(self, context: Context) -> OccupancyGrid:
         """The occupancy grid held in ``context``, with its marked contacts."""
-        grid = OccupancyGrid(self._params, self._tool_radius,
-                             context.get_discrete_state(self._depth).get_value())
+        grid = self._GridFrom(context.get_discrete_state(self._depth).get_value())
         count = min(int(context.get_discrete_state(self._marked).GetAtIndex(1)),
                     self._max_contacts)
         contacts = context.get_discrete_state(self._contacts).get_value()
-        grid.contacts = self._initial_contacts + [contacts[2 * i:2 * i + 2].copy()
+        d = self._dim
+        grid.contacts = self._initial_contacts + [contacts[d * i:d * i + d].copy()
                                                   for i in range(count)]
         return grid
 
+    def _GridFrom(self, depth: np.ndarray) -> OccupancyGrid:
+        """A grid of this planner's parameters with the cells' ``depth``."""
+        return OccupancyGrid(self._params, self._tool_radius, depth, self._workspace_depth)
+
     def _CalcPlan(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(plan_from_vector(context.get_discrete_state(self._plan).get_value()))
+        output.set_value(plan_from_vector(context.get_discrete_state(self._plan).get_value(),
+                                          self._dim))
 
     def _CalcExperience(self, context: Context, output: AbstractValue) -> None:
         vector = context.get_discrete_state(self._finished).get_value()
         segment, stop_step, stop_time = int(vector[0]), int(vector[1]), float(vector[2])
-        size = 2 + 2 * (self._steps + 1)
-        plan = plan_from_vector(vector[3:3 + size])
+        size = 2 + self._dim * (self._steps + 1)
+        plan = plan_from_vector(vector[3:3 + size], self._dim)
         output.set_value(Experience(
             segment=segment, plan=plan.positions,
-            executed=vector[3 + size:].reshape(-1, 2).copy(),
+            executed=vector[3 + size:].reshape(-1, self._dim).copy(),
             alpha=np.zeros(self._steps), stop_step=None if stop_step < 0 else stop_step,
             stop_time=None if stop_step < 0 else stop_time))
 
     def _Initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
-        grid = OccupancyGrid(self._params, self._tool_radius,
-                             context.get_discrete_state(self._depth).get_value())
+        grid = self._GridFrom(context.get_discrete_state(self._depth).get_value())
         self._Plan(context, discrete_state, grid, 0)
 
     def _Update(self, context: Context, discrete_state: DiscreteValues) -> None:
@@ -152,8 +161,7 @@ class AstarPlanner(LeafSystem):
         made = int(context.get_discrete_state(self._made).GetAtIndex(0))
         if context.get_time() >= self._clock.plan_time(made, self._lead) - 1e-9:
             if grid is None:
-                grid = OccupancyGrid(self._params, self._tool_radius,
-                                     context.get_discrete_state(self._depth).get_value())
+                grid = self._GridFrom(context.get_discrete_state(self._depth).get_value())
             self._Plan(context, discrete_state, grid, made)
 
     def _MarkStop(self, context: Context, discrete_state: DiscreteValues
@@ -174,15 +182,17 @@ class AstarPlanner(LeafSystem):
         discrete_state.set_value(self._marked, [stop, count + 1, blocked_plans])
         if count < self._max_contacts:
             contacts = context.get_discrete_state(self._contacts).get_value().copy()
-            contacts[2 * int(count):2 * int(count) + 2] = touched
+            d = self._dim
+            contacts[d * int(count):d * int(count) + d] = touched
             discrete_state.set_value(self._contacts, contacts)
         return grid
 
     def _DirectionAt(self, context: Context, stop: float) -> np.ndarray:
         """The executing plan's step at time ``stop`` (zero before the plan began)."""
-        plan = plan_from_vector(context.get_discrete_state(self._current).get_value())
+        plan = plan_from_vector(context.get_discrete_state(self._current).get_value(),
+                                self._dim)
         if stop < plan.start_time:
-            return np.zeros(2)
+            return np.zeros(self._dim)
         k = min(self._steps, max(1, math.ceil((stop - plan.start_time) / self._dt - 1e-9)))
         return plan.positions[k] - plan.positions[k - 1]
 
@@ -209,14 +219,14 @@ class AstarPlanner(LeafSystem):
         if self._params.clear_after > 0:
             self._ClearIfStalled(context, discrete_state, at_segment_end=row == 0 and segment > 0)
         if row == 0 and segment > 0:
-            rows[-2:] = tool  # row T, also row 0 of the next segment
+            rows[-self._dim:] = tool  # row T, also row 0 of the next segment
             stop = float(self._stop_time.Eval(context)[0])
             stop_step = self._clock.stop_step(stop, segment - 1)
             discrete_state.set_value(self._finished, np.concatenate(
                 [[float(segment - 1), -1.0 if stop_step is None else float(stop_step),
                   np.nan if stop_step is None else stop],
                  context.get_discrete_state(self._current).get_value(), rows]))
-        rows[2 * row:2 * row + 2] = tool
+        rows[self._dim * row:self._dim * (row + 1)] = tool
         discrete_state.set_value(self._rows, rows)
 
     def _ClearIfStalled(self, context: Context, discrete_state: DiscreteValues,
@@ -225,8 +235,7 @@ class AstarPlanner(LeafSystem):
         reached_seen, reached_at, clears = context.get_discrete_state(self._progress).value()
         reached_seen, reached_at = last_reach(reached_seen, reached_at, self._task.Eval(context))
         if at_segment_end:
-            grid = OccupancyGrid(self._params, self._tool_radius,
-                                 discrete_state.get_value(self._depth).copy())
+            grid = self._GridFrom(discrete_state.get_value(self._depth).copy())
             grid.stall_clears = int(clears)
             if grid.clear_if_stalled(context.get_time() - reached_at):
                 discrete_state.set_value(self._depth, grid.depth)

@@ -42,7 +42,8 @@ class ContactSafetyStop(LeafSystem):
     - ``stop`` (1): 1 after the latch, else 0.
     - ``stop_time`` (1): time of the latch (NaN when not stopped).
     - ``contact_point_W`` (3) / ``contact_point`` (2, normalized units, NaN
-      without a workspace): the obstacle-side closest point at the latch.
+      without a workspace; 3, (u, v, w), with a 3-D workspace box): the
+      obstacle-side closest point at the latch.
     - ``distance`` (1): smallest signed distance (m) from any robot geometry
       to any obstacle at the last check, capped at ``margin + 0.002``.
 
@@ -90,14 +91,16 @@ class ContactSafetyStop(LeafSystem):
         # Skipping needs the true distance of every pair: tool pairs only.
         self._max_speed = float(max_tool_speed) if self._pairs is not None else 0.0
         self._workspace = workspace
-        self._nan3, self._nan2 = np.full(3, np.nan), np.full(2, np.nan)
+        # The normalized contact point's coordinates: (u, v), or (u, v, w) in a 3-D box.
+        self._dim = 3 if workspace is not None and workspace.depth > 0 else 2
+        self._nan3, self._nan2 = np.full(3, np.nan), np.full(self._dim, np.nan)
         self._query = self.DeclareAbstractInputPort(
             "query_object", AbstractValue.Make(QueryObject()))
         self._reset = self.DeclareVectorInputPort("reset", 1)
         self._stop = self.DeclareDiscreteState(1)
         self._stop_time = self.DeclareDiscreteState([np.nan])
         self._point_W = self.DeclareDiscreteState(np.full(3, np.nan))
-        self._point = self.DeclareDiscreteState(np.full(2, np.nan))
+        self._point = self.DeclareDiscreteState(np.full(self._dim, np.nan))
         self._distance = self.DeclareDiscreteState([self._query_distance])
         # [last reset value seen, current threshold, last distance written,
         #  time before which checks skip, nearest pair distance at the last
@@ -198,7 +201,8 @@ class ContactSafetyStop(LeafSystem):
             discrete_state.set_value(self._stop_time, [t])
             discrete_state.set_value(self._point_W, point)
             if self._workspace is not None:
-                discrete_state.set_value(self._point, self._workspace.to_normalized(point))
+                discrete_state.set_value(self._point,
+                                         self._workspace.to_normalized(point, self._dim))
         if distance != last_distance:
             discrete_state.set_value(self._distance, [distance])
         updated = [reset_value, threshold, distance, *skip]

@@ -75,7 +75,8 @@ class SrnnLearner(LeafSystem):
                  seed: np.random.SeedSequence, clock: SegmentClock,
                  stops: np.ndarray | None = None) -> None:
         """Args:
-            stops: (M, 2) stop positions experienced before this run (a saved model's).
+            stops: (M, D) stop positions experienced before this run (a saved model's);
+                D = 2, or 3 in a 3-D box (the grid's ``dim``).
         """
         super().__init__()
         self._srnn = srnn
@@ -83,20 +84,21 @@ class SrnnLearner(LeafSystem):
         self._seed = seed
         self._clock = clock
         self._steps = clock.steps
+        d = self._dim = srnn.grid.dim
         self._plan_in = self.DeclareAbstractInputPort(
             "mental_plan", AbstractValue.Make(MentalPlan(np.zeros((2, 2)))))
-        self._tool = self.DeclareVectorInputPort("tool_position", 2)
+        self._tool = self.DeclareVectorInputPort("tool_position", d)
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
         self._task = self.DeclareVectorInputPort("task", 4)
         self._weights = self.DeclareAbstractState(
             AbstractValue.Make(_Shared(initial_weights.copy())))
         # The executing plan as discrete state: abstract state is copied at every step.
         self._current = self.DeclareDiscreteState(
-            plan_to_vector(MentalPlan(np.zeros((self._steps + 1, 2)))))
+            plan_to_vector(MentalPlan(np.zeros((self._steps + 1, d)))))
         self._experience = self.DeclareAbstractState(AbstractValue.Make(Experience()))
-        self._rows = self.DeclareDiscreteState(np.zeros(2 * (self._steps + 1)))
+        self._rows = self.DeclareDiscreteState(np.zeros(d * (self._steps + 1)))
         self._stops = self.DeclareAbstractState(AbstractValue.Make(_Shared(
-            np.zeros((0, 2)) if stops is None else np.asarray(stops, float).reshape(-1, 2))))
+            np.zeros((0, d)) if stops is None else np.asarray(stops, float).reshape(-1, d))))
         # [via points reached so far, time of the last one (s)]
         self._progress = self.DeclareDiscreteState([0.0, 0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
@@ -116,7 +118,7 @@ class SrnnLearner(LeafSystem):
         mine.get_mutable_abstract_state(self._weights).set_value(_Shared(weights.copy()))
 
     def Stops(self, context: Context) -> np.ndarray:
-        """(M, 2) stop positions experienced (the saved model's first), in ``context``."""
+        """(M, D) stop positions experienced (the saved model's first), in ``context``."""
         return context.get_abstract_state(self._stops).get_value().value.copy()
 
     def _CalcWeights(self, context: Context, output: AbstractValue) -> None:
@@ -128,12 +130,13 @@ class SrnnLearner(LeafSystem):
 
     def _Step(self, context: Context, state: State) -> None:
         segment, row = divmod(self._clock.step_at(context.get_time()), self._steps)
+        d = self._dim
         tool = self._tool.Eval(context)
         rows = context.get_discrete_state(self._rows).get_value().copy()
         if row == 0 and segment > 0:
-            rows[-2:] = tool
-            self._Learn(context, state, segment - 1, rows.reshape(-1, 2).copy())
-        rows[2 * row:2 * row + 2] = tool
+            rows[-d:] = tool
+            self._Learn(context, state, segment - 1, rows.reshape(-1, d).copy())
+        rows[d * row:d * (row + 1)] = tool
         state.get_mutable_discrete_state(self._rows).set_value(rows)
         if self._prior is not None and self._task.HasValue(context):
             seen, last = context.get_discrete_state(self._progress).get_value()
@@ -143,7 +146,8 @@ class SrnnLearner(LeafSystem):
 
     def _Learn(self, context: Context, state: State, segment: int,
                executed: np.ndarray) -> None:
-        plan = plan_from_vector(context.get_discrete_state(self._current).get_value())
+        plan = plan_from_vector(context.get_discrete_state(self._current).get_value(),
+                                self._dim)
         stop = float(self._stop_time.Eval(context)[0])
         stop_step = self._clock.stop_step(stop, segment)
         rng = np.random.default_rng(segment_seed(self._seed, segment))

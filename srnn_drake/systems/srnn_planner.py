@@ -53,13 +53,15 @@ class SrnnPlanner(LeafSystem):
         self._seed = seed
         self._clock = clock
         self._lead = float(lead)
-        self._tool = self.DeclareVectorInputPort("tool_position", 2)
+        # Coordinates of every position: 2 (the plane) or 3 (a 3-D box).
+        self._dim = srnn.grid.dim
+        self._tool = self.DeclareVectorInputPort("tool_position", self._dim)
         self._task = self.DeclareVectorInputPort("task", 4)
         # Dense (K, K) array or BandedWeights: both are Python objects here.
         self._weights = self.DeclareAbstractInputPort(
             "weights", AbstractValue.Make(np.zeros((1, 1))))
         self._stop_time = self.DeclareVectorInputPort("stop_time", 1)
-        empty = MentalPlan(np.zeros((clock.steps + 1, 2)), 0.0, clock.step_duration)
+        empty = MentalPlan(np.zeros((clock.steps + 1, self._dim)), 0.0, clock.step_duration)
         self._plan = self.DeclareDiscreteState(plan_to_vector(empty))
         self._made = self.DeclareDiscreteState(3)
         # [via points reached, time of the last reach] (task.last_reach), for
@@ -73,7 +75,8 @@ class SrnnPlanner(LeafSystem):
         self.DeclareStateOutputPort("planning_time", self._made)
 
     def _CalcPlan(self, context: Context, output: AbstractValue) -> None:
-        output.set_value(plan_from_vector(context.get_discrete_state(self._plan).get_value()))
+        output.set_value(plan_from_vector(context.get_discrete_state(self._plan).get_value(),
+                                          self._dim))
 
     def _Initialize(self, context: Context, discrete_state: DiscreteValues) -> None:
         self._Plan(context, discrete_state, segment=0)
@@ -108,7 +111,8 @@ class SrnnPlanner(LeafSystem):
         """
         if self._srnn.planner.start_after_stop == "same" or not self._stop_time.HasValue(context):
             return None
-        executing = plan_from_vector(context.get_discrete_state(self._plan).get_value())
+        executing = plan_from_vector(context.get_discrete_state(self._plan).get_value(),
+                                     self._dim)
         # The learner's rule for which row a stop halted (SegmentClock.stop_step).
         k = self._clock.stop_step(float(self._stop_time.Eval(context)[0]),
                                   self._clock.segment_at(executing.start_time))

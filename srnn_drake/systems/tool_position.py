@@ -23,7 +23,9 @@ class ToolPosition(LeafSystem):
         - tool_position_W
 
     ``tool_position`` (2) is the tip projected into the workspace plane in
-    normalized units (what the learner and the task see); ``tool_position_W``
+    normalized units (what the learner and the task see), or in a 3-D box
+    (``workspace.depth`` > 0) the tip's (u, v, w), w along the normal
+    (``Workspace.to_normalized(p, dim=3)``); ``tool_position_W``
     (3) is the tip in the world frame (m).  Both are computed only when
     pulled (loggers, the learner), never per step unless someone asks.
     """
@@ -39,13 +41,14 @@ class ToolPosition(LeafSystem):
         # Workspace.to_normalized, with its constants computed once (the
         # same operations in the same order: bit-identical, ~3x cheaper).
         self._center = np.asarray(workspace.center, float)
-        self._basis = workspace.basis()
+        dim = self._dim = 3 if workspace.depth > 0 else 2
+        self._basis = workspace.basis3() if dim == 3 else workspace.basis()
         self._half_size = workspace.half_size
         n = plant.num_positions()
         self._n = n
         self._arm_state = self.DeclareVectorInputPort("arm_state", 2 * n)
         prereqs = {self._arm_state.ticket()}
-        self.DeclareVectorOutputPort("tool_position", 2, self.CalcToolPosition,
+        self.DeclareVectorOutputPort("tool_position", dim, self.CalcToolPosition,
                                      prerequisites_of_calc=prereqs)
         self.DeclareVectorOutputPort("tool_position_W", 3, self.CalcToolPositionW,
                                      prerequisites_of_calc=prereqs)
@@ -64,12 +67,12 @@ class ToolPosition(LeafSystem):
         output.SetFromVector(self._Normalized(self._TipW(context)))
 
     def Positions(self, arm_states: np.ndarray) -> np.ndarray:
-        """``tool_position`` for each row of ``arm_states`` ((N, 2n) -> (N, 2)), the
+        """``tool_position`` for each row of ``arm_states`` ((N, 2n) -> (N, 2 or 3)), the
         same numbers the port gives; for logs of the arm state read after a run
         (cheaper than pulling the port at every sample during it)."""
         states = np.asarray(arm_states, dtype=float).reshape(-1, 2 * self._n)
         return np.array([self._Normalized(self._TipAt(x[:self._n])) for x in states]
-                        ).reshape(-1, 2)
+                        ).reshape(-1, self._dim)
 
     def CalcToolPositionW(self, context: Context, output: BasicVector) -> None:
         output.SetFromVector(self._TipW(context))

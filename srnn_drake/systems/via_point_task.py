@@ -34,12 +34,14 @@ class ViaPointTask(LeafSystem):
                  timeout: float | None = None, loop: tuple[int, int] | None = None) -> None:
         """``loop`` = (first, count): the loop at the start is
         ``via_points[first:first + count]`` (all of them when None);
-        ``ReplaceLoop`` switches to another block of ``via_points``."""
+        ``ReplaceLoop`` switches to another block of ``via_points``. ``via_points`` is
+        (N, 2) in the plane or (N, 3) in a 3-D box; ``tool_position`` has as many."""
         super().__init__()
-        self._via = np.asarray(via_points, dtype=float).reshape(-1, 2)
+        via = np.asarray(via_points, dtype=float)
+        self._via = via.reshape(-1, via.shape[-1] if via.ndim == 2 else 2)
         self._tolerance = float(tolerance)
         self._timeout = timeout
-        self._tool = self.DeclareVectorInputPort("tool_position", 2)
+        self._tool = self.DeclareVectorInputPort("tool_position", self._via.shape[1])
         first, count = (0, len(self._via)) if loop is None else loop
         self._active = self.DeclareDiscreteState(self._via[first])
         # [active (index into via_points), reached, activated_at, skipped]

@@ -50,13 +50,18 @@ def test_bad_3d_scenarios_are_one_line_errors_naming_the_field(text, match):
     assert "\n" not in str(error.value)
 
 
-def test_3d_and_box_scenarios_refuse_the_drake_backend():
-    with pytest.raises(ConfigError, match="3-D scenarios run on the kinematic backend only"):
-        scenario().check_backend("drake")
+def test_3d_scenarios_refuse_the_replay_and_live_mode_but_run_on_drake():
+    three_d = scenario()
+    three_d.check_backend("drake")
+    three_d.visualization.meshcat = True
+    for backend in ("drake", "live"):
+        with pytest.raises(ConfigError, match="the Meshcat replay and live mode are 2-D only"):
+            three_d.check_backend(backend)
     box = load_scenario(scenario_name="e1",
                         scenario_text="{obstacles: [{center: [0.6, 0.0], size: [0.3, 0.3]}]}")
-    with pytest.raises(ConfigError, match="box obstacles run on the kinematic backend only"):
-        box.check_backend("drake")
+    box.check_backend("drake")
+    with pytest.raises(ConfigError, match="live mode has no box obstacles"):
+        box.check_backend("live")
 
 
 def test_the_point_tool_stops_at_a_sphere_and_stays_in_the_box():
