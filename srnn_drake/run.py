@@ -119,9 +119,6 @@ def print_summary(summary: dict) -> None:
 def check_backend(scenario: Scenario, backend: str, html: bool = False) -> None:
     """Raise ConfigError for an option ``backend`` cannot honour (``html``: --html)."""
     scenario.check_backend(backend)
-    if html and scenario.dim == 3:
-        raise ConfigError("--html: the Meshcat replay is 2-D only in this version "
-                          "(station.workspace.depth > 0; allowed: no --html)")
     if html and backend != "drake":
         raise ConfigError("--html needs the drake backend (the kinematic backend has no "
                           "3-D scene)")

@@ -163,7 +163,10 @@ class ReplayScene:
             m.SetObject(f"{root}/trail/{j}", Sphere(0.007 - 0.003 * j / L.trail_points),
                         Rgba(*TRAIL_RGBA[:3], fade))
         for j in range(L.stop_markers):
-            m.SetObject(f"{root}/stop/{j}", Sphere(0.02), Rgba(*STOP_RGBA))
+            if self.dim == 2:
+                m.SetObject(f"{root}/stop/{j}", Sphere(0.02), Rgba(*STOP_RGBA))
+            else:
+                self._CreateXrayMarker(f"{root}/stop/{j}")
         if self._neurons is not None and self.dim == 2:
             side = 0.92 * spacing * half
             for k, p in enumerate(self._neurons):
@@ -185,6 +188,17 @@ class ReplayScene:
                 path = f"{self._root}/box/{'uvw'[axis]}{i}"
                 self._meshcat.SetObject(path, Box(*size), Rgba(*SQUARE_RGBA))
                 self._meshcat.SetTransform(path, self._Pose(centre, self._front))
+
+    def _CreateXrayMarker(self, path: str) -> None:
+        """A stop marker drawn over everything (3-D): a contact lies on the obstacle's surface,
+        often on its far side from the camera, and in a box there is no board to pin it to.
+
+        three.js draws opaque objects first, then transparent ones by ``renderOrder``: the
+        marker is made (barely) transparent, drawn last and without the depth test.
+        """
+        self._meshcat.SetObject(path, Sphere(0.02), Rgba(*STOP_RGBA[:3], 0.95))
+        self._meshcat.SetProperty(f"{path}/<object>", "material.depthTest", False)
+        self._meshcat.SetProperty(f"{path}/<object>", "renderOrder", 10.0)
 
     def _PlacardPose(self) -> RigidTransform:
         """The legend's lower-left corner in a 3-D box: left of the box as the camera sees it,
