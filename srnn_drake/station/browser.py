@@ -19,6 +19,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from srnn_drake.core.errors import ConfigError
 
 #: Flags that give software WebGL in a container without a display or sandbox.
@@ -221,3 +223,17 @@ def ProjectPoints(browser: Chromium, points_W) -> list[list[float]]:
         " const v = c.position.clone().set(p[0], p[1], p[2])"
         ".applyMatrix4(viewer.scene.matrixWorld).project(c);"
         " return [(v.x + 1) / 2 * w.clientWidth, (1 - v.y) / 2 * w.clientHeight]; }); })()")
+
+
+def NearShare(mask: np.ndarray, points: np.ndarray, radius: int = 4) -> float:
+    """Share of the pixel ``points`` (column, row) with a pixel of ``mask`` within ``radius``.
+
+    How the browser tests check that something is drawn where the log projects it.
+    """
+    h, w = mask.shape
+    hits = 0
+    for x, y in np.rint(points).astype(int):
+        window = mask[max(0, y - radius):min(h, y + radius + 1),
+                      max(0, x - radius):min(w, x + radius + 1)]
+        hits += bool(window.any())
+    return hits / len(points)

@@ -28,9 +28,10 @@ VIA_RGBA = (0.10, 0.70, 0.20, 1.0)
 SQUARE_RGBA = (0.25, 0.25, 0.25, 1.0)
 ACTIVE_VIA_RGBA = (0.10, 0.90, 0.30, 0.35)
 MAP_RGBA = (0.60, 0.10, 0.80, 0.70)
-#: 3-D voxel colours, weakest to strongest inhibition: one purple, lighter to darker.
-VOXEL_RGBA = ((0.85, 0.60, 1.00, 0.45), (0.72, 0.38, 0.95, 0.60), (0.60, 0.18, 0.85, 0.75),
-              (0.45, 0.00, 0.65, 0.90))
+#: 3-D voxel colours, weakest to strongest inhibition: one purple, lighter to darker, and
+#: see-through, so that the plan and the path inside the learned region still show.
+VOXEL_RGBA = ((0.85, 0.60, 1.00, 0.25), (0.72, 0.38, 0.95, 0.35), (0.60, 0.18, 0.85, 0.45),
+              (0.45, 0.00, 0.65, 0.55))
 OBSTACLE_RGBA = (0.80, 0.15, 0.10, 0.9)  # the station's obstacle cylinders
 
 #: The camera looks through the see-through board from behind it, so the board reads as the
@@ -211,7 +212,7 @@ class ReplayScene:
         right = np.cross(axes[:, 1], facing)
         rotation = RotationMatrix(np.column_stack([right, axes[:, 1], facing]))
         w, h = PLACARD_SIZE
-        corner = (np.asarray(ws.center, float) - (1.25 * ws.half_size + w) * right
+        corner = (np.asarray(ws.center, float) - (1.45 * ws.half_size + w) * right
                   - 0.5 * h * axes[:, 1])
         return RigidTransform(rotation, corner)
 
