@@ -3,7 +3,8 @@
 A 3-D run is drawn as its projection on the x-y plane (the board): paths and
 stops by their first two coordinates, obstacles by their outline seen along
 the depth axis, and the weight-change map as the most negative change over
-the depth layers of each (x, y) column.
+the depth layers of each (x, y) column. Its learned map is also drawn in all
+three projections, x-y, x-z and y-z (``plot_weight_change_projections``).
 """
 
 from __future__ import annotations
@@ -37,12 +38,14 @@ def label_workspace_axes(ax, metres_per_unit: float = METRES_PER_UNIT) -> None:
     ax.set_ylabel(f"y ({scale})")
 
 
-def obstacle_patch(obstacle: Obstacle, **style):
-    """The obstacle's outline on the x-y plane: a circle (disc, sphere) or a rectangle."""
-    centre = np.asarray(obstacle.center, dtype=float)[:2]
+def obstacle_patch(obstacle: Obstacle, axes: tuple[int, int] = (0, 1), **style):
+    """The obstacle's outline on the plane of two ``axes`` (default x-y): a circle (disc,
+    sphere) or a rectangle."""
+    axes = list(axes)
+    centre = np.asarray(obstacle.center, dtype=float)[axes]
     if obstacle.size is None:
         return plt.Circle(centre, obstacle.radius, **style)
-    width, height = np.asarray(obstacle.size, dtype=float)[:2]
+    width, height = np.asarray(obstacle.size, dtype=float)[axes]
     return plt.Rectangle(centre - 0.5 * np.array([width, height]), width, height, **style)
 
 
@@ -177,6 +180,19 @@ def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
     map that only lost weight still uses the whole blue scale.
     """
     field = np.asarray(incoming_mean).reshape(-1, grid_size, grid_size).min(axis=0)
+    low, high, cmap, norm = _ChangeScale(field)
+    image = ax.imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap=cmap,
+                      norm=norm, interpolation="nearest")
+    for obstacle in obstacles:
+        ax.add_patch(obstacle_patch(obstacle, fill=False, color="k", lw=1.2))
+    _DrawVia(ax, via_points, (0, 1))
+    label_workspace_axes(ax, metres_per_unit)
+    _ChangeBar(ax, image, label, low, high)
+
+
+def _ChangeScale(field: np.ndarray):
+    """(low, high, colour map, norm) of a weight-change map: the data's own range on each
+    side of zero (white)."""
     low, high = min(float(field.min()), 0.0), max(float(field.max()), 0.0)
     if low < 0.0 < high:
         cmap, norm = plt.get_cmap("RdBu_r"), TwoSlopeNorm(0.0, low, high)
@@ -184,20 +200,78 @@ def draw_weight_change(ax, incoming_mean: np.ndarray, grid_size: int,
         cmap, norm = _HalfMap(0.5, 1.0), Normalize(0.0, high)
     else:  # losses only (or nothing): the blue half
         cmap, norm = _HalfMap(0.0, 0.5), Normalize(min(low, -1e-12), 0.0)
-    image = ax.imshow(field, origin="lower", extent=(-1, 1, -1, 1), cmap=cmap,
-                      norm=norm, interpolation="nearest")
-    for obstacle in obstacles:
-        ax.add_patch(obstacle_patch(obstacle, fill=False, color="k", lw=1.2))
-    if via_points is not None and len(via_points):
-        via = np.asarray(via_points, dtype=float)
-        via = via.reshape(-1, via.shape[-1])[:, :2]
-        ax.plot(via[:, 0], via[:, 1], "s", mfc="none", mec="k", ms=7, label="via points")
-    label_workspace_axes(ax, metres_per_unit)
+    return low, high, cmap, norm
+
+
+def _ChangeBar(ax, image, label: str, low: float, high: float) -> None:
     bar = ax.figure.colorbar(image, ax=ax, label=label)
     # Ticks at both ends and zero: the default locator leaves a short half unlabelled.
     ticks = np.unique([low, low / 2, 0.0, high / 2, high])
     bar.set_ticks(ticks)
     bar.set_ticklabels([f"{t:.2g}" for t in ticks])
+
+
+def _DrawVia(ax, via_points: np.ndarray | None, axes: tuple[int, int]) -> None:
+    if via_points is not None and len(via_points):
+        via = np.asarray(via_points, dtype=float)
+        via = via.reshape(-1, via.shape[-1])[:, list(axes)]
+        ax.plot(via[:, 0], via[:, 1], "s", mfc="none", mec="k", ms=7, label="via points")
+
+
+#: The three projections of a 3-D map: (shown axes, the axis minimized over, title).
+PROJECTIONS = (((0, 1), 2, "x-y (most negative over z)"), ((0, 2), 1, "x-z (over y)"),
+               ((1, 2), 0, "y-z (over x)"))
+
+
+def weight_change_projections_figure(incoming_mean: np.ndarray, dims: Sequence[int],
+                                     obstacles: Sequence[Obstacle], title: str,
+                                     via_points: np.ndarray | None = None,
+                                     metres_per_unit: float = METRES_PER_UNIT):
+    """A 3-D run's learned map seen along each axis: x-y, x-z and y-z panels, each pixel the
+    most negative mean incoming change along the hidden axis; one colour scale.
+
+    ``dims`` is the grid's (n, n, layers) (``StateGrid.dims``); pixels are centred on the
+    neurons' preferred positions, the depth axis at the plane's spacing.
+    """
+    n, layers = int(dims[0]), int(dims[2])
+    cube = np.asarray(incoming_mean, dtype=float).reshape(layers, n, n)  # (z, y, x)
+    spacing = 2.0 / (n - 1)
+    depth = 0.5 * (layers - 1) * spacing
+    lower, upper = np.array([-1.0, -1.0, -depth]), np.array([1.0, 1.0, depth])
+    # The cube's axes are (z, y, x): hiding workspace axis a minimizes over cube axis 2 - a,
+    # and the two kept ones come out as (vertical, horizontal), as imshow wants them.
+    fields = {hidden: cube.min(axis=2 - hidden) for _, hidden, _ in PROJECTIONS}
+    low, high, cmap, norm = _ChangeScale(np.concatenate([f.ravel() for f in fields.values()]))
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.6), constrained_layout=True)
+    names = "xyz"
+    for ax, (shown, hidden, name) in zip(axes, PROJECTIONS):
+        h, v = shown
+        extent = (lower[h] - spacing / 2, upper[h] + spacing / 2,
+                  lower[v] - spacing / 2, upper[v] + spacing / 2)
+        image = ax.imshow(fields[hidden], origin="lower", extent=extent, cmap=cmap, norm=norm,
+                          interpolation="nearest")
+        for obstacle in obstacles:
+            ax.add_patch(obstacle_patch(obstacle, shown, fill=False, color="k", lw=1.2))
+        _DrawVia(ax, via_points, shown)
+        scale = f"units, 1 unit = {metres_per_unit:.2f} m"
+        ax.set_xlabel(f"{names[h]} ({scale})")
+        ax.set_ylabel(f"{names[v]} ({scale})")
+        ax.set_aspect("equal")
+        ax.set_title(name)
+    _ChangeBar(axes[-1], image, "mean incoming weight change (nats)", low, high)
+    fig.suptitle(title)
+    return fig
+
+
+def plot_weight_change_projections(path: Path, incoming_mean: np.ndarray, dims: Sequence[int],
+                                   obstacles: Sequence[Obstacle], title: str,
+                                   via_points: np.ndarray | None = None,
+                                   metres_per_unit: float = METRES_PER_UNIT) -> None:
+    """``weight_change_projections_figure`` saved to ``path``."""
+    fig = weight_change_projections_figure(incoming_mean, dims, obstacles, title, via_points,
+                                           metres_per_unit)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _HalfMap(start: float, stop: float) -> ListedColormap:

@@ -236,6 +236,11 @@ def _write_figures(result: RunResult, folder: Path) -> None:
         figures.plot_weight_change(folder / "weight_change.png", result.incoming_change,
                                    scenario.network.grid_size, scenario.obstacles,
                                    "mean change of incoming weights", via, metres)
+        if result.srnn is not None and result.srnn.grid.dim == 3:
+            figures.plot_weight_change_projections(
+                folder / "weight_change_projections.png", result.incoming_change,
+                result.srnn.grid.dims, scenario.obstacles,
+                "mean change of incoming weights, seen along each axis", via, metres)
     if result.occupancy is not None:
         figures.plot_occupancy(folder / "occupancy.png", result.occupancy.arrays(), via,
                                scenario.obstacles, "A* baseline: cells blocked by contacts",

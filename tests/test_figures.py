@@ -127,3 +127,46 @@ def test_dissonance_cap_is_drawn_and_named():
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert any("alpha_max 0.2" in label and "clipped" in label for label in labels)
     plt.close(fig)
+
+
+def test_a_3d_runs_figures_include_the_map_along_each_axis(tmp_path):
+    """A short e1_3d run (kinematic) writes the three projections; the x-z panel shows the
+    sphere's depth (z = 0.3), which the x-y projection cannot."""
+    from pathlib import Path
+
+    from srnn_drake.backends.kinematic import run_kinematic
+    from srnn_drake.run_folder import write_run_folder
+    from srnn_drake.scenario import load_scenario
+
+    scenarios = Path(__file__).resolve().parents[1] / "diagrams" / "online_adaptation.yaml"
+    scenario = load_scenario(filename=str(scenarios), scenario_name="e1_3d")
+    scenario.simulation_duration = 12.0
+    result = run_kinematic(scenario)
+    assert result.summary["learning_segments"] >= 1
+    folder = write_run_folder(result, tmp_path / "run")
+    for name in ("paths", "weight_change", "weight_change_projections"):
+        assert (folder / "figures" / f"{name}.png").stat().st_size > 10_000
+    fig = figures.weight_change_projections_figure(
+        result.incoming_change, result.srnn.grid.dims, scenario.obstacles, "t",
+        np.array(scenario.via_points))
+    (xy, xz, yz) = (ax.images[0] for ax in fig.axes[:3])
+    assert xy.get_array().shape == (15, 15) and xz.get_array().shape == (8, 15)
+    assert yz.get_array().shape == (8, 15)
+
+    def deepest(image):  # (horizontal, vertical) coordinates of the most negative pixel
+        field = np.asarray(image.get_array())
+        row, col = np.unravel_index(np.argmin(field), field.shape)
+        left, right, bottom, top = image.get_extent()
+        return (left + (col + 0.5) * (right - left) / field.shape[1],
+                bottom + (row + 0.5) * (top - bottom) / field.shape[0])
+
+    sphere = np.array(scenario.obstacles[0].center)
+    spacing = 2 / 14
+    # The learned loss lies at the sphere in every projection, each in its own coordinates.
+    assert np.allclose(deepest(xy), sphere[[0, 1]], atol=2.5 * spacing)
+    assert np.allclose(deepest(xz), sphere[[0, 2]], atol=2.5 * spacing)
+    assert np.allclose(deepest(yz), sphere[[1, 2]], atol=2.5 * spacing)
+    # The x-z panel is not the x-y map relabelled: its vertical axis is the depth.
+    assert xz.get_extent()[2:] == pytest.approx((-0.5 - spacing / 2, 0.5 + spacing / 2))
+    assert abs(deepest(xz)[1] - deepest(xy)[1]) > spacing
+    plt.close(fig)
