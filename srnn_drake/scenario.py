@@ -203,9 +203,6 @@ class Scenario:
     def check_backend(self, backend: str) -> None:
         """Raise ConfigError for an option that ``backend`` cannot honour."""
         safety = self.station.safety
-        if self.dim == 3 and backend == "live":
-            raise ConfigError("station.workspace.depth > 0: live mode is 2-D only in this "
-                              "version (allowed: --backend drake, with --html for a replay)")
         if backend == "live" and any(o.size is not None for o in self.obstacles):
             raise ConfigError("obstacles[].size: live mode has no box obstacles in this "
                               "version (allowed: circles, or the drake backend)")

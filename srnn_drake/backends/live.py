@@ -80,7 +80,8 @@ class LiveWorld:
 
     def refusal(self, obstacle: Obstacle, tool: np.ndarray) -> str | None:
         """Why ``obstacle`` cannot be placed now (None: it can)."""
-        via = np.asarray(self._scenario.via_points, dtype=float).reshape(-1, 2)
+        via = np.asarray(self._scenario.via_points, dtype=float).reshape(
+            -1, self._scenario.dim)
         covered = np.flatnonzero(inside_any(via, [obstacle], self._scenario.tool_radius))
         if covered.size:
             return f"it would cover via point {int(covered[0])}"
@@ -139,7 +140,8 @@ def with_spare_slots(scenario: Scenario, spare: int) -> Scenario:
     """
     out = copy.deepcopy(scenario)
     first = len(scenario.obstacles)
-    out.events = ([Event(time=0.0, add_obstacle=Obstacle(center=[0.0, 0.0], radius=0.01))
+    out.events = ([Event(time=0.0, add_obstacle=Obstacle(center=[0.0] * scenario.dim,
+                                                         radius=0.01))
                    for _ in range(spare)]
                   + [Event(time=0.0, remove_obstacle=first + k) for k in range(spare)])
     return out
@@ -179,7 +181,7 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
     if controls is None:
         if meshcat is None:
             raise ConfigError("live mode needs a Meshcat or a control panel, got neither")
-        controls = MeshcatControls(meshcat, world.slots)
+        controls = MeshcatControls(meshcat, world.slots, scenario.depth)
     end = loop.clock.grid_time(scenario.simulation_duration)
     interruption, ended, paused = Interruption(on_interrupt), "duration", False
     last_stop, active_wall = np.nan, 0.0
@@ -282,15 +284,16 @@ def _ReportStop(loop: OnlineLoop, context: Context, last: float,
     station_context = loop.station.GetMyContextFromRoot(context)
     stop = float(loop.station.GetOutputPort("stop_time").Eval(station_context)[0])
     if np.isfinite(stop) and stop != last:
-        x, y = loop.station.GetOutputPort("contact_point").Eval(station_context)
-        say(f"safety stop at {stop:.3f} s, contact at ({x:.3f}, {y:.3f})")
+        contact = loop.station.GetOutputPort("contact_point").Eval(station_context)
+        say(f"safety stop at {stop:.3f} s, contact at "
+            f"({', '.join(f'{v:.3f}' for v in contact)})")
         return stop
     return last
 
 
 def _Where(obstacle: Obstacle) -> str:
-    x, y = obstacle.center
-    return f"({x:.2f}, {y:.2f}) radius {obstacle.radius:.2f}"
+    return (f"({', '.join(f'{v:.2f}' for v in obstacle.center)}) "
+            f"radius {obstacle.radius:.2f}")
 
 
 def live_command(args: argparse.Namespace) -> int:

@@ -1,7 +1,8 @@
 """Live mode's control panel in Meshcat: obstacle sliders and buttons.
 
 For every obstacle slot three sliders (``obstacle i x``, ``obstacle i y``,
-``obstacle i radius``, normalized units) and the buttons of ``BUTTONS``.
+``obstacle i radius``, normalized units; in a 3-D box also ``obstacle i z``,
+before the radius) and the buttons of ``BUTTONS``.
 Meshcat keeps the values the browser sends; ``Read`` polls them between
 simulation chunks, so nothing here runs inside the simulation.
 """
@@ -27,9 +28,14 @@ SLIDER_STEP = 0.01
 PARKED_DEFAULT = Obstacle(center=[0.0, 0.0], radius=0.15)
 
 
-def SliderNames(slot: int) -> tuple[str, str, str]:
-    """The x, y and radius slider names of obstacle slot ``slot``."""
-    return tuple(f"obstacle {slot} {what}" for what in ("x", "y", "radius"))
+def SliderNames(slot: int, dim: int = 2) -> tuple[str, ...]:
+    """The x, y (z in a 3-D box) and radius slider names of obstacle slot ``slot``."""
+    return tuple(f"obstacle {slot} {what}" for what in ("x", "y", "z")[:dim] + ("radius",))
+
+
+def Parked(dim: int) -> Obstacle:
+    """``PARKED_DEFAULT`` with ``dim`` coordinates (the box's middle plane in 3-D)."""
+    return Obstacle(center=[0.0] * dim, radius=PARKED_DEFAULT.radius)
 
 
 @dataclass
@@ -41,13 +47,20 @@ class ControlState:
 
 
 class MeshcatControls:
-    """The panel on a ``Meshcat``; ``Close`` removes it."""
+    """The panel on a ``Meshcat``; ``Close`` removes it.
 
-    def __init__(self, meshcat: Meshcat, slots: Sequence[Obstacle | None]) -> None:
+    ``depth`` > 0 (a 3-D box, normalized units): a z slider per slot over
+    [-depth / 2, depth / 2].
+    """
+
+    def __init__(self, meshcat: Meshcat, slots: Sequence[Obstacle | None],
+                 depth: float = 0.0) -> None:
         self._meshcat = meshcat
         self._count = len(slots)
+        self._dim = 3 if depth > 0 else 2
+        self._ranges = (CENTER_RANGE, CENTER_RANGE, (-0.5 * depth, 0.5 * depth))[:self._dim]
         for slot, obstacle in enumerate(slots):
-            self.Show(slot, obstacle or PARKED_DEFAULT, create=True)
+            self.Show(slot, obstacle or Parked(self._dim), create=True)
         for name in BUTTONS:
             meshcat.AddButton(name)
         self._clicks = dict.fromkeys(BUTTONS, 0)
@@ -55,8 +68,8 @@ class MeshcatControls:
     def Show(self, slot: int, obstacle: Obstacle, create: bool = False) -> None:
         """Puts slot ``slot``'s sliders at ``obstacle`` (e.g. back after a refused move)."""
         values = (*obstacle.center, obstacle.radius)
-        ranges = (CENTER_RANGE, CENTER_RANGE, RADIUS_RANGE)
-        for name, value, (low, high) in zip(SliderNames(slot), values, ranges):
+        ranges = (*self._ranges, RADIUS_RANGE)
+        for name, value, (low, high) in zip(SliderNames(slot, self._dim), values, ranges):
             if create:
                 self._meshcat.AddSlider(name, low, high, SLIDER_STEP, float(value))
             else:
@@ -66,8 +79,9 @@ class MeshcatControls:
         """The sliders now and the clicks since the last ``Read``."""
         sliders = []
         for slot in range(self._count):
-            x, y, radius = (self._meshcat.GetSliderValue(n) for n in SliderNames(slot))
-            sliders.append(Obstacle(center=[x, y], radius=radius))
+            *center, radius = (self._meshcat.GetSliderValue(n)
+                               for n in SliderNames(slot, self._dim))
+            sliders.append(Obstacle(center=center, radius=radius))
         clicks = {}
         for name in BUTTONS:
             total = self._meshcat.GetButtonClicks(name)

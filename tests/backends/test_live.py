@@ -1,6 +1,7 @@
 """Live mode's driver without a browser: a scripted control panel on the drake backend."""
 
 import copy
+import re
 
 import numpy as np
 import pytest
@@ -254,3 +255,41 @@ def test_pacing_restarts_after_a_pause():
     run_live(scenario, None, controls=panel, realtime_rate=1.0, say=lambda line: None)
     assert panel.stamps[12] - panel.stamps[2] > 0.9
     assert panel.stamps[22] - panel.stamps[12] > 0.9  # 1 s simulated after the resume
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "the 3-D station does not apply obstacle changes in a running simulation: a timeline "
+    "move_obstacle on the drake backend in e1_3d gives no stop where the same sphere placed "
+    "from the start stops the tool three times (docs/replay.md, live mode in 3-D)"))
+def test_live_mode_in_a_3d_box_moves_a_sphere_and_stops_at_it():
+    """e1_3d: the sphere moved by its x, y and z sliders at 1.0 s to where the tool will be
+    at 2.0 s (from a run without the move); the tool stops at the moved sphere, and the
+    record has the 3-D move."""
+    scenario = load_scenario(scenario_name="e1_3d")
+    scenario.simulation_duration = 3.2
+    spare = [Obstacle(center=[0.0, 0.0, 0.0], radius=0.15)] * 3
+
+    def run(steps):
+        panel = ScriptedPanel(scenario, steps)
+        panel.sliders[1:] = spare
+        lines = []
+        result, ended = run_live(scenario, None, controls=panel, realtime_rate=0.0,
+                                 say=lines.append)
+        assert ended == "duration"
+        return result, lines
+
+    free, _ = run([])
+    t, tool = free.extra_logs["time"], free.extra_logs["tool_position"]
+    assert tool.shape[1] == 3
+    moved = Obstacle(center=tool[np.argmin(np.abs(t - 2.0))].tolist(), radius=0.1)
+    result, lines = run([(10, (0, moved))])
+    change = result.summary["live"]["changes"][0]
+    assert change["action"] == "move" and change["center"] == pytest.approx(moved.center)
+    assert result.scenario.events[-1].center == pytest.approx(moved.center)
+    stops = [r.executed[r.stop_step] for r in result.records if r.stop_step is not None]
+    assert stops, lines
+    for point in stops:  # on the moved sphere grown by the tool radius, in 3-D
+        gap = np.linalg.norm(point - moved.center) - moved.radius
+        assert -0.01 < gap < scenario.tool_radius + 0.05, (point, moved.center)
+    assert any(re.search(r"contact at \(-?\d\.\d{3}, -?\d\.\d{3}, -?\d\.\d{3}\)", line)
+               for line in lines), lines

@@ -50,13 +50,12 @@ def test_bad_3d_scenarios_are_one_line_errors_naming_the_field(text, match):
     assert "\n" not in str(error.value)
 
 
-def test_3d_scenarios_run_on_drake_with_the_replay_but_refuse_live_mode():
+def test_3d_scenarios_run_on_drake_with_the_replay_and_in_live_mode():
     three_d = scenario()
     three_d.check_backend("drake")
     three_d.visualization.meshcat = True
     three_d.check_backend("drake")  # the replay draws the box (docs/replay.md, "In 3-D")
-    with pytest.raises(ConfigError, match="live mode is 2-D only"):
-        three_d.check_backend("live")
+    three_d.check_backend("live")
     box = load_scenario(scenario_name="e1",
                         scenario_text="{obstacles: [{center: [0.6, 0.0], size: [0.3, 0.3]}]}")
     box.check_backend("drake")

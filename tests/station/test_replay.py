@@ -234,3 +234,20 @@ def test_drawer_reads_three_coordinates_in_a_box():
     np.testing.assert_allclose(fake.track("/replay/trail/0", "position")[-1][1],
                                BOX.to_world(np.array([0.1, 0.2, 0.3])))
     assert "/replay/map/2/4" in fake.objects
+
+
+def test_live_controls_have_a_z_slider_in_a_box(meshcat):
+    from srnn_drake.core.geometry import Obstacle
+    from srnn_drake.station.controls import MeshcatControls
+
+    controls = MeshcatControls(meshcat, [Obstacle(center=[0.6, 0.0, 0.3], radius=0.2), None],
+                               depth=1.0)
+    names = meshcat.GetSliderNames()
+    assert {"obstacle 0 z", "obstacle 1 z", "obstacle 0 radius"} <= set(names)
+    meshcat.SetSliderValue("obstacle 1 z", -0.4)
+    state = controls.Read()
+    assert state.sliders[0].center == pytest.approx([0.6, 0.0, 0.3])
+    assert state.sliders[1].center == pytest.approx([0.0, 0.0, -0.4])
+    meshcat.SetSliderValue("obstacle 1 z", -0.9)  # clipped to the box's depth
+    assert controls.Read().sliders[1].center[2] == pytest.approx(-0.5)
+    controls.Close()
