@@ -25,8 +25,8 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (AddMultibodyPlantSceneGraph, ContactModel,
                                      CoulombFriction, DiscreteContactApproximation,
                                      MultibodyPlant)
-from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex,
-                                    PdControllerGains, SpatialInertia)
+from pydrake.multibody.tree import (FixedOffsetFrame, ModelInstanceIndex, PdControllerGains,
+                                    RigidBody, SpatialInertia, default_model_instance)
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import ConstantVectorSource
 
@@ -156,10 +156,28 @@ def AddScene(plant: MultibodyPlant, config: StationConfig,
     ids = []
     for i, obstacle in enumerate(obstacles):
         X, shape = ObstacleGeometry(config, obstacle)
-        ids.append(plant.RegisterCollisionGeometry(world, X, shape, f"obstacle_{i}", props))
-        plant.RegisterVisualGeometry(world, X, shape, f"obstacle_{i}_visual",
+        body = world if ws.depth == 0 else _ObstacleBody(plant, i)
+        ids.append(plant.RegisterCollisionGeometry(body, X, shape, f"obstacle_{i}", props))
+        plant.RegisterVisualGeometry(body, X, shape, f"obstacle_{i}_visual",
                                      [0.8, 0.15, 0.1, 0.9])
     return board, ids
+
+
+def _ObstacleBody(plant: MultibodyPlant, i: int) -> RigidBody:
+    """A body welded to the world at the origin that carries a 3-D obstacle slot.
+
+    Why not the world body, as in the plane: SceneGraph keeps the world pose of
+    anchored geometry from its registration, and ``ChangeShape`` (a timeline's
+    move) updates only the copy the FCL narrow phase reads, so every pair query with
+    a sphere (a sphere obstacle, link_6's sphere), which Drake solves analytically
+    from the kept poses, measured the old place (Drake 1.51; the plane's cylinders
+    never meet a sphere there). A welded body's geometry is dynamic: its world pose
+    is recomputed from its pose in the body at every pose update.
+    """
+    body = plant.AddRigidBody(f"obstacle_{i}_body", default_model_instance(),
+                              SpatialInertia.SolidSphereWithMass(1.0, 0.01))
+    plant.WeldFrames(plant.world_frame(), body.body_frame(), RigidTransform())
+    return body
 
 
 def FilterWristCollisions(plant: MultibodyPlant, scene_graph: SceneGraph,
@@ -308,12 +326,15 @@ def MakeStation(config: StationConfig | None = None,
     builder = DiagramBuilder()
     plant, scene_graph = AddSimulationPlant(builder, config)
     arm = AddLwr(plant, config)
-    AddScene(plant, config, obstacles)
+    board, obstacle_ids = AddScene(plant, config, obstacles)
     plant.Finalize()
     FilterWristCollisions(plant, scene_graph, arm,
                           whole_arm=not config.scene.arm_self_collision)
-    # Everything the world body carries (board and obstacles) stops the arm.
+    # Everything the world body carries (board and obstacles; 3-D obstacles are on
+    # bodies welded to it, ``_ObstacleBody``) stops the arm.
     scene_ids = plant.GetCollisionGeometriesForBody(plant.world_body())
+    if ws.depth > 0:
+        scene_ids = [board, *obstacle_ids]
 
     control_plant = MakeControlPlant(config)
     ik = MakeIk(config, control_plant)
@@ -331,7 +352,7 @@ def MakeStation(config: StationConfig | None = None,
         plant_time_step=config.plant.time_step,
         hold_input=bool(config.tracking_stop.enabled)
         and config.tracking_stop.hold == "last_good"))
-    watched = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY, arm))
+    watched = _WatchedGeometries(plant, arm, three_d=ws.depth > 0)
     safety = builder.AddNamedSystem("safety_stop", ContactSafetyStop(
         scene_ids, watched_ids=watched if config.safety.watch_tool_only else None,
         margin=config.safety.margin, period=config.safety.period,
@@ -352,6 +373,23 @@ def MakeStation(config: StationConfig | None = None,
     diagram = builder.Build()
     diagram.set_name(name)
     return diagram
+
+
+def _WatchedGeometries(plant: MultibodyPlant, arm: ModelInstanceIndex,
+                       three_d: bool) -> list[GeometryId]:
+    """The arm geometries the safety stop holds to its margin by pair queries.
+
+    In the plane the tool alone: the obstacles stand out only
+    ``scene.obstacle_front`` in front of the plane, less than the tool's length,
+    so nothing else can reach them. In a 3-D box the obstacles float inside
+    it, and with the tip beyond an obstacle's centre the flange and wrist pass
+    beside it (measured: link_7 touched e1_3d's sphere with the tip 6.7 cm from
+    it), so every arm geometry is watched.
+    """
+    if not three_d:
+        return plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY, arm))
+    return [g for i in plant.GetBodyIndices(arm)
+            for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))]
 
 
 def _AddStops(builder: DiagramBuilder, config: StationConfig, num_positions: int,
