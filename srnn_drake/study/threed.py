@@ -1,4 +1,4 @@
-"""The 3-D measurements of issue 25 on the kinematic backend (docs/threed.md).
+"""The 3-D measurements of issue 25 on the kinematic or the Drake backend (docs/threed.md).
 
 ``python -m srnn_drake.study.threed --seeds 0-19 --out runs/threed`` runs
 ``e1_3d`` with the default planner for every seed (saving each model), the
@@ -6,7 +6,9 @@
 ``e1_3d`` model (and the A* from its ``e1_3d`` occupancy grid), with
 ``--crowd-seeds`` ``crowd_corner_3d`` (and its A*), and writes ``rows.csv``,
 ``summary.json`` and ``table.md`` into ``--out``. Runs are serial, in this
-process (one heavy process).
+process (one heavy process). ``--backend drake`` runs the network's rows on the
+Drake station (the rows gain the max penetration and the real-time factor); the
+A* rows stay kinematic there (the baseline the issue's throughput bar names).
 
 Per run: colliding segments, first -> last collision (s), collision-free in
 the last 300 s (no stop after ``duration - 300`` s), stuck (no via point
@@ -23,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srnn_drake.backends.drake import run_drake
 from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.core.model_io import save_model
 from srnn_drake.packaged import packaged_folder
@@ -44,13 +47,13 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def run_row(name: str, seed: int, duration: float, text: str = "{}",
-            scenarios: Path | None = None) -> tuple[dict, object]:
-    """One kinematic run's row of metrics, and its result."""
+            scenarios: Path | None = None, backend: str = "kinematic") -> tuple[dict, object]:
+    """One run's row of metrics on ``backend`` ("kinematic" or "drake"), and its result."""
     scenario = load_scenario(filename=str(scenarios) if scenarios else None, scenario_name=name,
                              scenario_text=text)
     scenario.simulation_duration = duration
     scenario.random_seed = seed
-    result = run_kinematic(scenario)
+    result = run_drake(scenario) if backend == "drake" else run_kinematic(scenario)
     s = result.summary
     last = s["last_collision_time_s"]
     reached = s["last_via_point_time_s"]
@@ -64,6 +67,9 @@ def run_row(name: str, seed: int, duration: float, text: str = "{}",
            "plan_ms_median": s["plan_ms_median"],
            "learn_ms_median_learning_segments": s["learn_ms_median_learning_segments"],
            "wall_time_s": s["wall_time_s"]}
+    if backend == "drake":
+        row.update(backend="drake", max_penetration_mm=s["max_penetration_mm"],
+                   realtime_factor=s["realtime_factor"])
     if len(s["per_obstacle"]) > 1:
         new = s["per_obstacle"][1]
         row["new_collisions"] = new["collisions"]
@@ -78,6 +84,9 @@ def table(rows: list[dict], astars: dict[str, dict]) -> str:
     header = ["scenario", "seeds", "colliding segments", "first → last (s)",
               "collision-free last 300 s", "stuck", "throughput (/min)", "× 3-D A*",
               "plan ms", "learn ms (learning segments)"]
+    drake = any(r.get("backend") == "drake" for r in rows)
+    if drake:
+        header += ["max penetration (mm)", "real-time factor"]
     lines = []
     for name in dict.fromkeys(r["scenario"] for r in rows):
         group = [r for r in rows if r["scenario"] == name]
@@ -92,11 +101,15 @@ def table(rows: list[dict], astars: dict[str, dict]) -> str:
                                   for r in group], 2),
                       median_iqr([r["plan_ms_median"] for r in group], 1),
                       median_iqr([r["learn_ms_median_learning_segments"] for r in group], 1)])
+        if drake:
+            lines[-1] += [f"{max(r['max_penetration_mm'] for r in group):.2f} (max)",
+                          median_iqr([r["realtime_factor"] for r in group], 2)]
     for name, astar in astars.items():
-        lines.append([f"A* {name}", "any", astar["collisions"],
+        lines.append([f"A* {name}" + (" (kinematic)" if drake else ""), "any",
+                      astar["collisions"],
                       f"{astar['first_to_last_s']:.2f}", str(astar["free_late"]),
                       str(astar["stuck"]), f"{astar['throughput_per_min']:.2f}", "1.00",
-                      f"{astar['plan_ms_median']:.1f}", ""])
+                      f"{astar['plan_ms_median']:.1f}", ""] + ["", ""] * drake)
     out = markdown_table(header, lines)
     e2 = [r for r in rows if r["scenario"] == "e2_3d"]
     if e2:
@@ -116,7 +129,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--crowd-seeds", default="", help="crowd_corner_3d seeds (default none)")
     parser.add_argument("--scenario-file", type=Path, default=None,
                         help="scenario file (default: the packaged one)")
+    parser.add_argument("--backend", choices=["kinematic", "drake"], default="kinematic",
+                        help="the network's runs (the A* runs stay kinematic)")
     args = parser.parse_args(argv)
+    backend = args.backend
     scenarios = args.scenario_file or packaged_folder("diagrams") / "online_adaptation.yaml"
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -128,7 +144,8 @@ def main(argv: list[str] | None = None) -> int:
     astars = {"e1_3d": astar}
     print("astar", astar, flush=True)
     for seed in parse_seeds(args.seeds):
-        row, result = run_row("e1_3d", seed, args.duration, scenarios=scenarios)
+        row, result = run_row("e1_3d", seed, args.duration, scenarios=scenarios,
+                              backend=backend)
         model = args.out / f"e1_3d-seed{seed}.npz"
         save_model(model, result.weights, result.scenario.network, result.stops,
                    result.srnn.grid.dims)
@@ -142,21 +159,23 @@ def main(argv: list[str] | None = None) -> int:
         for seed in parse_seeds(args.seeds):
             model = args.out / f"e1_3d-seed{seed}.npz"
             row, _ = run_row("e2_3d", seed, args.duration, f"{{initial_model: {model}}}",
-                             scenarios)
+                             scenarios, backend)
             rows.append(row)
             print(row, flush=True)
     if args.crowd_seeds:
         astars["crowd_corner_3d"], _ = run_row("crowd_corner_3d", 0, args.duration,
                                                "{method: astar}", scenarios)
         for seed in parse_seeds(args.crowd_seeds):
-            row, _ = run_row("crowd_corner_3d", seed, args.duration, scenarios=scenarios)
+            row, _ = run_row("crowd_corner_3d", seed, args.duration, scenarios=scenarios,
+                             backend=backend)
             rows.append(row)
             print(row, flush=True)
     write_csv(args.out / "rows.csv", rows + list(astars.values()))
     text = table(rows, astars)
     (args.out / "table.md").write_text(text + "\n")
     (args.out / "summary.json").write_text(json.dumps(
-        {"seeds": args.seeds, "duration": args.duration, "astar": astars, "rows": rows,
+        {"seeds": args.seeds, "duration": args.duration, "backend": backend,
+         "astar": astars, "rows": rows,
          "wall_s": time.perf_counter() - tic}, indent=2) + "\n")
     print(text)
     return 0
