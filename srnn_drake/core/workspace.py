@@ -38,9 +38,9 @@ class Workspace:
     half_size: float = 0.30
     # Depth of a 3-D workspace box along the normal, normalized units, centred on
     # the plane: z in [-depth / 2, depth / 2]. 0 (the default): the plane alone,
-    # a 2-D workspace. Provisional 3-D value 1.0 (30 cm at half_size 0.30, the
-    # issue-25 cost table's 15 x 15 x 8 grid) until the reachability map fixes
-    # the box; the kinematic backend only in this version (docs/threed.md).
+    # a 2-D workspace. The packaged 3-D scenarios use 1.0 at half_size 0.20 (20 cm,
+    # the 15 x 15 x 8 grid the arm reaches, docs/threed_reachability.md); both
+    # backends (docs/threed.md).
     depth: float = 0.0
 
     def validate(self) -> None:

@@ -78,6 +78,26 @@ def run_row(name: str, seed: int, duration: float, text: str = "{}",
     return row, result
 
 
+def loop_cost(duration: float, repeats: int, scenarios: Path | None = None) -> list[dict]:
+    """The Drake loop's cost in 2-D (``e1``) and 3-D (``e1_3d``), seed 0, ``duration`` s
+    each, the two alternating ``repeats`` times in this process (a load change then lands
+    on both): simulated seconds per wall second and per CPU second of this process (with
+    other jobs on the machine the CPU figure is the steadier estimate of an idle one)."""
+    rows = []
+    for repeat in range(repeats):
+        for name in ("e1", "e1_3d"):
+            scenario = load_scenario(filename=str(scenarios) if scenarios else None,
+                                     scenario_name=name)
+            scenario.simulation_duration = duration
+            s = run_drake(scenario).summary
+            rows.append({"scenario": name, "repeat": repeat, "sim_s": s["sim_time_s"],
+                         "realtime_factor": s["realtime_factor"],
+                         "sim_per_cpu_s": s["sim_time_s"] / s["cpu_time_s"],
+                         "plan_ms_median": s["plan_ms_median"]})
+            print(rows[-1], flush=True)
+    return rows
+
+
 def table(rows: list[dict], astars: dict[str, dict]) -> str:
     """Markdown: median [IQR] of each metric per scenario, beside the 3-D A* of the same
     scenario (``astars``: scenario -> its A* row)."""
@@ -131,9 +151,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="scenario file (default: the packaged one)")
     parser.add_argument("--backend", choices=["kinematic", "drake"], default="kinematic",
                         help="the network's runs (the A* runs stay kinematic)")
+    parser.add_argument("--loop-cost", type=int, default=0, metavar="REPEATS",
+                        help="only time the Drake loop, e1 against e1_3d (--duration s, "
+                             "alternating REPEATS times); print the best of each")
     args = parser.parse_args(argv)
     backend = args.backend
     scenarios = args.scenario_file or packaged_folder("diagrams") / "online_adaptation.yaml"
+    if args.loop_cost:
+        rows = loop_cost(args.duration, args.loop_cost, scenarios)
+        for name in ("e1", "e1_3d"):
+            mine = [r for r in rows if r["scenario"] == name]
+            print(f"{name}: real-time factor best {max(r['realtime_factor'] for r in mine):.2f}"
+                  f", simulated s per CPU s best {max(r['sim_per_cpu_s'] for r in mine):.2f}")
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []
     tic = time.perf_counter()
