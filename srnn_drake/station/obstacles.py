@@ -1,11 +1,12 @@
 """Obstacles that change while the station simulates.
 
-Every obstacle index a run ever has (``Timeline.slots``) gets a world-anchored
-shape in the station (collision geometry ``obstacle_i`` and its visual
-``obstacle_i_visual``): in the plane a cylinder crossing it (a circle) or a
-prism (a rectangle, ``size``), in a 3-D box a sphere or an axis-aligned box;
-an absent one is parked far behind the board, where nothing can touch it. ``ObstacleSlots.apply`` moves, resizes, parks and
-unparks them in a running simulation with ``SceneGraph.ChangeShape`` on the
+Every obstacle index a run ever has (``Timeline.slots``) gets a shape fixed in
+the world (collision geometry ``obstacle_i`` and its visual ``obstacle_i_visual``):
+in the plane a cylinder crossing it (a circle) or a prism (a rectangle, ``size``)
+on the world body, in a 3-D box a sphere or an axis-aligned box on a body welded
+to the world (``station._ObstacleBody`` says why); an absent one is parked far
+behind the board, where nothing can touch it. ``ObstacleSlots.apply`` moves,
+resizes, parks and unparks them in a running simulation with ``SceneGraph.ChangeShape`` on the
 simulation Context, so the safety stop's next check (made a full query, not a
 skipped one) sees the change at once.
 Call it between ``AdvanceTo`` calls (a timeline driver, a live user).
