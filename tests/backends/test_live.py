@@ -257,21 +257,16 @@ def test_pacing_restarts_after_a_pause():
     assert panel.stamps[22] - panel.stamps[12] > 0.9  # 1 s simulated after the resume
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the 3-D station does not apply obstacle changes in a running simulation: a timeline "
-    "move_obstacle on the drake backend in e1_3d gives no stop where the same sphere placed "
-    "from the start stops the tool three times (docs/replay.md, live mode in 3-D)"))
 def test_live_mode_in_a_3d_box_moves_a_sphere_and_stops_at_it():
     """e1_3d: the sphere moved by its x, y and z sliders at 1.0 s to where the tool will be
     at 2.0 s (from a run without the move); the tool stops at the moved sphere, and the
-    record has the 3-D move."""
+    record has the 3-D move (with live mode's one spare slot in 3-D, SPARE_SLOTS_3D)."""
     scenario = load_scenario(scenario_name="e1_3d")
     scenario.simulation_duration = 3.2
-    spare = [Obstacle(center=[0.0, 0.0, 0.0], radius=0.15)] * 3
 
     def run(steps):
-        panel = ScriptedPanel(scenario, steps)
-        panel.sliders[1:] = spare
+        panel = ScriptedPanel(scenario, steps, spare=1)
+        panel.sliders[1] = Obstacle(center=[0.0, 0.0, 0.0], radius=0.15)
         lines = []
         result, ended = run_live(scenario, None, controls=panel, realtime_rate=0.0,
                                  say=lines.append)
@@ -288,8 +283,16 @@ def test_live_mode_in_a_3d_box_moves_a_sphere_and_stops_at_it():
     assert result.scenario.events[-1].center == pytest.approx(moved.center)
     stops = [r.executed[r.stop_step] for r in result.records if r.stop_step is not None]
     assert stops, lines
-    for point in stops:  # on the moved sphere grown by the tool radius, in 3-D
-        gap = np.linalg.norm(point - moved.center) - moved.radius
-        assert -0.01 < gap < scenario.tool_radius + 0.05, (point, moved.center)
+    # The first stop is at the moved sphere: the tool's tip within its radius, the stop
+    # margin and 4 mm of the rim (the tool's stick, behind the tip, may come closer first);
+    # every stop is at the new place, not the old one.
+    ws = scenario.station.workspace
+    reach = scenario.tool_radius + ws.to_units(scenario.station.safety.margin + 0.004)
+    gap = np.linalg.norm(stops[0] - moved.center) - moved.radius
+    assert -0.01 < gap < reach, (stops[0], moved.center)
+    old = scenario.obstacles[0]
+    for point in stops:
+        assert (np.linalg.norm(point - moved.center) - moved.radius
+                < np.linalg.norm(point - old.center) - old.radius - 0.2), point
     assert any(re.search(r"contact at \(-?\d\.\d{3}, -?\d\.\d{3}, -?\d\.\d{3}\)", line)
                for line in lines), lines
