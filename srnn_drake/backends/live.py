@@ -37,6 +37,10 @@ from srnn_drake.station.obstacles import ObstacleSlots
 
 #: Parked obstacle slots added to the scenario's, so that "add obstacle" has room.
 SPARE_SLOTS = 3
+#: In a 3-D box one: with two or more parked spheres the 3-D station aborts the simulation
+#: at the first obstacle change (measured on the drake backend with a timeline move, also
+#: without live mode; docs/replay.md, "Live mode in 3-D").
+SPARE_SLOTS_3D = 1
 #: Simulated seconds between two reads of the controls.
 CHUNK = 0.1
 
@@ -80,7 +84,8 @@ class LiveWorld:
 
     def refusal(self, obstacle: Obstacle, tool: np.ndarray) -> str | None:
         """Why ``obstacle`` cannot be placed now (None: it can)."""
-        via = np.asarray(self._scenario.via_points, dtype=float).reshape(-1, 2)
+        via = np.asarray(self._scenario.via_points, dtype=float).reshape(
+            -1, self._scenario.dim)
         covered = np.flatnonzero(inside_any(via, [obstacle], self._scenario.tool_radius))
         if covered.size:
             return f"it would cover via point {int(covered[0])}"
@@ -139,7 +144,8 @@ def with_spare_slots(scenario: Scenario, spare: int) -> Scenario:
     """
     out = copy.deepcopy(scenario)
     first = len(scenario.obstacles)
-    out.events = ([Event(time=0.0, add_obstacle=Obstacle(center=[0.0, 0.0], radius=0.01))
+    out.events = ([Event(time=0.0, add_obstacle=Obstacle(center=[0.0] * scenario.dim,
+                                                         radius=0.01))
                    for _ in range(spare)]
                   + [Event(time=0.0, remove_obstacle=first + k) for k in range(spare)])
     return out
@@ -156,7 +162,7 @@ def check_live(scenario: Scenario, chunk: float = CHUNK) -> None:
 
 
 def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUNK,
-             spare_slots: int = SPARE_SLOTS, realtime_rate: float = 1.0,
+             spare_slots: int | None = None, realtime_rate: float = 1.0,
              controls: MeshcatControls | None = None,
              say: Callable[[str], None] = print,
              on_interrupt: Callable[[], None] | None = None) -> tuple[RunResult, str]:
@@ -165,11 +171,14 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
     ``controls`` defaults to the Meshcat panel; anything with ``Read``, ``Show``
     and ``Close`` will do (a scripted panel in tests, where ``meshcat`` may be
     None: nothing is drawn). ``realtime_rate`` 0 runs as fast as possible.
+    ``spare_slots`` None: ``SPARE_SLOTS`` (``SPARE_SLOTS_3D`` in a 3-D box).
     Returns the result and how it ended:
     "duration", "stop button" or "signal" (Ctrl-C, SIGTERM; ``on_interrupt`` is
     called at the first one).
     """
     check_live(scenario, chunk)
+    if spare_slots is None:
+        spare_slots = SPARE_SLOTS_3D if scenario.dim == 3 else SPARE_SLOTS
     loop = BuildOnlineLoop(with_spare_slots(scenario, spare_slots), meshcat)
     simulator = Simulator(loop.diagram)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -179,7 +188,7 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
     if controls is None:
         if meshcat is None:
             raise ConfigError("live mode needs a Meshcat or a control panel, got neither")
-        controls = MeshcatControls(meshcat, world.slots)
+        controls = MeshcatControls(meshcat, world.slots, scenario.depth)
     end = loop.clock.grid_time(scenario.simulation_duration)
     interruption, ended, paused = Interruption(on_interrupt), "duration", False
     last_stop, active_wall = np.nan, 0.0
@@ -282,15 +291,16 @@ def _ReportStop(loop: OnlineLoop, context: Context, last: float,
     station_context = loop.station.GetMyContextFromRoot(context)
     stop = float(loop.station.GetOutputPort("stop_time").Eval(station_context)[0])
     if np.isfinite(stop) and stop != last:
-        x, y = loop.station.GetOutputPort("contact_point").Eval(station_context)
-        say(f"safety stop at {stop:.3f} s, contact at ({x:.3f}, {y:.3f})")
+        contact = loop.station.GetOutputPort("contact_point").Eval(station_context)
+        say(f"safety stop at {stop:.3f} s, contact at "
+            f"({', '.join(f'{v:.3f}' for v in contact)})")
         return stop
     return last
 
 
 def _Where(obstacle: Obstacle) -> str:
-    x, y = obstacle.center
-    return f"({x:.2f}, {y:.2f}) radius {obstacle.radius:.2f}"
+    return (f"({', '.join(f'{v:.2f}' for v in obstacle.center)}) "
+            f"radius {obstacle.radius:.2f}")
 
 
 def live_command(args: argparse.Namespace) -> int:

@@ -1,6 +1,7 @@
 """Live mode's driver without a browser: a scripted control panel on the drake backend."""
 
 import copy
+import re
 
 import numpy as np
 import pytest
@@ -254,3 +255,44 @@ def test_pacing_restarts_after_a_pause():
     run_live(scenario, None, controls=panel, realtime_rate=1.0, say=lambda line: None)
     assert panel.stamps[12] - panel.stamps[2] > 0.9
     assert panel.stamps[22] - panel.stamps[12] > 0.9  # 1 s simulated after the resume
+
+
+def test_live_mode_in_a_3d_box_moves_a_sphere_and_stops_at_it():
+    """e1_3d: the sphere moved by its x, y and z sliders at 1.0 s to where the tool will be
+    at 2.0 s (from a run without the move); the tool stops at the moved sphere, and the
+    record has the 3-D move (with live mode's one spare slot in 3-D, SPARE_SLOTS_3D)."""
+    scenario = load_scenario(scenario_name="e1_3d")
+    scenario.simulation_duration = 3.2
+
+    def run(steps):
+        panel = ScriptedPanel(scenario, steps, spare=1)
+        panel.sliders[1] = Obstacle(center=[0.0, 0.0, 0.0], radius=0.15)
+        lines = []
+        result, ended = run_live(scenario, None, controls=panel, realtime_rate=0.0,
+                                 say=lines.append)
+        assert ended == "duration"
+        return result, lines
+
+    free, _ = run([])
+    t, tool = free.extra_logs["time"], free.extra_logs["tool_position"]
+    assert tool.shape[1] == 3
+    moved = Obstacle(center=tool[np.argmin(np.abs(t - 2.0))].tolist(), radius=0.1)
+    result, lines = run([(10, (0, moved))])
+    change = result.summary["live"]["changes"][0]
+    assert change["action"] == "move" and change["center"] == pytest.approx(moved.center)
+    assert result.scenario.events[-1].center == pytest.approx(moved.center)
+    stops = [r.executed[r.stop_step] for r in result.records if r.stop_step is not None]
+    assert stops, lines
+    # The first stop is at the moved sphere: the tool's tip within its radius, the stop
+    # margin and 4 mm of the rim (the tool's stick, behind the tip, may come closer first);
+    # every stop is at the new place, not the old one.
+    ws = scenario.station.workspace
+    reach = scenario.tool_radius + ws.to_units(scenario.station.safety.margin + 0.004)
+    gap = np.linalg.norm(stops[0] - moved.center) - moved.radius
+    assert -0.01 < gap < reach, (stops[0], moved.center)
+    old = scenario.obstacles[0]
+    for point in stops:
+        assert (np.linalg.norm(point - moved.center) - moved.radius
+                < np.linalg.norm(point - old.center) - old.radius - 0.2), point
+    assert any(re.search(r"contact at \(-?\d\.\d{3}, -?\d\.\d{3}, -?\d\.\d{3}\)", line)
+               for line in lines), lines

@@ -50,13 +50,17 @@ def test_bad_3d_scenarios_are_one_line_errors_naming_the_field(text, match):
     assert "\n" not in str(error.value)
 
 
-def test_3d_and_box_scenarios_refuse_the_drake_backend():
-    with pytest.raises(ConfigError, match="3-D scenarios run on the kinematic backend only"):
-        scenario().check_backend("drake")
+def test_3d_scenarios_run_on_drake_with_the_replay_and_in_live_mode():
+    three_d = scenario()
+    three_d.check_backend("drake")
+    three_d.visualization.meshcat = True
+    three_d.check_backend("drake")  # the replay draws the box (docs/replay.md, "In 3-D")
+    three_d.check_backend("live")
     box = load_scenario(scenario_name="e1",
                         scenario_text="{obstacles: [{center: [0.6, 0.0], size: [0.3, 0.3]}]}")
-    with pytest.raises(ConfigError, match="box obstacles run on the kinematic backend only"):
-        box.check_backend("drake")
+    box.check_backend("drake")
+    with pytest.raises(ConfigError, match="live mode has no box obstacles"):
+        box.check_backend("live")
 
 
 def test_the_point_tool_stops_at_a_sphere_and_stays_in_the_box():
