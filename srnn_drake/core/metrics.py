@@ -401,3 +401,58 @@ def fault_metrics(records: Sequence[SegmentRecord], timeline: Timeline,
                                              if end > start else None),
     })
     return out
+
+
+def inhibited_mask(change: np.ndarray, fraction: float = 0.5) -> np.ndarray:
+    """(K,) bool: the neurons whose learned change is at or below ``fraction`` of the most
+    negative one (docs/scale.md's inhibited area, the fault study's fraction); none when
+    nothing was inhibited."""
+    change = np.asarray(change, dtype=float)
+    lowest = float(change.min(initial=0.0))
+    if not lowest < 0.0:
+        return np.zeros(change.shape, dtype=bool)
+    return change <= fraction * lowest
+
+
+def inhibited_volume(change: np.ndarray, spacing: float, dim: int,
+                     fraction: float = 0.5) -> float:
+    """Area (2-D) or volume (3-D) of the inhibited neurons (``inhibited_mask``), each
+    counting for one grid cell, spacing^dim (normalized units^dim)."""
+    return float(np.count_nonzero(inhibited_mask(change, fraction))) * spacing ** dim
+
+
+# Midpoints per axis of each obstacle's bounding box in ``obstacle_volume``: the
+# volume of a ball is then exact to about 1e-4 (tests/core/test_volume.py).
+_VOLUME_POINTS = 96
+
+
+def obstacle_volume(obstacles: Sequence[Obstacle], half_extents: np.ndarray,
+                    inflate: float = 0.0, points: int = _VOLUME_POINTS) -> float:
+    """Volume (area in 2-D) of the union of ``obstacles``, each grown by ``inflate``,
+    clipped to the box |x_i| <= half_extents[i] (normalized units).
+
+    Midpoint quadrature over each obstacle's bounding box (clipped to the box),
+    ``points`` cells per axis; a cell inside an earlier obstacle is not counted
+    again, so overlapping obstacles count once.
+    """
+    half = np.asarray(half_extents, dtype=float)
+    total = 0.0
+    for j, obstacle in enumerate(obstacles):
+        center = np.asarray(obstacle.center, dtype=float)
+        reach = (0.5 * np.asarray(obstacle.size, dtype=float) if obstacle.is_box
+                 else np.full(center.size, float(obstacle.radius))) + inflate
+        lo, hi = np.maximum(center - reach, -half), np.minimum(center + reach, half)
+        if np.any(hi <= lo):
+            continue
+        step = (hi - lo) / points
+        axes = [lo[i] + step[i] * (np.arange(points) + 0.5) for i in range(center.size)]
+        inside = 0
+        for first in axes[0]:  # one slice at a time: (points^(D-1), D) points
+            grid = np.meshgrid(*([np.array([first])] + axes[1:]), indexing="ij")
+            cells = np.stack([g.ravel() for g in grid], axis=-1)
+            mine = surface_distance(cells, obstacle) < inflate
+            if j:
+                mine &= ~inside_any(cells, obstacles[:j], inflate)
+            inside += int(np.count_nonzero(mine))
+        total += inside * float(np.prod(step))
+    return total

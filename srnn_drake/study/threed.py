@@ -11,7 +11,8 @@ process (one heavy process).
 Per run: colliding segments, first -> last collision (s), collision-free in
 the last 300 s (no stop after ``duration - 300`` s), stuck (no via point
 reached in the last 60 s) and throughput relative to the 3-D A*'s; for
-e2_3d the new obstacle's (index 1) collisions and adaptation as well.
+e2_3d the new obstacle's (index 1) collisions and adaptation as well; the
+inhibited volume over the obstacle volume (``volume_metrics``).
 """
 
 from __future__ import annotations
@@ -24,7 +25,10 @@ from pathlib import Path
 import numpy as np
 
 from srnn_drake.backends.kinematic import run_kinematic
+from srnn_drake.core import lookahead
+from srnn_drake.core.metrics import inhibited_volume, obstacle_volume
 from srnn_drake.core.model_io import save_model
+from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.packaged import packaged_folder
 from srnn_drake.scenario import load_scenario
 from srnn_drake.study.tables import count, format_seeds, markdown_table, median_iqr, write_csv
@@ -41,6 +45,42 @@ def parse_seeds(text: str) -> list[int]:
         first, last = text.split("-")
         return list(range(int(first), int(last) + 1))
     return [int(v) for v in text.split(",") if v]
+
+
+def learned_fields(result) -> tuple[np.ndarray, np.ndarray]:
+    """(K,) each: the mean change of every neuron's incoming weights over all pre
+    neurons (the weight-change map's field, docs/scale.md), and over the pre neurons
+    of its kept transition stencil (``lookahead.learned_change``: the transitions a
+    plan can take into it), both against the untrained prior (for a run from a saved
+    model too: what the network has learned in all)."""
+    srnn = result.srnn
+    prior = srnn.initial_weights()
+    cutoff = lookahead.transition_cutoff(srnn.network)
+    post, now = lookahead.kept_stencil(result.weights, srnn.grid, cutoff)
+    _, before = lookahead.kept_stencil(prior, srnn.grid, cutoff)
+    return (incoming_mean_change(result.weights, prior),
+            lookahead.learned_change(now, before, post, srnn.grid.size))
+
+
+def volume_metrics(result) -> dict:
+    """Inhibited volume (``metrics.inhibited_volume``: the neurons at or below half the
+    most negative change, spacing^3 each) of both ``learned_fields``, the obstacle
+    volume (every obstacle placement of the run, clipped to the box) and the volume
+    the tool's centre cannot enter (grown by the tool radius), and their ratios."""
+    scenario, grid = result.scenario, result.srnn.grid
+    obstacles = scenario.timeline().every_obstacle()
+    half = scenario.bounds() if scenario.bounds() is not None else np.ones(2)
+    volume = obstacle_volume(obstacles, half)
+    blocked = obstacle_volume(obstacles, half, scenario.tool_radius)
+    mean, local = learned_fields(result)
+    out = {"obstacle_volume": volume, "blocked_volume": blocked,
+           "min_mean_change": float(mean.min()), "min_local_change": float(local.min())}
+    for name, field in (("", mean), ("_local", local)):
+        inhibited = inhibited_volume(field, grid.spacing, grid.dim)
+        out[f"inhibited_volume{name}"] = inhibited
+        out[f"inhibited_over_obstacle{name}"] = inhibited / volume if volume else None
+        out[f"inhibited_over_blocked{name}"] = inhibited / blocked if blocked else None
+    return out
 
 
 def run_row(name: str, seed: int, duration: float, text: str = "{}",
@@ -64,6 +104,8 @@ def run_row(name: str, seed: int, duration: float, text: str = "{}",
            "plan_ms_median": s["plan_ms_median"],
            "learn_ms_median_learning_segments": s["learn_ms_median_learning_segments"],
            "wall_time_s": s["wall_time_s"]}
+    if result.srnn is not None:
+        row.update(volume_metrics(result))
     if len(s["per_obstacle"]) > 1:
         new = s["per_obstacle"][1]
         row["new_collisions"] = new["collisions"]
@@ -77,7 +119,8 @@ def table(rows: list[dict], astars: dict[str, dict]) -> str:
     scenario (``astars``: scenario -> its A* row)."""
     header = ["scenario", "seeds", "colliding segments", "first → last (s)",
               "collision-free last 300 s", "stuck", "throughput (/min)", "× 3-D A*",
-              "plan ms", "learn ms (learning segments)"]
+              "plan ms", "learn ms (learning segments)", "inhibited / obstacle volume",
+              "(local)", "inhibited / blocked volume"]
     lines = []
     for name in dict.fromkeys(r["scenario"] for r in rows):
         group = [r for r in rows if r["scenario"] == name]
@@ -91,12 +134,15 @@ def table(rows: list[dict], astars: dict[str, dict]) -> str:
                       median_iqr([r["throughput_per_min"] / astar["throughput_per_min"]
                                   for r in group], 2),
                       median_iqr([r["plan_ms_median"] for r in group], 1),
-                      median_iqr([r["learn_ms_median_learning_segments"] for r in group], 1)])
+                      median_iqr([r["learn_ms_median_learning_segments"] for r in group], 1),
+                      *(median_iqr([r.get(key) for r in group], 2) for key in (
+                          "inhibited_over_obstacle", "inhibited_over_obstacle_local",
+                          "inhibited_over_blocked"))])
     for name, astar in astars.items():
         lines.append([f"A* {name}", "any", astar["collisions"],
                       f"{astar['first_to_last_s']:.2f}", str(astar["free_late"]),
                       str(astar["stuck"]), f"{astar['throughput_per_min']:.2f}", "1.00",
-                      f"{astar['plan_ms_median']:.1f}", ""])
+                      f"{astar['plan_ms_median']:.1f}", "", "", "", ""])
     out = markdown_table(header, lines)
     e2 = [r for r in rows if r["scenario"] == "e2_3d"]
     if e2:
