@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from srnn_drake.core.errors import ModelFileError
+from srnn_drake.core.factorized import FactorWeights
 from srnn_drake.core.model_io import load_model
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.weights import BandedWeights, as_storage
@@ -40,6 +42,11 @@ def make_network(scenario: Scenario
     if scenario.initial_model:
         saved = load_model(scenario.initial_model, scenario.network.grid_size,
                            srnn.grid.dims)
+        factored = isinstance(saved.weights, FactorWeights)
+        if factored != (scenario.network.coding == "plane_depth"):
+            raise ModelFileError(f"model file {scenario.initial_model} holds a "
+                                 f"{'plane_depth' if factored else 'full'} code; the scenario "
+                                 f"expects network.coding = {scenario.network.coding}")
         return (srnn, as_storage(saved.weights, scenario.network, srnn.grid.dim).copy(),
                 saved.stops)
     return srnn, srnn.initial_weights(), np.zeros((0, srnn.grid.dim))

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.factorized import FactorWeights, factor_context, initial_factor_weights
 from srnn_drake.core.params import NetworkParams
 from srnn_drake.core.weights import BandedWeights, band_radius, stencil, storage_of
 
@@ -252,8 +253,12 @@ def banded_recurrent_weights(grid: StateGrid, params: NetworkParams) -> BandedWe
     return BandedWeights(grid.n, radius, float(params.recurrent_offset), values)
 
 
-def initial_weights(grid: StateGrid, params: NetworkParams) -> np.ndarray | BandedWeights:
-    """The initial recurrent weights in the representation ``params`` selects."""
+def initial_weights(grid: StateGrid, params: NetworkParams
+                    ) -> np.ndarray | BandedWeights | FactorWeights:
+    """The initial recurrent weights in the representation ``params`` selects (the
+    four blocks of ``network.coding: plane_depth`` on a 3-D grid)."""
+    if params.coding == "plane_depth" and grid.dim == 3:
+        return initial_factor_weights(grid.n, grid.layers, params)
     if storage_of(params, grid.dim) == "dense":
         return recurrent_weights(grid, params)
     return banded_recurrent_weights(grid, params)
@@ -272,6 +277,11 @@ def context_weights(positions: np.ndarray, grid: StateGrid,
     """Context-to-state weights theta (N, K) from a generalized error distribution.
 
     theta_jk = B exp(-(|c_j - p_k| / a)^beta): a gradient toward the via point.
+    With ``network.coding: plane_depth`` (3-D) the sum of that kernel on each
+    population's coordinates (``factorized.factor_context``).
     """
+    if params.coding == "plane_depth" and grid.dim == 3:
+        return factor_context(positions, grid.positions[:grid.n * grid.n, :2],
+                              grid.depth_axis, params)
     d = np.linalg.norm(positions[:, None, :] - grid.positions[None, :, :], axis=-1)
     return params.context_gain * np.exp(-(d / params.context_scale) ** params.context_shape)

@@ -18,6 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from srnn_drake.core.encoding import encode, transition_pairs
+from srnn_drake.core.factorized import (FactorChange, block_factors,
+                                        depth_responsibilities, expected_factor_change)
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import LearnerParams, NetworkParams
 from srnn_drake.core.weights import BandedWeights, storage_of
@@ -86,7 +88,7 @@ class LearningResult:
     """What one experience did: per-step dissonance (T,) and the weight change."""
 
     alpha: np.ndarray
-    change: WeightChange
+    change: WeightChange | FactorChange
 
     @property
     def learned(self) -> bool:
@@ -201,8 +203,10 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
     if params.stop_alpha > 0.0 and stop_step is not None and params.gating != "constant":
         after = max(stop_step - 1, 0)  # alpha[t - 1] is step t's
         alpha[after:] = np.maximum(alpha[after:], params.stop_alpha)
+    factored = network.coding == "plane_depth" and grid.dim == 3
     if not params.enabled or not np.any(alpha > 0.0):
-        return LearningResult(alpha, WeightChange.empty(grid.size))
+        return LearningResult(alpha, FactorChange.zeros(grid.n * grid.n, grid.layers)
+                              if factored else WeightChange.empty(grid.size))
     steps = alpha.size
     width = (params.responsibility_width or network.recurrent_width) * grid.spacing
     if params.evidence_radius > 0.0 and stop_step is not None:
@@ -210,14 +214,17 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
                                params.evidence_radius * grid.spacing,
                                params.evidence_floor * grid.spacing)
     rate = params.eta * alpha
-    if grid.dim != 2:
+    if grid.dim != 2 and not factored:  # the factorized code scales each block instead
         rate = rate * dimension_factor(grid.dim, params.responsibility_width
                                        or network.recurrent_width, params.dimension_rule)
     data_rate = rate * data_step_mask(steps, stop_step, params.data_after_stop)
     if params.model_reach > 0.0 and stop_step is not None:
         rate = rate * model_step_mask(mental, executed[stop_step], stop_step,
                                       params.model_reach * grid.spacing)
-    if params.replay_mode == "expected":
+    if factored:
+        change = _factor_change(mental, executed, data_rate, rate, grid, width, params,
+                                params.responsibility_width or network.recurrent_width)
+    elif params.replay_mode == "expected":
         change = _expected_change(mental, executed, data_rate, rate, grid, width, params,
                                   local=grid.dim != 2
                                   or storage_of(network, grid.dim) == "banded")
@@ -226,6 +233,28 @@ def learn(mental: np.ndarray, executed: np.ndarray, grid: StateGrid,
                                            width, params, rng)
         change = WeightChange.from_pairs(pre, post, values, grid.size)
     return LearningResult(alpha, change)
+
+
+def _factor_change(mental, executed, data_rate, model_rate, grid: StateGrid, width: float,
+                   params: LearnerParams, width_spacings: float) -> FactorChange:
+    """The factorized code's update (``factorized.expected_factor_change``): the plane
+    responsibilities are the 2-D grid's of (x, y), the depth ones the 1-D Gaussian of z,
+    both truncated as the full grid's; "sampled" replay takes its expected limit."""
+    plane = StateGrid(grid.n)
+    plane_r, depth_r, rates, signs = [], [], [], []
+    for trajectory, rate, sign in ((executed, data_rate, 1.0), (mental, model_rate, -1.0)):
+        if not np.any(rate):
+            continue
+        plane_r.append(plane.responsibilities(trajectory[:, :2], width, params.truncation))
+        depth_r.append(depth_responsibilities(trajectory[:, 2], grid.depth_axis, width,
+                                              params.truncation))
+        rates.append(rate)
+        signs.append(sign)
+    if not rates:
+        return FactorChange.zeros(grid.n * grid.n, grid.layers)
+    return expected_factor_change(plane_r, depth_r, rates, tuple(signs),
+                                  block_factors(width_spacings, params.dimension_rule),
+                                  params.replays)
 
 
 def _sampled_pairs(mental, executed, data_rate, model_rate, grid, width, params, rng):

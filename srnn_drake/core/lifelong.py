@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from srnn_drake.core.factorized import FactorChange, FactorWeights, factor_relaxation
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.learning import WeightChange
 from srnn_drake.core.params import LearnerParams
@@ -72,8 +73,11 @@ def _within(grid: StateGrid, point: np.ndarray, spacings: float) -> np.ndarray:
 
 
 def relaxation(weights: np.ndarray | BandedWeights, initial: np.ndarray | BandedWeights,
-               targets: np.ndarray, rate: float) -> WeightChange:
-    """The change ``rate * (w0 - w)`` of the incoming weights of ``targets`` (K,) bool."""
+               targets: np.ndarray, rate: float) -> WeightChange | FactorChange:
+    """The change ``rate * (w0 - w)`` of the incoming weights of ``targets`` (K,) bool
+    (``factorized.factor_relaxation`` for the four blocks of the factorized code)."""
+    if isinstance(weights, FactorWeights):
+        return factor_relaxation(weights, initial, targets, rate)
     if isinstance(weights, BandedWeights):
         return _banded_relaxation(weights, initial, targets, rate)
     size = weights.shape[0]

@@ -29,6 +29,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from srnn_drake.core.factorized import FactorWeights
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.network import SegmentSamples, _decode_wta, start_neurons
 from srnn_drake.core.params import NetworkParams, PlannerParams
@@ -182,12 +183,16 @@ def stencil_values(weights: np.ndarray | BandedWeights, grid: StateGrid,
     return np.where(st.valid, values, -np.inf)
 
 
-def kept_stencil(weights: np.ndarray | BandedWeights, grid: StateGrid,
+def kept_stencil(weights: np.ndarray | BandedWeights | FactorWeights, grid: StateGrid,
                  cutoff: float) -> tuple[np.ndarray, np.ndarray]:
     """(post, w) of the transitions within ``cutoff`` spacings, each (K, M'); post is K
-    and w -inf on off-grid slots; the centre (staying put) is slot M' // 2."""
+    and w -inf on off-grid slots; the centre (staying put) is slot M' // 2.
+    ``FactorWeights``: w of the joint state (a, b) -> (a', b'), the sum of the four
+    blocks, so the messages run on the joint state exactly as on the full grid."""
     radius, keep = _offsets(cutoff, grid.dim)
     post = grid_stencil(grid, radius)[0][:, keep]
+    if isinstance(weights, FactorWeights):  # the joint state's transitions, from the blocks
+        return post, weights.stencil_values(post)
     if grid.dim != 2:  # dense weights: gather the kept slots only, by flat index
         flat, dead = _kept_flat(grid.n, grid.layers, radius, cutoff)
         values = np.ravel(np.asarray(weights)).take(flat)

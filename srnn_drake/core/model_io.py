@@ -8,7 +8,9 @@ Format 2 adds ``storage``: "dense" files hold the (K, K) matrix in
 ``weights``; "banded" files hold the (K, M) stencil values in ``weights``
 plus ``band_radius``, ``band_far``, ``band_dropped`` and the extra pairs
 ``band_extra_pre``, ``band_extra_post``, ``band_extra_delta`` (see
-``core/weights.py``). Format 1 files (always dense) still load.
+``core/weights.py``); "plane_depth" files (a 3-D grid's factorized code) hold
+the plane block in ``weights`` and ``factor_dd``, ``factor_dp``, ``factor_pd``
+(``core/factorized.py``). Format 1 files (always dense) still load.
 
 Optional in either format: ``stop_positions`` (M, 2), the safety-stop
 positions the network experienced, which lifelong forgetting spares
@@ -27,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from srnn_drake.core.errors import ModelFileError
+from srnn_drake.core.factorized import FactorWeights
 from srnn_drake.core.files import atomic_write
 from srnn_drake.core.params import NetworkParams
 from srnn_drake.core.weights import BandedWeights, stencil
@@ -42,7 +45,7 @@ _ZIP_MAGIC = b"PK\x03\x04"
 class SavedModel:
     """A model read back from disk (weights in the file's representation)."""
 
-    weights: np.ndarray | BandedWeights
+    weights: np.ndarray | BandedWeights | FactorWeights
     network: NetworkParams
     format_version: int
     stops: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 2)))
@@ -65,7 +68,10 @@ def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
                 else f"the grid {' x '.join(map(str, dims))}")
         raise ValueError(f"weights shape {weights.shape} does not match {grid} "
                          f"(expected {(k, k)})")
-    if isinstance(weights, BandedWeights):
+    if isinstance(weights, FactorWeights):
+        fields = {"storage": np.array("plane_depth"), "weights": weights.pp,
+                  "factor_dd": weights.dd, "factor_dp": weights.dp, "factor_pd": weights.pd}
+    elif isinstance(weights, BandedWeights):
         fields = {"storage": np.array("banded"), "weights": weights.values,
                   "band_radius": np.array(weights.radius), "band_far": np.array(weights.far),
                   "band_dropped": np.array(weights.dropped),
@@ -84,6 +90,19 @@ def save_model(path: str | os.PathLike, weights: np.ndarray | BandedWeights,
                  network=np.array(json.dumps(dataclasses.asdict(network))), **fields)
 
     return atomic_write(path, write)
+
+
+def _read_factor(path: Path, fields: dict, dims: tuple[int, ...]) -> FactorWeights:
+    """The four blocks of a ``plane_depth`` model of an n x n x L grid."""
+    plane, layers = dims[0] * dims[1], dims[2]
+    shapes = {"weights": (plane, plane), "factor_dd": (layers, layers),
+              "factor_dp": (layers, plane), "factor_pd": (plane, layers)}
+    for name, shape in shapes.items():
+        block = fields.get(name)
+        if block is None or block.shape != shape or not np.all(np.isfinite(block)):
+            raise ModelFileError(f"model file {path} has a damaged plane_depth block {name} "
+                                 f"(expected shape {shape}, all finite)")
+    return FactorWeights(*(np.array(fields[name], dtype=float) for name in shapes))
 
 
 def _read_weights(path: Path, fields: dict, version: int,
@@ -157,7 +176,9 @@ def load_model(path: str | os.PathLike, expected_grid_size: int | None = None,
     if expected_dims is not None and dims != tuple(expected_dims):
         raise ModelFileError(f"model file {path} has a {' x '.join(map(str, dims))} grid; "
                              f"the scenario expects {' x '.join(map(str, expected_dims))}")
-    if len(dims) != 2:
+    if len(dims) == 3 and str(fields.get("storage", "")) == "plane_depth":
+        weights = _read_factor(path, fields, dims)
+    elif len(dims) != 2:
         weights = fields["weights"]
         k = int(np.prod(dims))
         if weights.shape != (k, k) or not np.all(np.isfinite(weights)):

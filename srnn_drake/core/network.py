@@ -23,6 +23,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from srnn_drake.core.decoding import causal_kernel, decode
+from srnn_drake.core.factorized import FactorWeights, sample_factor_chains
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
@@ -359,6 +360,9 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
         weights: recurrent weights w[pre, post]: a dense (K, K) array
             (two-level inverse CDF over all K per draw) or ``BandedWeights``
             (the same distribution, drawn from the stencil plus a far bucket).
+            ``FactorWeights`` (``network.coding: plane_depth``): the plane and
+            the depth neuron of each step drawn independently given the last
+            state and the context spikes (``factorized.sample_factor_chains``).
         grid: the state-neuron grid.
         theta: (N, K) weights of the active via point's context neurons.
         start: actual tool position (2,); the decoder history starts there too.
@@ -376,7 +380,10 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
     first = start_neurons(grid, start, network, planner, rng, stopped)
 
     if network.spiking == "wta":
-        if banded:
+        if isinstance(weights, FactorWeights):
+            spikes = sample_factor_chains(weights, theta, first, steps, network.context_rate,
+                                          rng)
+        elif banded:
             tables = tables if tables is not None else ContextTables.build(theta)
             spikes = _banded_wta(weights, tables, first, steps, network.context_rate, rng)
         else:

@@ -25,6 +25,7 @@ ROUTES = ("average", "side", "sample")
 VETO_SCOPES = ("global", "region")
 INHIBITIONS = ("graded", "veto_only", "clipped")
 VETO_ARMS = ("horizon", "segment")
+CODINGS = ("full", "plane_depth")
 
 
 def _check(ok: bool, message: str) -> None:
@@ -79,6 +80,11 @@ class NetworkParams:
     # Stencil radius of the banded weights, grid spacings; 0 = automatic (the
     # initial Gaussian's tail beyond it is below 1e-3 nats).
     band_radius: float = 0.0
+    # How a 3-D grid codes the state: "full", one neuron per grid point (the
+    # reference); "plane_depth", a plane population (grid_size^2) and a depth
+    # population (the depth neurons) with four weight blocks (core/factorized.py,
+    # docs/threed.md "Factorized code"). 3-D only, with spiking: wta.
+    coding: str = "full"
 
     def validate(self) -> None:
         _check(int(self.grid_size) == self.grid_size and self.grid_size >= 3,
@@ -105,6 +111,10 @@ class NetworkParams:
         _check_choice("network.weight_storage", self.weight_storage, WEIGHT_STORAGES)
         _check(self.band_radius >= 0,
                f"network.band_radius must be >= 0, got {self.band_radius}")
+        _check_choice("network.coding", self.coding, CODINGS)
+        _check(self.coding == "full" or self.spiking == "wta",
+               f"network.coding: {self.coding} draws one neuron per population and step "
+               f"and needs network.spiking: wta, got {self.spiking!r}")
 
 
 @dataclass

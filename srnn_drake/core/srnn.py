@@ -67,6 +67,9 @@ class Srnn:
                               f"got network.spiking: {network.spiking}")
         self.network, self.planner, self.learner = network, planner, learner.resolved()
         self.grid = make_grid(network, depth)
+        if network.coding != "full" and self.grid.dim != 3:
+            raise ConfigError(f"network.coding: {network.coding} needs a 3-D workspace "
+                              "(station.workspace.depth > 0); use 'full' in the plane")
         self.via_points = np.asarray(via_points, dtype=float).reshape(-1, self.grid.dim)
         self.context_positions = [context_positions(v, network, rng) for v in self.via_points]
         self.context_weights = [context_weights(c, self.grid, network)

@@ -22,6 +22,7 @@ from functools import lru_cache
 import numpy as np
 
 from srnn_drake.core.errors import ConfigError
+from srnn_drake.core.factorized import FactorWeights
 from srnn_drake.core.params import WEIGHT_STORAGES, NetworkParams
 
 # The auto radius keeps the initial Gaussian's tail beyond the band below this (nats).
@@ -311,7 +312,9 @@ def initial_tail(params: NetworkParams, radius: int) -> float:
 
 
 def incoming_mean_change(final, initial) -> np.ndarray:
-    """Mean change of each neuron's incoming weights, (K,), for either representation."""
+    """Mean change of each neuron's incoming weights, (K,), for any representation."""
+    if isinstance(final, FactorWeights):
+        return final.incoming_mean_change(initial)
     if isinstance(final, BandedWeights):
         if not isinstance(initial, BandedWeights):
             raise TypeError("final and initial weights must have the same representation")
