@@ -94,8 +94,12 @@ class FactorWeights:
     def stencil_values(self, post: np.ndarray) -> np.ndarray:
         """w[k, post[k, m]] for every joint state k, (K, M); -inf where post is K (off
         the grid), as ``lookahead.kept_stencil`` reads them."""
-        dead = post >= self.size
-        values = self.joint(np.arange(self.size)[:, None], np.where(dead, 0, post))
+        return self.gather(block_indices(self.plane, post))
+
+    def gather(self, indices: tuple[np.ndarray, ...]) -> np.ndarray:
+        """``stencil_values`` from ``block_indices`` (computed once per stencil)."""
+        *flat, dead = indices
+        values = sum(block.ravel().take(i) for block, i in zip(self.blocks(), flat))
         values[dead] = -np.inf
         return values
 
@@ -111,6 +115,17 @@ class FactorWeights:
         plane = d[0].mean(axis=0) + d[2].mean(axis=0)
         depth = d[1].mean(axis=0) + d[3].mean(axis=0)
         return (depth[:, None] + plane[None, :]).ravel()
+
+
+def block_indices(plane: int, post: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Flat indices into pp, dd, dp, pd of every (k, post[k, m]) pair, and the mask of
+    the off-grid slots (post = K), for ``FactorWeights.gather``."""
+    size = post.shape[0]
+    dead = post >= size
+    b, a = np.divmod(np.arange(size)[:, None], plane)
+    b2, a2 = np.divmod(np.where(dead, 0, post), plane)
+    layers = size // plane
+    return a * plane + a2, b * layers + b2, b * plane + a2, a * layers + b2, dead
 
 
 @dataclass

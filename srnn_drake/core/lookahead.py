@@ -29,7 +29,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from srnn_drake.core.factorized import FactorWeights
+from srnn_drake.core.factorized import FactorWeights, block_indices
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.network import SegmentSamples, _decode_wta, start_neurons
 from srnn_drake.core.params import NetworkParams, PlannerParams
@@ -157,6 +157,16 @@ def _kept_flat(n: int, layers: int, radius: int, cutoff: float
     return flat, dead
 
 
+@lru_cache(maxsize=8)
+def _factor_flat(n: int, layers: int, radius: int, cutoff: float) -> tuple[np.ndarray, ...]:
+    """``factorized.block_indices`` of a 3-D grid's kept stencil (read-only)."""
+    _, keep = _offsets(cutoff, 3)
+    indices = block_indices(n * n, grid_stencil(StateGrid(n, layers), radius)[0][:, keep])
+    for array in indices:
+        array.flags.writeable = False
+    return indices
+
+
 def stencil_values(weights: np.ndarray | BandedWeights, grid: StateGrid,
                    radius: int) -> np.ndarray:
     """w[pre, post] on the square stencil of ``radius`` around every pre neuron, (K, M).
@@ -192,7 +202,7 @@ def kept_stencil(weights: np.ndarray | BandedWeights | FactorWeights, grid: Stat
     radius, keep = _offsets(cutoff, grid.dim)
     post = grid_stencil(grid, radius)[0][:, keep]
     if isinstance(weights, FactorWeights):  # the joint state's transitions, from the blocks
-        return post, weights.stencil_values(post)
+        return post, weights.gather(_factor_flat(grid.n, grid.layers, radius, cutoff))
     if grid.dim != 2:  # dense weights: gather the kept slots only, by flat index
         flat, dead = _kept_flat(grid.n, grid.layers, radius, cutoff)
         values = np.ravel(np.asarray(weights)).take(flat)

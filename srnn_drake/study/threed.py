@@ -95,6 +95,7 @@ def run_row(name: str, seed: int, duration: float, text: str = "{}",
     last = s["last_collision_time_s"]
     reached = s["last_via_point_time_s"]
     row = {"scenario": name, "seed": seed, "method": scenario.method,
+           "coding": scenario.network.coding, "planner": scenario.planner.method,
            "collisions": s["collisions"],
            "first_to_last_s": s["adaptation_time_s"] or 0.0,
            "free_late": last is None or last < duration - LATE_WINDOW,
@@ -112,6 +113,17 @@ def run_row(name: str, seed: int, duration: float, text: str = "{}",
         row["new_first_to_last_s"] = new["adaptation_time_s"] or 0.0
         row["old_collisions"] = s["per_obstacle"][0]["collisions"]
     return row, result
+
+
+def srnn_text(coding: str = "full", method: str = "", model: Path | None = None) -> str:
+    """The YAML override of an SRNN run: ``network.coding``, the planner's method (empty:
+    the default) and the model to start from."""
+    parts = [f"network: {{coding: {coding}}}"]
+    if method:
+        parts.append(f"planner: {{method: {method}}}")
+    if model is not None:
+        parts.append(f"initial_model: {model}")
+    return "{" + ", ".join(parts) + "}"
 
 
 def table(rows: list[dict], astars: dict[str, dict]) -> str:
@@ -162,6 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--crowd-seeds", default="", help="crowd_corner_3d seeds (default none)")
     parser.add_argument("--scenario-file", type=Path, default=None,
                         help="scenario file (default: the packaged one)")
+    parser.add_argument("--coding", default="full", choices=("full", "plane_depth"),
+                        help="network.coding of every SRNN run")
+    parser.add_argument("--planner-method", default="", choices=("", "forward", "lookahead"),
+                        help="planner.method of every SRNN run (default: the scenario's)")
     args = parser.parse_args(argv)
     scenarios = args.scenario_file or packaged_folder("diagrams") / "online_adaptation.yaml"
     args.out.mkdir(parents=True, exist_ok=True)
@@ -174,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
     astars = {"e1_3d": astar}
     print("astar", astar, flush=True)
     for seed in parse_seeds(args.seeds):
-        row, result = run_row("e1_3d", seed, args.duration, scenarios=scenarios)
+        row, result = run_row("e1_3d", seed, args.duration,
+                              srnn_text(args.coding, args.planner_method), scenarios)
         model = args.out / f"e1_3d-seed{seed}.npz"
         save_model(model, result.weights, result.scenario.network, result.stops,
                    result.srnn.grid.dims)
@@ -187,15 +204,16 @@ def main(argv: list[str] | None = None) -> int:
         print("astar", astars["e2_3d"], flush=True)
         for seed in parse_seeds(args.seeds):
             model = args.out / f"e1_3d-seed{seed}.npz"
-            row, _ = run_row("e2_3d", seed, args.duration, f"{{initial_model: {model}}}",
-                             scenarios)
+            row, _ = run_row("e2_3d", seed, args.duration,
+                             srnn_text(args.coding, args.planner_method, model), scenarios)
             rows.append(row)
             print(row, flush=True)
     if args.crowd_seeds:
         astars["crowd_corner_3d"], _ = run_row("crowd_corner_3d", 0, args.duration,
                                                "{method: astar}", scenarios)
         for seed in parse_seeds(args.crowd_seeds):
-            row, _ = run_row("crowd_corner_3d", seed, args.duration, scenarios=scenarios)
+            row, _ = run_row("crowd_corner_3d", seed, args.duration,
+                             srnn_text(args.coding, args.planner_method), scenarios)
             rows.append(row)
             print(row, flush=True)
     write_csv(args.out / "rows.csv", rows + list(astars.values()))
