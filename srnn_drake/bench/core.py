@@ -223,8 +223,9 @@ E1_3D_DEPTH = 1.0
 
 
 def bench_threed(repetitions: int, n: int = 15, depth: float = E1_3D_DEPTH,
-                 seed: int = 0) -> dict:
-    """The default planner and learner on the 3-D grid of e1_3d (15 x 15 x 8 by default).
+                 seed: int = 0, coding: str = "full") -> dict:
+    """The default planner and learner on the 3-D grid of e1_3d (15 x 15 x 8 by default),
+    in the full code or (``coding``) the factorized plane x depth one.
 
     ``plan_ms``: a lookahead plan whose messages are reused (weights unchanged
     since the last plan toward that via point); ``plan_cold_ms``: one that
@@ -236,7 +237,7 @@ def bench_threed(repetitions: int, n: int = 15, depth: float = E1_3D_DEPTH,
     start for the weight-change map, the shared untrained prior).
     """
     rng = np.random.default_rng(seed)
-    network = NetworkParams(grid_size=n)
+    network = NetworkParams(grid_size=n, coding=coding)
     tic = time.perf_counter()
     ahead = Srnn(network, PlannerParams(), LearnerParams(), E1_3D_VIA_POINTS, rng, depth=depth)
     rules = ahead.rules
@@ -257,7 +258,7 @@ def bench_threed(repetitions: int, n: int = 15, depth: float = E1_3D_DEPTH,
     reps = max(2, repetitions // 8)
     target = weights.copy()
     row = {"dims": list(ahead.grid.dims), "neurons": ahead.grid.size,
-           "storage": storage_of(network, 3), "depth": depth,
+           "storage": coding if coding != "full" else storage_of(network, 3), "depth": depth,
            "plan_ms": _median_ms(lambda: ahead.plan(weights, start, 1, rng), reps),
            "plan_cold_ms": _median_ms(cold, reps),
            "plan_forward_ms": _median_ms(lambda: forward.plan(weights, start, 1, rng), reps),
@@ -278,7 +279,8 @@ def bench_threed(repetitions: int, n: int = 15, depth: float = E1_3D_DEPTH,
 
 def format_threed_table(rows: list[dict]) -> str:
     """A plain-text table of :func:`bench_threed` rows."""
-    columns = [("grid", "grid", 10, ""), ("K", "neurons", 6, ""), ("storage", "storage", 7, ""),
+    columns = [("grid", "grid", 10, ""), ("K", "neurons", 6, ""),
+               ("storage", "storage", 12, ""),
                ("plan_ms", "plan_ms", 8, ".3f"), ("cold_ms", "plan_cold_ms", 9, ".3f"),
                ("fwd_ms", "plan_forward_ms", 8, ".3f"), ("learn_ms", "learn_ms", 9, ".3f"),
                ("learn+apply", "learn_apply_ms", 12, ".3f"), ("H", "horizon", 4, ""),
@@ -319,7 +321,8 @@ def bench_core(repetitions: int = 200, grid_sizes: tuple[int, ...] = GRID_SIZES,
         "replays": LearnerParams().replays,
         "grids": [bench_grid(n, repetitions, reference=reference, lookahead=n in lookahead_grids)
                   for n in grid_sizes],
-        "threed": [bench_threed(repetitions)] if threed else [],
+        "threed": ([bench_threed(repetitions), bench_threed(repetitions, coding="plane_depth")]
+                   if threed else []),
     }
 
 

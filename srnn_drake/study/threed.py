@@ -132,7 +132,7 @@ def table(rows: list[dict], astars: dict[str, dict]) -> str:
     header = ["scenario", "seeds", "colliding segments", "first → last (s)",
               "collision-free last 300 s", "stuck", "throughput (/min)", "× 3-D A*",
               "plan ms", "learn ms (learning segments)", "inhibited / obstacle volume",
-              "(local)", "inhibited / blocked volume"]
+              "(local)", "inhibited / blocked volume", "(local)"]
     lines = []
     for name in dict.fromkeys(r["scenario"] for r in rows):
         group = [r for r in rows if r["scenario"] == name]
@@ -149,12 +149,12 @@ def table(rows: list[dict], astars: dict[str, dict]) -> str:
                       median_iqr([r["learn_ms_median_learning_segments"] for r in group], 1),
                       *(median_iqr([r.get(key) for r in group], 2) for key in (
                           "inhibited_over_obstacle", "inhibited_over_obstacle_local",
-                          "inhibited_over_blocked"))])
+                          "inhibited_over_blocked", "inhibited_over_blocked_local"))])
     for name, astar in astars.items():
         lines.append([f"A* {name}", "any", astar["collisions"],
                       f"{astar['first_to_last_s']:.2f}", str(astar["free_late"]),
                       str(astar["stuck"]), f"{astar['throughput_per_min']:.2f}", "1.00",
-                      f"{astar['plan_ms_median']:.1f}", "", "", "", ""])
+                      f"{astar['plan_ms_median']:.1f}", *[""] * 5])
     out = markdown_table(header, lines)
     e2 = [r for r in rows if r["scenario"] == "e2_3d"]
     if e2:
