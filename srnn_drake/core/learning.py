@@ -239,7 +239,7 @@ def _factor_change(mental, executed, data_rate, model_rate, grid: StateGrid, wid
                    params: LearnerParams, width_spacings: float) -> FactorChange:
     """The factorized code's update (``factorized.expected_factor_change``): the plane
     responsibilities are the 2-D grid's of (x, y), the depth ones the 1-D Gaussian of z,
-    both truncated as the full grid's; "sampled" replay takes its expected limit."""
+    both truncated as the full grid's (expected replay only: ``Srnn`` refuses "sampled")."""
     plane = StateGrid(grid.n)
     plane_r, depth_r, rates, signs = [], [], [], []
     for trajectory, rate, sign in ((executed, data_rate, 1.0), (mental, model_rate, -1.0)):

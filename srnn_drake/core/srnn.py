@@ -70,6 +70,9 @@ class Srnn:
         if network.coding != "full" and self.grid.dim != 3:
             raise ConfigError(f"network.coding: {network.coding} needs a 3-D workspace "
                               "(station.workspace.depth > 0); use 'full' in the plane")
+        if network.coding != "full" and self.learner.replay_mode != "expected":
+            raise ConfigError(f"learner.replay_mode: {self.learner.replay_mode} is not built "
+                              f"for network.coding: {network.coding}; use 'expected'")
         self.via_points = np.asarray(via_points, dtype=float).reshape(-1, self.grid.dim)
         self.context_positions = [context_positions(v, network, rng) for v in self.via_points]
         self.context_weights = [context_weights(c, self.grid, network)

@@ -181,6 +181,9 @@ def test_the_factorized_code_is_3d_only_and_wta_only():
     with pytest.raises(ConfigError, match="network.coding: plane_depth needs a 3-D"):
         Srnn(PD, PlannerParams(method="forward"), LearnerParams(), [[0.0, 0.0]],
              np.random.default_rng(0))
+    with pytest.raises(ConfigError, match="replay_mode: sampled"):
+        Srnn(PD, PlannerParams(method="forward"), LearnerParams(preset="paper"),
+             [[0.0, 0.0, 0.0]], np.random.default_rng(0), depth=1.0)
     with pytest.raises(ConfigError, match="network.coding"):
         NetworkParams(coding="axes").validate()
     with pytest.raises(ConfigError, match="spiking: wta"):
