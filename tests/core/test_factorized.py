@@ -12,7 +12,6 @@ from srnn_drake.core.factorized import (FactorWeights, depth_responsibilities,
                                         initial_factor_weights, next_state_distribution,
                                         sample_factor_chains)
 from srnn_drake.core.grid import StateGrid, context_weights, initial_weights
-from srnn_drake.core.learning import learn
 from srnn_drake.core.lifelong import relaxation
 from srnn_drake.core.model_io import load_model, save_model
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
@@ -153,7 +152,6 @@ def test_relaxation_relaxes_every_target_exactly_at_the_rate():
 
 def test_a_run_of_the_factorized_code_plans_learns_and_round_trips(tmp_path):
     via = [[-0.6, -0.6, -0.3], [0.6, 0.6, 0.3]]
-    planner = PlannerParams(samples=8)
     learner = LearnerParams()
     for method in ("forward", "lookahead"):
         srnn = Srnn(PD, PlannerParams(samples=8, method=method), learner, via,
@@ -174,7 +172,6 @@ def test_a_run_of_the_factorized_code_plans_learns_and_round_trips(tmp_path):
     np.savez(tmp_path / "bad.npz", **{**dict(np.load(path)), "factor_dd": np.zeros((2, 2))})
     with pytest.raises(ModelFileError, match="factor_dd"):
         load_model(tmp_path / "bad.npz", 15, srnn.grid.dims)
-    assert planner.samples == 8
 
 
 def test_the_factorized_code_is_3d_only_and_wta_only():
