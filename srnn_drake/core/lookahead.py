@@ -29,6 +29,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
+from srnn_drake.core.factorized import FactorWeights, block_indices
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.network import SegmentSamples, _decode_wta, start_neurons
 from srnn_drake.core.params import NetworkParams, PlannerParams
@@ -156,6 +157,16 @@ def _kept_flat(n: int, layers: int, radius: int, cutoff: float
     return flat, dead
 
 
+@lru_cache(maxsize=8)
+def _factor_flat(n: int, layers: int, radius: int, cutoff: float) -> tuple[np.ndarray, ...]:
+    """``factorized.block_indices`` of a 3-D grid's kept stencil (read-only)."""
+    _, keep = _offsets(cutoff, 3)
+    indices = block_indices(n * n, grid_stencil(StateGrid(n, layers), radius)[0][:, keep])
+    for array in indices:
+        array.flags.writeable = False
+    return indices
+
+
 def stencil_values(weights: np.ndarray | BandedWeights, grid: StateGrid,
                    radius: int) -> np.ndarray:
     """w[pre, post] on the square stencil of ``radius`` around every pre neuron, (K, M).
@@ -182,12 +193,16 @@ def stencil_values(weights: np.ndarray | BandedWeights, grid: StateGrid,
     return np.where(st.valid, values, -np.inf)
 
 
-def kept_stencil(weights: np.ndarray | BandedWeights, grid: StateGrid,
+def kept_stencil(weights: np.ndarray | BandedWeights | FactorWeights, grid: StateGrid,
                  cutoff: float) -> tuple[np.ndarray, np.ndarray]:
     """(post, w) of the transitions within ``cutoff`` spacings, each (K, M'); post is K
-    and w -inf on off-grid slots; the centre (staying put) is slot M' // 2."""
+    and w -inf on off-grid slots; the centre (staying put) is slot M' // 2.
+    ``FactorWeights``: w of the joint state (a, b) -> (a', b'), the sum of the four
+    blocks, so the messages run on the joint state exactly as on the full grid."""
     radius, keep = _offsets(cutoff, grid.dim)
     post = grid_stencil(grid, radius)[0][:, keep]
+    if isinstance(weights, FactorWeights):  # the joint state's transitions, from the blocks
+        return post, weights.gather(_factor_flat(grid.n, grid.layers, radius, cutoff))
     if grid.dim != 2:  # dense weights: gather the kept slots only, by flat index
         flat, dead = _kept_flat(grid.n, grid.layers, radius, cutoff)
         values = np.ravel(np.asarray(weights)).take(flat)
