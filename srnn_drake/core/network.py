@@ -431,10 +431,13 @@ def not_ahead(grid: StateGrid, position: np.ndarray, direction: np.ndarray) -> n
 
     A neuron p is ahead when (p - position) . direction > 0: the side the
     stopped step was heading into. With a zero direction no neuron is ahead.
+    ``direction`` (m, D), several directions: not ahead along any of them.
     """
-    direction = np.asarray(direction, dtype=float).reshape(grid.dim)
-    return (grid.positions - np.asarray(position, dtype=float).reshape(grid.dim)) @ direction \
-        <= 0.0
+    direction = np.asarray(direction, dtype=float)
+    offsets = grid.positions - np.asarray(position, dtype=float).reshape(grid.dim)
+    if direction.ndim == 2:
+        return np.all(offsets @ direction.T <= 0.0, axis=1)
+    return offsets @ direction.reshape(grid.dim) <= 0.0
 
 
 def _nearest_eligible(grid: StateGrid, position: np.ndarray, eligible: np.ndarray) -> int:
@@ -459,11 +462,16 @@ def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
     direction are eligible (the nearest of them, or the responsibilities
     renormalized over them): the chain does not start on the side the tool
     was just stopped from entering. ``same`` (the default) ignores ``stopped``.
+    ``stopped`` (m, D), several directions, the stopped step's first
+    (``planner.stop_normal``): not ahead along any of them, or, when no neuron
+    is, along the first alone.
     """
     samples = int(planner.samples)
     eligible = None
     if planner.start_after_stop == "not_ahead" and stopped is not None:
         eligible = not_ahead(grid, start, stopped)
+        if not eligible.any() and np.ndim(stopped) == 2:  # behind the stopped step alone
+            eligible = not_ahead(grid, start, stopped[0])
         if not eligible.any():
             eligible = None
     if planner.start == "nearest":

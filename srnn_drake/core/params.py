@@ -19,6 +19,8 @@ METRICS = ("squared_l2", "l2")
 DATA_AFTER_STOP = ("keep", "drop", "first")
 START_MODES = ("nearest", "responsibility", "bilinear")
 START_AFTER_STOP = ("same", "not_ahead")
+# Which directions the rules after a stop hold the plan back from (PlannerParams.stop_normal).
+STOP_NORMALS = ("auto", "step", "learned")
 WEIGHT_STORAGES = ("auto", "dense", "banded")
 PLANNER_METHODS = ("forward", "lookahead")
 ROUTES = ("average", "side", "sample")
@@ -166,6 +168,13 @@ class PlannerParams:
     # a neuron ahead of the stop (along the stopped step) within this many grid
     # spacings of it (0 = none).
     close_after_stop: float = 0.0
+    # Lookahead only. The directions the rules after a stop (start_after_stop,
+    # hold_back, close_after_stop) treat as "into the obstacle": "step" the
+    # stopped step's; "learned" that and the direction into the learned
+    # inhibition around the stop, when the two agree (core/srnn.py:
+    # inhibition_direction); "auto" (the default) "learned" in a 3-D box,
+    # "step" in the plane (where every run stays as it was).
+    stop_normal: str = "auto"
     # Lookahead only. While no via point is reached, the veto gives its margin
     # back: its fraction rises from veto_fraction to 1 (only the deepest
     # inhibition stays closed) as the stall goes from reopen_after s to twice
@@ -196,6 +205,7 @@ class PlannerParams:
                f"planner.step_duration must be > 0, got {self.step_duration}")
         _check_choice("planner.start", self.start, START_MODES)
         _check_choice("planner.start_after_stop", self.start_after_stop, START_AFTER_STOP)
+        _check_choice("planner.stop_normal", self.stop_normal, STOP_NORMALS)
         _check_choice("planner.method", self.method, PLANNER_METHODS)
         _check(int(self.horizon) == self.horizon and (self.horizon == 0
                                                      or self.horizon >= self.steps),

@@ -32,13 +32,41 @@ def hold_back(positions: np.ndarray, stopped: np.ndarray) -> None:
     """Keep every row of a plan made after a stop from advancing past its start along
     the stopped step's direction (in place): the tool is held against what stopped
     it, and a plan that heads straight back at it drives into the safety margin at
-    speed. Motion across that direction, and back from it, is untouched."""
+    speed. Motion across that direction, and back from it, is untouched.
+    ``stopped`` (m, D): held back along each direction in turn (the later ones
+    win where they disagree)."""
+    if np.ndim(stopped) == 2:
+        for direction in stopped:
+            hold_back(positions, direction)
+        return
     norm = float(np.linalg.norm(stopped))
     if norm <= 1e-12:
         return
     unit = np.asarray(stopped, dtype=float) / norm
     ahead = np.maximum((positions - positions[0]) @ unit, 0.0)
     positions -= ahead[:, None] * unit
+
+
+def inhibition_direction(change: np.ndarray, positions: np.ndarray, point: np.ndarray,
+                         width: float, truncation: float) -> np.ndarray | None:
+    """The unit direction from ``point`` into the learned inhibition around it, or None
+    where nothing around it is inhibited.
+
+    The inhibition-weighted mean offset sum_k g_k max(-c_k, 0) (x_k - point) / sum,
+    g_k = exp(-|x_k - point|^2 / (2 width^2)) over the neurons within
+    ``truncation`` widths (``change`` (K,) the mean learned incoming change,
+    ``positions`` (K, D) the neurons'): at a contact, the network's own estimate
+    of the obstacle's inward normal, at the resolution it learns with.
+    """
+    offsets = positions - np.asarray(point, dtype=float).reshape(1, -1)
+    squared = np.einsum("ij,ij->i", offsets, offsets)
+    weight = np.exp(-0.5 * squared / width ** 2) * np.maximum(-change, 0.0)
+    weight[squared > (truncation * width) ** 2] = 0.0
+    mean = weight @ offsets
+    norm = float(np.linalg.norm(mean))
+    if norm <= 1e-12 * max(float(weight.sum()), 1e-300):
+        return None
+    return mean / norm
 
 
 class Srnn:
@@ -139,6 +167,8 @@ class Srnn:
             The mental plan, the raw samples and the mask of kept samples.
         """
         blobs: list[np.ndarray] = []
+        if stopped is not None:
+            stopped = self.stop_directions(weights, start, stopped)
         if self.planner.method == "lookahead":
             samples, blobs = self._look_ahead(weights, start, via_index, rng, stopped,
                                               stalled_for)
@@ -157,6 +187,35 @@ class Srnn:
             ramp = window if stopped is not None else 0
             lookahead.cap_steps(plan.positions, self.rules.max_step, ramp)
         return plan, samples, keep
+
+    def stop_directions(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
+                        stopped: np.ndarray) -> np.ndarray:
+        """The directions the rules after a stop treat as into the obstacle
+        (``planner.stop_normal``): the stopped step's (D,), or (2, D) that and the
+        direction into the learned inhibition around the tool (``inhibition_direction``,
+        at the learner's width) when they agree (positive dot product).
+
+        The stopped step only says that its own direction enters: on a sphere or a box
+        face every direction with an inward normal component enters too, and a
+        grazing step is far from the normal. The learned inhibition around the
+        contact is the network's estimate of where the obstacle is; a direction
+        into it that disagrees with the step that was just stopped is not used.
+        """
+        mode = self.planner.stop_normal
+        if mode == "auto":
+            mode = "learned" if self.grid.dim == 3 else "step"
+        if mode == "step" or self.rules is None:
+            return stopped
+        post, values = lookahead.kept_stencil(weights, self.grid, self.rules.cutoff)
+        change = lookahead.learned_change(values, self._prior_stencil, post, self.grid.size)
+        width = (self.learner.responsibility_width or self.network.recurrent_width) \
+            * self.grid.spacing
+        inward = inhibition_direction(change, self.grid.positions, start, width,
+                                      self.learner.truncation)
+        step = np.asarray(stopped, dtype=float).reshape(self.grid.dim)
+        if inward is None or float(inward @ step) <= 0.0:
+            return stopped
+        return np.vstack([step, inward * float(np.linalg.norm(step))])
 
     def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
                     via_index: int, rng: np.random.Generator, stopped: np.ndarray | None,
