@@ -193,13 +193,15 @@ class Srnn:
         """The directions the rules after a stop treat as into the obstacle
         (``planner.stop_normal``): the stopped step's (D,), or (2, D) that and the
         direction into the learned inhibition around the tool (``inhibition_direction``,
-        at the learner's width) when they agree (positive dot product).
+        at the learner's width), made to agree with the step.
 
         The stopped step only says that its own direction enters: on a sphere or a box
         face every direction with an inward normal component enters too, and a
         grazing step is far from the normal. The learned inhibition around the
-        contact is the network's estimate of where the obstacle is; a direction
-        into it that disagrees with the step that was just stopped is not used.
+        contact is the network's estimate of where the obstacle is. The stop is
+        certain evidence that the inward normal has a positive component along the
+        step, so an estimate without one loses its component against the step (the
+        nearest direction the stop allows); one opposite to the step is not used.
         """
         mode = self.planner.stop_normal
         if mode == "auto":
@@ -213,9 +215,16 @@ class Srnn:
         inward = inhibition_direction(change, self.grid.positions, start, width,
                                       self.learner.truncation)
         step = np.asarray(stopped, dtype=float).reshape(self.grid.dim)
-        if inward is None or float(inward @ step) <= 0.0:
+        length = float(np.linalg.norm(step))
+        if inward is None or length <= 1e-12:
             return stopped
-        return np.vstack([step, inward * float(np.linalg.norm(step))])
+        along = float(inward @ step) / length
+        if along < 0.0:
+            inward = inward - along * step / length
+        norm = float(np.linalg.norm(inward))
+        if norm <= 1e-9:
+            return stopped
+        return np.vstack([step, inward * (length / norm)])
 
     def _look_ahead(self, weights: np.ndarray | BandedWeights, start: np.ndarray,
                     via_index: int, rng: np.random.Generator, stopped: np.ndarray | None,
