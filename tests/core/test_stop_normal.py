@@ -72,9 +72,11 @@ def test_auto_adds_the_learned_direction_in_3d_only_and_only_when_it_agrees(inhi
     both = srnn.stop_directions(weights, point, step)
     assert both.shape == (2, 3) and np.array_equal(both[0], step)
     assert unit(both[1]) @ -n > 0.9  # the grazing step alone: 0.2
-    # A stopped step heading out of the inhibition contradicts it: the step alone.
+    # A stopped step heading out of the inhibition: the estimate keeps only its part
+    # across the step (the stop says the inward normal has a part along the step).
     away = 0.02 * n
-    assert srnn.stop_directions(weights, point, away) is away
+    out = srnn.stop_directions(weights, point, away)
+    assert out.shape == (2, 3) and abs(float(out[1] @ away)) < 1e-12
     # Nothing learned around the contact: the step alone.
     assert srnn.stop_directions(srnn.initial_weights(), point, step) is step
     # "step": the stopped step alone, as in 2-D.
