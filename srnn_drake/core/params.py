@@ -171,9 +171,9 @@ class PlannerParams:
     # Lookahead only. The directions the rules after a stop (start_after_stop,
     # hold_back, close_after_stop) treat as "into the obstacle": "step" the
     # stopped step's; "learned" that and the direction into the learned
-    # inhibition around the stop, when the two agree (core/srnn.py:
-    # inhibition_direction); "auto" (the default) "learned" in a 3-D box,
-    # "step" in the plane (where every run stays as it was).
+    # inhibition around the stop, without a part against the step
+    # (core/srnn.py: Srnn.stop_directions); "auto" (the default) "learned" in
+    # a 3-D box, "step" in the plane (where every run stays as it was).
     stop_normal: str = "auto"
     # Lookahead only. While no via point is reached, the veto gives its margin
     # back: its fraction rises from veto_fraction to 1 (only the deepest

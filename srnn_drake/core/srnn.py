@@ -33,8 +33,9 @@ def hold_back(positions: np.ndarray, stopped: np.ndarray) -> None:
     the stopped step's direction (in place): the tool is held against what stopped
     it, and a plan that heads straight back at it drives into the safety margin at
     speed. Motion across that direction, and back from it, is untouched.
-    ``stopped`` (m, D): held back along each direction in turn (the later ones
-    win where they disagree)."""
+    ``stopped`` (m, D): held back along each direction in turn; a later one with no
+    part against an earlier one only moves rows further back along it, so every row
+    ends behind all of them (``Srnn.stop_directions`` makes its second so)."""
     if np.ndim(stopped) == 2:
         for direction in stopped:
             hold_back(positions, direction)
