@@ -72,18 +72,15 @@ def _station_run(config, obstacles, path, until, change=None, change_at=0.4, ste
     distance = run.station.GetOutputPort("obstacle_distance")
     station_context = run.station.GetMyContextFromRoot(context)
     distances = []
-    for t in np.arange(1, int(round(until / 0.005)) + 1) * 0.005:
-        simulator.AdvanceTo(t)
+    change_check = int(round(change_at / 0.005))
+    for k in range(1, int(round(until / 0.005)) + 1):
+        simulator.AdvanceTo(k * 0.005)
         distances.append(distance.Eval(station_context)[0])
-        if change is not None and abs(t - change_at) < 1e-9:
+        if change is not None and k == change_check:
             slots.apply(context, change)
     logs = ReadLogs(run.loggers, context)
     logs["distance"] = np.array(distances)
     return run, context, logs
-
-
-def _line(a, b, rows):
-    return np.linspace(a, b, rows)
 
 
 @pytest.mark.parametrize("obstacle, start, end", [
@@ -98,7 +95,7 @@ def test_a_3d_obstacle_stops_the_tool_without_contact(obstacle, start, end):
     config = scenario().station_config()
     config.initial_position = list(start)
     # One plan (no segment restarts the latch), 0.45-0.9 units/s (9-18 cm/s).
-    run, context, logs = _station_run(config, [obstacle], _line(start, end, 41), 2.4, steps=40)
+    run, context, logs = _station_run(config, [obstacle], np.linspace(start, end, 41), 2.4, steps=40)
     stop = logs["stop"][:, 0]
     assert stop.max() == 1.0
     # The arm (the tool stick's side or its end) never touched the obstacle, and it
@@ -124,7 +121,7 @@ def test_a_sphere_moved_while_running_is_hit_at_its_new_place_in_3d():
     start, end = [-0.6, 0.0, -0.3], [0.6, 0.0, -0.3]
     config.initial_position = start
     old, new = Obstacle([0.3, 0.0, 0.3], 0.15), Obstacle([0.3, 0.0, -0.3], 0.15)
-    path = _line(start, end, 61)
+    path = np.linspace(start, end, 61)
     _, _, passed = _station_run(config, [old, None], path, 3.2)
     assert passed["stop"].max() == 0.0  # the old place is off the path (another depth)
     _, _, logs = _station_run(config, [old, None], path, 3.2, change=[None, new])
