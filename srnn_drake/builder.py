@@ -275,8 +275,13 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
             srnn, seeds["planner"], clock, lead))
         # The stop memory continues the saved model's (lifelong forgetting spares it).
+        reopen = bool(scenario.learner.tracking_reopen and station.HasSubsystemNamed(
+            "tracking_stop"))
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
-            srnn, weights, seeds["learner"], clock, stops))
+            srnn, weights, seeds["learner"], clock, stops, reopen_tracking=reopen))
+        if reopen:
+            builder.Connect(station.GetOutputPort("tracking_stop_time"),
+                            learner.GetInputPort("tracking_stop_time"))
     segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))
     _Connect(builder, station, task, scheduler, planner, learner, segment_logger)
     loggers = {name: LogVectorOutput(station.GetOutputPort(name), builder, LOG_PERIOD)

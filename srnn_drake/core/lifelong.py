@@ -98,6 +98,21 @@ def _banded_relaxation(weights: BandedWeights, initial: BandedWeights, targets: 
     return WeightChange.from_pairs(pre[keep], post[keep], rate * values[keep], weights.size)
 
 
+def _forget_targets(grid: StateGrid, params: LearnerParams, stops: np.ndarray,
+                    stalled_for: float, goal: np.ndarray | None) -> np.ndarray | None:
+    """(K,) bool: the neurons this segment's forgetting relaxes; None when it is off or
+    the task has not stalled long enough (``params`` resolved)."""
+    if params.forget_rate <= 0.0 or stalled_for < params.forget_after:
+        return None
+    spare = params.forget_spare * grid.spacing
+    if params.forget_spare_for > 0.0:
+        spare *= max(0.0, 1.0 - (stalled_for - params.forget_after) / params.forget_spare_for)
+    targets = forgotten_neurons(grid, stops, spare)
+    if params.forget_goal > 0.0 and goal is not None:
+        targets |= _within(grid, goal, params.forget_goal)
+    return targets
+
+
 def forgetting(weights: np.ndarray | BandedWeights, initial: np.ndarray | BandedWeights,
                grid: StateGrid, params: LearnerParams, stops: np.ndarray,
                stalled_for: float, goal: np.ndarray | None = None) -> WeightChange:
@@ -110,14 +125,9 @@ def forgetting(weights: np.ndarray | BandedWeights, initial: np.ndarray | Banded
         goal: the active via point (needed with ``forget_goal``).
     """
     params = params.resolved()
-    if params.forget_rate <= 0.0 or stalled_for < params.forget_after:
+    targets = _forget_targets(grid, params, stops, stalled_for, goal)
+    if targets is None:
         return WeightChange.empty(grid.size)
-    spare = params.forget_spare * grid.spacing
-    if params.forget_spare_for > 0.0:
-        spare *= max(0.0, 1.0 - (stalled_for - params.forget_after) / params.forget_spare_for)
-    targets = forgotten_neurons(grid, stops, spare)
-    if params.forget_goal > 0.0 and goal is not None:
-        targets |= _within(grid, goal, params.forget_goal)
     return relaxation(weights, initial, targets, params.forget_rate)
 
 
@@ -127,6 +137,14 @@ def outcome_dissonance(stalled_for: float, after: float) -> float:
     return float(np.clip(stalled_for / after - 1.0, 0.0, 1.0))
 
 
+def _outcome_rate(params: LearnerParams, stalled_for: float) -> float:
+    """This segment's restoration fraction, ``outcome_rate`` x the outcome dissonance
+    (``params`` resolved)."""
+    if params.outcome_rate <= 0.0:
+        return 0.0
+    return params.outcome_rate * outcome_dissonance(stalled_for, params.outcome_after)
+
+
 def outcome_restoration(weights: np.ndarray | BandedWeights,
                         initial: np.ndarray | BandedWeights, grid: StateGrid,
                         params: LearnerParams, stalled_for: float,
@@ -134,13 +152,10 @@ def outcome_restoration(weights: np.ndarray | BandedWeights,
     """This segment's restoration around the active via point ``goal`` (not applied):
     empty while the task-outcome dissonance is zero or with ``outcome_rate`` 0."""
     params = params.resolved()
-    if params.outcome_rate <= 0.0 or goal is None:
+    rate = _outcome_rate(params, stalled_for)
+    if rate <= 0.0 or goal is None:
         return WeightChange.empty(grid.size)
-    beta = outcome_dissonance(stalled_for, params.outcome_after)
-    if beta <= 0.0:
-        return WeightChange.empty(grid.size)
-    return relaxation(weights, initial, _within(grid, goal, params.outcome_radius),
-                      params.outcome_rate * beta)
+    return relaxation(weights, initial, _within(grid, goal, params.outcome_radius), rate)
 
 
 def relax_while_stalled(weights: np.ndarray | BandedWeights,
@@ -159,3 +174,41 @@ def relax_while_stalled(weights: np.ndarray | BandedWeights,
             out = out.copy() if out is weights else out
             change.apply(out)
     return out
+
+
+def stall_retention(grid: StateGrid, params: LearnerParams, stops: np.ndarray,
+                    stalled_for: float, goal: np.ndarray | None) -> np.ndarray:
+    """(K,): the factor by which ``relax_while_stalled`` scales each neuron's learned
+    incoming change w - w0 this segment (1 where it relaxes nothing)."""
+    params = params.resolved()
+    retained = np.ones(grid.size)
+    targets = _forget_targets(grid, params, stops, stalled_for, goal)
+    if targets is not None:
+        retained[targets] *= 1.0 - params.forget_rate
+    rate = _outcome_rate(params, stalled_for)
+    if rate > 0.0 and goal is not None:
+        retained[_within(grid, goal, params.outcome_radius)] *= 1.0 - rate
+    return retained
+
+
+def tracking_reopening(evidence: WeightChange, params: LearnerParams,
+                       stalled_for: float) -> tuple[WeightChange, WeightChange]:
+    """This segment's reopening of what tracking stops taught: (the change to add to the
+    weights, the evidence left).
+
+    ``evidence`` is the summed weight change the network learned from segments that
+    ended in a tracking stop (docs/faults.md), kept apart from what contacts taught.
+    A tracking stop is evidence about the arm, which a repair can change without
+    the network being told, as a removed obstacle changes the world: while the
+    task-outcome dissonance is up (``outcome_dissonance``), the fraction
+    ``outcome_rate`` x dissonance of it is undone per segment, everywhere it was
+    learned, at the restoration's own rate and ramp.  What contacts taught is not
+    touched.  A joint still at fault stops the arm again and is learned again.
+    """
+    rate = _outcome_rate(params.resolved(), stalled_for)
+    if rate <= 0.0 or not evidence.nnz:
+        return WeightChange.empty(evidence.size), evidence
+    change = WeightChange(evidence.pre, evidence.post, -rate * evidence.delta, evidence.size)
+    left = WeightChange(evidence.pre, evidence.post, (1.0 - rate) * evidence.delta,
+                        evidence.size)
+    return change, left

@@ -361,6 +361,12 @@ class LearnerParams:
     # peak is 1 / sqrt(2 pi w^2) lower per extra dimension, and the update is a
     # product of two); "none": eta as given. No effect in 2-D.
     dimension_rule: str = "peak"
+    # Drake with a tracking stop only (docs/faults.md): the change learned from
+    # segments that ended in a tracking stop is kept apart and undone while the
+    # task stalls, at outcome_rate x the outcome dissonance per segment (the
+    # restoration's rate and ramp; core/lifelong.tracking_reopening), so a
+    # repaired joint's region can be used again.  No effect without one.
+    tracking_reopen: bool = False
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""

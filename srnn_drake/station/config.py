@@ -114,6 +114,12 @@ class TrackerConfig:
     elbow_gain: float = 2.0
     # Weak pull of every joint towards the nominal pose (roll and regularity).
     centring_gain: float = 0.05
+    # Where each plan's IK starts: "reference" (the default), the tracker's own
+    # reference at the plan's start (the held pose after a stop); "measured", the
+    # measured joint positions when the plan is taken up.  The trajectory starts
+    # from the reference either way (a C1 reference); only the solver's first
+    # seed differs.  The solutions differ only in the null space (docs/faults.md).
+    ik_seed: str = "reference"
 
 
 @dataclass
@@ -294,6 +300,9 @@ class StationConfig:
             raise ConfigError("tool_length, tool_radius and tool_mass must be > 0")
         self.safety.validate()
         self.tracking_stop.validate()
+        if self.tracker.ik_seed not in ("reference", "measured"):
+            raise ConfigError(f"tracker.ik_seed must be 'reference' or 'measured', "
+                              f"got {self.tracker.ik_seed!r}")
         if not self.tracker.update_period > 0:
             raise ConfigError(
                 f"tracker.update_period must be > 0, got {self.tracker.update_period}")

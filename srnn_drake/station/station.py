@@ -296,8 +296,8 @@ def MakeStation(config: StationConfig | None = None,
         ``desired_state`` (14), ``desired_acceleration`` (7).
       - ``query_object`` (for visualizers), ``contact_results``.
       - with ``config.tracking_stop.enabled``: ``tracking_stop`` (1),
-        ``tracking_error`` (1, rad), ``tracking_stops`` (1); ``stop`` and
-        ``stop_time`` are then either stop's (``TrackingStop``).
+        ``tracking_stop_time`` (1), ``tracking_error`` (1, rad), ``tracking_stops``
+        (1); ``stop`` and ``stop_time`` are then either stop's (``TrackingStop``).
     """
     config = config or StationConfig()
     config.validate()
@@ -325,7 +325,7 @@ def MakeStation(config: StationConfig | None = None,
         ik, ws, control_plant.num_positions(),
         update_period=config.tracker.update_period,
         reference_period=config.tracker.reference_period,
-        plant_time_step=config.plant.time_step,
+        plant_time_step=config.plant.time_step, ik_seed=config.tracker.ik_seed,
         hold_input=bool(config.tracking_stop.enabled)
         and config.tracking_stop.hold == "last_good"))
     watched = plant.GetCollisionGeometriesForBody(plant.GetBodyByName(TOOL_BODY, arm))
@@ -393,8 +393,8 @@ def _ExportPorts(builder: DiagramBuilder, plant: MultibodyPlant, scene_graph: Sc
         builder.ExportOutput(stops.GetOutputPort(port), port)
     if stops is not safety:
         builder.ConnectInput("reset", stops.GetInputPort("reset"))
-        for port in ("tracking_stop", "tracking_error", "tracking_stops",
-                     "tracking_error_max"):
+        for port in ("tracking_stop", "tracking_stop_time", "tracking_error",
+                     "tracking_stops", "tracking_error_max"):
             builder.ExportOutput(stops.GetOutputPort(port), port)
     for port in ("contact_point", "contact_point_W"):
         builder.ExportOutput(safety.GetOutputPort(port), port)

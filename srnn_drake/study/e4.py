@@ -7,7 +7,10 @@ network could do), ``e4_lock`` and ``e4_lock_from_start`` (the wrist locks),
 region), each of them with ``_where`` (``station.tracking_stop.hold: where``:
 a tracking stop holds where the arm is, not at its last well-tracked pose), and ``astar``
 (the A* baseline on ``e4_limit``, marking the cells where tracking failed as it
-marks contacts).  Each run is compared with the offline
+marks contacts); ``e4_limit_ik_measured`` and ``e4_lock_ik_measured`` (the
+tracker's IK seeded from the measured joints) and ``e4_limit_reopen``,
+``e4_limit_from_start_reopen``, ``e4_repair_reopen`` (what tracking stops taught
+undone while the task stalls, ``learner.tracking_reopen``).  Each run is compared with the offline
 ground truth (``station/reachability.py``): the share of the learned inhibition
 inside the unreachable set.
 """
@@ -37,6 +40,12 @@ CONDITIONS = {
 # latches (the default before the last-good hold).
 CONDITIONS.update({f"{name}_where": (scenario, ("{station: {tracking_stop: {hold: where}}}",))
                    for name, (scenario, extra) in list(CONDITIONS.items()) if not extra})
+# The tracker's IK seeded from the measured joints (station.tracker.ik_seed).
+CONDITIONS.update({f"{name}_ik_measured": (name, ("{station: {tracker: {ik_seed: measured}}}",))
+                   for name in ("e4_limit", "e4_lock")})
+# What tracking stops taught undone while the task stalls (learner.tracking_reopen).
+CONDITIONS.update({f"{name}_reopen": (name, ("{learner: {tracking_reopen: true}}",))
+                   for name in ("e4_limit", "e4_limit_from_start", "e4_repair")})
 #: Issue 24's bars.
 RECOVERY_S, DISSONANT_SEGMENTS, THROUGHPUT_RATIO = 10.0, 5, 0.8
 REPAIR_REACH_S, REPAIR_SEEDS, INHIBITED_INSIDE = 30.0, 0.9, 0.7

@@ -132,6 +132,9 @@ class CartesianTracker(LeafSystem):
     - ``desired_state`` (2n): [q_d; v_d] for the InverseDynamicsController.
     - ``desired_acceleration`` (n): the feed-forward acceleration.
 
+    ``ik_seed``: "reference" starts each plan's IK from the reference at the
+    plan's start; "measured" from ``measured_state`` when the plan is taken up.
+
     Both outputs are discrete state sampled by a ``reference_period``
     (1 kHz) discrete update: at time t they hold the reference for t.
 
@@ -143,8 +146,12 @@ class CartesianTracker(LeafSystem):
 
     def __init__(self, ik: ToolIk, workspace: Workspace, num_positions: int, *,
                  update_period: float = 0.002, reference_period: float = 0.001,
-                 plant_time_step: float = 0.001, hold_input: bool = False) -> None:
+                 plant_time_step: float = 0.001, hold_input: bool = False,
+                 ik_seed: str = "reference") -> None:
         super().__init__()
+        if ik_seed not in ("reference", "measured"):
+            raise ValueError(f"ik_seed must be 'reference' or 'measured', got {ik_seed!r}")
+        self._seed_measured = ik_seed == "measured"
         n = num_positions
         self._n = n
         self._workspace = workspace
@@ -240,7 +247,8 @@ class CartesianTracker(LeafSystem):
         key = plan_key(plan)
         if key == memory.plan_key:
             return
-        self._Set(state, self._StartPlan(memory, plan, key, t))
+        seed = self._measured.Eval(context)[:self._n] if self._seed_measured else None
+        self._Set(state, self._StartPlan(memory, plan, key, t, seed))
 
     def _HoldPosition(self, context: Context) -> np.ndarray:
         """Where a stop first seen now holds: ``hold_position`` if given and finite,
@@ -255,7 +263,10 @@ class CartesianTracker(LeafSystem):
         state.get_mutable_abstract_state(self._memory).set_value(memory)
 
     def _StartPlan(self, memory: TrackerMemory, plan: MentalPlan, key: tuple,
-                   t: float) -> TrackerMemory:
+                   t: float, seed: np.ndarray | None = None) -> TrackerMemory:
+        """The joint trajectory of ``plan`` from the reference at its start; the first
+        row's IK starts from ``seed`` (the measured q with ``ik_seed="measured"``),
+        else from that reference."""
         dt = plan.step_duration
         t0 = max(t, plan.start_time)
         if memory.hold_q is not None:
@@ -271,7 +282,7 @@ class CartesianTracker(LeafSystem):
         points_W = self._workspace.to_world(plan.positions[rows])
         knots = [q0]
         worst = 0.0
-        seed = q0
+        seed = q0 if seed is None else seed
         for p_W in points_W:
             result = self._ik.solve(p_W, seed, **TRACKING_TOLERANCES)
             worst = max(worst, result.position_error)

@@ -8,7 +8,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, LeafSystem, State
 
 from srnn_drake.core.experience import Experience
-from srnn_drake.core.lifelong import relax_while_stalled
+from srnn_drake.core.learning import WeightChange
+from srnn_drake.core.lifelong import relax_while_stalled, stall_retention, tracking_reopening
 from srnn_drake.core.plan import MentalPlan, plan_from_vector, plan_to_vector
 from srnn_drake.core.rng import segment_seed
 from srnn_drake.core.srnn import Srnn
@@ -42,6 +43,7 @@ class SrnnLearner(LeafSystem):
         - tool_position
         - stop_time
         - task (optional)
+        - tracking_stop_time (with reopen_tracking=True only)
         output_ports:
         - weights
         - experience
@@ -67,15 +69,23 @@ class SrnnLearner(LeafSystem):
     (``stops``: the saved model's, then every stop position experienced) is
     abstract state, and the active via point is the goal. Off, the task is
     not read and the run is the default's bit for bit.
+
+    With ``reopen_tracking`` (a station with a TrackingStop, docs/faults.md)
+    the change learned from a segment whose stop was a tracking stop (its
+    ``stop_time`` equals the ``tracking_stop_time`` input) is also summed
+    apart, as abstract state, and undone while the task stalls
+    (``core/lifelong.tracking_reopening``).
     """
 
     _LATCH_DELAY = 0.001
 
     def __init__(self, srnn: Srnn, initial_weights: np.ndarray | BandedWeights,
                  seed: np.random.SeedSequence, clock: SegmentClock,
-                 stops: np.ndarray | None = None) -> None:
+                 stops: np.ndarray | None = None, reopen_tracking: bool = False) -> None:
         """Args:
             stops: (M, 2) stop positions experienced before this run (a saved model's).
+            reopen_tracking: keep what tracking stops taught apart and undo it while
+                the task stalls (needs the outcome restoration, ``outcome_rate`` > 0).
         """
         super().__init__()
         self._srnn = srnn
@@ -99,6 +109,11 @@ class SrnnLearner(LeafSystem):
             np.zeros((0, 2)) if stops is None else np.asarray(stops, float).reshape(-1, 2))))
         # [via points reached so far, time of the last one (s)]
         self._progress = self.DeclareDiscreteState([0.0, 0.0])
+        self._tracking_time = self._tracking = None
+        if reopen_tracking:
+            self._tracking_time = self.DeclareVectorInputPort("tracking_stop_time", 1)
+            self._tracking = self.DeclareAbstractState(AbstractValue.Make(_Shared(
+                WeightChange.empty(srnn.grid.size))))
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
         # The planner makes plan i before segment i starts; it is latched just
         # after the start, when the planner's output is certainly plan i.
@@ -114,6 +129,13 @@ class SrnnLearner(LeafSystem):
         root ``context`` become a copy of ``weights`` (e.g. ``Srnn.initial_weights()``)."""
         mine = self.GetMyMutableContextFromRoot(context)
         mine.get_mutable_abstract_state(self._weights).set_value(_Shared(weights.copy()))
+
+    def TrackingEvidence(self, context: Context) -> WeightChange | None:
+        """What tracking stops taught and is not undone yet (None without
+        ``reopen_tracking``)."""
+        if self._tracking is None:
+            return None
+        return context.get_abstract_state(self._tracking).get_value().value
 
     def Stops(self, context: Context) -> np.ndarray:
         """(M, 2) stop positions experienced (the saved model's first), in ``context``."""
@@ -158,6 +180,9 @@ class SrnnLearner(LeafSystem):
         if stop_step is not None:  # kept with forgetting off too: model.npz carries it
             stops = np.vstack([stops, executed[stop_step]])
             state.get_mutable_abstract_state(self._stops).set_value(_Shared(stops))
+        if self._tracking is not None:
+            weights = self._Reopen(context, state, weights, result.change, stop_step, stop,
+                                   stops)
         if self._prior is not None:
             self._Forget(context, state, weights, stops)
         seconds = time.perf_counter() - tic
@@ -168,14 +193,47 @@ class SrnnLearner(LeafSystem):
             weight_change_nnz=result.change.nnz,
             weight_change_sum=float(result.change.delta.sum()), learn_seconds=seconds))
 
+    def _Stall(self, context: Context) -> tuple[float, np.ndarray]:
+        """(seconds since a via point was last reached, the active via point)."""
+        reached_at = context.get_discrete_state(self._progress).GetAtIndex(1)
+        via = int(self._task.Eval(context)[0]) if self._task.HasValue(context) else 0
+        return context.get_time() - reached_at, self._srnn.via_points[via]
+
+    def _Reopen(self, context: Context, state: State, weights: np.ndarray | BandedWeights,
+                change: WeightChange, stop_step: int | None, stop: float,
+                stops: np.ndarray) -> np.ndarray | BandedWeights:
+        """Adds this segment's ``change`` to the tracking evidence if its stop was a
+        tracking stop, then undoes this segment's share of the evidence (while the task
+        stalls) and scales what is left as ``_Forget`` will relax the weights.  Returns
+        the weights after the reopening."""
+        evidence = context.get_abstract_state(self._tracking).get_value().value
+        tracked = float(self._tracking_time.Eval(context)[0])
+        if stop_step is not None and change.nnz and tracked == stop:
+            evidence = WeightChange.from_pairs(
+                np.concatenate([evidence.pre, change.pre]),
+                np.concatenate([evidence.post, change.post]),
+                np.concatenate([evidence.delta, change.delta]), evidence.size)
+        stalled_for, goal = self._Stall(context)
+        reopen, evidence = tracking_reopening(evidence, self._srnn.learner, stalled_for)
+        if reopen.nnz:
+            weights = weights.copy()
+            reopen.apply(weights)
+            state.get_mutable_abstract_state(self._weights).set_value(_Shared(weights))
+        if self._prior is not None and evidence.nnz:
+            retained = stall_retention(self._srnn.grid, self._srnn.learner, stops,
+                                       stalled_for, goal)[evidence.post]
+            if np.any(retained < 1.0):
+                evidence = WeightChange(evidence.pre, evidence.post,
+                                        retained * evidence.delta, evidence.size)
+        state.get_mutable_abstract_state(self._tracking).set_value(_Shared(evidence))
+        return weights
+
     def _Forget(self, context: Context, state: State, weights: np.ndarray | BandedWeights,
                 stops: np.ndarray) -> None:
         """This segment's progress-gated forgetting and outcome restoration, after its CD
         update (``weights``), sparing the neurons near ``stops``."""
-        reached_at = context.get_discrete_state(self._progress).GetAtIndex(1)
-        via = int(self._task.Eval(context)[0]) if self._task.HasValue(context) else 0
+        stalled_for, goal = self._Stall(context)
         relaxed = relax_while_stalled(weights, self._prior, self._srnn.grid,
-                                      self._srnn.learner, stops, context.get_time() - reached_at,
-                                      self._srnn.via_points[via])
+                                      self._srnn.learner, stops, stalled_for, goal)
         if relaxed is not weights:
             state.get_mutable_abstract_state(self._weights).set_value(_Shared(relaxed))

@@ -45,6 +45,7 @@ class TrackingStop(LeafSystem):
         - stop
         - stop_time
         - tracking_stop
+        - tracking_stop_time
         - tracking_error
         - tracking_stops
         - tracking_error_max
@@ -55,6 +56,8 @@ class TrackingStop(LeafSystem):
     - ``contact_stop``, ``contact_stop_time`` (1): the ContactSafetyStop's outputs.
     - ``stop`` (1): 1 when either stop is latched; ``stop_time`` (1): the earlier latch
       time (NaN when neither).  Computed from the inputs and this system's state.
+    - ``tracking_stop_time`` (1): the tracking latch's time, NaN when not latched
+      (state): the learner tells a tracking stop by it (``stop_time`` equal to it).
     - ``tracking_stop`` (1), ``tracking_error`` (1, rad, at the last check) and
       ``tracking_stops`` (1, how many latched so far), ``tracking_error_max`` (1,
       rad, the largest error seen while not stopped): state.
@@ -99,6 +102,8 @@ class TrackingStop(LeafSystem):
             "stop_time", 1, self._CalcStopTime,
             prerequisites_of_calc=latch | {self._contact_time.ticket()})
         self.DeclareVectorOutputPort("tracking_stop", 1, self._CalcTrackingStop,
+                                     prerequisites_of_calc=latch)
+        self.DeclareVectorOutputPort("tracking_stop_time", 1, self._CalcTrackingStopTime,
                                      prerequisites_of_calc=latch)
         self.DeclareStateOutputPort("tracking_error", self._error)
         self.DeclareStateOutputPort("tracking_stops", self._count)
@@ -166,6 +171,9 @@ class TrackingStop(LeafSystem):
 
     def _CalcTrackingStop(self, context: Context, output: BasicVector) -> None:
         output.SetAtIndex(0, context.get_discrete_state(self._latch).GetAtIndex(0))
+
+    def _CalcTrackingStopTime(self, context: Context, output: BasicVector) -> None:
+        output.SetAtIndex(0, context.get_discrete_state(self._latch).GetAtIndex(1))
 
     def _CalcHoldPosition(self, context: Context, output: BasicVector) -> None:
         if context.get_discrete_state(self._latch).GetAtIndex(0) > 0.5:

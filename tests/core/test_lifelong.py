@@ -167,3 +167,42 @@ def test_relax_while_stalled_copies_only_what_it_changes():
     outcome_restoration(expected, w0, GRID, params, 15.0, goal).apply(expected)
     np.testing.assert_array_equal(relaxed, expected)
     np.testing.assert_array_equal(w, before)
+
+
+def test_tracking_reopening_undoes_what_tracking_stops_taught_while_the_task_stalls():
+    """The fraction outcome_rate x outcome dissonance of the tracking evidence is undone
+    per segment (everywhere it was learned), and that much less of it is left; nothing
+    before the stall window, nothing with the outcome restoration off."""
+    from srnn_drake.core.learning import WeightChange
+    from srnn_drake.core.lifelong import tracking_reopening
+
+    evidence = WeightChange(np.array([3, 40, 200]), np.array([4, 41, 10]),
+                            np.array([-2.0, -0.5, -1.0]), GRID.size)
+    params = LearnerParams(outcome_rate=0.1, outcome_after=10.0)
+    change, left = tracking_reopening(evidence, params, 5.0)
+    assert change.nnz == 0 and left is evidence
+    change, left = tracking_reopening(evidence, LearnerParams(preset="inhibit_only"), 100.0)
+    assert change.nnz == 0 and left is evidence
+    change, left = tracking_reopening(evidence, params, 15.0)  # dissonance 0.5
+    np.testing.assert_allclose(change.dense(), -0.05 * evidence.dense())
+    np.testing.assert_allclose(left.dense(), 0.95 * evidence.dense())
+    w0, w = trained()
+    w += evidence.dense()
+    for _ in range(200):
+        change, evidence = tracking_reopening(evidence, params, 40.0)
+        change.apply(w)
+    np.testing.assert_allclose(w, trained()[1], atol=1e-8)  # only the tracking part goes
+
+
+def test_stall_retention_is_what_relax_while_stalled_leaves_of_the_learned_change():
+    from srnn_drake.core.lifelong import relax_while_stalled, stall_retention
+
+    w0, w = trained()
+    goal = np.array([0.6, 0.6])
+    params = LearnerParams(preset="lifelong", outcome_rate=0.1, outcome_radius=1.5)
+    stops = np.array([[0.0, 0.0]])
+    for stalled in (1.0, 12.0, 15.0):
+        relaxed = relax_while_stalled(w, w0, GRID, params, stops, stalled, goal)
+        retained = stall_retention(GRID, params, stops, stalled, goal)
+        np.testing.assert_allclose(relaxed - w0, (w - w0) * retained[None, :], atol=1e-12)
+    assert (stall_retention(GRID, params, stops, 15.0, goal) < 1).any()

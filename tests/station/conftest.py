@@ -14,11 +14,13 @@ from srnn_drake.systems.plan_source import plans_along
 TARGET = np.array([0.5, 0.5])
 
 
-def _step_station(tracking: bool = False, hold: str = "last_good"):
+def _step_station(tracking: bool = False, hold: str = "last_good",
+                  ik_seed: str = "reference"):
     """A bare station following a held start, a 2.4 s step to TARGET, then a hold (at 0.8 s)."""
     config = StationConfig()
     config = dc.replace(config, tracking_stop=dc.replace(config.tracking_stop,
-                                                         enabled=tracking, hold=hold))
+                                                         enabled=tracking, hold=hold),
+                        tracker=dc.replace(config.tracker, ik_seed=ik_seed))
     start = np.array(config.initial_position)
     # Hold 0.8 s, then a straight 2.4 s step to TARGET, then hold.
     path = [start] * 16 + [start + (TARGET - start) * min(1.0, k / 48) for k in range(81)]
@@ -32,6 +34,7 @@ def _step_station(tracking: bool = False, hold: str = "last_good"):
 
 @pytest.fixture
 def step_station():
-    """``step_station(tracking=False, hold="last_good")``: (run, simulator, plant) of a bare
+    """``step_station(tracking=False, hold="last_good", ik_seed="reference")``: (run,
+    simulator, plant) of a bare
     station at 0.8 s, before a 2.4 s step from its start to TARGET."""
     return _step_station
