@@ -221,3 +221,48 @@ def test_learner_forgets_toward_the_prior_while_the_task_stalls_and_spares_the_s
     np.testing.assert_array_equal(weights[:, near], learned[:, near])  # spared
     assert learner.GetOutputPort("experience").Eval(context).alpha.max() == 0.0
     np.testing.assert_allclose(learner.Stops(context), grid.positions[[near]])
+
+
+def _tracking_learner(tracking_time: float):
+    """A learner with ``reopen_tracking``: a tool held at (0.1, 0) against a plan away from
+    it, one stop at 0.21 s (a tracking stop when ``tracking_time`` equals it), no via point
+    ever reached."""
+    srnn = Srnn(NetworkParams(weight_storage="dense"), PlannerParams(), LearnerParams(),
+                VIA, np.random.default_rng(0))
+    builder = DiagramBuilder()
+    learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
+                                            np.random.SeedSequence(0), CLOCK,
+                                            reopen_tracking=True))
+    plan = MentalPlan(np.column_stack([np.linspace(-0.5, 0.1, 17), np.zeros(17)]), 0.0, 0.05)
+    for port, value in (("mental_plan", None), ("tool_position", [0.1, 0.0]),
+                        ("stop_time", [0.21]), ("task", [0.0, 0.0, 0.0, 0.0]),
+                        ("tracking_stop_time", [tracking_time])):
+        source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan))
+                                   if value is None else ConstantVectorSource(value))
+        builder.Connect(source.get_output_port(), learner.GetInputPort(port))
+    simulator = Simulator(builder.Build())
+    return learner, simulator, learner.GetMyContextFromRoot(simulator.get_context()), srnn
+
+
+def test_learner_keeps_what_a_tracking_stop_taught_apart_and_undoes_it_while_stalled():
+    learner, simulator, context, srnn = _tracking_learner(0.21)
+    simulator.AdvanceTo(0.801)  # segment 0 ends in the tracking stop
+    taught = learner.GetOutputPort("weights").Eval(context) - srnn.initial_weights()
+    evidence = learner.TrackingEvidence(context)
+    assert evidence.nnz > 0
+    np.testing.assert_allclose(evidence.dense(), taught, atol=1e-12)
+    simulator.AdvanceTo(9.61)  # later segments have no stop; stalled < 10 s: kept whole
+    np.testing.assert_allclose(learner.TrackingEvidence(context).dense(), taught, atol=1e-12)
+    simulator.AdvanceTo(16.01)  # segments ending at 10.4 ... 16.0 s undo 0.08 x dissonance
+    left = np.prod([1 - 0.08 * (0.8 * k / 10.0 - 1.0) for k in range(13, 21)])
+    expected = left * taught
+    # Around the active via point (-0.6, -0.6) the outcome restoration relaxes the weights
+    # by as much again, and the evidence with them.
+    goal = np.linalg.norm(srnn.grid.positions - VIA[0], axis=1) <= 0.7 * srnn.grid.spacing
+    assert np.any(taught[:, goal])
+    expected[:, goal] *= left
+    np.testing.assert_allclose(learner.TrackingEvidence(context).dense(), expected,
+                               atol=1e-12)
+    contact, simulator, context, _ = _tracking_learner(np.nan)  # a contact stop
+    simulator.AdvanceTo(16.01)
+    assert contact.TrackingEvidence(context).nnz == 0
