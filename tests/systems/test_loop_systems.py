@@ -266,3 +266,18 @@ def test_learner_keeps_what_a_tracking_stop_taught_apart_and_undoes_it_while_sta
     contact, simulator, context, _ = _tracking_learner(np.nan)  # a contact stop
     simulator.AdvanceTo(16.01)
     assert contact.TrackingEvidence(context).nnz == 0
+
+
+def test_tracking_reopen_acts_only_with_a_tracking_stop():
+    """Without joint faults the station has no TrackingStop, and the learner is the
+    default's whatever ``learner.tracking_reopen`` says; with them it reads the stop."""
+    text = "{learner: {tracking_reopen: true}}"
+    plain = BuildOnlineLoop(load_scenario(scenario_name="smoke", scenario_text=text))
+    assert not plain.learner.HasInputPort("tracking_stop_time")
+    faulty = BuildOnlineLoop(load_scenario(scenario_name="e4_limit", scenario_text=text))
+    connections = {(out_sys.get_name(), out_sys.get_output_port(out_index).get_name(),
+                    in_sys.get_name(), in_sys.get_input_port(in_index).get_name())
+                   for (in_sys, in_index), (out_sys, out_index)
+                   in faulty.diagram.connection_map().items()}
+    assert ("station", "tracking_stop_time", "srnn_learner",
+            "tracking_stop_time") in connections
