@@ -3,6 +3,7 @@
 import errno
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -113,7 +114,11 @@ def test_ctrl_c_during_start_up_exits_130_on_one_line(tmp_path):
     process.send_signal(signal.SIGINT)
     _, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
-    assert err.splitlines() == ["srnn-drake: interrupted during start-up; nothing was written"]
+    # A fast machine may have drawn the progress bar's first frame already.
+    lines = [line for line in re.split(r"[\r\n]", err) if line.strip()]
+    others = [line for line in lines[:-1] if not re.match(r"drake:\s+0%\|", line)]
+    assert lines[-1:] == ["srnn-drake: interrupted during start-up; nothing was written"], err
+    assert others == [], err
     assert list(tmp_path.iterdir()) == []
 
 

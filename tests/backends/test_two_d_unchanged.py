@@ -4,9 +4,20 @@ The digests were computed on main before the change (commit e315370) from
 short kinematic runs: each segment's plan, executed path, dissonance, stop
 and reached rows, and the final weights. A change that moves any float of a
 2-D run changes its digest.
+
+numpy picks its exp/log kernels by the CPU: on a machine with AVX-512 they
+round differently in the last bit from the AVX2 ones the digests were made
+with, and a stochastic run then draws other samples (measured: main and
+e315370 agree with each other on such a machine and both differ from the
+pins). So the runs go in a child interpreter with numpy's AVX-512 dispatch
+turned off (``NPY_DISABLE_CPU_FEATURES``), which reproduces the pins there.
 """
 
 import hashlib
+import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -43,12 +54,34 @@ def digest(result) -> str:
     return h.hexdigest()[:32]
 
 
-@pytest.mark.parametrize("name", list(CASES))
-def test_two_d_run_is_bit_identical_to_main(name):
-    scenario_name, text, duration, expected = CASES[name]
+# numpy's feature groups above AVX2 (naming one the CPU lacks is allowed)
+AVX2_ONLY = {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR"}
+
+
+def run_case(name: str) -> dict:
+    """One case's digest and collision count, in this interpreter."""
+    scenario_name, text, duration, _ = CASES[name]
     scenario = load_scenario(scenario_name=scenario_name, scenario_text=text)
     scenario.simulation_duration = duration
     result = run_kinematic(scenario)
+    return {"digest": digest(result), "collisions": result.summary["collisions"]}
+
+
+@pytest.fixture(scope="module")
+def measured() -> dict:
+    """Every case run once in a child interpreter on the AVX2 kernels."""
+    code = ("import json, sys; sys.path.insert(0, sys.argv[1]); "
+            "import test_two_d_unchanged as t; "
+            "print(json.dumps({n: t.run_case(n) for n in t.CASES}))")
+    done = subprocess.run([sys.executable, "-c", code, os.path.dirname(__file__)],
+                          env={**os.environ, **AVX2_ONLY}, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_two_d_run_is_bit_identical_to_main(name, measured):
     if name == "e1_lookahead":
-        assert result.summary["collisions"] >= 1  # the run learns something
-    assert digest(result) == expected
+        assert measured[name]["collisions"] >= 1  # the run learns something
+    assert measured[name]["digest"] == CASES[name][3]
