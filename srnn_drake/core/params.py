@@ -274,6 +274,7 @@ PRESETS["default"] = dict(PRESETS["inhibit_only"], model_reach=1.5, outcome_rate
                           outcome_after=10.0, outcome_radius=0.7, stop_alpha=0.03)
 GATINGS = ("per_step", "segment_peak", "constant")
 DIMENSION_RULES = ("peak", "none")
+REOPEN_CLOCKS = ("reach", "tracking_stop")
 
 
 @dataclass
@@ -387,6 +388,12 @@ class LearnerParams:
     # restoration's rate and ramp; core/lifelong.tracking_reopening), so a
     # repaired joint's region can be used again.  No effect without one.
     tracking_reopen: bool = False
+    # With tracking_reopen: where the stall that drives the reopening starts.
+    # "reach": at the last reached via point (the first form); "tracking_stop":
+    # at the later of that and the last tracking stop, so a joint still at fault,
+    # which keeps stopping the arm, keeps its wall, and a repaired one, which
+    # stops it no more, loses it once the task has stalled that long.
+    tracking_reopen_clock: str = "reach"
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -445,5 +452,7 @@ class LearnerParams:
                f"learner.stop_alpha must be in [0, alpha_max={params.alpha_max}], "
                f"got {params.stop_alpha}")
         _check_choice("learner.dimension_rule", params.dimension_rule, DIMENSION_RULES)
+        _check_choice("learner.tracking_reopen_clock", params.tracking_reopen_clock,
+                      REOPEN_CLOCKS)
         _check(params.evidence_floor > 0,
                f"learner.evidence_floor must be > 0 grid spacings, got {params.evidence_floor}")

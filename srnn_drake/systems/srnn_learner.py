@@ -74,7 +74,9 @@ class SrnnLearner(LeafSystem):
     the change learned from a segment whose stop was a tracking stop (its
     ``stop_time`` equals the ``tracking_stop_time`` input) is also summed
     apart, as abstract state, and undone while the task stalls
-    (``core/lifelong.tracking_reopening``).
+    (``core/lifelong.tracking_reopening``); with ``learner.tracking_reopen_clock:
+    tracking_stop`` the stall counts from the later of the last reached via point
+    and the last tracking stop.
     """
 
     _LATCH_DELAY = 0.001
@@ -111,11 +113,13 @@ class SrnnLearner(LeafSystem):
             np.zeros((0, d)) if stops is None else np.asarray(stops, float).reshape(-1, d))))
         # [via points reached so far, time of the last one (s)]
         self._progress = self.DeclareDiscreteState([0.0, 0.0])
-        self._tracking_time = self._tracking = None
+        self._tracking_time = self._tracking = self._tracked_at = None
         if reopen_tracking:
             self._tracking_time = self.DeclareVectorInputPort("tracking_stop_time", 1)
             self._tracking = self.DeclareAbstractState(AbstractValue.Make(_Shared(
                 WeightChange.empty(srnn.grid.size))))
+            # [time of the last tracking stop (s)]
+            self._tracked_at = self.DeclareDiscreteState([0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
         # The planner makes plan i before segment i starts; it is latched just
         # after the start, when the planner's output is certainly plan i.
@@ -211,14 +215,20 @@ class SrnnLearner(LeafSystem):
         stalls) and scales what is left as ``_Forget`` will relax the weights.  Returns
         the weights after the reopening."""
         evidence = context.get_abstract_state(self._tracking).get_value().value
-        tracked = float(self._tracking_time.Eval(context)[0])
-        if stop_step is not None and change.nnz and tracked == stop:
-            evidence = WeightChange.from_pairs(
-                np.concatenate([evidence.pre, change.pre]),
-                np.concatenate([evidence.post, change.post]),
-                np.concatenate([evidence.delta, change.delta]), evidence.size)
+        tracked_at = context.get_discrete_state(self._tracked_at).GetAtIndex(0)
+        if stop_step is not None and float(self._tracking_time.Eval(context)[0]) == stop:
+            tracked_at = stop
+            state.get_mutable_discrete_state(self._tracked_at).SetAtIndex(0, stop)
+            if change.nnz:
+                evidence = WeightChange.from_pairs(
+                    np.concatenate([evidence.pre, change.pre]),
+                    np.concatenate([evidence.post, change.post]),
+                    np.concatenate([evidence.delta, change.delta]), evidence.size)
         stalled_for, goal = self._Stall(context)
-        reopen, evidence = tracking_reopening(evidence, self._srnn.learner, stalled_for)
+        quiet_for = stalled_for
+        if self._srnn.learner.tracking_reopen_clock == "tracking_stop":
+            quiet_for = min(stalled_for, context.get_time() - tracked_at)
+        reopen, evidence = tracking_reopening(evidence, self._srnn.learner, quiet_for)
         if reopen.nnz:
             weights = weights.copy()
             reopen.apply(weights)

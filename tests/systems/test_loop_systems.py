@@ -223,12 +223,12 @@ def test_learner_forgets_toward_the_prior_while_the_task_stalls_and_spares_the_s
     np.testing.assert_allclose(learner.Stops(context), grid.positions[[near]])
 
 
-def _tracking_learner(tracking_time: float):
+def _tracking_learner(tracking_time: float, clock: str = "reach"):
     """A learner with ``reopen_tracking``: a tool held at (0.1, 0) against a plan away from
     it, one stop at 0.21 s (a tracking stop when ``tracking_time`` equals it), no via point
-    ever reached."""
-    srnn = Srnn(NetworkParams(weight_storage="dense"), PlannerParams(), LearnerParams(),
-                VIA, np.random.default_rng(0))
+    ever reached; ``clock``: ``learner.tracking_reopen_clock``."""
+    srnn = Srnn(NetworkParams(weight_storage="dense"), PlannerParams(),
+                LearnerParams(tracking_reopen_clock=clock), VIA, np.random.default_rng(0))
     builder = DiagramBuilder()
     learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
                                             np.random.SeedSequence(0), CLOCK,
@@ -266,6 +266,23 @@ def test_learner_keeps_what_a_tracking_stop_taught_apart_and_undoes_it_while_sta
     contact, simulator, context, _ = _tracking_learner(np.nan)  # a contact stop
     simulator.AdvanceTo(16.01)
     assert contact.TrackingEvidence(context).nnz == 0
+
+
+def test_the_tracking_stop_clock_counts_the_stall_from_the_last_tracking_stop():
+    learner, simulator, context, srnn = _tracking_learner(0.21, clock="tracking_stop")
+    simulator.AdvanceTo(0.801)
+    taught = learner.GetOutputPort("weights").Eval(context) - srnn.initial_weights()
+    simulator.AdvanceTo(16.01)
+    # The reopening's stall starts at the tracking stop (0.21 s), not at t = 0; the
+    # restoration around the via point still counts from t = 0.
+    quiet = np.prod([1 - 0.08 * ((0.8 * k - 0.21) / 10.0 - 1.0) for k in range(13, 21)])
+    stalled = np.prod([1 - 0.08 * (0.8 * k / 10.0 - 1.0) for k in range(13, 21)])
+    expected = quiet * taught
+    goal = np.linalg.norm(srnn.grid.positions - VIA[0], axis=1) <= 0.7 * srnn.grid.spacing
+    expected[:, goal] *= stalled
+    np.testing.assert_allclose(learner.TrackingEvidence(context).dense(), expected,
+                               atol=1e-12)
+    assert quiet > stalled  # less is undone than with the reach clock
 
 
 def test_tracking_reopen_acts_only_with_a_tracking_stop():
