@@ -17,8 +17,8 @@ import pytest
 
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.workspace import Workspace
-from srnn_drake.station.browser import (Chromium, FindChromium, ProjectPoints, ReplayDuration,
-                                        ShowReplayAt)
+from srnn_drake.station.browser import (Chromium, FindChromium, NearShare, ProjectPoints,
+                                        ReplayDuration, ShowReplayAt)
 
 # CI (.ci/run installs chromium) must run these tests, never skip them.
 pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
@@ -111,17 +111,6 @@ def _Mask(frame, colour):
     raise ValueError(colour)
 
 
-def _NearShare(mask, points, radius=4):
-    """Share of the points with a pixel of the mask within ``radius`` pixels."""
-    h, w = mask.shape
-    hits = 0
-    for x, y in np.rint(points).astype(int):
-        window = mask[max(0, y - radius):min(h, y + radius + 1),
-                      max(0, x - radius):min(w, x + radius + 1)]
-        hits += bool(window.any())
-    return hits / len(points)
-
-
 def test_page_is_offline_and_clean(replay):
     page = replay["page"]
     assert page.errors == []
@@ -137,8 +126,8 @@ def test_board_and_obstacle_where_the_camera_puts_them(replay, t):
     frame, px = replay["frames"][t], replay["pixels"][t]
     inside = (px["board"] >= 0).all(axis=1) & (px["board"][:, 0] < CONTROLS_LEFT)
     assert inside.all()  # the whole square in view
-    assert _NearShare(_Mask(frame, "board"), px["board"], 2) > 0.6
-    assert _NearShare(_Mask(frame, "obstacle"), px["obstacle"], 2) > 0.6
+    assert NearShare(_Mask(frame, "board"), px["board"], 2) > 0.6
+    assert NearShare(_Mask(frame, "obstacle"), px["obstacle"], 2) > 0.6
     # The square spans a good part of the frame (it filled ~150 px before).
     assert np.ptp(px["board"][:, 0]) > 250 and np.ptp(px["board"][:, 1]) > 350
 
@@ -147,7 +136,7 @@ def test_board_and_obstacle_where_the_camera_puts_them(replay, t):
 def test_plan_beads_lie_on_the_logged_plan(replay, t):
     frame, px = replay["frames"][t], replay["pixels"][t]
     plan = _Mask(frame, "plan")
-    assert _NearShare(plan, px["plan"], 5) > 0.15  # the wrist hides the beads behind the tool
+    assert NearShare(plan, px["plan"], 5) > 0.15  # the wrist hides the beads behind the tool
     # Blue only near the plan: every blue pixel within the plan's box (+ 25 px).
     ys, xs = np.nonzero(plan)
     lo, hi = px["plan"].min(axis=0) - 25, px["plan"].max(axis=0) + 25
@@ -158,14 +147,14 @@ def test_learned_map_appears_after_learning_where_the_weights_changed(replay):
     early, late = (_Mask(replay["frames"][t], "map") for t in (EARLY, LATE))
     assert early.sum() == 0  # nothing learned yet
     assert late.sum() > 500
-    assert _NearShare(late, replay["pixels"][LATE]["map"], 4) > 0.5
+    assert NearShare(late, replay["pixels"][LATE]["map"], 4) > 0.5
 
 
 def test_frames_differ_where_the_arm_moved(replay):
     a, b = replay["frames"][EARLY], replay["frames"][LATE]
     change = np.abs(a - b).max(axis=-1) > 0.1
     for t in (EARLY, LATE):
-        assert _NearShare(change, replay["pixels"][t]["tool"], 15) == 1.0
+        assert NearShare(change, replay["pixels"][t]["tool"], 15) == 1.0
     assert change[:80, :400].mean() < 0.01  # the background far from the arm stays put
 
 
@@ -181,10 +170,10 @@ def test_the_board_reads_as_the_figures_draw_it(replay):
 def test_the_stop_marker_and_the_plan_show_at_the_stop(replay):
     frame, px = replay["frames"][STOP], replay["pixels"][STOP]
     assert len(px["stop"]) == 1
-    assert _NearShare(_Mask(frame, "stop"), px["stop"], 6) == 1.0
+    assert NearShare(_Mask(frame, "stop"), px["stop"], 6) == 1.0
     assert _Mask(frame, "stop").sum() > 150  # a marker, not a sliver behind the obstacle
-    assert _NearShare(_Mask(frame, "plan"), px["plan"], 5) > 0.35
-    assert _NearShare(_Mask(replay["frames"][EARLY], "stop"), px["stop"], 6) == 0.0
+    assert NearShare(_Mask(frame, "plan"), px["plan"], 5) > 0.35
+    assert NearShare(_Mask(replay["frames"][EARLY], "stop"), px["stop"], 6) == 0.0
 
 
 
