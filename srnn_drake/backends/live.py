@@ -37,10 +37,6 @@ from srnn_drake.station.obstacles import ObstacleSlots
 
 #: Parked obstacle slots added to the scenario's, so that "add obstacle" has room.
 SPARE_SLOTS = 3
-#: In a 3-D box one: with two or more parked spheres the 3-D station aborts the simulation
-#: at the first obstacle change (measured on the drake backend with a timeline move, also
-#: without live mode; docs/replay.md, "Live mode in 3-D").
-SPARE_SLOTS_3D = 1
 #: Simulated seconds between two reads of the controls.
 CHUNK = 0.1
 
@@ -171,14 +167,14 @@ def run_live(scenario: Scenario, meshcat: Meshcat | None, *, chunk: float = CHUN
     ``controls`` defaults to the Meshcat panel; anything with ``Read``, ``Show``
     and ``Close`` will do (a scripted panel in tests, where ``meshcat`` may be
     None: nothing is drawn). ``realtime_rate`` 0 runs as fast as possible.
-    ``spare_slots`` None: ``SPARE_SLOTS`` (``SPARE_SLOTS_3D`` in a 3-D box).
+    ``spare_slots`` None: ``SPARE_SLOTS``.
     Returns the result and how it ended:
     "duration", "stop button" or "signal" (Ctrl-C, SIGTERM; ``on_interrupt`` is
     called at the first one).
     """
     check_live(scenario, chunk)
     if spare_slots is None:
-        spare_slots = SPARE_SLOTS_3D if scenario.dim == 3 else SPARE_SLOTS
+        spare_slots = SPARE_SLOTS
     loop = BuildOnlineLoop(with_spare_slots(scenario, spare_slots), meshcat)
     simulator = Simulator(loop.diagram)
     simulator.set_target_realtime_rate(realtime_rate)

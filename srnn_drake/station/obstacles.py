@@ -17,7 +17,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from pydrake.geometry import Box, Cylinder, GeometryId, SceneGraph, Shape, Sphere
+from pydrake.geometry import (Box, CollisionFilterDeclaration, Cylinder, GeometryId,
+                              GeometrySet, SceneGraph, Shape, Sphere)
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Context, Diagram
@@ -99,6 +100,16 @@ class ObstacleSlots:
         while f"obstacle_{len(self._ids)}" in by_name:
             name = f"obstacle_{len(self._ids)}"
             self._ids.append(tuple(by_name[n] for n in (name, f"{name}_visual") if n in by_name))
+        # In a 3-D box the obstacles are on bodies welded to the world, and the plant
+        # filters contact among them and the world's geometry. ChangeShape on a Context
+        # drops a changed geometry's filters (measured, Drake 1.51), and contact between
+        # two welded bodies (e.g. two parked spheres at one place) then aborts the
+        # contact solver. ``apply`` declares the filter again after every change.
+        self._welded: GeometrySet | None = None
+        if config.workspace.depth > 0:
+            self._welded = GeometrySet(
+                list(plant.GetCollisionGeometriesForBody(plant.world_body()))
+                + [ids[0] for ids in self._ids])
 
     @property
     def count(self) -> int:
@@ -115,4 +126,7 @@ class ObstacleSlots:
             pose, shape = ObstacleGeometry(self._config, obstacle)
             for geometry in ids:
                 self._scene_graph.ChangeShape(scene_context, self._source, geometry, shape, pose)
+        if self._welded is not None:
+            self._scene_graph.collision_filter_manager(scene_context).Apply(
+                CollisionFilterDeclaration().ExcludeWithin(self._welded))
         self._safety.ResetSkipping(self._safety.GetMyMutableContextFromRoot(context))

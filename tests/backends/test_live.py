@@ -260,13 +260,14 @@ def test_pacing_restarts_after_a_pause():
 def test_live_mode_in_a_3d_box_moves_a_sphere_and_stops_at_it():
     """e1_3d: the sphere moved by its x, y and z sliders at 1.0 s to where the tool will be
     at 2.0 s (from a run without the move); the tool stops at the moved sphere, and the
-    record has the 3-D move (with live mode's one spare slot in 3-D, SPARE_SLOTS_3D)."""
+    record has the 3-D move. Then a sphere is added into one of the three parked slots (which
+    share one place) at 2.5 s, and the run goes on to its end."""
     scenario = load_scenario(scenario_name="e1_3d")
     scenario.simulation_duration = 3.2
 
     def run(steps):
-        panel = ScriptedPanel(scenario, steps, spare=1)
-        panel.sliders[1] = Obstacle(center=[0.0, 0.0, 0.0], radius=0.15)
+        panel = ScriptedPanel(scenario, steps)
+        panel.sliders[1:] = [Obstacle(center=[0.0, 0.0, 0.0], radius=0.1)] * 3
         lines = []
         result, ended = run_live(scenario, None, controls=panel, realtime_rate=0.0,
                                  say=lines.append)
@@ -277,10 +278,13 @@ def test_live_mode_in_a_3d_box_moves_a_sphere_and_stops_at_it():
     t, tool = free.extra_logs["time"], free.extra_logs["tool_position"]
     assert tool.shape[1] == 3
     moved = Obstacle(center=tool[np.argmin(np.abs(t - 2.0))].tolist(), radius=0.1)
-    result, lines = run([(10, (0, moved))])
-    change = result.summary["live"]["changes"][0]
+    result, lines = run([(10, (0, moved)), (25, ADD)])
+    change, added = result.summary["live"]["changes"][:2]
     assert change["action"] == "move" and change["center"] == pytest.approx(moved.center)
-    assert result.scenario.events[-1].center == pytest.approx(moved.center)
+    assert added["action"] == "add" and added["center"] == pytest.approx([0.0, 0.0, 0.0])
+    assert result.summary["sim_time_s"] == pytest.approx(3.2)
+    assert result.scenario.events[-1].center == pytest.approx(moved.center)  # the add (2.5 s)
+    # takes effect at 3.2 s, after the last finished segment: not a rerunnable event
     stops = [r.executed[r.stop_step] for r in result.records if r.stop_step is not None]
     assert stops, lines
     # The first stop is at the moved sphere: the tool's tip within its radius, the stop

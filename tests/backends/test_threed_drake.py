@@ -6,10 +6,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pydrake.geometry import Role
 from pydrake.systems.analysis import Simulator
 
 from srnn_drake.backends.drake import run_drake
+from srnn_drake.backends.live import with_spare_slots
+from srnn_drake.builder import BuildOnlineLoop
 from srnn_drake.core.geometry import Obstacle, surface_distance
+from srnn_drake.core.timeline import Event
 from srnn_drake.scenario import load_scenario
 from srnn_drake.station.harness import BuildPlanDiagram, ReadLogs
 from srnn_drake.station.obstacles import ObstacleSlots
@@ -128,6 +132,32 @@ def test_a_sphere_moved_while_running_is_hit_at_its_new_place_in_3d():
     stopped = logs["stop"][:, 0] > 0.5
     u_stop = logs["tool_position"][np.argmax(stopped), 0]
     assert stopped.any() and 0.3 - 0.15 - 0.1 < u_stop < 0.3 - 0.15, u_stop
+
+
+def test_obstacle_changes_keep_the_obstacles_out_of_contact_with_each_other():
+    """Three parked spheres share one place; after a change (``ChangeShape`` drops the
+    changed geometries' collision filters in Drake 1.51) they still do not touch each
+    other, the arm still touches them, and a run with a move does not abort."""
+    base = load_scenario(scenario_name="e1_3d")
+    loop = BuildOnlineLoop(with_spare_slots(base, 3))
+    scene_graph = loop.station.GetSubsystemByName("scene_graph")
+    context = loop.diagram.CreateDefaultContext()
+    slots = ObstacleSlots(loop.station, base.station_config())
+    scene_context = scene_graph.GetMyContextFromRoot(context)
+    moved = Obstacle([0.2, 0.0, 0.0], 0.2)
+    slots.apply(context, [moved, None, None, None])
+    query = scene_graph.get_query_output_port().Eval(scene_context)
+    inspector = query.inspector()
+    obstacles = [ids[0] for ids in slots._ids]
+    assert all(inspector.CollisionFiltered(a, b) for a in obstacles for b in obstacles if a != b)
+    assert query.ComputePointPairPenetration() == []  # the parked three share a place
+    arm = [g for g in inspector.GetAllGeometryIds(Role.kProximity)
+           if inspector.GetName(g).startswith("lwr4plus::")]
+    assert arm and not any(inspector.CollisionFiltered(a, obstacles[0]) for a in arm)
+    scenario = with_spare_slots(base, 3)
+    scenario.simulation_duration = 2.4
+    scenario.events.append(Event(time=0.8, move_obstacle=0, center=[0.2, 0.0, 0.0]))
+    assert run_drake(scenario).summary["sim_time_s"] == pytest.approx(2.4)
 
 
 @pytest.mark.parametrize("name", ["e1_3d", "e2_3d", "crowd_corner_3d"])
