@@ -49,7 +49,7 @@ CONDITIONS.update({f"{name}_reopen": (name, ("{learner: {tracking_reopen: true}}
 # The same, the reopening's stall counted from the last tracking stop too.
 CONDITIONS.update({f"{name}_reopen_quiet": (name, (
     "{learner: {tracking_reopen: true, tracking_reopen_clock: tracking_stop}}",))
-    for name in ("e4_limit", "e4_limit_from_start", "e4_repair")})
+    for name in ("e4_limit", "e4_limit_from_start", "e4_repair", "e4_lock")})
 #: Issue 24's bars.
 RECOVERY_S, DISSONANT_SEGMENTS, THROUGHPUT_RATIO = 10.0, 5, 0.8
 REPAIR_REACH_S, REPAIR_SEEDS, INHIBITED_INSIDE = 30.0, 0.9, 0.7
