@@ -12,12 +12,15 @@ from __future__ import annotations
 import base64
 import json
 import os
+import re
 import shutil
 import subprocess
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import IO
 
 import numpy as np
 
@@ -237,3 +240,34 @@ def NearShare(mask: np.ndarray, points: np.ndarray, radius: int = 4) -> float:
                       max(0, x - radius):min(w, x + radius + 1)]
         hits += bool(window.any())
     return hits / len(points)
+
+
+class Lines:
+    """A process's stdout, read on a thread; ``Wait`` for a line matching a pattern
+    (how the live-mode browser tests follow the run while they drive the page)."""
+
+    def __init__(self, stream: IO[str]) -> None:
+        self.lines: list[str] = []
+        self._changed = threading.Condition()
+        threading.Thread(target=self._Read, args=(stream,), daemon=True).start()
+
+    def _Read(self, stream: IO[str]) -> None:
+        for line in stream:
+            with self._changed:
+                self.lines.append(line.rstrip("\n"))
+                self._changed.notify_all()
+
+    def Wait(self, pattern: str, timeout: float, start: int = 0) -> tuple[int, re.Match]:
+        """(index, match) of the first line from ``start`` matching ``pattern``, waiting
+        up to ``timeout`` s; AssertionError (with every line read) when none comes."""
+        deadline = time.monotonic() + timeout
+        with self._changed:
+            while True:
+                for i, line in enumerate(self.lines[start:], start):
+                    match = re.search(pattern, line)
+                    if match:
+                        return i, match
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise AssertionError(f"no line matching {pattern!r} in {self.lines}")
+                self._changed.wait(left)

@@ -15,7 +15,6 @@ import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -23,7 +22,7 @@ import pytest
 import yaml
 
 from srnn_drake.core.workspace import Workspace
-from srnn_drake.station.browser import Chromium, FindChromium
+from srnn_drake.station.browser import Chromium, FindChromium, Lines
 
 pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
                                 reason="needs Debian's chromium (.ci/run installs it)")
@@ -32,34 +31,6 @@ RADIUS, OLD_CENTER = 0.2, np.array([0.6, 0.0])
 # Middles of the other edges of E1's square loop, where the obstacle may go.
 TARGETS = np.array([[0.0, -0.6], [0.0, 0.6], [-0.6, 0.0]])
 TOOL_RADIUS = 0.1 / 3  # StationConfig().tool_radius (m) in units of 0.30 m
-
-
-class Lines:
-    """The process's stdout, read on a thread; ``Wait`` for a line matching a pattern."""
-
-    def __init__(self, stream):
-        self.lines = []
-        self._changed = threading.Condition()
-        threading.Thread(target=self._Read, args=(stream,), daemon=True).start()
-
-    def _Read(self, stream):
-        for line in stream:
-            with self._changed:
-                self.lines.append(line.rstrip("\n"))
-                self._changed.notify_all()
-
-    def Wait(self, pattern, timeout, start=0):
-        deadline = time.monotonic() + timeout
-        with self._changed:
-            while True:
-                for i, line in enumerate(self.lines[start:], start):
-                    match = re.search(pattern, line)
-                    if match:
-                        return i, match
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise AssertionError(f"no line matching {pattern!r} in {self.lines}")
-                self._changed.wait(left)
 
 
 @pytest.fixture(scope="module")
