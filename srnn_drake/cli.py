@@ -383,14 +383,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         return _dispatch(argv)
-    except KeyboardInterrupt:
-        if "--debug" in argv:
+    except (KeyboardInterrupt, ImportError) as error:
+        # Ctrl-C while a C extension (pydrake's) initializes surfaces as its ImportError.
+        if "--debug" in argv or not _interrupted(error):
             raise
         command = next((word for word in argv if not word.startswith("-")), "")
         when = (" during start-up; nothing was written" if command in ("run", "live")
                 else "")
         print(f"srnn-drake: interrupted{when}", file=sys.stderr)
         return INTERRUPTED
+
+
+def _interrupted(error: BaseException | None) -> bool:
+    """Whether ``error`` is a KeyboardInterrupt or was caused by one."""
+    while error is not None:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        error = error.__cause__ or error.__context__
+    return False
 
 
 def _dispatch(argv: list[str]) -> int:

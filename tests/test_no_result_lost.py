@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 
+import srnn_drake.cli
 import srnn_drake.run
 from srnn_drake.backends.kinematic import run_kinematic
 from srnn_drake.cli import main
@@ -120,6 +121,27 @@ def test_ctrl_c_during_start_up_exits_130_on_one_line(tmp_path):
     assert lines[-1:] == ["srnn-drake: interrupted during start-up; nothing was written"], err
     assert others == [], err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_inside_an_extension_import_is_the_same_one_line(monkeypatch, capsys):
+    """A C extension's initialization turns the KeyboardInterrupt into an ImportError."""
+    def importing(argv):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as interrupt:
+            raise ImportError("initialization failed") from interrupt
+
+    monkeypatch.setattr(srnn_drake.cli, "_dispatch", importing)
+    assert main(["run"]) == 130
+    assert capsys.readouterr().err.splitlines() == [
+        "srnn-drake: interrupted during start-up; nothing was written"]
+
+    def missing(argv):
+        raise ImportError("no module named x")
+
+    monkeypatch.setattr(srnn_drake.cli, "_dispatch", missing)
+    with pytest.raises(ImportError, match="no module named x"):
+        main(["run"])
 
 
 def test_ctrl_c_twice_says_what_it_does_and_still_writes_the_partial_run(tmp_path):
