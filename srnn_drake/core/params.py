@@ -386,14 +386,16 @@ class LearnerParams:
     # segments that ended in a tracking stop is kept apart and undone while the
     # task stalls, at outcome_rate x the outcome dissonance per segment (the
     # restoration's rate and ramp; core/lifelong.tracking_reopening), so a
-    # repaired joint's region can be used again.  No effect without one.
-    tracking_reopen: bool = False
+    # repaired joint's region can be used again.  No effect without one (every
+    # scenario without joint faults).
+    tracking_reopen: bool = True
     # With tracking_reopen: where the stall that drives the reopening starts.
-    # "reach": at the last reached via point (the first form); "tracking_stop":
-    # at the later of that and the last tracking stop, so a joint still at fault,
-    # which keeps stopping the arm, keeps its wall, and a repaired one, which
-    # stops it no more, loses it once the task has stalled that long.
-    tracking_reopen_clock: str = "reach"
+    # "tracking_stop" (the default): at the later of the last reached via point
+    # and the last tracking stop, so a joint still at fault, which keeps stopping
+    # the arm, keeps its wall, and a repaired one, which stops it no more, loses
+    # it once the task has stalled that long; "reach": at the last reached via
+    # point only (the first form, which reopens a fault that is still there).
+    tracking_reopen_clock: str = "tracking_stop"
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""

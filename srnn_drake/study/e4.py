@@ -8,9 +8,11 @@ region), each of them with ``_where`` (``station.tracking_stop.hold: where``:
 a tracking stop holds where the arm is, not at its last well-tracked pose), and ``astar``
 (the A* baseline on ``e4_limit``, marking the cells where tracking failed as it
 marks contacts); ``e4_limit_ik_measured`` and ``e4_lock_ik_measured`` (the
-tracker's IK seeded from the measured joints) and ``e4_limit_reopen``,
-``e4_limit_from_start_reopen``, ``e4_repair_reopen`` (what tracking stops taught
-undone while the task stalls, ``learner.tracking_reopen``).  Each run is compared with the offline
+tracker's IK seeded from the measured joints); ``_no_reopen`` (what tracking stops
+taught is kept: ``learner.tracking_reopen: false``, the default before this was
+measured), ``_reopen`` (undone while the task stalls since the last reached via
+point, ``tracking_reopen_clock: reach``) and ``_reopen_quiet`` (the default spelt
+out: the stall counted from the last tracking stop too).  Each run is compared with the offline
 ground truth (``station/reachability.py``): the share of the learned inhibition
 inside the unreachable set.
 """
@@ -43,13 +45,17 @@ CONDITIONS.update({f"{name}_where": (scenario, ("{station: {tracking_stop: {hold
 # The tracker's IK seeded from the measured joints (station.tracker.ik_seed).
 CONDITIONS.update({f"{name}_ik_measured": (name, ("{station: {tracker: {ik_seed: measured}}}",))
                    for name in ("e4_limit", "e4_lock")})
-# What tracking stops taught undone while the task stalls (learner.tracking_reopen).
-CONDITIONS.update({f"{name}_reopen": (name, ("{learner: {tracking_reopen: true}}",))
-                   for name in ("e4_limit", "e4_limit_from_start", "e4_repair")})
-# The same, the reopening's stall counted from the last tracking stop too.
+# What tracking stops taught is undone while the task stalls (learner.tracking_reopen,
+# on by default): the stall counted from the last reached via point only (the first
+# form), from the last tracking stop too (the default, spelt out), and not at all.
+CONDITIONS.update({f"{name}_reopen": (name, (
+    "{learner: {tracking_reopen: true, tracking_reopen_clock: reach}}",))
+    for name in ("e4_limit", "e4_limit_from_start", "e4_repair")})
 CONDITIONS.update({f"{name}_reopen_quiet": (name, (
     "{learner: {tracking_reopen: true, tracking_reopen_clock: tracking_stop}}",))
     for name in ("e4_limit", "e4_limit_from_start", "e4_repair", "e4_lock")})
+CONDITIONS.update({f"{name}_no_reopen": (name, ("{learner: {tracking_reopen: false}}",))
+                   for name in ("e4_limit", "e4_limit_from_start", "e4_repair", "e4_lock")})
 #: Issue 24's bars.
 RECOVERY_S, DISSONANT_SEGMENTS, THROUGHPUT_RATIO = 10.0, 5, 0.8
 REPAIR_REACH_S, REPAIR_SEEDS, INHIBITED_INSIDE = 30.0, 0.9, 0.7
