@@ -15,6 +15,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -271,3 +272,59 @@ class Lines:
                 if left <= 0:
                     raise AssertionError(f"no line matching {pattern!r} in {self.lines}")
                 self._changed.wait(left)
+
+
+def StartLive(browser: Chromium, scenario: str, out: Path,
+              duration: float = 120.0) -> tuple[subprocess.Popen, Lines, list[str], list[float]]:
+    """Starts ``srnn-drake live --scenario scenario`` (Meshcat on localhost only, run folder
+    ``out``) and opens its page in ``browser``.
+
+    Returns the process (stdout read by the returned ``Lines``), the names of the panel's
+    controllers once they are all there, and where the page draws the tool (the newest trail
+    bead, world m). The caller ends the process.
+    """
+    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
+    process = subprocess.Popen(
+        [sys.executable, "-m", "srnn_drake", "live", "--scenario", scenario,
+         "--duration", str(duration), "--out", str(out)],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        cwd=Path(out).parent)  # cwd: import the installed package, not a source tree
+    try:
+        lines = Lines(process.stdout)
+        _, url = lines.Wait(r"open (http://localhost:\d+)", 60)
+        browser.Open(url.group(1), offline=False)
+        names = browser.Evaluate(
+            "new Promise(done => { const wait = () => {"
+            " if (!viewer.gui_controllers['stop']) { setTimeout(wait, 50); return; }"
+            " done(Object.keys(viewer.gui_controllers)); }; wait(); })")
+        tool = browser.Evaluate(
+            "viewer.scene_tree.find(['replay', 'trail', '0']).object.position.toArray()")
+    except BaseException:
+        process.kill()
+        process.wait(timeout=60)
+        raise
+    return process, lines, names, tool
+
+
+def MoveObstacleFromPage(browser: Chromium, lines: Lines, targets: np.ndarray,
+                         axes: str) -> tuple[int, np.ndarray]:
+    """Moves obstacle 0 with the page's own slider controllers (dat.GUI ``setValue``, sent to
+    the server over Meshcat's websocket), one script per target so that it is one move.
+
+    The page draws behind the run, so the tool may have reached a target by the time the
+    move arrives: the server then refuses it ("would cover the tool") and the next of
+    ``targets`` (rows, one value per axis of ``axes``, e.g. "xy") is tried. Returns the index
+    of the line that reported the accepted move and its target.
+    """
+    seen = 0
+    for target in targets:
+        browser.Evaluate("".join(f"viewer.gui_controllers['obstacle 0 {axis}']"
+                                 f".setValue({value}), " for axis, value in zip(axes, target))
+                         + "null")
+        where = ", ".join(f"{v:.2f}" for v in target).replace("-0.00", "0.00")
+        moved, match = lines.Wait(rf"obstacle 0 (moved to \({re.escape(where)}\)|not moved)",
+                                  30, start=seen)
+        if "not moved" not in match.group(0):
+            return moved, target
+        seen = moved + 1
+    raise AssertionError(f"every target refused: {lines.lines[-10:]}")

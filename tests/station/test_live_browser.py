@@ -11,10 +11,7 @@ stop next to the new place.
 
 import json
 import os
-import re
 import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -22,7 +19,7 @@ import pytest
 import yaml
 
 from srnn_drake.core.workspace import Workspace
-from srnn_drake.station.browser import Chromium, FindChromium, Lines
+from srnn_drake.station.browser import Chromium, FindChromium, MoveObstacleFromPage, StartLive
 
 pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
                                 reason="needs Debian's chromium (.ci/run installs it)")
@@ -36,38 +33,12 @@ TOOL_RADIUS = 0.1 / 3  # StationConfig().tool_radius (m) in units of 0.30 m
 @pytest.fixture(scope="module")
 def live(tmp_path_factory):
     out = tmp_path_factory.mktemp("live") / "run"
-    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
     with Chromium(1280, 800) as browser:  # started first: it takes a few seconds
-        process = subprocess.Popen(
-            [sys.executable, "-m", "srnn_drake", "live", "--scenario", "smoke",
-             "--duration", "120", "--out", str(out)],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-            cwd=out.parent)  # cwd: import the installed package, not the source tree
+        process, lines, names, tool_W = StartLive(browser, "smoke", out)
         try:
-            lines = Lines(process.stdout)
-            _, url = lines.Wait(r"open (http://localhost:\d+)", 60)
-            browser.Open(url.group(1), offline=False)
-            names = browser.Evaluate(
-                "new Promise(done => { const wait = () => {"
-                " if (!viewer.gui_controllers['stop']) { setTimeout(wait, 50); return; }"
-                " done(Object.keys(viewer.gui_controllers)); }; wait(); })")
-            tool_W = browser.Evaluate(
-                "viewer.scene_tree.find(['replay', 'trail', '0']).object.position.toArray()")
             tool = Workspace().to_normalized(np.array([tool_W]))[0]
-            # The page draws behind the run, so the tool may have reached the target by the
-            # time the move arrives: the server then refuses it ("would cover the tool"),
-            # and the next farthest target is tried. Both sliders in one script: one move.
-            seen = 0
-            for target in TARGETS[np.argsort(-np.linalg.norm(TARGETS - tool, axis=1))]:
-                browser.Evaluate("".join(f"viewer.gui_controllers['obstacle 0 {axis}']"
-                                         f".setValue({value}), "
-                                         for axis, value in zip("xy", target)) + "null")
-                where = rf"\({target[0]:.2f}, {target[1]:.2f}\)".replace("-0.00", "0.00")
-                moved, match = lines.Wait(rf"obstacle 0 (moved to {where}|not moved)", 30,
-                                          start=seen)
-                if "not moved" not in match.group(0):
-                    break
-                seen = moved + 1
+            order = np.argsort(-np.linalg.norm(TARGETS - tool, axis=1))
+            moved, target = MoveObstacleFromPage(browser, lines, TARGETS[order], "xy")
             lines.Wait(r"safety stop at", 60, start=moved)
             time.sleep(1.5)  # the stop's segment (0.8 s at real time) ends and is recorded
             screenshot = browser.Screenshot()

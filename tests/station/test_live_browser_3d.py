@@ -12,10 +12,7 @@ the moved sphere, and the picture must show the sphere at its new place.
 import io
 import json
 import os
-import re
 import signal
-import subprocess
-import sys
 import time
 
 import matplotlib.image
@@ -24,7 +21,8 @@ import pytest
 
 from srnn_drake.core.geometry import Obstacle, surface_distance
 from srnn_drake.scenario import load_scenario
-from srnn_drake.station.browser import Chromium, FindChromium, Lines, NearShare, ProjectPoints
+from srnn_drake.station.browser import (Chromium, FindChromium, MoveObstacleFromPage, NearShare,
+                                        ProjectPoints, StartLive)
 
 pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
                                 reason="needs Debian's chromium (.ci/run installs it)")
@@ -40,37 +38,13 @@ NUMBER = r"(-?\d\.\d{3})"
 @pytest.fixture(scope="module")
 def live(tmp_path_factory):
     out = tmp_path_factory.mktemp("live3d") / "run"
-    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
     ws = SCENARIO.station.workspace
     with Chromium(1280, 800) as browser:
-        process = subprocess.Popen(
-            [sys.executable, "-m", "srnn_drake", "live", "--scenario", "e1_3d",
-             "--duration", "120", "--out", str(out)],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-            cwd=out.parent)  # cwd: import the installed package, not the source tree
+        process, lines, names, tool_W = StartLive(browser, "e1_3d", out)
         try:
-            lines = Lines(process.stdout)
-            _, url = lines.Wait(r"open (http://localhost:\d+)", 60)
-            browser.Open(url.group(1), offline=False)
-            names = browser.Evaluate(
-                "new Promise(done => { const wait = () => {"
-                " if (!viewer.gui_controllers['stop']) { setTimeout(wait, 50); return; }"
-                " done(Object.keys(viewer.gui_controllers)); }; wait(); })")
-            tool_W = browser.Evaluate(
-                "viewer.scene_tree.find(['replay', 'trail', '0']).object.position.toArray()")
             tool = ws.to_normalized(np.array([tool_W]), dim=3)[0]
-            # As in 2-D: a move onto the tool is refused; then the next farthest target.
-            seen = 0
-            for target in TARGETS[np.argsort(-np.linalg.norm(TARGETS - tool, axis=1))]:
-                browser.Evaluate("".join(f"viewer.gui_controllers['obstacle 0 {axis}']"
-                                         f".setValue({value}), "
-                                         for axis, value in zip("xyz", target)) + "null")
-                where = ", ".join(f"{v:.2f}" for v in target).replace("-0.00", "0.00")
-                moved, match = lines.Wait(
-                    rf"obstacle 0 (moved to \({re.escape(where)}\)|not moved)", 30, start=seen)
-                if "not moved" not in match.group(0):
-                    break
-                seen = moved + 1
+            order = np.argsort(-np.linalg.norm(TARGETS - tool, axis=1))
+            moved, target = MoveObstacleFromPage(browser, lines, TARGETS[order], "xyz")
             stop, match = lines.Wait(
                 rf"safety stop at [\d.]+ s, contact at \({NUMBER}, {NUMBER}, {NUMBER}\)", 90,
                 start=moved)

@@ -1,12 +1,14 @@
 """Which part of the arm stopped it: the tool at the margin, or the arm behind the tip.
 
-    PYTHONPATH=$PWD python docs/results/threed_drake/shadow.py MODELS FIRST-LAST [OUT.json] [CODING]
+    PYTHONPATH=$PWD python docs/results/threed_drake/shadow.py MODELS FIRST-LAST \
+        [OUT.json] [CODING]
 
 Runs e1_3d and e2_3d (from MODELS/e1_3d-seedS.npz, the folder of a `study.threed --backend
-drake` batch of the same CODING, default full) on the Drake station, and classes every safety stop by the tool's distance
-from the surface of the obstacle it stopped at: "tool" when it is within the stop distance
-(tool radius + margin) + TOLERANCE, "shadow" beyond (another arm geometry was within the
-margin). The safety stop watches every arm geometry (docs/threed.md, "The Drake station").
+drake` batch of the same CODING, default full) on the Drake station, and classes every
+safety stop by the tool's distance from the surface of the obstacle it stopped at: "tool"
+when it is within the stop distance (tool radius + margin) + TOLERANCE, "shadow" beyond
+(another arm geometry was within the margin). The safety stop watches every arm geometry
+(docs/threed.md, "The Drake station").
 """
 
 import json
