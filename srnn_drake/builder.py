@@ -283,8 +283,10 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
         # The stop memory continues the saved model's (lifelong forgetting spares it).
         reopen = bool(scenario.learner.tracking_reopen and station.HasSubsystemNamed(
             "tracking_stop"))
+        early = scenario.learner.learns_stops_before_plan(scenario.dim)
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
-            srnn, weights, seeds["learner"], clock, stops, reopen_tracking=reopen))
+            srnn, weights, seeds["learner"], clock, stops, reopen_tracking=reopen,
+            learn_before=lead if early else None))
         if reopen:
             builder.Connect(station.GetOutputPort("tracking_stop_time"),
                             learner.GetInputPort("tracking_stop_time"))

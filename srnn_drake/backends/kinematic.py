@@ -152,6 +152,7 @@ def run_kinematic(scenario: Scenario,
     position = scenario.start()
     records: list[SegmentRecord] = []
     leads = []
+    learn_early = scenario.learner.learns_stops_before_plan(scenario.dim)
 
     wall_start, cpu_start = time.perf_counter(), time.process_time()
     plan, plan_ms = _timed_plan(method, estimator, position, phase.via_offset + task.active, 0.0)
@@ -178,11 +179,17 @@ def run_kinematic(scenario: Scenario,
             # runs bit-identical, independent of wall-clock timing).
             leads.append(estimator.lead())
             via = phase.via_offset + task.active  # in the timeline's list of every via point
+            # The Drake learner's order: a stopped segment is learned before the next
+            # plan with learner.learn_stopped "before_plan", every other one after it.
+            early = execution.stop_step is not None and learn_early
+            if early:
+                alpha, nnz, change_sum, learn_ms = _timed_learn(method, plan, execution,
+                                                                stalled_for, via)
             next_plan, next_plan_ms = _timed_plan(method, estimator, position, via,
                                                   start_time + segment_duration)
-            tic = time.perf_counter()
-            alpha, nnz, change_sum = method.learn(plan, execution, stalled_for, via)
-            learn_ms = 1e3 * (time.perf_counter() - tic)
+            if not early:
+                alpha, nnz, change_sum, learn_ms = _timed_learn(method, plan, execution,
+                                                                stalled_for, via)
 
             record = SegmentRecord(
                 index=index, start_time=start_time, plan=plan.positions,
@@ -212,6 +219,15 @@ def _timed_plan(method: "SrnnMethod | AstarMethod", estimator: PlanningTimeEstim
     seconds = time.perf_counter() - tic
     estimator.record(seconds)
     return plan, 1e3 * seconds
+
+
+def _timed_learn(method: "SrnnMethod | AstarMethod", plan: MentalPlan, execution: Execution,
+                 stalled_for: float, via: int) -> tuple[np.ndarray, int, float, float]:
+    """The method's learning from one segment (dissonance, nnz, change sum) and its wall
+    time (ms)."""
+    tic = time.perf_counter()
+    alpha, nnz, change_sum = method.learn(plan, execution, stalled_for, via)
+    return alpha, nnz, change_sum, 1e3 * (time.perf_counter() - tic)
 
 
 def _enter(now, phase, task: TaskState, method: "SrnnMethod | AstarMethod",

@@ -275,6 +275,8 @@ PRESETS["default"] = dict(PRESETS["inhibit_only"], model_reach=1.5, outcome_rate
 GATINGS = ("per_step", "segment_peak", "constant")
 DIMENSION_RULES = ("peak", "none")
 REOPEN_CLOCKS = ("reach", "tracking_stop")
+# When a stopped segment is learned (LearnerParams.learn_stopped).
+LEARN_STOPPED = ("auto", "at_end", "before_plan")
 
 
 @dataclass
@@ -396,6 +398,20 @@ class LearnerParams:
     # it once the task has stalled that long; "reach": at the last reached via
     # point only (the first form, which reopens a fault that is still there).
     tracking_reopen_clock: str = "tracking_stop"
+    # When a segment that ended in a stop is learned from. "at_end": when the
+    # segment ends, after the next segment has been planned (the plan after a
+    # stop does not know it yet); "before_plan": as soon as the next plan is
+    # due, before it is made (a stopped segment's experience is complete at
+    # the stop: the arm is held there). "auto" (the default): "before_plan" in
+    # a 3-D box, "at_end" in the plane (where every run stays as it was).
+    learn_stopped: str = "auto"
+
+    def learns_stops_before_plan(self, dim: int) -> bool:
+        """Whether a stopped segment is learned before the next plan (``learn_stopped``;
+        ``dim``: the workspace's dimension, which ``auto`` goes by)."""
+        if self.learn_stopped == "auto":
+            return dim == 3
+        return self.learn_stopped == "before_plan"
 
     def resolved(self) -> "LearnerParams":
         """A copy with every unset switch filled from the preset."""
@@ -456,5 +472,6 @@ class LearnerParams:
         _check_choice("learner.dimension_rule", params.dimension_rule, DIMENSION_RULES)
         _check_choice("learner.tracking_reopen_clock", params.tracking_reopen_clock,
                       REOPEN_CLOCKS)
+        _check_choice("learner.learn_stopped", params.learn_stopped, LEARN_STOPPED)
         _check(params.evidence_floor > 0,
                f"learner.evidence_floor must be > 0 grid spacings, got {params.evidence_floor}")

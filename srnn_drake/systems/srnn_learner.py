@@ -77,18 +77,27 @@ class SrnnLearner(LeafSystem):
     (``core/lifelong.tracking_reopening``); with ``learner.tracking_reopen_clock:
     tracking_stop`` the stall counts from the later of the last reached via point
     and the last tracking stop.
+
+    With ``learn_before`` (``learner.learn_stopped: before_plan``, the default in
+    a 3-D box) a segment that has stopped by ``learn_before`` + 1 ms before its
+    end is learned then, so that the planner's next plan, made ``learn_before``
+    before the end, reads weights that know the stop.
     """
 
     _LATCH_DELAY = 0.001
 
     def __init__(self, srnn: Srnn, initial_weights: np.ndarray | BandedWeights,
                  seed: np.random.SeedSequence, clock: SegmentClock,
-                 stops: np.ndarray | None = None, reopen_tracking: bool = False) -> None:
+                 stops: np.ndarray | None = None, reopen_tracking: bool = False,
+                 learn_before: float | None = None) -> None:
         """Args:
             stops: (M, D) stop positions experienced before this run (a saved model's);
                 D = 2, or 3 in a 3-D box (the grid's ``dim``).
             reopen_tracking: keep what tracking stops taught apart and undo it while
                 the task stalls (needs the outcome restoration, ``outcome_rate`` > 0).
+            learn_before: learn a stopped segment this long (s) before it ends, just
+                before the planner's lead (``learner.learn_stopped: before_plan``); its
+                rows after that are the held tool's. None: every segment at its end.
         """
         super().__init__()
         self._srnn = srnn
@@ -121,6 +130,13 @@ class SrnnLearner(LeafSystem):
             # [time of the last tracking stop (s)]
             self._tracked_at = self.DeclareDiscreteState([0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
+        self._early = None
+        if learn_before is not None:
+            # [the segment learned before its end (-1: none yet)]
+            self._early = self.DeclareDiscreteState([-1.0])
+            self.DeclarePeriodicUnrestrictedUpdateEvent(
+                clock.segment_duration,
+                clock.segment_duration - learn_before - self._LATCH_DELAY, self._LearnStopped)
         # The planner makes plan i before segment i starts; it is latched just
         # after the start, when the planner's output is certainly plan i.
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.segment_duration, self._LATCH_DELAY,
@@ -161,7 +177,9 @@ class SrnnLearner(LeafSystem):
         rows = context.get_discrete_state(self._rows).get_value().copy()
         if row == 0 and segment > 0:
             rows[-d:] = tool
-            self._Learn(context, state, segment - 1, rows.reshape(-1, d).copy())
+            if not (self._early is not None and
+                    context.get_discrete_state(self._early).GetAtIndex(0) == segment - 1):
+                self._Learn(context, state, segment - 1, rows.reshape(-1, d).copy())
         rows[d * row:d * (row + 1)] = tool
         state.get_mutable_discrete_state(self._rows).set_value(rows)
         if self._prior is not None and self._task.HasValue(context):
@@ -169,6 +187,21 @@ class SrnnLearner(LeafSystem):
             progress = last_reach(seen, last, self._task.Eval(context))
             if progress != (seen, last):
                 state.get_mutable_discrete_state(self._progress).set_value(progress)
+
+    def _LearnStopped(self, context: Context, state: State) -> None:
+        """Just before the next plan: a segment already stopped is learned now, its rows
+        not yet recorded being the held tool's position (``learn_before``)."""
+        t = context.get_time()
+        segment = self._clock.segment_at(t)
+        if self._clock.stop_step(float(self._stop_time.Eval(context)[0]), segment) is None:
+            return
+        d = self._dim
+        row = int(np.floor((t - self._clock.segment_start(segment))
+                           / self._clock.step_duration + 1e-9))
+        rows = context.get_discrete_state(self._rows).get_value().copy()
+        rows[d * (row + 1):] = np.tile(self._tool.Eval(context), self._steps - row)
+        self._Learn(context, state, segment, rows.reshape(-1, d))
+        state.get_mutable_discrete_state(self._early).SetAtIndex(0, segment)
 
     def _Learn(self, context: Context, state: State, segment: int,
                executed: np.ndarray) -> None:

@@ -118,3 +118,29 @@ def test_the_3d_astar_baseline_runs_on_the_same_task():
     result = run_kinematic(scenario(text="{method: astar}", duration=8.0))
     assert result.records[-1].plan.shape == (17, 3)
     assert result.occupancy.arrays()["blocked"].shape == (20, 40, 40)
+
+
+@pytest.mark.parametrize("mode", ["auto", "at_end"])
+def test_a_stopped_segment_is_learned_before_the_next_plan_in_3d(monkeypatch, mode):
+    """learner.learn_stopped: "auto" is "before_plan" in a 3-D box (the Drake learner's
+    order); "at_end" plans first, as in the plane."""
+    import srnn_drake.backends.kinematic as kinematic
+
+    calls = []
+    plan, learn = kinematic.SrnnMethod.plan, kinematic.SrnnMethod.learn
+    monkeypatch.setattr(kinematic.SrnnMethod, "plan", lambda self, *a: (
+        calls.append("plan"), plan(self, *a))[1])
+    monkeypatch.setattr(kinematic.SrnnMethod, "learn", lambda self, p, execution, *a: (
+        calls.append("learn stopped" if execution.stop_step is not None else "learn"),
+        learn(self, p, execution, *a))[1])
+    scenario = load_scenario(scenario_name="e1_3d",
+                             scenario_text=f"{{learner: {{learn_stopped: {mode}}}}}")
+    scenario.simulation_duration = 24.0
+    run_kinematic(scenario)
+    first = calls.index("learn stopped")  # the run stops at the sphere
+    if mode == "auto":
+        assert calls[first + 1] == "plan"
+    else:
+        assert calls[first - 1] == "plan" and calls[first + 1] == "plan"
+    assert calls.count("plan") == calls.count("learn") + calls.count("learn stopped") + 1
+

@@ -223,6 +223,41 @@ def test_learner_forgets_toward_the_prior_while_the_task_stalls_and_spares_the_s
     np.testing.assert_allclose(learner.Stops(context), grid.positions[[near]])
 
 
+def test_a_stopped_segment_is_learned_before_the_next_plan_with_learn_before():
+    """``learn_before`` (learner.learn_stopped: before_plan): the segment stopped at 0.21 s
+    is learned 41 ms before its end, so the planner's next plan (40 ms before it) sees the
+    change; the weights after the end are those of learning it at its end (the tool held)."""
+    srnn = Srnn(NetworkParams(weight_storage="dense"), PlannerParams(), LearnerParams(),
+                VIA, np.random.default_rng(0))
+    learners = {}
+    for name, before in (("at_end", None), ("before_plan", 0.04)):
+        builder = DiagramBuilder()
+        learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
+                                                np.random.SeedSequence(0), CLOCK,
+                                                learn_before=before))
+        plan = MentalPlan(np.column_stack([np.linspace(-0.5, 0.1, 17), np.zeros(17)]),
+                          0.0, 0.05)
+        for port, value in (("mental_plan", None), ("tool_position", [0.1, 0.0]),
+                            ("stop_time", [0.21]), ("task", [0.0, 0.0, 0.0, 0.0])):
+            source = builder.AddSystem(ConstantValueSource(AbstractValue.Make(plan))
+                                       if value is None else ConstantVectorSource(value))
+            builder.Connect(source.get_output_port(), learner.GetInputPort(port))
+        simulator = Simulator(builder.Build())
+        learners[name] = (learner, simulator, learner.GetMyContextFromRoot(simulator.get_context()))
+    prior = srnn.initial_weights()
+    for name, (learner, simulator, context) in learners.items():
+        simulator.AdvanceTo(0.7605)  # after the early event (0.759 s), before the plan
+        changed = not np.array_equal(learner.GetOutputPort("weights").Eval(context), prior)
+        assert changed == (name == "before_plan")
+        if changed:
+            assert learner.GetOutputPort("experience").Eval(context).segment == 0
+        simulator.AdvanceTo(0.801)
+    weights = {name: learner.GetOutputPort("weights").Eval(context)
+               for name, (learner, _, context) in learners.items()}
+    assert not np.array_equal(weights["at_end"], prior)
+    np.testing.assert_allclose(weights["before_plan"], weights["at_end"], atol=1e-12)
+
+
 def _tracking_learner(tracking_time: float, clock: str = "reach"):
     """A learner with ``reopen_tracking``: a tool held at (0.1, 0) against a plan away from
     it, one stop at 0.21 s (a tracking stop when ``tracking_time`` equals it), no via point
