@@ -22,7 +22,7 @@ from srnn_drake.core.learning import dissonance
 from srnn_drake.core.lifelong import StopMemory, relax_while_stalled
 from srnn_drake.core.metrics import SegmentRecord, summarize, weight_change_near_obstacles
 from srnn_drake.core.plan import MentalPlan
-from srnn_drake.core.task import TaskState, update_task
+from srnn_drake.core.task import TaskState, TaskUpdate, update_task
 from srnn_drake.core.timeline import restart_loop
 from srnn_drake.core.weights import incoming_mean_change
 from srnn_drake.core.timing import PlanningTimeEstimator
@@ -179,25 +179,11 @@ def run_kinematic(scenario: Scenario,
             # runs bit-identical, independent of wall-clock timing).
             leads.append(estimator.lead())
             via = phase.via_offset + task.active  # in the timeline's list of every via point
-            # The Drake learner's order: a stopped segment is learned before the next
-            # plan with learner.learn_stopped "before_plan", every other one after it.
-            early = execution.stop_step is not None and learn_early
-            if early:
-                alpha, nnz, change_sum, learn_ms = _timed_learn(method, plan, execution,
-                                                                stalled_for, via)
-            next_plan, next_plan_ms = _timed_plan(method, estimator, position, via,
-                                                  start_time + segment_duration)
-            if not early:
-                alpha, nnz, change_sum, learn_ms = _timed_learn(method, plan, execution,
-                                                                stalled_for, via)
-
-            record = SegmentRecord(
-                index=index, start_time=start_time, plan=plan.positions,
-                executed=execution.executed, alpha=alpha, active_via=active_via,
-                stop_step=execution.stop_step, stop_time=execution.stop_time(start_time),
-                collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
-                skipped_rows=update.skipped_rows, plan_ms=plan_ms, learn_ms=learn_ms,
-                weight_change_nnz=nnz, weight_change_sum=change_sum)
+            learned, next_plan, next_plan_ms = _learn_and_plan(
+                method, estimator, plan, execution, stalled_for, position, via,
+                start_time + segment_duration, learn_early)
+            record = _record(index, start_time, plan, plan_ms, active_via, execution, update,
+                             learned)
             plan, plan_ms = next_plan, next_plan_ms
             if progress is not None:
                 progress(index + 1, num_segments)
@@ -221,13 +207,37 @@ def _timed_plan(method: "SrnnMethod | AstarMethod", estimator: PlanningTimeEstim
     return plan, 1e3 * seconds
 
 
-def _timed_learn(method: "SrnnMethod | AstarMethod", plan: MentalPlan, execution: Execution,
-                 stalled_for: float, via: int) -> tuple[np.ndarray, int, float, float]:
-    """The method's learning from one segment (dissonance, nnz, change sum) and its wall
-    time (ms)."""
-    tic = time.perf_counter()
-    alpha, nnz, change_sum = method.learn(plan, execution, stalled_for, via)
-    return alpha, nnz, change_sum, 1e3 * (time.perf_counter() - tic)
+def _learn_and_plan(method: "SrnnMethod | AstarMethod", estimator: PlanningTimeEstimator,
+                    plan: MentalPlan, execution: Execution, stalled_for: float,
+                    position: np.ndarray, via: int, next_start: float, learn_early: bool
+                    ) -> tuple[tuple[np.ndarray, int, float, float], MentalPlan, float]:
+    """The segment's learning (dissonance, nnz, change sum, wall ms) and the next plan
+    (and its ms), in the Drake learner's order: a stopped segment is learned before the
+    next plan with ``learn_early`` (learner.learn_stopped "before_plan"), every other
+    segment after it."""
+    def learn() -> tuple[np.ndarray, int, float, float]:
+        tic = time.perf_counter()
+        alpha, nnz, change_sum = method.learn(plan, execution, stalled_for, via)
+        return alpha, nnz, change_sum, 1e3 * (time.perf_counter() - tic)
+
+    learned = learn() if learn_early and execution.stop_step is not None else None
+    next_plan, next_plan_ms = _timed_plan(method, estimator, position, via, next_start)
+    if learned is None:
+        learned = learn()
+    return learned, next_plan, next_plan_ms
+
+
+def _record(index: int, start_time: float, plan: MentalPlan, plan_ms: float, active_via: int,
+            execution: Execution, update: TaskUpdate, learned: tuple) -> SegmentRecord:
+    """One segment's record (``learned``: what ``_learn_and_plan`` returned)."""
+    alpha, nnz, change_sum, learn_ms = learned
+    return SegmentRecord(
+        index=index, start_time=start_time, plan=plan.positions,
+        executed=execution.executed, alpha=alpha, active_via=active_via,
+        stop_step=execution.stop_step, stop_time=execution.stop_time(start_time),
+        collided_obstacle=execution.obstacle, reached_rows=update.reached_rows,
+        skipped_rows=update.skipped_rows, plan_ms=plan_ms, learn_ms=learn_ms,
+        weight_change_nnz=nnz, weight_change_sum=change_sum)
 
 
 def _enter(now, phase, task: TaskState, method: "SrnnMethod | AstarMethod",

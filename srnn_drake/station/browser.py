@@ -51,6 +51,11 @@ class PageLog:
     errors: list[str] = field(default_factory=list)
     requests: list[str] = field(default_factory=list)
 
+    @property
+    def remote_requests(self) -> list[str]:
+        """The requests that were not for the page's own file or inline data."""
+        return [u for u in self.requests if not u.startswith(("data:", "file://"))]
+
 
 class Chromium:
     """One headless browser with one page; use as a context manager.

@@ -114,8 +114,7 @@ def _Mask(frame, colour):
 def test_page_is_offline_and_clean(replay):
     page = replay["page"]
     assert page.errors == []
-    others = [u for u in page.requests if not u.startswith(("data:", "file://"))]
-    assert others == [], others
+    assert page.remote_requests == [], page.remote_requests
     end = replay["log"]["time"][-1]  # the last logged sample (100 Hz)
     assert abs(replay["duration"] - end) < 0.1  # the whole run is in the animation
     assert replay["controls_open"]

@@ -120,8 +120,7 @@ def _Mask(frame, colour, left):
 def test_page_is_offline_and_clean(replay):
     page = replay["page"]
     assert page.errors == []
-    others = [u for u in page.requests if not u.startswith(("data:", "file://"))]
-    assert others == [], others
+    assert page.remote_requests == [], page.remote_requests
     assert abs(replay["duration"] - replay["log"]["time"][-1]) < 0.1
 
 
