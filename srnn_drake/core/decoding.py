@@ -1,8 +1,29 @@
-"""Decoding spikes into positions with a causal Gaussian window in time."""
+"""Decoding spikes into positions with a causal Gaussian window in time, and the samples of
+a segment into its mental plan (end-direction rejection, then the average)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+from srnn_drake.core.params import PlannerParams
+from srnn_drake.core.plan import MentalPlan
+from srnn_drake.core.rejection import average_plan, same_side, select_samples
+
+
+@dataclass
+class SegmentSamples:
+    """Samples of one segment.
+
+    Attributes:
+        decoded: (S, T + 1, 2) decoded positions; row 0 is the start.
+        spikes: (S, T + 1) index of the spiking neuron per step (WTA), or
+            None under Bernoulli spiking. Column 0 is the start neuron.
+    """
+
+    decoded: np.ndarray
+    spikes: np.ndarray | None
 
 
 def causal_kernel(width_steps: float) -> np.ndarray:
@@ -46,3 +67,55 @@ def decode(position_sums: np.ndarray, counts: np.ndarray, width_steps: float) ->
             else:
                 out[empty[:, 0], 0] = 0.0
     return out
+
+
+def decode_wta(start: np.ndarray, positions: np.ndarray, width: float) -> np.ndarray:
+    """``decode`` of one spike per step, bit for bit: (S, T + 1, 2), row 0 the start.
+
+    With every count 1 the window's normalizer is the kernel's sum, so only
+    the T + 1 output steps are filtered (same products, same order of sums).
+    """
+    g = causal_kernel(width)
+    history = len(g) - 1
+    samples, steps = positions.shape[:2]
+    xy = np.empty((samples, history + 1 + steps, positions.shape[-1]))
+    xy[:, :history + 1] = start
+    xy[:, history + 1:] = positions
+    out = g[0] * xy[:, history:]
+    norm = g[0]
+    for tau in range(1, history + 1):
+        out += g[tau] * xy[:, history - tau:xy.shape[1] - tau]
+        norm += g[tau]
+    out /= norm
+    out[:, 0] = start
+    return out
+
+
+def plan_from_samples(samples: SegmentSamples, planner: PlannerParams,
+                      start_time: float = 0.0, blobs: list[np.ndarray] | None = None,
+                      reach: float = 0.0) -> tuple[MentalPlan, np.ndarray]:
+    """The mental plan from the samples (``planner.route``); returns it and the kept mask.
+
+    "average": reject the other modes by end direction and average the rest;
+    "side": first keep the largest group that passes every strongly inhibited
+    region in ``blobs`` (neuron positions) within ``reach`` on the same side
+    (``rejection.same_side``), then reject and average within it; "sample":
+    the reference sample of the rejection alone.
+    """
+    decoded = samples.decoded
+    group = np.ones(decoded.shape[0], dtype=bool)
+    if planner.route == "side" and blobs:
+        group = same_side(decoded, blobs, reach)
+    index = np.flatnonzero(group)
+    reference, kept = select_samples(decoded[index], planner.rejection_angle_deg,
+                                     planner.rejection_fraction)
+    keep = np.zeros(decoded.shape[0], dtype=bool)
+    if planner.route == "sample":
+        keep[index[reference]] = True
+    else:
+        keep[index[kept]] = True
+    positions = average_plan(decoded, keep)
+    positions[0] = decoded[0, 0]  # every sample starts there; avoid rounding
+    plan = MentalPlan(positions=positions,
+                      start_time=start_time, step_duration=planner.step_duration)
+    return plan, keep

@@ -31,7 +31,8 @@ import numpy as np
 
 from srnn_drake.core.factorized import FactorWeights, block_indices
 from srnn_drake.core.grid import StateGrid
-from srnn_drake.core.network import SegmentSamples, _decode_wta, start_neurons
+from srnn_drake.core.decoding import SegmentSamples, decode_wta
+from srnn_drake.core.start import start_neurons
 from srnn_drake.core.params import NetworkParams, PlannerParams
 from srnn_drake.core.rejection import regions
 from srnn_drake.core.weights import BandedWeights, stencil
@@ -362,11 +363,11 @@ def sample_lookahead(table: Transitions, beta: np.ndarray, grid: StateGrid,
                      rng: np.random.Generator,
                      stopped: np.ndarray | None = None) -> SegmentSamples:
     """S samples of one segment from the messages ``beta``: start neurons as the
-    forward sampler picks them (``network.start_neurons``), chains, decoding."""
+    forward sampler picks them (``start.start_neurons``), chains, decoding."""
     start = np.asarray(start, dtype=float).reshape(grid.dim)
     first = start_neurons(grid, start, network, planner, rng, stopped)
     spikes = sample_chains(table, beta, first, rng)
-    decoded = _decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
+    decoded = decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
     return SegmentSamples(decoded=decoded, spikes=spikes)
 
 

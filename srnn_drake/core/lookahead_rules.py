@@ -19,7 +19,8 @@ from srnn_drake.core.grid import StateGrid, context_weights, initial_weights
 from srnn_drake.core.lookahead import (backward_messages, cap_steps, goal_neurons,
                                        sample_lookahead, task_log_factor, transition_cutoff,
                                        transitions)
-from srnn_drake.core.network import SegmentSamples, plan_from_samples, sample_segment
+from srnn_drake.core.decoding import SegmentSamples, plan_from_samples
+from srnn_drake.core.network import sample_segment
 from srnn_drake.core.params import NetworkParams, PlannerParams
 
 

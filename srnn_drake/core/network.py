@@ -22,31 +22,16 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from srnn_drake.core.decoding import causal_kernel, decode
+from srnn_drake.core.decoding import SegmentSamples, causal_kernel, decode, decode_wta
 from srnn_drake.core.factorized import FactorWeights, sample_factor_chains
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.params import NetworkParams, PlannerParams
-from srnn_drake.core.plan import MentalPlan
-from srnn_drake.core.rejection import average_plan, same_side, select_samples
+from srnn_drake.core.start import start_neurons
 from srnn_drake.core.weights import BandedWeights
 
 # Context clouds up to this size get a table of the partition function of
 # every spike pattern (2^N values); larger ones compute it per draw.
 MAX_PATTERN_BITS = 12
-
-
-@dataclass
-class SegmentSamples:
-    """Samples of one segment.
-
-    Attributes:
-        decoded: (S, T + 1, 2) decoded positions; row 0 is the start.
-        spikes: (S, T + 1) index of the spiking neuron per step (WTA), or
-            None under Bernoulli spiking. Column 0 is the start neuron.
-    """
-
-    decoded: np.ndarray
-    spikes: np.ndarray | None
 
 
 def _gumbel_argmax(u: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -389,7 +374,7 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
         else:
             spikes = _dense_wta(np.asarray(weights, dtype=float), theta, first, steps,
                                 network.context_rate, grid.n, rng, tables, grid.dim != 2)
-        decoded = _decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
+        decoded = decode_wta(start, grid.positions[spikes[:, 1:]], network.decode_width)
         return SegmentSamples(decoded=decoded, spikes=spikes)
 
     length = history + 1 + steps
@@ -409,119 +394,3 @@ def sample_segment(weights: np.ndarray | BandedWeights, grid: StateGrid, theta: 
     decoded = decode(sums, counts, network.decode_width)[:, history:]
     decoded[:, 0] = start
     return SegmentSamples(decoded=decoded, spikes=None)
-
-
-def _decode_wta(start: np.ndarray, positions: np.ndarray, width: float) -> np.ndarray:
-    """``decode`` of one spike per step, bit for bit: (S, T + 1, 2), row 0 the start.
-
-    With every count 1 the window's normalizer is the kernel's sum, so only
-    the T + 1 output steps are filtered (same products, same order of sums).
-    """
-    g = causal_kernel(width)
-    history = len(g) - 1
-    samples, steps = positions.shape[:2]
-    xy = np.empty((samples, history + 1 + steps, positions.shape[-1]))
-    xy[:, :history + 1] = start
-    xy[:, history + 1:] = positions
-    out = g[0] * xy[:, history:]
-    norm = g[0]
-    for tau in range(1, history + 1):
-        out += g[tau] * xy[:, history - tau:xy.shape[1] - tau]
-        norm += g[tau]
-    out /= norm
-    out[:, 0] = start
-    return out
-
-
-def not_ahead(grid: StateGrid, position: np.ndarray, direction: np.ndarray) -> np.ndarray:
-    """(K,) bool: the neurons not ahead of ``position`` along ``direction``.
-
-    A neuron p is ahead when (p - position) . direction > 0: the side the
-    stopped step was heading into. With a zero direction no neuron is ahead.
-    ``direction`` (m, D), several directions: not ahead along any of them.
-    """
-    direction = np.asarray(direction, dtype=float)
-    offsets = grid.positions - np.asarray(position, dtype=float).reshape(grid.dim)
-    if direction.ndim == 2:
-        return np.all(offsets @ direction.T <= 0.0, axis=1)
-    return offsets @ direction.reshape(grid.dim) <= 0.0
-
-
-def _nearest_eligible(grid: StateGrid, position: np.ndarray, eligible: np.ndarray) -> int:
-    """The ``eligible`` (K,) bool neuron nearest to ``position``."""
-    candidates = np.nonzero(eligible)[0]
-    distance = np.linalg.norm(grid.positions[candidates] - position, axis=1)
-    return int(candidates[np.argmin(distance)])
-
-
-def start_neurons(grid: StateGrid, start: np.ndarray, network: NetworkParams,
-                  planner: PlannerParams, rng: np.random.Generator,
-                  stopped: np.ndarray | None = None) -> np.ndarray:
-    """The first spike of each of the S chains, (S,).
-
-    ``planner.start``: the neuron nearest to ``start`` ("nearest"), one
-    drawn per sample from the position's responsibilities ("responsibility"),
-    or one of the four neurons around it drawn with its bilinear weight
-    ("bilinear": the mean start spike is the position itself, where the
-    nearest neuron is off by up to half a spacing).
-    With ``planner.start_after_stop: not_ahead`` and a stopped step's
-    direction ``stopped``, only neurons not ahead of the tool along that
-    direction are eligible (the nearest of them, or the responsibilities
-    renormalized over them): the chain does not start on the side the tool
-    was just stopped from entering. ``same`` (the default) ignores ``stopped``.
-    ``stopped`` (m, D), several directions, the stopped step's first
-    (``planner.stop_normal``): not ahead along any of them, or, when no neuron
-    is, along the first alone.
-    """
-    samples = int(planner.samples)
-    eligible = None
-    if planner.start_after_stop == "not_ahead" and stopped is not None:
-        eligible = not_ahead(grid, start, stopped)
-        if not eligible.any() and np.ndim(stopped) == 2:  # behind the stopped step alone
-            eligible = not_ahead(grid, start, stopped[0])
-        if not eligible.any():
-            eligible = None
-    if planner.start == "nearest":
-        if eligible is None:
-            return np.full(samples, grid.nearest(start))
-        return np.full(samples, _nearest_eligible(grid, start, eligible))
-    if planner.start == "bilinear":
-        r = grid.bilinear(start)
-        if eligible is not None and r[eligible].sum() <= 0.0:  # the cell is all ahead
-            return np.full(samples, _nearest_eligible(grid, start, eligible))
-    else:
-        r = grid.responsibilities(start[None], network.recurrent_width * grid.spacing)[0]
-    if eligible is not None and r[eligible].sum() > 0.0:
-        r = np.where(eligible, r, 0.0)
-        r = r / r.sum()
-    return rng.choice(grid.size, size=samples, p=r)
-
-
-def plan_from_samples(samples: SegmentSamples, planner: PlannerParams,
-                      start_time: float = 0.0, blobs: list[np.ndarray] | None = None,
-                      reach: float = 0.0) -> tuple[MentalPlan, np.ndarray]:
-    """The mental plan from the samples (``planner.route``); returns it and the kept mask.
-
-    "average": reject the other modes by end direction and average the rest;
-    "side": first keep the largest group that passes every strongly inhibited
-    region in ``blobs`` (neuron positions) within ``reach`` on the same side
-    (``rejection.same_side``), then reject and average within it; "sample":
-    the reference sample of the rejection alone.
-    """
-    decoded = samples.decoded
-    group = np.ones(decoded.shape[0], dtype=bool)
-    if planner.route == "side" and blobs:
-        group = same_side(decoded, blobs, reach)
-    index = np.flatnonzero(group)
-    reference, kept = select_samples(decoded[index], planner.rejection_angle_deg,
-                                     planner.rejection_fraction)
-    keep = np.zeros(decoded.shape[0], dtype=bool)
-    if planner.route == "sample":
-        keep[index[reference]] = True
-    else:
-        keep[index[kept]] = True
-    positions = average_plan(decoded, keep)
-    positions[0] = decoded[0, 0]  # every sample starts there; avoid rounding
-    plan = MentalPlan(positions=positions,
-                      start_time=start_time, step_duration=planner.step_duration)
-    return plan, keep

@@ -20,11 +20,12 @@ from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.grid import context_positions, context_weights, initial_weights, make_grid
 from srnn_drake.core.learning import LearningResult, learn
 from srnn_drake.core.lifelong import outcome_dissonance
-from srnn_drake.core.network import (ContextTables, SegmentSamples, not_ahead, plan_from_samples,
-                                     sample_segment)
+from srnn_drake.core.decoding import SegmentSamples, plan_from_samples
+from srnn_drake.core.network import ContextTables, sample_segment
 from srnn_drake.core.params import LearnerParams, NetworkParams, PlannerParams
 from srnn_drake.core.plan import MentalPlan
 from srnn_drake.core.rejection import regions
+from srnn_drake.core.start import not_ahead
 from srnn_drake.core.weights import BandedWeights
 
 
@@ -166,7 +167,7 @@ class Srnn:
         """Sample a segment toward via point ``via_index`` and average the kept samples.
 
         ``stopped``: the direction of the step a safety stop halted in the
-        segment that just ended (None: no stop); see ``network.start_neurons``.
+        segment that just ended (None: no stop); see ``start.start_neurons``.
         ``stalled_for``: seconds since a via point was last reached
         (``planner.reopen_after``).
 

@@ -6,8 +6,6 @@ removed) and, as strict xfails, the issue's bars this run does not meet: the lea
 inside the unreachable set (70 %) and the recovery (measured with the last-good hold: 24.0 s,
 11 dissonant segments; docs/faults.md)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 

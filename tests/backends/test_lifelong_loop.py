@@ -1,6 +1,5 @@
 """Lifelong switches in the kinematic loop: off values change nothing; recovery after a change."""
 
-import re
 
 import numpy as np
 import pytest

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from srnn_drake.core.grid import StateGrid
-from srnn_drake.core.network import start_neurons
+from srnn_drake.core.start import start_neurons
 from srnn_drake.core.params import NetworkParams, PlannerParams
 
 GRID = StateGrid(15)

@@ -5,7 +5,7 @@ import pytest
 
 from srnn_drake.core.errors import ConfigError
 from srnn_drake.core.grid import StateGrid
-from srnn_drake.core.network import not_ahead, sample_segment, start_neurons
+from srnn_drake.core.start import not_ahead, start_neurons
 from srnn_drake.core.params import NetworkParams, PlannerParams
 from srnn_drake.core.srnn import Srnn
 from srnn_drake.core.params import LearnerParams
