@@ -130,10 +130,7 @@ class SrnnLearner(LeafSystem):
             # [time of the last tracking stop (s)]
             self._tracked_at = self.DeclareDiscreteState([0.0])
         self.DeclarePeriodicUnrestrictedUpdateEvent(clock.step_duration, 0.0, self._Step)
-        self._early = None
         if learn_before is not None:
-            # [the segment learned before its end (-1: none yet)]
-            self._early = self.DeclareDiscreteState([-1.0])
             self.DeclarePeriodicUnrestrictedUpdateEvent(
                 clock.segment_duration,
                 clock.segment_duration - learn_before - self._LATCH_DELAY, self._LearnStopped)
@@ -177,8 +174,8 @@ class SrnnLearner(LeafSystem):
         rows = context.get_discrete_state(self._rows).get_value().copy()
         if row == 0 and segment > 0:
             rows[-d:] = tool
-            if not (self._early is not None and
-                    context.get_discrete_state(self._early).GetAtIndex(0) == segment - 1):
+            # A stopped segment may have been learned already (``learn_before``).
+            if context.get_abstract_state(self._experience).get_value().segment != segment - 1:
                 self._Learn(context, state, segment - 1, rows.reshape(-1, d).copy())
         rows[d * row:d * (row + 1)] = tool
         state.get_mutable_discrete_state(self._rows).set_value(rows)
@@ -201,7 +198,6 @@ class SrnnLearner(LeafSystem):
         rows = context.get_discrete_state(self._rows).get_value().copy()
         rows[d * (row + 1):] = np.tile(self._tool.Eval(context), self._steps - row)
         self._Learn(context, state, segment, rows.reshape(-1, d))
-        state.get_mutable_discrete_state(self._early).SetAtIndex(0, segment)
 
     def _Learn(self, context: Context, state: State, segment: int,
                executed: np.ndarray) -> None:
