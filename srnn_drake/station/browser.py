@@ -279,6 +279,20 @@ class Lines:
                 self._changed.wait(left)
 
 
+def RunReplay(scenario: str, duration: float, out: Path) -> dict[str, np.ndarray]:
+    """Runs ``srnn-drake run --html --scenario scenario --duration duration`` into the run
+    folder ``out`` (Meshcat on localhost only, from ``out``'s parent so that the installed
+    package is imported, not a source tree); returns the run's ``log.npz``. AssertionError
+    (with its stderr) if the run fails."""
+    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
+    run = subprocess.run(
+        [sys.executable, "-m", "srnn_drake", "run", "--html", "--scenario", scenario,
+         "--duration", str(duration), "--out", str(out), "--quiet"],
+        env=env, capture_output=True, text=True, timeout=300, cwd=Path(out).parent)
+    assert run.returncode == 0, run.stderr
+    return dict(np.load(Path(out) / "log.npz"))
+
+
 def StartLive(browser: Chromium, scenario: str, out: Path,
               duration: float = 120.0) -> tuple[subprocess.Popen, Lines, list[str], list[float]]:
     """Starts ``srnn-drake live --scenario scenario`` (Meshcat on localhost only, run folder

@@ -8,8 +8,6 @@ and its inlined data.
 
 import io
 import os
-import subprocess
-import sys
 
 import matplotlib.image
 import numpy as np
@@ -18,7 +16,7 @@ import pytest
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.core.workspace import Workspace
 from srnn_drake.station.browser import (Chromium, FindChromium, NearShare, ProjectPoints,
-                                        ReplayDuration, ShowReplayAt)
+                                        ReplayDuration, RunReplay, ShowReplayAt)
 
 # CI (.ci/run installs chromium) must run these tests, never skip them.
 pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
@@ -36,14 +34,7 @@ PATH_DEPTH = 0.008  # plan and trail: on the camera's side of the plane
 def replay(tmp_path_factory):
     """Ten seconds of E1 (one contact, one learning segment) and two screenshots."""
     out = tmp_path_factory.mktemp("replay") / "run"
-    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
-    run = subprocess.run(
-        [sys.executable, "-m", "srnn_drake", "run", "--html", "--scenario", "smoke",
-         "--duration", "10", "--out", str(out), "--quiet"],
-        env=env, capture_output=True, text=True, timeout=300,
-        cwd=out.parent)  # cwd: import the installed package, not the source tree
-    assert run.returncode == 0, run.stderr
-    log = dict(np.load(out / "log.npz"))
+    log = RunReplay("smoke", 10, out)
     ws = Workspace()
     with Chromium(1280, 800) as browser:
         browser.Open((out / "replay.html").as_uri())

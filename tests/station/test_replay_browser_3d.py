@@ -9,8 +9,6 @@ learning after them). Offline from file://, no console errors.
 
 import io
 import os
-import subprocess
-import sys
 
 import matplotlib.image
 import numpy as np
@@ -19,7 +17,7 @@ import pytest
 from srnn_drake.core.grid import StateGrid
 from srnn_drake.scenario import load_scenario
 from srnn_drake.station.browser import (Chromium, FindChromium, NearShare, ProjectPoints,
-                                        ReplayDuration, ShowReplayAt)
+                                        ReplayDuration, RunReplay, ShowReplayAt)
 
 # CI (.ci/run installs chromium) must run these tests, never skip them.
 pytestmark = pytest.mark.skipif(FindChromium() is None and not os.environ.get("CI"),
@@ -34,13 +32,7 @@ CONTROLS_LEFT = 1030  # the open controls panel covers the frame right of this c
 def replay(tmp_path_factory):
     """9.6 s of e1_3d with --html, and screenshots early, just after the first stop and late."""
     out = tmp_path_factory.mktemp("replay3d") / "run"
-    env = dict(os.environ, DRAKE_ALLOW_NETWORK="meshcat")  # localhost only, no downloads
-    run = subprocess.run(
-        [sys.executable, "-m", "srnn_drake", "run", "--html", "--scenario", "e1_3d",
-         "--duration", str(DURATION), "--out", str(out), "--quiet"],
-        env=env, capture_output=True, text=True, timeout=300, cwd=out.parent)
-    assert run.returncode == 0, run.stderr
-    log = dict(np.load(out / "log.npz"))
+    log = RunReplay("e1_3d", DURATION, out)
     stopped = np.flatnonzero(log["stop_step"] >= 0)
     assert stopped.size, "the run must touch the sphere once for this test"
     times = {"early": EARLY, "stop": float(log["stop_time"][stopped[0]]) + 0.25,
