@@ -1,13 +1,14 @@
 """The 3-D planner's ceiling: the full grid given the true obstacle map, learning off.
 
     PYTHONPATH=$PWD python docs/results/threed_box/oracle_3d.py SCENARIO FIRST-LAST INFLATE \
-        [OVERRIDE]
+        [OVERRIDE] [BACKEND]
 
 The 3-D form of docs/learning/oracle_map.py: the incoming weights of every neuron whose
 centre lies within the tool radius + INFLATE grid spacings of an obstacle's surface (inside
 included; spheres and boxes) are lowered by 10 nats, every other weight is the untrained
-prior, and the scenario runs on the kinematic backend with learning disabled. What this
-map cannot do, no learned inhibition can. Prints the medians and one JSON row per seed.
+prior, and the scenario runs on BACKEND ("kinematic", the default, or "drake") with learning
+disabled. What this map cannot do, no learned inhibition can. Prints the medians and one JSON
+row per seed.
 """
 
 import json
@@ -42,6 +43,7 @@ def oracle_model(name: str, inflate: float, override: str, folder: Path) -> Path
 def main() -> None:
     name, seeds, inflate = sys.argv[1], sys.argv[2], float(sys.argv[3])
     override = sys.argv[4] if len(sys.argv) > 4 else "{}"
+    backend = sys.argv[5] if len(sys.argv) > 5 else "kinematic"
     first, last = (int(v) for v in seeds.split("-"))
     model = oracle_model(name, inflate, override, Path(tempfile.mkdtemp(prefix="oracle3d_")))
     text = override.strip()[1:-1].strip()
@@ -49,13 +51,13 @@ def main() -> None:
         f"initial_model: {model}, learner: {{enabled: false}}" + "}"
     rows = []
     for seed in range(first, last + 1):
-        row, _ = run_row(name, seed, 400.0, text)
+        row, _ = run_row(name, seed, 400.0, text, backend=backend)
         rows.append(row)
         print(json.dumps({k: v for k, v in row.items() if not isinstance(v, np.ndarray)},
                          default=float), flush=True)
     collisions = np.array([r["collisions"] for r in rows])
     throughput = np.array([r["throughput_per_min"] for r in rows])
-    print(f"{name} inflate {inflate:g} {override}: via points/min median "
+    print(f"{name} {backend} inflate {inflate:g} {override}: via points/min median "
           f"{np.median(throughput):.2f} [{np.percentile(throughput, 25):.2f}, "
           f"{np.percentile(throughput, 75):.2f}]; colliding segments median "
           f"{np.median(collisions):g} {collisions.tolist()}; collision-free last 300 s "

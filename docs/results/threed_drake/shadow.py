@@ -7,8 +7,9 @@ Runs e1_3d and e2_3d (from MODELS/e1_3d-seedS.npz, the folder of a `study.threed
 drake` batch of the same CODING, default full) on the Drake station, and classes every
 safety stop by the tool's distance from the surface of the obstacle it stopped at: "tool"
 when it is within the stop distance (tool radius + margin) + TOLERANCE, "shadow" beyond
-(another arm geometry was within the margin). The safety stop watches every arm geometry
-(docs/threed.md, "The Drake station").
+(another arm geometry was within the margin), in all and among the stops after the first
+SETTLE seconds (the late ones, after the first contacts). The safety stop watches every arm
+geometry (docs/threed.md, "The Drake station").
 """
 
 import json
@@ -22,6 +23,8 @@ from srnn_drake.study.threed import run_row, srnn_text
 
 #: The tool's overshoot past the latch, at most (normalized units; 0.6 cm).
 TOLERANCE = 0.02
+#: Stops after this time (s) are counted apart as late.
+SETTLE = 20.0
 
 
 def classify(result) -> dict:
@@ -29,14 +32,18 @@ def classify(result) -> dict:
     scenario = result.scenario
     obstacles = scenario.timeline().every_obstacle()
     limit = scenario.stop_distance + TOLERANCE
-    counts = {"tool": [0] * len(obstacles), "shadow": [0] * len(obstacles)}
+    counts = {kind: [0] * len(obstacles)
+              for kind in ("tool", "shadow", "late_tool", "late_shadow")}
     for record in result.records:
         if record.stop_step is None or record.collided_obstacle is None:
             continue
         j = int(record.collided_obstacle)
         tool = record.executed[record.stop_step][None]
         near = float(surface_distance(tool, obstacles[j])[0]) <= limit
-        counts["tool" if near else "shadow"][j] += 1
+        kind = "tool" if near else "shadow"
+        counts[kind][j] += 1
+        if record.start_time >= SETTLE:
+            counts["late_" + kind][j] += 1
     return counts
 
 
@@ -58,7 +65,9 @@ def main() -> None:
         shadow = np.array([r["shadow"] for r in mine])
         print(f"{name}: stops per obstacle, median over seeds: tool {np.median(tool, 0)}, "
               f"shadow {np.median(shadow, 0)}; all seeds: tool {tool.sum(0)}, "
-              f"shadow {shadow.sum(0)}")
+              f"shadow {shadow.sum(0)}; after {SETTLE:g} s, all seeds: tool "
+              f"{np.array([r['late_tool'] for r in mine]).sum(0)}, shadow "
+              f"{np.array([r['late_shadow'] for r in mine]).sum(0)}")
     if len(sys.argv) > 3 and sys.argv[3]:
         Path(sys.argv[3]).write_text(json.dumps(rows, indent=1) + "\n")
 
