@@ -215,15 +215,27 @@ crowd_corner_3d:
 # way (lower 0; the healthy IK uses 0.63-2.0 rad).  It removes 15 % of the
 # board, a region at the bottom centre that the loop's bottom edge crosses
 # (python -m srnn_drake.station.reachability --scenario e4_limit).
-e4_limit:
+#
+# Every E4 scenario plans and learns with four settings E1 does not use
+# (docs/faults.md, "Fifth round"), chosen by rules, not by these runs' numbers:
+# the lookahead's horizon covers a detour along half the board's perimeter
+# (horizon_rule: board), since the region a fault removes can leave the way to
+# the next via point round the whole board; each inhibited region is vetoed at
+# its own level (veto_scope: region), since tracking stops learn shallower walls
+# than contacts; the plan right after a stop enters nothing within the learning
+# width (1.5 spacings) ahead of it (close_after_stop); and a stopped segment is
+# learned before the next plan (learn_stopped: before_plan), as in 3-D.
+e4_limit: &e4
   <<: *e1
   description: E4 - E1's loop, the elbow (joint_4) loses range at 100 s (at most 1.92 rad)
+  planner: {horizon_rule: board, veto_scope: region, close_after_stop: 1.5}
+  learner: {enabled: true, learn_stopped: before_plan}
   events:
     - {time: 100.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
 
 # The same fault from the start: the best the network could do.
 e4_limit_from_start:
-  <<: *e1
+  <<: *e4
   description: E4 baseline - the elbow limit of e4_limit from t = 0
   events:
     - {time: 0.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}
@@ -236,13 +248,13 @@ e4_limit_from_start:
 # Whatever the joint, the unmodified station tracks only 1-4 % of the board
 # with a locked joint (docs/faults.md).
 e4_lock:
-  <<: *e1
+  <<: *e4
   description: E4 - E1's loop, the wrist (joint_6) locks where it is at 100 s
   events:
     - {time: 100.0, joint_fault: {joint: joint_6, kind: lock}}
 
 e4_lock_from_start:
-  <<: *e1
+  <<: *e4
   description: E4 baseline - the wrist lock of e4_lock from t = 0 (at the start pose)
   events:
     - {time: 0.0, joint_fault: {joint: joint_6, kind: lock}}
@@ -250,7 +262,7 @@ e4_lock_from_start:
 # The limit of e4_limit, repaired at 250 s; from then on the loop has a via
 # point in the freed region ([0, -0.7]), which must be reached again.
 e4_repair:
-  <<: *e1
+  <<: *e4
   description: E4 - the elbow limit of e4_limit at 100 s, repaired at 250 s with a via point in the freed region
   events:
     - {time: 100.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}

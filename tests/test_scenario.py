@@ -71,6 +71,7 @@ def test_unknown_scenario_and_file(tmp_path):
     ("{planner: {step_duration: 0}}", "planner.step_duration must be > 0"),
     ("{planner: {samples: 0}}", "planner.samples must be an integer >= 1"),
     ("{planner: {start: middle}}", r"planner.start must be one of \['nearest'"),
+    ("{planner: {horizon_rule: far}}", r"planner.horizon_rule must be one of \['edge'"),
     ("{kinematic: {lag: -1}}", "kinematic.lag must be >= 0"),
     ("{kinematic: {noise: .nan}}", "kinematic.noise must be >= 0"),
     ("{station: {safety: {retract_speed: 0}}}", "safety.retract_speed must be > 0 m/s"),

@@ -77,6 +77,9 @@ class LookaheadRules:
 
 
 # The temperature's bisection bracket (log10 a) and iterations.
+#: Half the perimeter of the board's [-1, 1] square (normalized units), the
+#: detour of ``horizon_rule: board``.
+BOARD_HALF_PERIMETER = 4.0
 _TEMPER_RANGE = (-3.0, 0.0)
 _TEMPER_ITERATIONS = 10
 # Free-edge trips per speed measurement, and the segments a trip may take.
@@ -155,9 +158,11 @@ def lookahead_rules(network: NetworkParams, planner: PlannerParams,
        executed exactly);
     3. horizon: a half circle over that edge at that speed, H = ceil(pi edge /
        (2 speed)), at least T: a detour that stays inside the circle whose
-       diameter is the edge fits in the horizon; the last state is held for
-       another H steps (``backward_messages``' ``hold``), a stand-in for the
-       task beyond the horizon;
+       diameter is the edge fits in the horizon (``horizon_rule: board``: half
+       the board's perimeter, H = ceil(BOARD_HALF_PERIMETER / speed), a detour
+       along the board's edge); the last state is held for another H steps
+       (``backward_messages``' ``hold``), a stand-in for the task beyond the
+       horizon;
     4. max_step: the longest step of those forward plans; no lookahead plan
        step is longer (``cap_steps``: no plan moves faster than the network
        plans in free space, also where it escapes inhibited neurons);
@@ -168,8 +173,9 @@ def lookahead_rules(network: NetworkParams, planner: PlannerParams,
     free = FreeEdge(network, planner, longest_edge(via_points), tolerance, cutoff, grid)
     crossing, max_step = free.forward_steps()
     speed = free.length / crossing
-    horizon = int(planner.horizon) or max(int(planner.steps),
-                                          math.ceil(0.5 * math.pi * free.edge / speed))
+    detour = (BOARD_HALF_PERIMETER if planner.horizon_rule == "board"
+              else 0.5 * math.pi * free.edge)
+    horizon = int(planner.horizon) or max(int(planner.steps), math.ceil(detour / speed))
     temperature = float(planner.temperature)
     if not temperature:
         lo, hi = _TEMPER_RANGE

@@ -125,6 +125,45 @@ def test_the_rules_match_the_forward_samplers_free_space_crossing():
         < 0.9 * forward_steps
 
 
+def test_the_board_rule_makes_room_for_half_the_boards_perimeter():
+    """horizon_rule board: H = ceil(4 units / the same free-space speed); the speed and
+    the step cap do not depend on the rule."""
+    net = NetworkParams()
+    via = np.array([[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]])
+    edge = lookahead_rules.lookahead_rules(net, PlannerParams(), via, 0.1)
+    board = lookahead_rules.lookahead_rules(net, PlannerParams(horizon_rule="board"), via, 0.1)
+    assert (board.speed, board.max_step) == (edge.speed, edge.max_step)
+    assert board.horizon == int(np.ceil(lookahead_rules.BOARD_HALF_PERIMETER / board.speed))
+    assert board.horizon > 2 * edge.horizon
+
+
+def wall_to_via(rule, seed, segments=40):
+    """Segments the lookahead takes from (-0.6, -0.6) to (0.6, -0.6) past a wall five
+    columns thick across the bottom of the board (y < 0.45, the way round over its top
+    about 3.4 units), or None; the wall's incoming weights lowered by 10 nats."""
+    srnn = Srnn(NetworkParams(), PlannerParams(horizon_rule=rule), LearnerParams(enabled=False),
+                [[-0.6, -0.6], [0.6, -0.6]], np.random.default_rng(0))
+    weights = np.array(srnn.initial_weights())
+    positions = srnn.grid.positions
+    weights[:, (np.abs(positions[:, 0]) < 0.3) & (positions[:, 1] < 0.45)] -= 10.0
+    rng = np.random.default_rng(seed)
+    position = np.array([-0.6, -0.6])
+    for segment in range(segments):
+        plan, _, _ = srnn.plan(weights, position, 1, rng)
+        if (np.linalg.norm(plan.positions - [0.6, -0.6], axis=1) < 0.1).any():
+            return segment + 1
+        position = plan.positions[-1]
+    return None
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_board_rule_sees_a_way_round_that_the_edge_rule_does_not(seed):
+    """A detour longer than the half circle over the edge: the edge rule's plans stay
+    at the wall for 40 segments, the board rule's find the way over it."""
+    assert wall_to_via("edge", seed) is None
+    assert wall_to_via("board", seed) is not None
+
+
 def test_capped_steps_are_no_longer_than_the_cap_and_keep_short_ones():
     positions = np.array([[0.0, 0.0], [0.1, 0.0], [0.12, 0.0], [0.12, 0.3]])
     lookahead.cap_steps(positions, 0.05)

@@ -17,6 +17,7 @@ ROUTES = ("average", "side", "sample")
 VETO_SCOPES = ("global", "region")
 INHIBITIONS = ("graded", "veto_only", "clipped")
 VETO_ARMS = ("horizon", "segment")
+HORIZON_RULES = ("edge", "board")
 
 
 @dataclass
@@ -55,6 +56,12 @@ class PlannerParams:
     # circle over the longest via-point edge at the forward sampler's
     # free-space speed (core/lookahead_rules.py).
     horizon: int = 0
+    # Lookahead only. What the horizon rule (horizon 0) makes room for: "edge"
+    # (the default) a detour inside the half circle over the longest via-point
+    # edge; "board" a detour along half the board's perimeter (4 units of the
+    # [-1, 1] square), so that a way round a blocked middle of the board, e.g.
+    # the region a joint fault removes, is within sight (core/lookahead_rules.py).
+    horizon_rule: str = "edge"
     # Lookahead only. Temper of the task factor, phi^a per step (> 0); 0 = the
     # rule: the a at which a free edge takes as many steps as the forward
     # sampler needs for it.
@@ -121,6 +128,7 @@ class PlannerParams:
                                                      or self.horizon >= self.steps),
                f"planner.horizon must be 0 (the rule) or an integer >= planner.steps="
                f"{self.steps}, got {self.horizon}")
+        check_choice("planner.horizon_rule", self.horizon_rule, HORIZON_RULES)
         check(self.temperature >= 0,
                f"planner.temperature must be >= 0 (0: the rule), got {self.temperature}")
         check(self.cutoff == 0 or self.cutoff >= 1,
