@@ -103,6 +103,19 @@ def test_via_timeout_default_and_packaged_experiments():
     load_scenario(scenario_name="e1", scenario_text="{via_points: [[0.6, 0.234]]}")
 
 
+def test_the_fault_scenarios_plan_with_their_own_settings_and_no_other_does():
+    """Every packaged E4 scenario plans with the fifth round's four settings (docs/faults.md);
+    every scenario without a joint fault keeps the defaults."""
+    for name in scenario_names(default_scenario_file()):
+        scenario = load_scenario(scenario_name=name)
+        settings = (scenario.planner.horizon_rule, scenario.planner.veto_scope,
+                    scenario.planner.close_after_stop, scenario.learner.learn_stopped)
+        if scenario.timeline().has_faults:
+            assert settings == ("board", "region", 1.5, "before_plan"), name
+        else:
+            assert settings[:2] == ("edge", "global"), name
+
+
 @pytest.mark.parametrize("content, message", [
     (b"e1: [unclosed\n", "cannot read scenario file .*: expected ',' or ']', but got "
                          "'<stream end>' at line 2, column 1"),

@@ -76,10 +76,10 @@ class LookaheadRules:
     max_step: float
 
 
-# The temperature's bisection bracket (log10 a) and iterations.
 #: Half the perimeter of the board's [-1, 1] square (normalized units), the
 #: detour of ``horizon_rule: board``.
 BOARD_HALF_PERIMETER = 4.0
+# The temperature's bisection bracket (log10 a) and iterations.
 _TEMPER_RANGE = (-3.0, 0.0)
 _TEMPER_ITERATIONS = 10
 # Free-edge trips per speed measurement, and the segments a trip may take.
