@@ -281,13 +281,13 @@ def BuildOnlineLoop(scenario: Scenario, meshcat: Meshcat | None = None) -> Onlin
         planner = builder.AddNamedSystem("srnn_planner", SrnnPlanner(
             srnn, seeds["planner"], clock, lead))
         # The stop memory continues the saved model's (lifelong forgetting spares it).
-        reopen = bool(scenario.learner.tracking_reopen and station.HasSubsystemNamed(
-            "tracking_stop"))
+        tracking = station.HasSubsystemNamed("tracking_stop")
         early = scenario.learner.learns_stops_before_plan(scenario.dim)
         learner = builder.AddNamedSystem("srnn_learner", SrnnLearner(
-            srnn, weights, seeds["learner"], clock, stops, reopen_tracking=reopen,
+            srnn, weights, seeds["learner"], clock, stops, tracking_stops=tracking,
+            reopen_tracking=tracking and scenario.learner.tracking_reopen,
             learn_before=lead if early else None))
-        if reopen:
+        if tracking:
             builder.Connect(station.GetOutputPort("tracking_stop_time"),
                             learner.GetInputPort("tracking_stop_time"))
     segment_logger = builder.AddNamedSystem("segment_logger", SegmentLogger(clock))

@@ -87,6 +87,7 @@ def test_unknown_scenario_and_file(tmp_path):
     ("{scheduler: {lead: 0.8}}", r"scheduler.lead must be in \(0.02, 0.8\) s"),
     ("{learner: {threshold: 0}}", r"learner.threshold must be in \(0, alpha_max=0.2\]"),
     ("{learner: {preset: fancy}}", "learner.preset must be one of"),
+    ("{learner: {tracking_model_reach: -1}}", "learner.tracking_model_reach must be >= 0"),
     ("{network: {spiking: relu}}", "network.spiking must be one of"),
 ])
 def test_more_bad_values_name_the_field_on_one_line(text, message):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Sequence
+from dataclasses import replace
 from functools import cached_property
 
 import numpy as np
@@ -296,9 +297,12 @@ class Srnn:
         return table, beta, blobs
 
     def learn(self, plan: np.ndarray, executed: np.ndarray, rng: np.random.Generator,
-              stop_step: int | None = None, stops: np.ndarray | None = None
-              ) -> LearningResult:
+              stop_step: int | None = None, stops: np.ndarray | None = None,
+              tracking: bool = False) -> LearningResult:
         """The replayed CD update of one experience (``result.change.apply(w)``);
-        ``stops``: the stop positions experienced before it (``learner.evidence_radius``)."""
-        return learn(plan, executed, self.grid, self.network, self.learner, rng, stop_step,
-                     stops)
+        ``stops``: the stop positions experienced before it (``learner.evidence_radius``);
+        ``tracking``: the stop was a tracking stop (``learner.tracking_model_reach``)."""
+        params = self.learner
+        if tracking and stop_step is not None:
+            params = replace(params, model_reach=params.tracking_model_reach)
+        return learn(plan, executed, self.grid, self.network, params, rng, stop_step, stops)

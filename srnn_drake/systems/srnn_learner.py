@@ -43,7 +43,7 @@ class SrnnLearner(LeafSystem):
         - tool_position
         - stop_time
         - task (optional)
-        - tracking_stop_time (with reopen_tracking=True only)
+        - tracking_stop_time (with tracking_stops=True only)
         output_ports:
         - weights
         - experience
@@ -70,10 +70,11 @@ class SrnnLearner(LeafSystem):
     abstract state, and the active via point is the goal. Off, the task is
     not read and the run is the default's bit for bit.
 
-    With ``reopen_tracking`` (a station with a TrackingStop, docs/faults.md)
-    the change learned from a segment whose stop was a tracking stop (its
-    ``stop_time`` equals the ``tracking_stop_time`` input) is also summed
-    apart, as abstract state, and undone while the task stalls
+    With ``tracking_stops`` (a station with a TrackingStop, docs/faults.md) a
+    segment whose stop was a tracking stop (its ``stop_time`` equals the
+    ``tracking_stop_time`` input) learns with ``learner.tracking_model_reach``
+    in place of ``model_reach``; with ``reopen_tracking`` too, its change is
+    also summed apart, as abstract state, and undone while the task stalls
     (``core/lifelong.tracking_reopening``); with ``learner.tracking_reopen_clock:
     tracking_stop`` the stall counts from the later of the last reached via point
     and the last tracking stop.
@@ -88,13 +89,16 @@ class SrnnLearner(LeafSystem):
 
     def __init__(self, srnn: Srnn, initial_weights: np.ndarray | BandedWeights,
                  seed: np.random.SeedSequence, clock: SegmentClock,
-                 stops: np.ndarray | None = None, reopen_tracking: bool = False,
-                 learn_before: float | None = None) -> None:
+                 stops: np.ndarray | None = None, tracking_stops: bool = False,
+                 reopen_tracking: bool = False, learn_before: float | None = None) -> None:
         """Args:
             stops: (M, D) stop positions experienced before this run (a saved model's);
                 D = 2, or 3 in a 3-D box (the grid's ``dim``).
+            tracking_stops: the station has a tracking stop: read ``tracking_stop_time``
+                and learn a segment that ended in one with ``learner.tracking_model_reach``.
             reopen_tracking: keep what tracking stops taught apart and undo it while
-                the task stalls (needs the outcome restoration, ``outcome_rate`` > 0).
+                the task stalls (needs ``tracking_stops`` and the outcome restoration,
+                ``outcome_rate`` > 0).
             learn_before: learn a stopped segment this long (s) before it ends, just
                 before the planner's lead (``learner.learn_stopped: before_plan``); its
                 rows after that are the held tool's. None: every segment at its end.
@@ -123,8 +127,11 @@ class SrnnLearner(LeafSystem):
         # [via points reached so far, time of the last one (s)]
         self._progress = self.DeclareDiscreteState([0.0, 0.0])
         self._tracking_time = self._tracking = self._tracked_at = None
-        if reopen_tracking:
+        if reopen_tracking and not tracking_stops:
+            raise ValueError("reopen_tracking needs tracking_stops")
+        if tracking_stops:
             self._tracking_time = self.DeclareVectorInputPort("tracking_stop_time", 1)
+        if reopen_tracking:
             self._tracking = self.DeclareAbstractState(AbstractValue.Make(_Shared(
                 WeightChange.empty(srnn.grid.size))))
             # [time of the last tracking stop (s)]
@@ -208,7 +215,9 @@ class SrnnLearner(LeafSystem):
         rng = np.random.default_rng(segment_seed(self._seed, segment))
         tic = time.perf_counter()
         stops = context.get_abstract_state(self._stops).get_value().value
-        result = self._srnn.learn(plan.positions, executed, rng, stop_step, stops)
+        tracked = (stop_step is not None and self._tracking_time is not None
+                   and float(self._tracking_time.Eval(context)[0]) == stop)
+        result = self._srnn.learn(plan.positions, executed, rng, stop_step, stops, tracked)
         weights = context.get_abstract_state(self._weights).get_value().value
         if result.change.nnz:
             weights = weights.copy()
@@ -218,7 +227,7 @@ class SrnnLearner(LeafSystem):
             stops = np.vstack([stops, executed[stop_step]])
             state.get_mutable_abstract_state(self._stops).set_value(_Shared(stops))
         if self._tracking is not None:
-            weights = self._Reopen(context, state, weights, result.change, stop_step, stop,
+            weights = self._Reopen(context, state, weights, result.change, tracked, stop,
                                    stops)
         if self._prior is not None:
             self._Forget(context, state, weights, stops)
@@ -237,15 +246,15 @@ class SrnnLearner(LeafSystem):
         return context.get_time() - reached_at, self._srnn.via_points[via]
 
     def _Reopen(self, context: Context, state: State, weights: np.ndarray | BandedWeights,
-                change: WeightChange, stop_step: int | None, stop: float,
+                change: WeightChange, tracked: bool, stop: float,
                 stops: np.ndarray) -> np.ndarray | BandedWeights:
         """Adds this segment's ``change`` to the tracking evidence if its stop was a
-        tracking stop, then undoes this segment's share of the evidence (while the task
+        tracking stop (``tracked``, at ``stop``), then undoes this segment's share of the evidence (while the task
         stalls) and scales what is left as ``_Forget`` will relax the weights.  Returns
         the weights after the reopening."""
         evidence = context.get_abstract_state(self._tracking).get_value().value
         tracked_at = context.get_discrete_state(self._tracked_at).GetAtIndex(0)
-        if stop_step is not None and float(self._tracking_time.Eval(context)[0]) == stop:
+        if tracked:
             tracked_at = stop
             state.get_mutable_discrete_state(self._tracked_at).SetAtIndex(0, stop)
             if change.nnz:

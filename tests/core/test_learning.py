@@ -182,6 +182,30 @@ def test_model_reach_zero_is_the_paper_and_inhibit_only_rule():
     assert local.change.dense()[:, far].sum() == 0.0
 
 
+def test_a_tracking_stop_learns_the_whole_rest_of_the_plan():
+    """learner.tracking_model_reach (0: no locality) replaces model_reach for a segment
+    that ended in a tracking stop: the far end of the blocked plan is inhibited, which a
+    contact stop's local model term leaves alone; equal reaches give equal changes."""
+    from srnn_drake.core.params import PlannerParams
+    from srnn_drake.core.srnn import Srnn
+
+    srnn = Srnn(NetworkParams(), PlannerParams(), LearnerParams(), [[0.6, 0.0]],
+                np.random.default_rng(0))
+    mental = np.column_stack([np.linspace(-0.5, 0.5, 17), np.zeros(17)])
+    executed = mental.copy()
+    executed[6:] = executed[5]
+    contact = srnn.learn(mental, executed, np.random.default_rng(1), 5).change.dense()
+    tracking = srnn.learn(mental, executed, np.random.default_rng(1), 5,
+                          tracking=True).change.dense()
+    far = srnn.grid.positions[:, 0] > executed[5, 0] + 1.5 * srnn.grid.spacing * 4 + 1e-9
+    assert contact[:, far].sum() == 0.0
+    assert tracking[:, far].sum() < 0.0
+    local = Srnn(NetworkParams(), PlannerParams(), LearnerParams(tracking_model_reach=1.5),
+                 [[0.6, 0.0]], np.random.default_rng(0))
+    same = local.learn(mental, executed, np.random.default_rng(1), 5, tracking=True)
+    np.testing.assert_array_equal(same.change.dense(), contact)
+
+
 def test_evidence_width_shrinks_with_earlier_stops_near_this_one():
     from srnn_drake.core.learning import evidence_width
 

@@ -267,7 +267,7 @@ def _tracking_learner(tracking_time: float, clock: str = "reach"):
     builder = DiagramBuilder()
     learner = builder.AddSystem(SrnnLearner(srnn, srnn.initial_weights(),
                                             np.random.SeedSequence(0), CLOCK,
-                                            reopen_tracking=True))
+                                            tracking_stops=True, reopen_tracking=True))
     plan = MentalPlan(np.column_stack([np.linspace(-0.5, 0.1, 17), np.zeros(17)]), 0.0, 0.05)
     for port, value in (("mental_plan", None), ("tool_position", [0.1, 0.0]),
                         ("stop_time", [0.21]), ("task", [0.0, 0.0, 0.0, 0.0]),

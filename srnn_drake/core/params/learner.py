@@ -173,6 +173,12 @@ class LearnerParams:
     # it once the task has stalled that long; "reach": at the last reached via
     # point only (the first form, which reopens a fault that is still there).
     tracking_reopen_clock: str = "tracking_stop"
+    # Drake with a tracking stop only: the model term's locality (model_reach,
+    # grid spacings) for a segment that ended in a tracking stop; 0 (the
+    # default) = none, the whole rest of the plan learns.  A joint that cannot
+    # follow stops the plan from the stop on, where an obstacle blocks one place
+    # (docs/faults.md, "Fifth round").  No effect without a tracking stop.
+    tracking_model_reach: float = 0.0
     # When a segment that ended in a stop is learned from. "at_end": when the
     # segment ends, after the next segment has been planned (the plan after a
     # stop does not know it yet); "before_plan": as soon as the next plan is
@@ -223,6 +229,9 @@ class LearnerParams:
                f"learner.truncation must be > 0, got {params.truncation}")
         check(0 <= params.forget_rate <= 1,
                f"learner.forget_rate must be in [0, 1], got {params.forget_rate}")
+        check(params.tracking_model_reach >= 0,
+               f"learner.tracking_model_reach must be >= 0 grid spacings (0: the whole plan), "
+               f"got {params.tracking_model_reach}")
         check(params.forget_after >= 0,
                f"learner.forget_after must be >= 0 s, got {params.forget_after}")
         check(params.forget_spare >= 0,
