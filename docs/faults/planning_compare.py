@@ -1,11 +1,14 @@
-"""A fault scenario under the E4 scenarios' planning and under E1's, seed by seed.
+"""A fault scenario under the E4 scenarios' planning and learning, and under earlier ones.
 
-    PYTHONPATH=$PWD python docs/faults/planning_compare.py SCENARIO FIRST-LAST OUT.json
+    PYTHONPATH=$PWD python docs/faults/planning_compare.py SCENARIO FIRST-LAST OUT.json [ARMS]
 
 SCENARIO is a packaged scenario; one without a joint fault (the held-out layouts) gets
-e4_limit's fault at 100 s. Each seed runs on the Drake station twice: with the planning the
-E4 scenarios set (docs/faults.md, "Fifth round": horizon_rule board, veto_scope region,
-close_after_stop 1.5, learn_stopped before_plan) and with E1's (the defaults). Two
+e4_limit's fault at 100 s. Each seed runs on the Drake station once per arm (ARMS, comma
+separated; default all three): "e4", today's E4 scenarios (docs/faults.md, "Fifth round":
+horizon_rule board, veto_scope region, close_after_stop 1.5, learn_stopped before_plan, and
+the default tracking_model_reach 0); "e4_local", the same with a tracking stop's model term
+local as a contact's (tracking_model_reach 1.5 = model_reach); "e1", E1's planning with that
+local term (the fourth round's runs). Rows already in OUT.json for other arms are kept. Two
 processes. Prints per run the summary's fault measures and the dissonant segments after
 the fault as START + t (tracking stop) / c (contact stop) / d (no stop), then the medians.
 """
@@ -21,11 +24,12 @@ from srnn_drake.backends.drake import run_drake
 from srnn_drake.scenario import load_scenario
 
 FAULT = "events: [{time: 100.0, joint_fault: {joint: joint_4, kind: limit, lower: 0.0, upper: 1.92}}]"
+E4_PLANNER = "planner: {horizon_rule: board, veto_scope: region, close_after_stop: 1.5}"
 PLANNING = {
-    "e4": "planner: {horizon_rule: board, veto_scope: region, close_after_stop: 1.5}, "
-          "learner: {learn_stopped: before_plan}",
+    "e4": E4_PLANNER + ", learner: {learn_stopped: before_plan, tracking_model_reach: 0.0}",
+    "e4_local": E4_PLANNER + ", learner: {learn_stopped: before_plan, tracking_model_reach: 1.5}",
     "e1": "planner: {horizon_rule: edge, veto_scope: global, close_after_stop: 0.0}, "
-          "learner: {learn_stopped: at_end}",
+          "learner: {learn_stopped: at_end, tracking_model_reach: 1.5}",
 }
 KEYS = ("dissonant_segments_after_fault", "fault_recovery_s", "tracking_stops_after_fault",
         "collisions", "throughput_before_repair_per_min", "throughput_per_min",
@@ -60,16 +64,22 @@ def run(job: tuple[str, str, int]) -> dict:
 
 def main() -> None:
     name, seeds, out = sys.argv[1], sys.argv[2], Path(sys.argv[3])
+    arms = sys.argv[4].split(",") if len(sys.argv) > 4 else list(PLANNING)
     first, last = (int(v) for v in seeds.split("-"))
-    jobs = [(name, planning, seed) for planning in PLANNING for seed in range(first, last + 1)]
+    jobs = [(name, planning, seed) for planning in arms for seed in range(first, last + 1)]
     with Pool(2) as pool:
         rows = pool.map(run, jobs)
-    out.write_text(json.dumps(rows, indent=1, default=float) + "\n")
     for row in rows:
         print(json.dumps({k: v for k, v in row.items() if k != "dissonant"}, default=float),
               " ".join(row["dissonant"]))
+    kept = [r for r in (json.loads(out.read_text()) if out.exists() else [])
+            if r["planning"] not in arms]
+    rows = kept + rows
+    out.write_text(json.dumps(rows, indent=1, default=float) + "\n")
     for planning in PLANNING:
         mine = [r for r in rows if r["planning"] == planning]
+        if not mine:
+            continue
         cells = []
         for key in KEYS:
             v = np.array([r[key] for r in mine], dtype=float)
