@@ -21,13 +21,11 @@ import numpy as np
 
 from srnn_drake.backends.drake import run_drake
 from srnn_drake.backends.network_setup import make_network
-from srnn_drake.core.geometry import surface_distance
-from srnn_drake.core.model_io import save_model
 from srnn_drake.scenario import load_scenario
 from srnn_drake.study.e4 import MAP_POINTS
+from srnn_drake.study.oracle import obstacle_map, vetoed_model
 from srnn_drake.station.reachability import fault_map
 
-VETO_NATS = 10.0
 KEYS = ("dissonant_segments_after_fault", "fault_recovery_s", "tracking_stops", "collisions",
         "throughput_per_min", "max_penetration_mm")
 
@@ -45,16 +43,12 @@ def fault_model(name: str, inflate: float, folder: Path) -> tuple[Path, dict]:
     untracked = points[~truth.tracked.reshape(-1)]
     gap = np.linalg.norm(positions[:, None, :] - untracked[None, :, :], axis=2).min(axis=1)
     fault_veto = (gap <= inflate * spacing) | ~truth.tracked_at(positions)
-    obstacle_veto = np.zeros(srnn.grid.size, dtype=bool)
-    for obstacle in timeline.every_obstacle():
-        obstacle_veto |= (surface_distance(positions, obstacle)
-                          <= scenario.tool_radius + inflate * spacing)
-    weights = np.array(weights, dtype=float)
-    weights[:, fault_veto | obstacle_veto] -= VETO_NATS
+    obstacle_veto = obstacle_map(scenario, srnn, inflate)
     counts = {"neurons": int(srnn.grid.size), "fault_vetoed": int(fault_veto.sum()),
               "obstacle_vetoed": int(obstacle_veto.sum()),
               "vetoed": int((fault_veto | obstacle_veto).sum())}
-    return save_model(folder / "fault_oracle.npz", weights, scenario.network), counts
+    return vetoed_model(folder / "fault_oracle.npz", scenario, srnn, weights,
+                        fault_veto | obstacle_veto), counts
 
 
 def main() -> None:

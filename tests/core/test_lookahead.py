@@ -137,23 +137,17 @@ def test_the_board_rule_makes_room_for_half_the_boards_perimeter():
     assert board.horizon > 2 * edge.horizon
 
 
-def wall_to_via(rule, seed, segments=40):
-    """Segments the lookahead takes from (-0.6, -0.6) to (0.6, -0.6) past a wall five
+def wall_to_via(rule, seed):
+    """``run_to_via`` from (-0.6, -0.6) to (0.6, -0.6), 40 segments, past a wall five
     columns thick across the bottom of the board (y < 0.45, the way round over its top
-    about 3.4 units), or None; the wall's incoming weights lowered by 10 nats."""
+    about 3.4 units); the wall's incoming weights lowered by 10 nats."""
+    start, goal = [-0.6, -0.6], [0.6, -0.6]
     srnn = Srnn(NetworkParams(), PlannerParams(horizon_rule=rule), LearnerParams(enabled=False),
-                [[-0.6, -0.6], [0.6, -0.6]], np.random.default_rng(0))
+                [start, goal], np.random.default_rng(0))
     weights = np.array(srnn.initial_weights())
     positions = srnn.grid.positions
     weights[:, (np.abs(positions[:, 0]) < 0.3) & (positions[:, 1] < 0.45)] -= 10.0
-    rng = np.random.default_rng(seed)
-    position = np.array([-0.6, -0.6])
-    for segment in range(segments):
-        plan, _, _ = srnn.plan(weights, position, 1, rng)
-        if (np.linalg.norm(plan.positions - [0.6, -0.6], axis=1) < 0.1).any():
-            return segment + 1
-        position = plan.positions[-1]
-    return None
+    return run_to_via(srnn, weights, seed, segments=40, start=start, goal=goal)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -195,13 +189,14 @@ def cup_network(method):
     return srnn, weights, cup
 
 
-def run_to_via(srnn, weights, seed, segments=25):
-    """Receding horizon without physics; segments taken to reach via point 1, or None."""
+def run_to_via(srnn, weights, seed, segments=25, start=(-0.6, 0.0), goal=(0.6, 0.0)):
+    """Receding horizon without physics from ``start``; segments taken to reach via
+    point 1 (at ``goal``), or None."""
     rng = np.random.default_rng(seed)
-    position = np.array([-0.6, 0.0])
+    position = np.array(start, dtype=float)
     for segment in range(segments):
         plan, _, _ = srnn.plan(weights, position, 1, rng)
-        if (np.linalg.norm(plan.positions - [0.6, 0.0], axis=1) < 0.1).any():
+        if (np.linalg.norm(plan.positions - np.asarray(goal), axis=1) < 0.1).any():
             return segment + 1
         position = plan.positions[-1]
     return None

@@ -26,14 +26,10 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, CoulombFriction
 from pydrake.systems.framework import DiagramBuilder
 
 from srnn_drake.backends.network_setup import make_network
-from srnn_drake.core.geometry import surface_distance
-from srnn_drake.core.model_io import save_model
 from srnn_drake.scenario import load_scenario
 from srnn_drake.station.obstacles import ObstacleGeometry
 from srnn_drake.station.station import AddLwr, MakeIk
-from srnn_drake.study.threed import run_row
-
-VETO_NATS = 10.0
+from srnn_drake.study.oracle import learning_off_rows, obstacle_map, summary_line, vetoed_model
 
 
 class ArmObstacleDistance:
@@ -91,21 +87,15 @@ def shadow_model(name: str, inflate: float, folder: Path) -> tuple[Path, dict]:
     srnn, weights, _ = make_network(scenario)
     positions = srnn.grid.positions
     obstacles = scenario.timeline().every_obstacle()
-    tool = np.zeros(srnn.grid.size, dtype=bool)
-    for obstacle in obstacles:
-        tool |= (surface_distance(positions, obstacle)
-                 <= scenario.tool_radius + inflate * srnn.grid.spacing)
+    tool = obstacle_map(scenario, srnn, inflate)
     widen = config.safety.margin + config.workspace.to_metres(inflate * srnn.grid.spacing)
     distance = ArmObstacleDistance(config, obstacles, max_distance=widen + 0.05)
     arm = np.array([distance(q) <= widen for q in arm_poses(config, positions)])
     blocked = tool | arm
-    weights = np.array(weights, dtype=float)
-    weights[:, blocked] -= VETO_NATS
     counts = {"neurons": int(srnn.grid.size), "tool_map": int(tool.sum()),
               "arm_map": int(arm.sum()), "arm_only": int((arm & ~tool).sum()),
               "vetoed": int(blocked.sum())}
-    model = save_model(folder / "shadow_oracle.npz", weights, scenario.network, None,
-                       srnn.grid.dims)
+    model = vetoed_model(folder / "shadow_oracle.npz", scenario, srnn, weights, blocked)
     return model, counts
 
 
@@ -115,22 +105,10 @@ def main() -> None:
     first, last = (int(v) for v in seeds.split("-"))
     model, counts = shadow_model(name, inflate, Path(tempfile.mkdtemp(prefix="shadow_")))
     print(json.dumps({"scenario": name, "inflate": inflate, **counts}), flush=True)
-    text = f"{{initial_model: {model}, learner: {{enabled: false}}}}"
-    rows = []
-    for seed in range(first, last + 1):
-        row, _ = run_row(name, seed, 400.0, text, backend="drake")
-        rows.append({k: v for k, v in row.items() if not isinstance(v, np.ndarray)})
-        print(json.dumps(rows[-1], default=float), flush=True)
+    rows = learning_off_rows(name, range(first, last + 1), model, backend="drake")
     if out is not None:
         out.write_text(json.dumps({"map": counts, "rows": rows}, default=float, indent=1))
-    collisions = np.array([r["collisions"] for r in rows])
-    throughput = np.array([r["throughput_per_min"] for r in rows])
-    print(f"{name} drake arm map inflate {inflate:g}: via points/min median "
-          f"{np.median(throughput):.2f} [{np.percentile(throughput, 25):.2f}, "
-          f"{np.percentile(throughput, 75):.2f}]; colliding segments median "
-          f"{np.median(collisions):g} {collisions.tolist()}; collision-free last 300 s "
-          f"{sum(r['free_late'] for r in rows)}/{len(rows)}; stuck "
-          f"{sum(r['stuck'] for r in rows)}/{len(rows)}")
+    print(summary_line(f"{name} drake arm map inflate {inflate:g}", rows))
 
 
 if __name__ == "__main__":
